@@ -1,0 +1,163 @@
+"""Reward and success of each action, as functions of the measured world.
+
+The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
+
+- reward grows as the hand's distance to the goal shrinks: **Manhattan**
+  distance for point, **Euclidean** for touch and push;
+- point: the goal is a spot above the target; any contact with an object is
+  penalised;
+- touch: the goal is the top of the target; touching or moving a wrong
+  object, or pushing the target, is penalised; resting on the target pays;
+- push: the goal lies behind the target (away from the robot), so reaching
+  it means shoving the target along the table; reaching it pays only once
+  the target has moved beyond a threshold, and touching the target without
+  moving it is penalised.
+
+Per step, with ``d`` the distance of the fingertip to the goal (metres)::
+
+    r = -w_distance * d / d_scale + (action's bonuses) - (action's penalties)
+
+Nothing here reads the learner; everything is a function of a ``Snapshot`` of
+the world and of the goal geometry fixed when the command is given.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from actionwords.lexicon import ACTIONS, SHAPES
+
+
+@dataclass
+class RewardConfig:
+    # goals
+    point_clearance: float = 0.035  # pointing spot: this far above the target's top (m)
+    touch_depth: float = 0.01  # touch goal: this far below the target's top, so the finger presses on it (m)
+    push_reach: float = 0.06  # push goal: this far behind the target's centre, away from the robot (m)
+    # shaping
+    w_distance: float = 1.0
+    distance_scale: float = 0.1  # distances are measured in units of 10 cm
+    contact_penalty: float = 1.0  # point: any contact with an object, per step
+    wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
+    touch_bonus: float = 1.0  # touch: the hand is in contact with the target and it has not moved
+    touch_push_penalty: float = 1.0  # touch: the target has moved more than touch_max_displacement
+    push_bonus: float = 1.0  # push: hand near the push goal and target pushed beyond the threshold
+    push_progress_weight: float = 10.0  # push: per metre the target has moved along the table
+    push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
+    push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
+    fall_penalty: float = 2.0  # any object fell off the table
+    # success criteria (SPEC 3)
+    point_tolerance: float = 0.03
+    touch_max_displacement: float = 0.02
+    touch_other_max_displacement: float = 0.01
+    push_min_displacement: float = 0.05
+    push_other_max_displacement: float = 0.02
+
+    def validate(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not np.isfinite(v) or v < 0:
+                raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
+        if self.distance_scale <= 0:
+            raise ValueError("reward.distance_scale must be > 0")
+
+
+@dataclass
+class Snapshot:
+    """What the world measures after a step (objects indexed in SHAPES order)."""
+
+    hand: np.ndarray  # (3,) fingertip position
+    touch: float  # touch sensor, 0/1
+    arm_contacts: np.ndarray  # (3,) bool: objects the arm touches now
+    hand_contacts: np.ndarray  # (3,) bool: objects the hand touches now
+    displacement: np.ndarray  # (3,) planar distance each object moved since the command
+    fallen: np.ndarray  # (3,) bool
+
+
+@dataclass
+class Goal:
+    """The geometry of a command, fixed when it is given."""
+
+    action: str
+    target: int  # object index (SHAPES order) of the target
+    point: np.ndarray  # (3,) the goal position of the fingertip
+
+    @classmethod
+    def make(cls, action: str, target: int, target_top: np.ndarray, target_centre: np.ndarray,
+             config: RewardConfig) -> "Goal":
+        if action == "point":
+            p = target_top + np.array([0.0, 0.0, config.point_clearance])
+        elif action == "touch":
+            p = target_top - np.array([0.0, 0.0, config.touch_depth])
+        elif action == "push":
+            p = target_centre + np.array([config.push_reach, 0.0, 0.0])
+        else:
+            raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
+        return cls(action, int(target), p)
+
+
+@dataclass
+class EpisodeMemory:
+    """What must be remembered across steps: which objects were ever touched."""
+
+    ever_touched: np.ndarray = field(default_factory=lambda: np.zeros(len(SHAPES), dtype=bool))
+
+    def update(self, snap: Snapshot) -> None:
+        self.ever_touched |= snap.arm_contacts
+
+
+def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
+    """Manhattan distance for point, Euclidean for touch and push (the paper's choice)."""
+    diff = snap.hand - goal.point
+    if goal.action == "point":
+        return float(np.abs(diff).sum())
+    return float(np.sqrt(diff @ diff))
+
+
+def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig) -> dict[str, float]:
+    """Each term of this step's reward (their sum is the reward)."""
+    t = goal.target
+    others = np.arange(len(SHAPES)) != t
+    terms = {"distance": -config.w_distance * hand_to_goal(snap, goal) / config.distance_scale}
+    if goal.action == "point":
+        terms["contact"] = -config.contact_penalty * float(snap.arm_contacts.any())
+    elif goal.action == "touch":
+        wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.touch_other_max_displacement).any()
+        terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
+        pushed = snap.displacement[t] > config.touch_max_displacement
+        terms["pushed_target"] = -config.touch_push_penalty * float(pushed)
+        terms["touching"] = config.touch_bonus * float(snap.hand_contacts[t] and not pushed)
+    else:  # push
+        wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.push_other_max_displacement).any()
+        terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
+        moved = snap.displacement[t]
+        terms["progress"] = config.push_progress_weight * min(moved, 2.0 * config.push_min_displacement)
+        pushed = moved >= config.push_min_displacement
+        reached = hand_to_goal(snap, goal) < config.push_reach_radius
+        terms["pushed"] = config.push_bonus * float(reached and pushed)
+        terms["stuck"] = -config.push_stuck_penalty * float(snap.arm_contacts[t] and not pushed)
+    terms["fallen"] = -config.fall_penalty * float(snap.fallen.any())
+    return terms
+
+
+def success(snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: RewardConfig) -> bool:
+    """Whether the command is accomplished in this state (judged at the end of an episode)."""
+    t = goal.target
+    others = np.arange(len(SHAPES)) != t
+    if goal.action == "point":
+        d = float(np.linalg.norm(snap.hand - goal.point))
+        return d <= config.point_tolerance and not memory.ever_touched.any()
+    if goal.action == "touch":
+        return bool(
+            snap.hand_contacts[t]
+            and snap.displacement[t] < config.touch_max_displacement
+            and not memory.ever_touched[others].any()
+            and (snap.displacement[others] <= config.touch_other_max_displacement).all()
+        )
+    return bool(
+        snap.displacement[t] >= config.push_min_displacement
+        and (snap.displacement[others] <= config.push_other_max_displacement).all()
+        and not snap.fallen.any()
+    )

@@ -1,0 +1,227 @@
+"""The Gymnasium environment ``actionwords/ICubTable-v0``.
+
+Observation (11, the actor's input of SPEC 3)::
+
+    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (3) | target slot one-hot (3) ]
+
+Action: ``Box(-1, 1, (4,))``, scaled by ``max_joint_delta_deg`` and added to
+the arm's current joint angles (``action_base="position"``, the paper: "the
+arm position change that is added to the input in the next time step") or to
+the previous joint targets (``action_base="target"``, SPEC 3).  The result is
+clipped to the joint ranges and sent to the position actuators, then the
+physics runs ``frame_skip`` steps.
+
+``reset(seed=, options=)`` takes, through ``options``: ``scene`` (a
+``Scene`` or its text), ``action`` (word or index), ``slot`` (the true target
+slot, name or index), ``target_code`` (the 3 values the actor sees as the
+target position, e.g. the localizer's output; defaults to the one-hot of
+``slot``) and ``arm`` (initial joint angles, radians).  Whatever is missing
+is drawn from ``np_random``.  ``set_command`` changes the command during an
+episode; success is then judged against the new one.
+
+``info`` carries every reward term (``reward_<term>``), ``is_success``, the
+hand-to-goal distance and the command.  Episodes are truncated after
+``episode_steps`` steps; they never terminate early.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from actionwords.lexicon import ACTIONS, N_ACTIONS, N_SLOTS, SHAPES, Scene, all_scenes, one_hot, slot_index
+from actionwords.rewards import EpisodeMemory, Goal, RewardConfig, Snapshot, hand_to_goal, reward_terms, success
+from actionwords.world.physics import TableWorld
+
+OBS_SIZE = 4 + 1 + N_ACTIONS + N_SLOTS
+
+
+@dataclass
+class EnvConfig:
+    episode_steps: int = 40
+    frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
+    max_joint_delta_deg: float = 6.0  # largest joint change per step
+    action_base: str = "position"  # "position" (paper) or "target" (SPEC)
+    init_low_deg: tuple[float, float, float, float] = (-60.0, 15.0, 0.0, 40.0)
+    init_high_deg: tuple[float, float, float, float] = (-20.0, 50.0, 50.0, 100.0)
+    init_min_hand_height: float = 0.12  # initial fingertip at least this high above the table (m)
+    touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def validate(self) -> None:
+        if self.episode_steps < 1:
+            raise ValueError("env.episode_steps must be >= 1")
+        if self.frame_skip < 1:
+            raise ValueError("env.frame_skip must be >= 1")
+        if not 0 < self.max_joint_delta_deg <= 45:
+            raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
+        if self.action_base not in ("position", "target"):
+            raise ValueError("env.action_base must be 'position' or 'target'")
+        if len(self.init_low_deg) != 4 or len(self.init_high_deg) != 4:
+            raise ValueError("env.init_low_deg and env.init_high_deg need 4 angles each")
+        if any(lo > hi for lo, hi in zip(self.init_low_deg, self.init_high_deg)):
+            raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
+        if self.init_min_hand_height < 0 or self.touch_threshold < 0:
+            raise ValueError("env.init_min_hand_height and env.touch_threshold must be >= 0")
+        self.reward.validate()
+
+
+class ICubTableEnv(gym.Env):
+    """The iCub at its table: point at, touch or push the object in one slot."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None,
+                 render_camera: str = "overview", render_size: tuple[int, int] = (320, 240)):
+        self.config = config or EnvConfig()
+        self.config.validate()
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"unsupported render_mode {render_mode!r}; use 'rgb_array' or None")
+        self.render_mode = render_mode
+        self.render_camera = render_camera
+        self.render_size = render_size
+        self.world = TableWorld(touch_threshold=self.config.touch_threshold)
+        self.observation_space = spaces.Box(-1.0, 1.0, shape=(OBS_SIZE,), dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float64)
+        self._delta = np.radians(self.config.max_joint_delta_deg)
+        self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
+        self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
+        self._scenes = all_scenes()
+        self._camera = None
+        self.steps = 0
+        self.action_index = 0
+        self.slot = 0
+        self.target_code = one_hot(0, N_SLOTS)
+        self.goal: Goal | None = None
+        self.memory = EpisodeMemory()
+        self._obs = np.zeros(OBS_SIZE)
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        rng = self.np_random
+        scene = options.get("scene")
+        if scene is None:
+            scene = self._scenes[int(rng.integers(len(self._scenes)))]
+        elif isinstance(scene, str):
+            scene = Scene.parse(scene)
+        action = options.get("action")
+        if action is None:
+            action = int(rng.integers(N_ACTIONS))
+        slot = options.get("slot")
+        slot = int(rng.integers(N_SLOTS)) if slot is None else slot_index(slot)
+        arm = options.get("arm")
+        arm = self.sample_posture(rng) if arm is None else np.asarray(arm, dtype=float)
+        self.world.reset(scene, arm)
+        self.steps = 0
+        self.set_command(action, slot, options.get("target_code"))
+        snap = self.snapshot()
+        return self._observe(snap), self._info(snap, {})
+
+    def step(self, action):
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
+        self.world.step(base + self._delta * a, self.config.frame_skip)
+        self.steps += 1
+        snap = self.snapshot()
+        self.memory.update(snap)
+        terms = reward_terms(snap, self.goal, self.config.reward)
+        reward = float(sum(terms.values()))
+        truncated = self.steps >= self.config.episode_steps
+        return self._observe(snap), reward, False, truncated, self._info(snap, terms)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        return self.render_view(self.render_camera, *self.render_size)
+
+    def close(self):
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
+
+    # ------------------------------------------------------------------ commands
+    def set_command(self, action: int | str, slot: int | str, target_code: np.ndarray | None = None) -> None:
+        """Give a (new) command; displacements and contacts are counted from now."""
+        if isinstance(action, str):
+            if action not in ACTIONS:
+                raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
+            action = ACTIONS.index(action)
+        if not 0 <= int(action) < N_ACTIONS:
+            raise ValueError(f"action index {action!r} out of range 0..{N_ACTIONS - 1}")
+        self.action_index = int(action)
+        self.slot = slot_index(slot)
+        if target_code is None:
+            target_code = one_hot(self.slot, N_SLOTS)
+        target_code = np.asarray(target_code, dtype=float)
+        if target_code.shape != (N_SLOTS,):
+            raise ValueError(f"target_code must have {N_SLOTS} values, got shape {target_code.shape}")
+        self.target_code = target_code
+        w = self.world
+        w.mark_start()
+        shape = w.shape_in_slot(self.slot)
+        target = SHAPES.index(shape)
+        self.goal = Goal.make(ACTIONS[self.action_index], target, w.object_top(shape),
+                              w.start_positions[target], self.config.reward)
+        self.memory = EpisodeMemory()
+
+    def sample_posture(self, rng: np.random.Generator, max_tries: int = 200) -> np.ndarray:
+        """A random initial posture in the configured box with the hand clear of the table and objects."""
+        w = self.world
+        q = self._init_low
+        for _ in range(max_tries):
+            q = rng.uniform(self._init_low, self._init_high)
+            if w.scene is None:
+                w.reset(self._scenes[0], q)
+            else:
+                w.pose_arm(q)
+            if w.hand_position()[2] >= w.table_height + self.config.init_min_hand_height and not w.arm_in_collision():
+                return q
+        return q
+
+    # ------------------------------------------------------------------ reading
+    def snapshot(self) -> Snapshot:
+        w = self.world
+        return Snapshot(
+            hand=w.hand_position(),
+            touch=w.touch(),
+            arm_contacts=w.arm_contacts(),
+            hand_contacts=w.hand_contacts(),
+            displacement=w.planar_displacements(),
+            fallen=w.fallen(),
+        )
+
+    def is_success(self, snap: Snapshot | None = None) -> bool:
+        return success(snap or self.snapshot(), self.memory, self.goal, self.config.reward)
+
+    def _observe(self, snap: Snapshot) -> np.ndarray:
+        obs = self._obs
+        obs[:4] = np.clip(self.world.scaled_arm_angles(), -1.0, 1.0)
+        obs[4] = snap.touch
+        obs[5:8] = 0.0
+        obs[5 + self.action_index] = 1.0
+        obs[8:11] = self.target_code
+        return obs.copy()
+
+    def _info(self, snap: Snapshot, terms: dict[str, float]) -> dict[str, Any]:
+        info = {f"reward_{k}": v for k, v in terms.items()}
+        info["is_success"] = self.is_success(snap)
+        info["hand_to_goal"] = hand_to_goal(snap, self.goal)
+        info["action"] = ACTIONS[self.action_index]
+        info["slot"] = self.slot
+        info["target_displacement"] = float(snap.displacement[self.goal.target])
+        info["touch"] = snap.touch
+        return info
+
+    def render_view(self, camera: str, width: int, height: int) -> np.ndarray:
+        from actionwords.world.camera import Camera
+
+        if self._camera is None or self._camera.renderer.width != width or self._camera.renderer.height != height:
+            self.close()
+            self._camera = Camera(self.world.model, width=width, height=height)
+        return self._camera.render(self.world.data, camera)

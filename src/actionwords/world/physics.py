@@ -1,0 +1,198 @@
+"""The MuJoCo table world and its measurements.
+
+``TableWorld`` owns one ``MjModel``/``MjData`` pair of ``assets/scene.xml``.
+It sets a scene (which object in which slot, in which colour), moves the arm
+by joint targets, and reads the world by name: hand position, touch sensor,
+which objects the arm touches, how far each object has moved, whether
+anything fell off the table.  It knows nothing of rewards or learning
+(dm_control's Physics/Task split).
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import mujoco
+import numpy as np
+
+from actionwords.lexicon import SHAPES, SLOTS, RGBA, Scene, slot_index
+from actionwords.world.kinematics import ARM_JOINTS
+
+#: geoms of the arm that can touch things; the hand is palm + index finger
+HAND_GEOMS: tuple[str, ...] = ("r_palm", "r_index")
+ARM_GEOMS: tuple[str, ...] = ("r_upper_arm", "r_forearm") + HAND_GEOMS
+
+#: posture the arm takes while the eye camera photographs the table: hanging
+#: at the side, out of the camera's view (radians)
+REST_POSTURE = np.radians([0.0, 10.0, 0.0, 20.0])
+
+
+def scene_xml_path() -> str:
+    """Path of the packaged scene file (robot included)."""
+    return str(resources.files("actionwords") / "assets" / "scene.xml")
+
+
+class TableWorld:
+    """The simulated iCub at its table, read and driven by name."""
+
+    def __init__(self, touch_threshold: float = 0.05, table_margin: float = 0.05):
+        self.model = mujoco.MjModel.from_xml_path(scene_xml_path())
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.touch_threshold = float(touch_threshold)
+        self._arm_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in ARM_JOINTS])
+        self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in ARM_JOINTS])
+        self.joint_low = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS], 0].copy()
+        self.joint_high = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS], 1].copy()
+        self._fingertip = m.site("r_fingertip").id
+        self._touch_adr = m.sensor_adr[m.sensor("r_touch").id]
+        self._obj_body = {s: m.body(s).id for s in SHAPES}
+        self._obj_geom = {s: m.geom(s).id for s in SHAPES}
+        self._obj_qadr = {s: m.jnt_qposadr[m.joint(s).id] for s in SHAPES}
+        self._obj_dadr = {s: m.jnt_dofadr[m.joint(s).id] for s in SHAPES}
+        self.slot_xy = np.array([m.site(f"slot_{s}").pos[:2] for s in SLOTS])
+        self.table_height = float(m.site("slot_left").pos[2])
+        self.table_margin = float(table_margin)
+        # geom id -> object index (0..2 in SHAPES order) or -1; arm geom mask
+        self._geom_object = np.full(m.ngeom, -1, dtype=int)
+        for i, s in enumerate(SHAPES):
+            self._geom_object[self._obj_geom[s]] = i
+        self._geom_is_arm = np.zeros(m.ngeom, dtype=bool)
+        self._geom_is_arm[[m.geom(g).id for g in ARM_GEOMS]] = True
+        self._geom_is_hand = np.zeros(m.ngeom, dtype=bool)
+        self._geom_is_hand[[m.geom(g).id for g in HAND_GEOMS]] = True
+        # resting height of each shape's centre above the table
+        self._rest_z = {s: self._half_height(s) for s in SHAPES}
+        self.scene: Scene | None = None
+        self.start_positions = np.zeros((len(SHAPES), 3))
+
+    def _half_height(self, shape: str) -> float:
+        g = self._obj_geom[shape]
+        size = self.model.geom_size[g]
+        return float(size[2] if shape == "block" else size[1] if shape == "cylinder" else size[0])
+
+    # ------------------------------------------------------------------ set-up
+    def reset(self, scene: Scene, arm_qpos: np.ndarray) -> None:
+        """Place the scene's objects in their slots, the arm at ``arm_qpos``, zero velocities."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self.scene = scene
+        for slot, (shape, color) in enumerate(zip(scene.shapes, scene.colors)):
+            x, y = self.slot_xy[slot]
+            adr = self._obj_qadr[shape]
+            d.qpos[adr : adr + 3] = (x, y, self.table_height + self._rest_z[shape])
+            d.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
+            m.geom_rgba[self._obj_geom[shape]] = RGBA[color]
+        d.qpos[self._arm_qpos] = arm_qpos
+        d.ctrl[:] = arm_qpos
+        mujoco.mj_forward(m, d)
+        self.mark_start()
+
+    def pose_arm(self, arm_qpos: np.ndarray) -> None:
+        """Put the arm at ``arm_qpos`` (targets too) without stepping; recompute positions and contacts."""
+        self.data.qpos[self._arm_qpos] = arm_qpos
+        self.data.qvel[self._arm_dof] = 0.0
+        self.data.ctrl[:] = arm_qpos
+        mujoco.mj_forward(self.model, self.data)
+
+    def mark_start(self) -> None:
+        """Take the objects' current positions as the origin of their displacements."""
+        self.start_positions = self.object_positions().copy()
+
+    def step(self, joint_targets: np.ndarray, n_substeps: int) -> None:
+        """Set the position actuators' targets and advance ``n_substeps`` physics steps."""
+        self.data.ctrl[:] = np.clip(joint_targets, self.joint_low, self.joint_high)
+        mujoco.mj_step(self.model, self.data, nstep=n_substeps)
+
+    # ------------------------------------------------------------ measurements
+    def arm_angles(self) -> np.ndarray:
+        """The four arm joint angles (radians)."""
+        return self.data.qpos[self._arm_qpos].copy()
+
+    def joint_targets(self) -> np.ndarray:
+        return self.data.ctrl.copy()
+
+    def scaled_arm_angles(self) -> np.ndarray:
+        """Arm angles mapped linearly from the joint ranges onto [-1, 1]."""
+        q = self.data.qpos[self._arm_qpos]
+        return 2.0 * (q - self.joint_low) / (self.joint_high - self.joint_low) - 1.0
+
+    def hand_position(self) -> np.ndarray:
+        """World position of the index fingertip (the effector)."""
+        return self.data.site_xpos[self._fingertip].copy()
+
+    def touch_force(self) -> float:
+        return float(self.data.sensordata[self._touch_adr])
+
+    def touch(self) -> float:
+        """The touch sensor read as 0/1: normal force in the fingertip zone above the threshold."""
+        return 1.0 if self.touch_force() > self.touch_threshold else 0.0
+
+    def _contact_objects(self, mask: np.ndarray) -> np.ndarray:
+        """Boolean (3,): which objects (SHAPES order) are in contact with geoms in ``mask``."""
+        touched = np.zeros(len(SHAPES), dtype=bool)
+        n = self.data.ncon
+        if n == 0:
+            return touched
+        g1 = self.data.contact.geom1[:n]
+        g2 = self.data.contact.geom2[:n]
+        o1, o2 = self._geom_object[g1], self._geom_object[g2]
+        hit = mask[g1] & (o2 >= 0)
+        touched[o2[hit]] = True
+        hit = mask[g2] & (o1 >= 0)
+        touched[o1[hit]] = True
+        return touched
+
+    def arm_contacts(self) -> np.ndarray:
+        """Boolean (3,) by SHAPES: objects any arm geom touches now."""
+        return self._contact_objects(self._geom_is_arm)
+
+    def hand_contacts(self) -> np.ndarray:
+        """Boolean (3,) by SHAPES: objects the hand (palm, finger) touches now."""
+        return self._contact_objects(self._geom_is_hand)
+
+    def object_positions(self) -> np.ndarray:
+        """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""
+        return np.array([self.data.xpos[self._obj_body[s]] for s in SHAPES])
+
+    def object_displacements(self) -> np.ndarray:
+        """(3, 3) displacement of each object since ``mark_start`` (SHAPES order)."""
+        return self.object_positions() - self.start_positions
+
+    def planar_displacements(self) -> np.ndarray:
+        """(3,) distance each object moved along the table (x, y) since ``mark_start``."""
+        return np.linalg.norm(self.object_displacements()[:, :2], axis=1)
+
+    def fallen(self) -> np.ndarray:
+        """Boolean (3,): objects whose centre is below the table top by more than the margin."""
+        return self.object_positions()[:, 2] < self.table_height - self.table_margin
+
+    def arm_below_table(self) -> bool:
+        return bool(self.hand_position()[2] < self.table_height)
+
+    # -------------------------------------------------------- scene geometry
+    def shape_in_slot(self, slot: int | str) -> str:
+        assert self.scene is not None, "reset the world with a scene first"
+        return self.scene.shapes[slot_index(slot)]
+
+    def object_index(self, slot: int | str) -> int:
+        """Index (SHAPES order) of the object standing in ``slot`` in the current scene."""
+        return SHAPES.index(self.shape_in_slot(slot))
+
+    def object_top(self, shape: str, start: bool = True) -> np.ndarray:
+        """Centre of the top of ``shape`` (at its start position, or where it is now)."""
+        i = SHAPES.index(shape)
+        p = self.start_positions[i] if start else self.object_positions()[i]
+        return p + np.array([0.0, 0.0, self._rest_z[shape]])
+
+    def object_height(self, shape: str) -> float:
+        return 2.0 * self._rest_z[shape]
+
+    def arm_in_collision(self) -> bool:
+        """Whether any arm geom touches the table or an object (used to reject initial postures)."""
+        n = self.data.ncon
+        if n == 0:
+            return False
+        g1 = self.data.contact.geom1[:n]
+        g2 = self.data.contact.geom2[:n]
+        return bool(np.any(self._geom_is_arm[g1] | self._geom_is_arm[g2]))

@@ -1,0 +1,47 @@
+"""Test-only tools. The inverse kinematics here is for checking the physics; no learner ever uses it."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from actionwords.world.physics import TableWorld
+
+_STARTS_DEG = ([-40, 40, 20, 60], [-60, 20, 0, 90], [-20, 60, 40, 40], [-70, 50, 60, 30], [-50, 80, 70, 50])
+
+
+def solve_ik(world: TableWorld, goal: np.ndarray, iters: int = 200) -> tuple[np.ndarray, float]:
+    """Joint angles within the limits that bring the fingertip nearest ``goal`` (damped least squares)."""
+    m = world.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = world.data.qpos
+    site = m.site("r_fingertip").id
+    best_q, best_err = None, np.inf
+    for start in _STARTS_DEG:
+        q = np.radians(start)
+        for _ in range(iters):
+            d.qpos[world._arm_qpos] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            err = goal - d.site_xpos[site]
+            J = np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, J, None, site)
+            J = J[:, world._arm_dof]
+            dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), err)
+            q = np.clip(q + 0.5 * dq, world.joint_low, world.joint_high)
+        e = float(np.linalg.norm(err))
+        if e < best_err:
+            best_q, best_err = q.copy(), e
+    return best_q, best_err
+
+
+def drive_through(env, waypoints, steps_per_waypoint: int = 15):
+    """Drive the arm of an ``ICubTableEnv`` through Cartesian waypoints with IK + position targets."""
+    w = env.world
+    for p in waypoints:
+        q, _ = solve_ik(w, np.asarray(p, dtype=float))
+        start = w.joint_targets()
+        for k in range(1, steps_per_waypoint + 1):
+            w.step(start + (q - start) * k / steps_per_waypoint, env.config.frame_skip)
+            env.memory.update(env.snapshot())
+    return env.snapshot()
