@@ -8,8 +8,10 @@ The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
   penalised;
 - touch: the goal is the top of the target; touching or moving a wrong
   object, or pushing the target, is penalised; resting on the target pays;
-- push: the goal lies behind the target (away from the robot), so reaching
-  it means shoving the target along the table; reaching it pays only once
+- push: the goal lies on the robot's side of the target, at its centre
+  height; the hand comes from above and in front (the iCub's arm cannot
+  reach low behind an object near its body), so reaching the goal means
+  dragging the target towards the robot along the table; reaching it pays only once
   the target has moved beyond a threshold, and touching the target without
   moving it is penalised.
 
@@ -35,9 +37,10 @@ class RewardConfig:
     # goals
     point_clearance: float = 0.035  # pointing spot: this far above the target's top (m)
     touch_depth: float = 0.01  # touch goal: this far below the target's top, so the finger presses on it (m)
-    push_reach: float = 0.06  # push goal: this far behind the target's centre, away from the robot (m)
+    push_reach: float = 0.05  # push goal: this far from the target's centre towards the robot, at centre height (m)
     # shaping
     w_distance: float = 1.0
+    w_approach: float = 0.0  # weight of the step's decrease of the distance (potential-style shaping)
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
     contact_penalty: float = 1.0  # point: any contact with an object, per step
     wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
@@ -92,7 +95,7 @@ class Goal:
         elif action == "touch":
             p = target_top - np.array([0.0, 0.0, config.touch_depth])
         elif action == "push":
-            p = target_centre + np.array([config.push_reach, 0.0, 0.0])
+            p = target_centre - np.array([config.push_reach, 0.0, 0.0])
         else:
             raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
         return cls(action, int(target), p)
@@ -103,6 +106,7 @@ class EpisodeMemory:
     """What must be remembered across steps: which objects were ever touched."""
 
     ever_touched: np.ndarray = field(default_factory=lambda: np.zeros(len(SHAPES), dtype=bool))
+    last_distance: float | None = None  # hand-to-goal distance before this step
 
     def update(self, snap: Snapshot) -> None:
         self.ever_touched |= snap.arm_contacts
@@ -116,11 +120,17 @@ def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     return float(np.sqrt(diff @ diff))
 
 
-def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig) -> dict[str, float]:
-    """Each term of this step's reward (their sum is the reward)."""
+def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance: float | None = None) -> dict[str, float]:
+    """Each term of this step's reward (their sum is the reward).
+
+    ``last_distance`` is the hand-to-goal distance before the step (for the approach term).
+    """
     t = goal.target
     others = np.arange(len(SHAPES)) != t
-    terms = {"distance": -config.w_distance * hand_to_goal(snap, goal) / config.distance_scale}
+    d = hand_to_goal(snap, goal)
+    terms = {"distance": -config.w_distance * d / config.distance_scale}
+    if config.w_approach > 0 and last_distance is not None:
+        terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
     if goal.action == "point":
         terms["contact"] = -config.contact_penalty * float(snap.arm_contacts.any())
     elif goal.action == "touch":

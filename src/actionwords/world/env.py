@@ -129,8 +129,9 @@ class ICubTableEnv(gym.Env):
         self.world.step(base + self._delta * a, self.config.frame_skip)
         self.steps += 1
         snap = self.snapshot()
+        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance)
         self.memory.update(snap)
-        terms = reward_terms(snap, self.goal, self.config.reward)
+        self.memory.last_distance = hand_to_goal(snap, self.goal)
         reward = float(sum(terms.values()))
         truncated = self.steps >= self.config.episode_steps
         return self._observe(snap), reward, False, truncated, self._info(snap, terms)
@@ -169,6 +170,7 @@ class ICubTableEnv(gym.Env):
         self.goal = Goal.make(ACTIONS[self.action_index], target, w.object_top(shape),
                               w.start_positions[target], self.config.reward)
         self.memory = EpisodeMemory()
+        self.memory.last_distance = hand_to_goal(self.snapshot(), self.goal)
 
     def sample_posture(self, rng: np.random.Generator, max_tries: int = 200) -> np.ndarray:
         """A random initial posture in the configured box with the hand clear of the table and objects."""

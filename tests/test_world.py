@@ -1,0 +1,245 @@
+"""The world: MJCF, physics measurements, the Gymnasium env, vision and the localizer's data set."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import actionwords
+from actionwords import dataset
+from actionwords.lexicon import SHAPES, Command, Scene, all_scenes
+from actionwords.world.env import EnvConfig, ICubTableEnv
+from actionwords.world.kinematics import end_effector_pose
+from actionwords.world.physics import TableWorld, scene_xml_path
+from helpers import drive_through, solve_ik
+
+SCENE = "red block, green cylinder, blue ball"
+
+
+# ------------------------------------------------------------------- the model
+def test_scene_loads_and_steps_two_seconds_without_warnings():
+    model = mujoco.MjModel.from_xml_path(scene_xml_path())
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    rng = np.random.default_rng(0)
+    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+    n = int(round(2.0 / model.opt.timestep))
+    for i in range(n):
+        if i % 20 == 0:
+            data.ctrl[:] = rng.uniform(lo, hi)
+        mujoco.mj_step(model, data)
+    assert data.time == pytest.approx(2.0)
+    assert all(int(w.number) == 0 for w in data.warning), [(i, int(w.number)) for i, w in enumerate(data.warning)]
+    assert np.all(np.isfinite(data.qpos))
+
+
+def test_arm_follows_the_ikin_dh_chain():
+    """MuJoCo's hand frame equals iKin's end effector for random postures."""
+    world = TableWorld()
+    world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    rng = np.random.default_rng(1)
+    hand = world.model.body("r_hand").id
+    for _ in range(20):
+        q = rng.uniform(world.joint_low, world.joint_high)
+        world.pose_arm(q)
+        np.testing.assert_allclose(world.data.xpos[hand], end_effector_pose(q)[:3, 3], atol=1e-5)
+
+
+def test_link_lengths_are_the_icubs():
+    world = TableWorld()
+    world.reset(Scene.parse(SCENE), np.zeros(4) + 0.3)
+    d = world.data
+    shoulder = d.xpos[world.model.body("r_upper_arm").id]
+    elbow = d.xpos[world.model.body("r_elbow_link").id]
+    wrist = d.xpos[world.model.body("r_forearm").id]
+    hand = d.xpos[world.model.body("r_hand").id]
+    assert np.linalg.norm(elbow - shoulder) == pytest.approx(0.152, abs=0.002)  # sqrt(0.15228^2 + 0.015^2)
+    assert np.linalg.norm(hand - wrist) == pytest.approx(0.141 + 0.068, abs=0.005)  # forearm + hand
+
+
+def test_joint_limits_are_the_simulators():
+    world = TableWorld()
+    np.testing.assert_allclose(np.degrees(world.joint_low), [-95, 0, -37, 15.5], atol=1e-6)
+    np.testing.assert_allclose(np.degrees(world.joint_high), [10, 160.8, 80, 106], atol=1e-6)
+
+
+@pytest.mark.parametrize("slot", [0, 1, 2])
+def test_hand_reaches_above_onto_and_beside_every_slot(slot):
+    """Point, touch and push are physically possible at every slot (IK is test-only)."""
+    world = TableWorld()
+    world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    x, y = world.slot_xy[slot]
+    z = world.table_height
+    for offset in [(0, 0, 0.10), (0, 0, 0.05), (-0.06, 0, 0.025), (0.06, 0, 0.025)]:
+        goal = np.array([x, y, z]) + offset
+        _, err = solve_ik(world, goal)
+        assert err < 0.015, (slot, offset, err)
+
+
+# -------------------------------------------------------------------- physics
+@pytest.mark.parametrize("slot", [0, 1, 2])
+def test_pressing_down_on_an_object_turns_touch_on_and_names_it(slot):
+    env = ICubTableEnv()
+    env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "touch"})
+    shape = env.world.shape_in_slot(slot)
+    top = env.world.object_top(shape)
+    snap = drive_through(env, [top + [0, 0, 0.06], top + [0, 0, -0.01]])
+    assert snap.touch == 1.0
+    assert snap.hand_contacts[SHAPES.index(shape)]
+    assert snap.hand_contacts.sum() == 1
+    assert snap.displacement.max() < 0.01
+    assert env.is_success()
+
+
+@pytest.mark.parametrize("slot", [0, 1, 2])
+def test_driving_through_an_object_moves_it_and_leaves_the_others(slot):
+    env = ICubTableEnv()
+    env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "push"})
+    target = env.goal.target
+    c = env.world.start_positions[target]
+    snap = drive_through(env, [c + [0.07, 0, 0.06], c + [0.06, 0, 0.0], c + [-0.06, 0, 0.0]])
+    moved = snap.displacement
+    assert moved[target] > 0.04, moved
+    others = [i for i in range(3) if i != target]
+    assert moved[others].max() < 0.01, moved
+    assert not snap.fallen.any()
+
+
+def test_no_contact_when_the_hand_is_in_the_air():
+    env = ICubTableEnv()
+    env.reset(seed=0, options={"scene": SCENE, "slot": 0, "action": "point"})
+    snap = env.snapshot()
+    assert snap.touch == 0.0 and not snap.arm_contacts.any()
+
+
+# ------------------------------------------------------------------------ env
+def test_env_is_registered_and_passes_check_env():
+    env = gym.make(actionwords.ENV_ID)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    ours = [str(w.message) for w in caught if "space" in str(w.message).lower() or "obs" in str(w.message).lower()]
+    assert not ours, ours
+    env.close()
+
+
+def test_same_seed_gives_identical_rollouts():
+    envs = [ICubTableEnv(), ICubTableEnv()]
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, (50, 4))
+    traces = []
+    for env in envs:
+        obs, _ = env.reset(seed=42)
+        trace = [obs]
+        for a in actions:
+            obs, *_ = env.step(a)
+            trace.append(obs)
+        traces.append(np.array(trace))
+    np.testing.assert_array_equal(traces[0], traces[1])
+
+
+def test_observation_layout_and_truncation():
+    env = ICubTableEnv(EnvConfig(episode_steps=5))
+    obs, info = env.reset(seed=1, options={"scene": SCENE, "action": "push", "slot": "right"})
+    assert obs.shape == (11,)
+    np.testing.assert_array_equal(obs[5:8], [0, 0, 1])
+    np.testing.assert_array_equal(obs[8:11], [0, 0, 1])
+    assert np.all(np.abs(obs[:4]) <= 1)
+    for i in range(5):
+        obs, r, term, trunc, info = env.step(np.zeros(4))
+        assert not term
+        assert trunc == (i == 4)
+    assert "reward_distance" in info and "is_success" in info
+    assert sum(v for k, v in info.items() if k.startswith("reward_")) == pytest.approx(r)
+
+
+def test_target_code_is_what_the_actor_sees_and_success_uses_the_true_slot():
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=1, options={"scene": SCENE, "action": "touch", "slot": 0, "target_code": [0.1, 0.8, 0.1]})
+    np.testing.assert_allclose(obs[8:11], [0.1, 0.8, 0.1])
+    assert env.slot == 0 and env.goal.target == SHAPES.index("block")
+
+
+def test_render_rgb_array():
+    env = ICubTableEnv(render_mode="rgb_array", render_size=(64, 48))
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 0
+    env.close()
+
+
+def test_initial_postures_are_clear_of_the_table():
+    env = ICubTableEnv()
+    for seed in range(10):
+        env.reset(seed=seed)
+        assert env.world.hand_position()[2] > env.world.table_height + env.config.init_min_hand_height - 1e-9
+        assert not env.world.arm_in_collision()
+
+
+# ----------------------------------------------------------------- bad input
+@pytest.mark.parametrize("text", ["jump red", "push purple", "push", "push red ball"])
+def test_bad_command_raises_naming_the_value(text):
+    with pytest.raises(ValueError) as e:
+        Command.parse(text)
+    assert any(word in str(e.value) for word in text.split()) or "two words" in str(e.value)
+
+
+@pytest.mark.parametrize("text,bad", [("red ball, red block, blue cylinder", "red"),
+                                      ("red ball, green ball, blue cylinder", "ball"),
+                                      ("red ball, green block", "3 objects"),
+                                      ("red cube, green block, blue ball", "cube")])
+def test_bad_scene_raises_naming_the_value(text, bad):
+    with pytest.raises(ValueError, match=bad):
+        Scene.parse(text)
+
+
+def test_bad_slot_raises():
+    env = ICubTableEnv()
+    with pytest.raises(ValueError, match="7"):
+        env.reset(seed=0, options={"slot": 7})
+    with pytest.raises(ValueError, match="top"):
+        env.reset(seed=0, options={"slot": "top"})
+
+
+# ------------------------------------------------------------------- data set
+@pytest.fixture(scope="module")
+def data():
+    return dataset.build()
+
+
+def test_dataset_has_216_distinct_inputs(data):
+    assert data.X.shape == (216, 1215) and data.Y.shape == (216, 3)
+    assert len(np.unique(data.X, axis=0)) == 216
+    np.testing.assert_array_equal(data.Y.sum(axis=1), 1)
+    assert np.all(data.X[:, 1200:1209].sum(axis=1) == 3) and np.all(data.X[:, 1209:].sum(axis=1) == 1)
+
+
+def test_images_are_in_unit_interval_and_shapes_differ(data):
+    assert data.images.shape == (36, 20, 60)
+    assert data.images.min() >= 0 and data.images.max() <= 1
+    for i, a in enumerate(data.scenes):
+        for j in range(i + 1, len(data.scenes)):
+            if a.shapes != data.scenes[j].shapes:
+                assert not np.array_equal(data.images[i], data.images[j])
+
+
+def test_split_is_seeded(data):
+    tr1, te1 = data.split(np.random.default_rng(3))
+    tr2, te2 = data.split(np.random.default_rng(3))
+    np.testing.assert_array_equal(tr1, tr2)
+    assert len(tr1) == 144 and len(te1) == 72 and not set(tr1) & set(te1)
+    assert not np.array_equal(tr1, data.split(np.random.default_rng(4))[0])
+
+
+def test_labels_follow_the_scene(data):
+    scenes = all_scenes()
+    for row in range(0, 216, 17):
+        scene = scenes[data.scene_index[row]]
+        assert data.Y[row].argmax() == data.slot[row]
+        word = ("red", "green", "blue", "block", "cylinder", "ball")[data.word_index[row]]
+        assert scene.slot_of(word) == data.slot[row]
