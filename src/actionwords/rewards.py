@@ -41,6 +41,8 @@ class RewardConfig:
     # shaping
     w_distance: float = 1.0
     w_approach: float = 0.0  # weight of the step's decrease of the distance (potential-style shaping)
+    w_near: float = 0.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
+    near_scale: float = 0.02
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
     contact_penalty: float = 1.0  # point: any contact with an object, per step
     wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
@@ -63,8 +65,8 @@ class RewardConfig:
             v = getattr(self, f.name)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
-        if self.distance_scale <= 0:
-            raise ValueError("reward.distance_scale must be > 0")
+        if self.distance_scale <= 0 or self.near_scale <= 0:
+            raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
 
 
 @dataclass
@@ -129,6 +131,8 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     others = np.arange(len(SHAPES)) != t
     d = hand_to_goal(snap, goal)
     terms = {"distance": -config.w_distance * d / config.distance_scale}
+    if config.w_near > 0:
+        terms["near"] = config.w_near * float(np.exp(-((d / config.near_scale) ** 2)))
     if config.w_approach > 0 and last_distance is not None:
         terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
     if goal.action == "point":

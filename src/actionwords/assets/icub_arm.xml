@@ -21,8 +21,8 @@
 
   <default>
     <default class="icub">
-      <joint type="hinge" axis="0 0 1" damping="2.0" armature="0.02" limited="true"/>
-      <position kp="60" dampratio="1.0"/>
+      <joint type="hinge" axis="0 0 1" damping="0.2" armature="0.01" limited="true"/>
+      <position kp="150" dampratio="1.0"/>
       <geom contype="2" conaffinity="1" condim="3" friction="0.8 0.02 0.001" rgba="0.92 0.92 0.90 1" density="800"/>
       <site group="4"/>
       <default class="shell">

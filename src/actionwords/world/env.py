@@ -187,6 +187,10 @@ class ICubTableEnv(gym.Env):
         return q
 
     # ------------------------------------------------------------------ reading
+    def observe(self) -> np.ndarray:
+        """The current observation (e.g. right after ``set_command``)."""
+        return self._observe(self.snapshot())
+
     def snapshot(self) -> Snapshot:
         w = self.world
         return Snapshot(

@@ -1,0 +1,316 @@
+"""CACLA: the Continuous Actor Critic Learning Automaton (van Hasselt & Wiering 2007).
+
+Two small MLPs with tanh hidden units read the same 11 inputs
+s = [4 arm angles in [-1,1], touch, action one-hot (3), target slot one-hot (3)]:
+
+- the actor  A(s) = tanh(W2 tanh(W1 s + b1) + b2)   (11-40-4), the joint change in [-1, 1]^4
+- the critic V(s) = w2 . tanh(U1 s + c1) + c2       (11-20-1), the value of the state
+
+At each step the robot executes a Gaussian exploration around the actor,
+a = clip(A(s) + N(0, sigma^2 I), -1, 1), and observes r and s'.  Then::
+
+    delta = r + gamma V(s') - V(s)                 (V(s') = 0 only if the episode terminated)
+    critic:  theta_V <- theta_V + beta delta dV(s)/dtheta_V
+    actor:   if delta > 0:  theta_A <- theta_A + alpha (a - A(s)) dA(s)/dtheta_A
+
+CACLA+Var ("variance_scaled"): keep var <- (1 - beta_var) var + beta_var delta^2 and
+make the actor update ceil(delta / sqrt(var)) times when delta > 0.
+
+Nothing here knows the arm: the learner sees only its 11 inputs and the reward.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import asdict, dataclass, fields
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass
+class CaclaConfig:
+    actor_hidden: int = 40
+    critic_hidden: int = 20
+    actor_lr: float = 0.02  # alpha
+    critic_lr: float = 0.02  # beta
+    gamma: float = 0.9
+    sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
+    sigma_end: float = 0.1  # ... decayed linearly to this at the last training episode
+    variance_scaled: bool = False  # CACLA+Var
+    var_beta: float = 0.001
+    init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
+    episodes_per_slot: int = 200  # training budget: episodes per target slot (paper: ~200)
+
+    def validate(self) -> None:
+        for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"cacla.{name} must be >= 1")
+        for name in ("actor_lr", "critic_lr", "sigma_start", "sigma_end", "var_beta", "init_scale"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"cacla.{name} must be a finite number >= 0, got {v!r}")
+        if not 0.0 <= self.gamma < 1.0:
+            raise ValueError("cacla.gamma must be in [0, 1)")
+        if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
+            raise ValueError("cacla.var_beta must be in (0, 1]")
+
+
+class MLP:
+    """One hidden layer of tanh units; output tanh (bounded) or linear.
+
+    y = g(W2 h + b2),  h = tanh(W1 x + b1);   ``step(x, err, lr)`` does one
+    gradient step of 0.5 |target - y|^2 with err = target - y, i.e.
+    W <- W + lr * err-backpropagated * inputs.
+    """
+
+    def __init__(self, n_in: int, n_hidden: int, n_out: int, rng: np.random.Generator,
+                 bounded: bool, init_scale: float):
+        self.W1 = rng.uniform(-init_scale, init_scale, (n_hidden, n_in))
+        self.b1 = np.zeros(n_hidden)
+        self.W2 = rng.uniform(-init_scale, init_scale, (n_out, n_hidden))
+        self.b2 = np.zeros(n_out)
+        self.bounded = bool(bounded)
+
+    def hidden(self, x: np.ndarray) -> np.ndarray:
+        """Hidden activations tanh(W1 x + b1); x may be (n_in,) or (N, n_in)."""
+        return np.tanh(x @ self.W1.T + self.b1)
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        z = self.hidden(x) @ self.W2.T + self.b2
+        return np.tanh(z) if self.bounded else z
+
+    def step(self, x: np.ndarray, err: np.ndarray, lr: float) -> None:
+        """One online gradient step towards y + err at the single input x."""
+        h = np.tanh(self.W1 @ x + self.b1)
+        z = self.W2 @ h + self.b2
+        dz = err * (1.0 - np.tanh(z) ** 2) if self.bounded else err
+        dh = (self.W2.T @ dz) * (1.0 - h * h)
+        self.W2 += lr * np.outer(dz, h)
+        self.b2 += lr * dz
+        self.W1 += lr * np.outer(dh, x)
+        self.b1 += lr * dh
+
+    def params(self) -> dict[str, np.ndarray]:
+        return {"W1": self.W1, "b1": self.b1, "W2": self.W2, "b2": self.b2}
+
+
+class CaclaAgent:
+    """Actor 11-40-4 and critic 11-20-1 learning by CACLA."""
+
+    def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator):
+        config.validate()
+        self.config = config
+        self.n_obs, self.n_act = int(n_obs), int(n_act)
+        self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=True, init_scale=config.init_scale)
+        self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
+        self.var = 1.0
+        self.sigma = config.sigma_start
+
+    # ------------------------------------------------------------------ acting
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The greedy action A(s)."""
+        return self.actor.forward(obs)
+
+    def explore(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Gaussian exploration around A(s), clipped to the action box."""
+        return np.clip(self.actor.forward(obs) + self.sigma * rng.standard_normal(self.n_act), -1.0, 1.0)
+
+    def hidden(self, obs: np.ndarray) -> np.ndarray:
+        """AL-HID: the actor's 40 hidden activations."""
+        return self.actor.hidden(obs)
+
+    def value(self, obs: np.ndarray) -> float:
+        return float(self.critic.forward(obs)[0])
+
+    # ---------------------------------------------------------------- learning
+    def update(self, obs, action, reward: float, next_obs, terminated: bool) -> tuple[float, int]:
+        """One CACLA step; returns (TD error, number of actor updates made)."""
+        c = self.config
+        v = self.value(obs)
+        v_next = 0.0 if terminated else self.value(next_obs)
+        delta = reward + c.gamma * v_next - v
+        self.critic.step(obs, np.array([delta]), c.critic_lr)
+        n_updates = 0
+        if delta > 0.0:
+            if c.variance_scaled:
+                n_updates = int(math.ceil(delta / math.sqrt(self.var)))
+            else:
+                n_updates = 1
+            for _ in range(n_updates):
+                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr)
+        if c.variance_scaled:
+            self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
+        return delta, n_updates
+
+    # -------------------------------------------------------------- save/load
+    def save(self, path: str | os.PathLike) -> None:
+        """Actor and critic weights in one .npz (``actor_W1`` ... ``critic_b2``, ``config`` as JSON); atomic."""
+        arrays = {f"actor_{k}": v for k, v in self.actor.params().items()}
+        arrays.update({f"critic_{k}": v for k, v in self.critic.params().items()})
+        arrays["config"] = np.array(json.dumps(asdict(self.config)))
+        arrays["shape"] = np.array([self.n_obs, self.n_act])
+        arrays["var"] = np.array(self.var)
+        atomic_savez(path, **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "CaclaAgent":
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {k: z[k] for k in z.files}
+            cfg = CaclaConfig(**json.loads(str(data["config"])))
+            n_obs, n_act = (int(v) for v in data["shape"])
+        except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
+            raise ValueError(f"cannot read action learner weights {os.fspath(path)!r}: {exc}") from None
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0))
+        for net_name, net in (("actor", agent.actor), ("critic", agent.critic)):
+            for k, v in net.params().items():
+                arr = data.get(f"{net_name}_{k}")
+                if arr is None or arr.shape != v.shape:
+                    raise ValueError(f"action learner weights {os.fspath(path)!r}: {net_name}_{k} missing or of the wrong shape")
+                v[...] = arr
+        agent.var = float(data.get("var", 1.0))
+        agent.sigma = cfg.sigma_end
+        return agent
+
+
+def atomic_savez(path: str | os.PathLike, **arrays) -> None:
+    """np.savez to a temporary file in the same folder, then rename: never a half-written file."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp.npz")
+    os.close(fd)
+    try:
+        np.savez(tmp, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator | None = None,
+                learn: bool = False, seed: int | None = None,
+                on_step: Callable[[np.ndarray, np.ndarray, dict], None] | None = None) -> dict:
+    """One episode; explores and learns when ``learn`` (then ``rng`` drives exploration), greedy otherwise.
+
+    Returns ``{"return", "success", "steps", "final_distance"}``.
+    """
+    obs, info = env.reset(seed=seed, options=options)
+    total = 0.0
+    steps = 0
+    while True:
+        a = agent.explore(obs, rng) if learn else agent.act(obs)
+        next_obs, r, terminated, truncated, info = env.step(a)
+        if learn:
+            agent.update(obs, a, r, next_obs, terminated)
+        if on_step is not None:
+            on_step(obs, a, info)
+        total += r
+        steps += 1
+        obs = next_obs
+        if terminated or truncated:
+            break
+    return {"return": total, "success": bool(info["is_success"]), "steps": steps,
+            "final_distance": float(info["hand_to_goal"])}
+
+
+# ---------------------------------------------------------------------------
+# Training protocol and evaluation
+# ---------------------------------------------------------------------------
+
+#: a target-code function: (scene, action index, true slot) -> the 3 values the actor sees
+TargetCode = Callable[[object, int, int], np.ndarray]
+
+
+def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: int = 36,
+                  combos: list[tuple[int, int]] | None = None) -> list[tuple[int, int, int]]:
+    """Episodes as (action, slot, scene index): ``episodes_per_slot`` x 3 slots in all.
+
+    The (action, slot) pairs are visited in shuffled rounds so every pair gets an
+    equal share; ``combos`` restricts the pairs (held-out experiments). Scenes
+    are drawn uniformly.
+    """
+    combos = list(combos) if combos is not None else [(a, s) for a in range(3) for s in range(3)]
+    total = int(episodes_per_slot) * 3
+    plan: list[tuple[int, int, int]] = []
+    while len(plan) < total:
+        for k in rng.permutation(len(combos)):
+            if len(plan) == total:
+                break
+            a, s = combos[k]
+            plan.append((a, s, int(rng.integers(n_scenes))))
+    return plan
+
+
+def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list, rng: np.random.Generator,
+          target_code: TargetCode | None = None, progress: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run CACLA over the plan; returns the learning curve (one record per episode).
+
+    Exploration width decays linearly from ``sigma_start`` to ``sigma_end``.
+    """
+    c = agent.config
+    curve = []
+    n = len(plan)
+    for ep, (a, s, si) in enumerate(plan):
+        agent.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * ep / max(1, n - 1)
+        options = {"action": a, "slot": s, "scene": scenes[si]}
+        if target_code is not None:
+            options["target_code"] = target_code(scenes[si], a, s)
+        res = run_episode(env, agent, options, rng=rng, learn=True, seed=int(rng.integers(2**31)))
+        rec = {"episode": ep, "action": a, "slot": s, "scene": si, "return": res["return"],
+               "success": res["success"], "final_distance": res["final_distance"]}
+        curve.append(rec)
+        if progress is not None:
+            progress(rec)
+    agent.sigma = c.sigma_end
+    return curve
+
+
+def evaluate(env, agent: CaclaAgent, episodes: list[tuple[int, int, int]], scenes: list, rng: np.random.Generator,
+             target_code: TargetCode | None = None, switch: list[tuple[int, int]] | None = None,
+             record: bool = False) -> list[dict]:
+    """Greedy episodes from fresh random postures drawn by ``rng``.
+
+    ``switch`` (one (new action, new slot) per episode) changes the command half
+    way through; success is then judged against the new command.  With
+    ``record`` each result carries the per-step observations, AL-HID and hand
+    positions (for the namer and the trajectory plots).
+    """
+    results = []
+    for i, (a, s, si) in enumerate(episodes):
+        options = {"action": a, "slot": s, "scene": scenes[si]}
+        if target_code is not None:
+            options["target_code"] = target_code(scenes[si], a, s)
+        obs, info = env.reset(seed=int(rng.integers(2**31)), options=options)
+        steps = env.config.episode_steps
+        obs_trace, hid_trace, hand_trace = [], [], [env.world.hand_position()]
+        total = 0.0
+        for t in range(steps):
+            if switch is not None and t == steps // 2:
+                na, ns = switch[i]
+                code = target_code(scenes[si], na, ns) if target_code is not None else None
+                env.set_command(na, ns, code)
+                obs = env.observe()
+            if record:
+                obs_trace.append(obs)
+                hid_trace.append(agent.hidden(obs))
+            obs, r, terminated, truncated, info = env.step(agent.act(obs))
+            total += r
+            if record:
+                hand_trace.append(env.world.hand_position())
+            if terminated or truncated:
+                break
+        res = {"action": a, "slot": s, "scene": si, "success": bool(info["is_success"]), "return": total,
+               "final_distance": float(info["hand_to_goal"])}
+        if switch is not None:
+            res["new_action"], res["new_slot"] = switch[i]
+        if record:
+            res["obs"] = np.array(obs_trace)
+            res["al_hid"] = np.array(hid_trace)
+            res["hand"] = np.array(hand_trace)
+        results.append(res)
+    return results

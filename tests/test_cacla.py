@@ -1,0 +1,174 @@
+"""CACLA on problems small enough to be sure of, and its update rules."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, training_plan
+
+
+class PointMass1D:
+    """x in [-1, 1] must reach a goal g; a in [-1, 1] moves x by 0.1 a; r = -|x - g| / 0.1."""
+
+    def __init__(self, steps: int = 20):
+        self.steps = steps
+
+    def reset(self, seed=None, options=None):
+        rng = np.random.default_rng(seed)
+        self.x = rng.uniform(-1, 1)
+        self.g = (options or {}).get("goal", rng.uniform(-0.6, 0.6))
+        self.t = 0
+        return self._obs(), self._info()
+
+    def _obs(self):
+        return np.array([self.x, self.g])
+
+    def _info(self):
+        d = abs(self.x - self.g)
+        return {"is_success": d < 0.05, "hand_to_goal": d}
+
+    def step(self, a):
+        last = abs(self.x - self.g)
+        self.x = float(np.clip(self.x + 0.1 * float(np.asarray(a)[0]), -1, 1))
+        self.t += 1
+        d = abs(self.x - self.g)
+        r = -d / 0.1 + 10 * (last - d) / 0.1 * 0.1
+        return self._obs(), r, False, self.t >= self.steps, self._info()
+
+
+def greedy_success(env, agent, n=50, seed=1000):
+    return np.mean([run_episode(env, agent, {}, seed=seed + i)["success"] for i in range(n)])
+
+
+def test_cacla_learns_a_1d_reaching_task():
+    env = PointMass1D()
+    cfg = CaclaConfig(actor_hidden=10, critic_hidden=10, actor_lr=0.05, critic_lr=0.05, gamma=0.7)
+    rng = np.random.default_rng(0)
+    agent = CaclaAgent(2, 1, cfg, rng)
+    before = greedy_success(env, agent)
+    for ep in range(300):
+        agent.sigma = 0.5 - 0.45 * ep / 299
+        run_episode(env, agent, {}, rng=rng, learn=True, seed=ep)
+    after = greedy_success(env, agent)
+    assert before < 0.3
+    assert after >= 0.9, after
+
+
+def _agent(**kw):
+    return CaclaAgent(3, 2, CaclaConfig(actor_hidden=5, critic_hidden=4, **kw), np.random.default_rng(1))
+
+
+def test_actor_is_not_updated_when_td_error_is_not_positive():
+    agent = _agent(gamma=0.9)
+    s, s2 = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.0, -0.1])
+    # a reward far below the value estimate makes delta negative
+    before = {k: v.copy() for k, v in agent.actor.params().items()}
+    critic_before = agent.critic.W2.copy()
+    delta, n = agent.update(s, np.array([0.5, -0.5]), -100.0, s2, False)
+    assert delta < 0 and n == 0
+    for k, v in agent.actor.params().items():
+        np.testing.assert_array_equal(v, before[k])
+    assert not np.array_equal(agent.critic.W2, critic_before)  # the critic always learns
+
+
+def test_actor_moves_towards_explored_action_when_td_error_is_positive():
+    agent = _agent(gamma=0.9, actor_lr=0.1)
+    s, s2 = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.0, -0.1])
+    a = np.array([0.8, -0.8])
+    gap_before = np.abs(a - agent.act(s)).sum()
+    delta, n = agent.update(s, a, 100.0, s2, False)
+    assert delta > 0 and n == 1
+    assert np.abs(a - agent.act(s)).sum() < gap_before
+
+
+def test_critic_moves_towards_td_target():
+    agent = _agent(gamma=0.5, critic_lr=0.1)
+    s, s2 = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.0, -0.1])
+    target = 1.0 + 0.5 * agent.value(s2)
+    err_before = abs(target - agent.value(s))
+    agent.update(s, np.zeros(2), 1.0, s2, False)
+    assert abs(target - agent.value(s)) < err_before
+
+
+def test_terminal_transition_does_not_bootstrap():
+    agent = _agent(gamma=0.9)
+    s, s2 = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.0, -0.1])
+    v = agent.value(s)
+    delta, _ = agent.update(s, np.zeros(2), 0.5, s2, True)
+    assert delta == pytest.approx(0.5 - v)
+
+
+def test_variance_scaled_makes_more_updates_for_large_td_errors():
+    agent = _agent(variance_scaled=True, var_beta=0.001)
+    agent.var = 0.01  # sd 0.1
+    s, s2 = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.0, -0.1])
+    delta, n = agent.update(s, np.array([0.3, 0.3]), 1.0 + agent.value(s), s2, True)
+    assert n == int(np.ceil(delta / 0.1)) and n >= 10
+
+
+def test_hidden_layer_is_40_units_by_default():
+    agent = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
+    assert agent.hidden(np.zeros(11)).shape == (40,)
+    assert agent.actor.W1.shape == (40, 11) and agent.critic.W1.shape == (20, 11)
+    assert np.all(np.abs(agent.act(np.ones(11))) <= 1)
+
+
+def test_same_seed_same_weights_bit_for_bit():
+    def run(seed):
+        env = PointMass1D()
+        rng = np.random.default_rng(seed)
+        agent = CaclaAgent(2, 1, CaclaConfig(actor_hidden=6, critic_hidden=6), rng)
+        for ep in range(20):
+            run_episode(env, agent, {}, rng=rng, learn=True, seed=ep)
+        return agent
+
+    a, b, c = run(3), run(3), run(4)
+    for k, v in a.actor.params().items():
+        np.testing.assert_array_equal(v, b.actor.params()[k])
+    assert not np.array_equal(a.actor.W1, c.actor.W1)
+
+
+def test_save_load_round_trip(tmp_path):
+    agent = _agent()
+    path = tmp_path / "ac.npz"
+    agent.save(path)
+    back = CaclaAgent.load(path)
+    x = np.array([0.3, 0.1, -0.4])
+    np.testing.assert_array_equal(agent.act(x), back.act(x))
+    assert agent.value(x) == back.value(x)
+    assert list(tmp_path.iterdir()) == [path]
+
+
+def test_load_rejects_corrupt_and_wrong_files(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="cannot read"):
+        CaclaAgent.load(bad)
+    agent = _agent()
+    agent.save(tmp_path / "ok.npz")
+    with np.load(tmp_path / "ok.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["actor_W1"] = arrays["actor_W1"][:, :2]
+    np.savez(tmp_path / "wrong.npz", **arrays)
+    with pytest.raises(ValueError, match="actor_W1"):
+        CaclaAgent.load(tmp_path / "wrong.npz")
+
+
+def test_training_plan_is_balanced_and_respects_held_out_pairs():
+    rng = np.random.default_rng(0)
+    plan = training_plan(30, rng)
+    assert len(plan) == 90
+    counts = {}
+    for a, s, _ in plan:
+        counts[(a, s)] = counts.get((a, s), 0) + 1
+    assert set(counts.values()) == {10}
+    kept = [(0, 1), (1, 2), (2, 0)]
+    plan = training_plan(4, rng, combos=kept)
+    assert {(a, s) for a, s, _ in plan} == set(kept)
+
+
+@pytest.mark.parametrize("bad", [{"gamma": 1.0}, {"actor_lr": -1}, {"actor_hidden": 0}, {"sigma_start": float("nan")}])
+def test_config_rejects_bad_values(bad):
+    with pytest.raises(ValueError, match=list(bad)[0]):
+        CaclaConfig(**bad).validate()
