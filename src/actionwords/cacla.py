@@ -40,6 +40,7 @@ class CaclaConfig:
     gamma: float = 0.9
     sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
     sigma_end: float = 0.1  # ... decayed linearly to this at the last training episode
+    lr_end_fraction: float = 1.0  # learning rates decay linearly to this fraction of their start value
     variance_scaled: bool = False  # CACLA+Var
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
@@ -49,7 +50,7 @@ class CaclaConfig:
         for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"cacla.{name} must be >= 1")
-        for name in ("actor_lr", "critic_lr", "sigma_start", "sigma_end", "var_beta", "init_scale"):
+        for name in ("actor_lr", "critic_lr", "sigma_start", "sigma_end", "var_beta", "init_scale", "lr_end_fraction"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"cacla.{name} must be a finite number >= 0, got {v!r}")
@@ -109,6 +110,7 @@ class CaclaAgent:
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.var = 1.0
         self.sigma = config.sigma_start
+        self.lr_scale = 1.0  # set by the training schedule
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -133,7 +135,7 @@ class CaclaAgent:
         v = self.value(obs)
         v_next = 0.0 if terminated else self.value(next_obs)
         delta = reward + c.gamma * v_next - v
-        self.critic.step(obs, np.array([delta]), c.critic_lr)
+        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
         n_updates = 0
         if delta > 0.0:
             if c.variance_scaled:
@@ -141,7 +143,7 @@ class CaclaAgent:
             else:
                 n_updates = 1
             for _ in range(n_updates):
-                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr)
+                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
         if c.variance_scaled:
             self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
         return delta, n_updates
@@ -250,13 +252,16 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
           target_code: TargetCode | None = None, progress: Callable[[dict], None] | None = None) -> list[dict]:
     """Run CACLA over the plan; returns the learning curve (one record per episode).
 
-    Exploration width decays linearly from ``sigma_start`` to ``sigma_end``.
+    Exploration width decays linearly from ``sigma_start`` to ``sigma_end``, and
+    the learning rates from their values to ``lr_end_fraction`` of them.
     """
     c = agent.config
     curve = []
     n = len(plan)
     for ep, (a, s, si) in enumerate(plan):
-        agent.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * ep / max(1, n - 1)
+        frac = ep / max(1, n - 1)
+        agent.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
+        agent.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
         options = {"action": a, "slot": s, "scene": scenes[si]}
         if target_code is not None:
             options["target_code"] = target_code(scenes[si], a, s)
@@ -267,6 +272,7 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
         if progress is not None:
             progress(rec)
     agent.sigma = c.sigma_end
+    agent.lr_scale = c.lr_end_fraction
     return curve
 
 

@@ -36,8 +36,11 @@ from actionwords.lexicon import ACTIONS, SHAPES
 class RewardConfig:
     # goals
     point_clearance: float = 0.035  # pointing spot: this far above the target's top (m)
-    touch_depth: float = 0.01  # touch goal: this far below the target's top, so the finger presses on it (m)
-    push_reach: float = 0.05  # push goal: this far from the target's centre towards the robot, at centre height (m)
+    touch_clearance: float = 0.005  # touch goal: the fingertip's centre this far above the target's top (m);
+    # the finger is 9 mm thick, so there it rests on the top; a goal any lower could only be
+    # reached by shoving the target away, which the distance term would then reward
+    push_reach: float = 0.045  # push goal: this far beyond the target's centre (away from the robot), at centre height (m)
+    push_goal_follows: bool = True  # the push goal moves with the target, so the hand behind it drags it along
     # shaping
     w_distance: float = 1.0
     w_approach: float = 0.0  # weight of the step's decrease of the distance (potential-style shaping)
@@ -47,7 +50,7 @@ class RewardConfig:
     contact_penalty: float = 1.0  # point: any contact with an object, per step
     wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
     touch_bonus: float = 1.0  # touch: the hand is in contact with the target and it has not moved
-    touch_push_penalty: float = 1.0  # touch: the target has moved more than touch_max_displacement
+    touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
     push_bonus: float = 1.0  # push: hand near the push goal and target pushed beyond the threshold
     push_progress_weight: float = 10.0  # push: per metre the target has moved along the table
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
@@ -78,6 +81,7 @@ class Snapshot:
     arm_contacts: np.ndarray  # (3,) bool: objects the arm touches now
     hand_contacts: np.ndarray  # (3,) bool: objects the hand touches now
     displacement: np.ndarray  # (3,) planar distance each object moved since the command
+    positions: np.ndarray  # (3, 3) centre of each object now
     fallen: np.ndarray  # (3,) bool
 
 
@@ -87,7 +91,15 @@ class Goal:
 
     action: str
     target: int  # object index (SHAPES order) of the target
-    point: np.ndarray  # (3,) the goal position of the fingertip
+    point: np.ndarray  # (3,) the goal position of the fingertip (when the command is given)
+    follows: bool = False  # the goal moves with the target (push)
+    start: np.ndarray | None = None  # (3,) the target's centre when the command was given
+
+    def position(self, snap: "Snapshot") -> np.ndarray:
+        """Where the fingertip should be now."""
+        if self.follows:
+            return self.point + (snap.positions[self.target] - self.start)
+        return self.point
 
     @classmethod
     def make(cls, action: str, target: int, target_top: np.ndarray, target_centre: np.ndarray,
@@ -95,12 +107,13 @@ class Goal:
         if action == "point":
             p = target_top + np.array([0.0, 0.0, config.point_clearance])
         elif action == "touch":
-            p = target_top - np.array([0.0, 0.0, config.touch_depth])
+            p = target_top + np.array([0.0, 0.0, config.touch_clearance])
         elif action == "push":
-            p = target_centre - np.array([config.push_reach, 0.0, 0.0])
+            p = target_centre + np.array([config.push_reach, 0.0, 0.0])
         else:
             raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
-        return cls(action, int(target), p)
+        follows = action == "push" and bool(config.push_goal_follows)
+        return cls(action, int(target), p, follows, np.array(target_centre, dtype=float))
 
 
 @dataclass
@@ -116,7 +129,7 @@ class EpisodeMemory:
 
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     """Manhattan distance for point, Euclidean for touch and push (the paper's choice)."""
-    diff = snap.hand - goal.point
+    diff = snap.hand - goal.position(snap)
     if goal.action == "point":
         return float(np.abs(diff).sum())
     return float(np.sqrt(diff @ diff))
@@ -140,9 +153,10 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     elif goal.action == "touch":
         wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.touch_other_max_displacement).any()
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
-        pushed = snap.displacement[t] > config.touch_max_displacement
-        terms["pushed_target"] = -config.touch_push_penalty * float(pushed)
-        terms["touching"] = config.touch_bonus * float(snap.hand_contacts[t] and not pushed)
+        # graded, so the learner feels the target start to slide long before it fails
+        moved = snap.displacement[t] / config.touch_max_displacement
+        terms["pushed_target"] = -config.touch_push_penalty * min(moved, 2.0)
+        terms["touching"] = config.touch_bonus * float(snap.hand_contacts[t] and moved < 1.0)
     else:  # push
         wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.push_other_max_displacement).any()
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
@@ -161,7 +175,7 @@ def success(snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: RewardCon
     t = goal.target
     others = np.arange(len(SHAPES)) != t
     if goal.action == "point":
-        d = float(np.linalg.norm(snap.hand - goal.point))
+        d = float(np.linalg.norm(snap.hand - goal.position(snap)))
         return d <= config.point_tolerance and not memory.ever_touched.any()
     if goal.action == "touch":
         return bool(

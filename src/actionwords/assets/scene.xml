@@ -49,13 +49,13 @@
       <freejoint name="block"/>
       <geom name="block" class="object" type="box" size="0.025 0.025 0.025" rgba="0.85 0.1 0.1 1"/>
     </body>
-    <body name="cylinder" pos="0.235 -0.09 0.58">
+    <body name="cylinder" pos="0.235 -0.09 0.578">
       <freejoint name="cylinder"/>
-      <geom name="cylinder" class="object" type="cylinder" size="0.022 0.03" rgba="0.1 0.7 0.15 1"/>
+      <geom name="cylinder" class="object" type="cylinder" size="0.025 0.028" rgba="0.1 0.7 0.15 1"/>
     </body>
     <body name="ball" pos="0.235 -0.21 0.578">
       <freejoint name="ball"/>
-      <geom name="ball" class="object" type="sphere" size="0.028" condim="6" friction="0.6 0.02 0.01" rgba="0.1 0.2 0.85 1"/>
+      <geom name="ball" class="object" type="sphere" size="0.028" condim="6" friction="0.6 0.05 0.05" density="1200" rgba="0.1 0.2 0.85 1"/>
     </body>
 
     <!-- one iCub eye (the left one), in the head, looking down at the table -->
@@ -70,7 +70,7 @@
     <key name="home"
          qpos="-0.5236 0.5236 0.3491 0.8727
                0.235 0.03 0.575 1 0 0 0
-               0.235 -0.09 0.58 1 0 0 0
+               0.235 -0.09 0.578 1 0 0 0
                0.235 -0.21 0.578 1 0 0 0"
          ctrl="-0.5236 0.5236 0.3491 0.8727"/>
   </keyframe>

@@ -199,6 +199,7 @@ class ICubTableEnv(gym.Env):
             arm_contacts=w.arm_contacts(),
             hand_contacts=w.hand_contacts(),
             displacement=w.planar_displacements(),
+            positions=w.object_positions(),
             fallen=w.fallen(),
         )
 
