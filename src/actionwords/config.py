@@ -1,0 +1,293 @@
+"""One typed configuration for a whole run: the world, vision, the three modules, the experiment.
+
+``Config`` nests the configuration dataclasses of the modules (each owned by its
+module and checked by its ``validate()``) under the section names used in
+config files and error messages::
+
+    seed = 0
+    [env]          world.env.EnvConfig         (episode length, action scaling, initial postures)
+    [env.reward]   rewards.RewardConfig        (reward constants and success criteria)
+    [vision]       vision.VisionConfig         (edge filter)
+    [localizer]    localizer.LocalizerConfig   (TL: 1215-50-3, 600 epochs)
+    [cacla]        cacla.CaclaConfig           (AL: actor 11-40-4, critic 11-20-1, budget)
+    [namer]        namer.NamerConfig           (echo-state namer: 50 linear units)
+    [experiment]   ExperimentConfig            (below: evaluation budgets, which experiments run)
+
+A config file (TOML or JSON) may set any part; what it leaves out keeps the
+default.  Unknown keys, values of the wrong type and out-of-range values are
+refused with a ``ValueError`` that names the dotted key (``cacla.gamma``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from actionwords.cacla import CaclaConfig
+from actionwords.lexicon import ACTIONS, SLOTS
+from actionwords.localizer import LocalizerConfig
+from actionwords.namer import NamerConfig
+from actionwords.vision import VisionConfig
+from actionwords.world.env import EnvConfig
+
+TARGET_SOURCES = ("localizer", "truth")
+
+
+@dataclass
+class ExperimentConfig:
+    """What a run measures, and on how many episodes."""
+
+    target_source: str = "localizer"
+    """TGT-POSITION the actor sees while training (and in the headline evaluation):
+    "localizer" = the one-hot of the trained localizer's answer for (scene image,
+    command word), the paper's full pipeline; "truth" = the true slot."""
+    n_train: int = 144
+    """localizer data: inputs in the training part of the seeded split (of 216; paper: 2/3)."""
+    eval_episodes_per_combo: int = 20
+    """greedy evaluation episodes per (action, slot) pair, from unseen initial postures."""
+    namer_train_episodes: int = 360
+    """greedy episodes of the trained actor whose AL-HID/TL-HID sequences train the namer."""
+    namer_test_episodes: int = 180
+    """new episodes (other postures and scenes) on which the namer is tested."""
+    heldout: bool = True
+    """train a second actor without ``heldout_pairs`` and test it on them."""
+    heldout_pairs: tuple[str, ...] = ("point left", "touch middle", "push right")
+    """(action slot) pairs left out of the held-out actor's training: one per action, each at another slot."""
+    switch: bool = True
+    """changed-command experiment: the command changes half way through an episode."""
+    trajectories_per_action: int = 4
+    """hand trajectories per action kept for the plots."""
+    quick: bool = False
+    """a tiny budget for smoke tests (``QUICK_OVERRIDES``)."""
+
+    def validate(self) -> None:
+        if self.target_source not in TARGET_SOURCES:
+            raise ValueError(f"experiment.target_source must be one of {', '.join(TARGET_SOURCES)}, "
+                             f"got {self.target_source!r}")
+        if not 1 <= self.n_train <= 215:
+            raise ValueError(f"experiment.n_train must be in 1..215, got {self.n_train!r}")
+        for key in ("eval_episodes_per_combo", "namer_train_episodes", "namer_test_episodes"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"experiment.{key} must be >= 1, got {getattr(self, key)!r}")
+        if self.trajectories_per_action < 0:
+            raise ValueError(f"experiment.trajectories_per_action must be >= 0, got {self.trajectories_per_action!r}")
+        pairs = self.heldout_pair_indices()
+        if len(set(pairs)) != len(pairs):
+            raise ValueError("experiment.heldout_pairs must not repeat a pair")
+        if len(pairs) >= len(ACTIONS) * len(SLOTS):
+            raise ValueError("experiment.heldout_pairs must leave at least one pair to train on")
+        if self.heldout and not pairs:
+            raise ValueError("experiment.heldout_pairs must name at least one pair when experiment.heldout is true")
+
+    def heldout_pair_indices(self) -> list[tuple[int, int]]:
+        """``heldout_pairs`` as (action index, slot index)."""
+        out = []
+        for text in self.heldout_pairs:
+            words = str(text).lower().split()
+            if len(words) != 2 or words[0] not in ACTIONS or words[1] not in SLOTS:
+                raise ValueError(f"experiment.heldout_pairs: {text!r} must be 'ACTION SLOT', e.g. 'push right' "
+                                 f"(actions {'/'.join(ACTIONS)}, slots {'/'.join(SLOTS)})")
+            out.append((ACTIONS.index(words[0]), SLOTS.index(words[1])))
+        return out
+
+
+@dataclass
+class Config:
+    seed: int = 0
+    env: EnvConfig = field(default_factory=EnvConfig)
+    vision: VisionConfig = field(default_factory=VisionConfig)
+    localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
+    cacla: CaclaConfig = field(default_factory=CaclaConfig)
+    namer: NamerConfig = field(default_factory=NamerConfig)
+    experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
+
+    def validate(self) -> "Config":
+        """Check every section; ``ValueError`` naming the dotted key of the first bad value."""
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**32:
+            raise ValueError(f"config key seed must be an integer in [0, 2**32), got {self.seed!r}")
+        # env.reward first: env.validate() checks it too, but would name it "reward.<key>"
+        for name, section in (("env.reward", self.env.reward), ("env", self.env), ("vision", self.vision),
+                              ("localizer", self.localizer), ("cacla", self.cacla), ("namer", self.namer),
+                              ("experiment", self.experiment)):
+            try:
+                section.validate()
+            except ValueError as exc:
+                raise ValueError(_name_key(name, section, str(exc))) from None
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        return _plain(dataclasses.asdict(self))
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True) + "\n"
+
+
+#: the ``--quick`` budget: dotted key -> value (a smoke test, not an experiment)
+QUICK_OVERRIDES: dict[str, Any] = {
+    "localizer.epochs": 30,
+    "cacla.episodes_per_slot": 6,
+    "experiment.eval_episodes_per_combo": 2,
+    "experiment.namer_train_episodes": 36,
+    "experiment.namer_test_episodes": 18,
+    "experiment.trajectories_per_action": 2,
+    "experiment.quick": True,
+}
+
+
+def _name_key(section: str, obj: Any, message: str) -> str:
+    """Make sure a sub-config's error message names the dotted key ``section.field``."""
+    names = [f.name for f in dataclasses.fields(obj)]
+    if any(f"{section}.{n}" in message for n in names):
+        return message
+    tail = section.split(".")[-1]
+    for n in sorted(names, key=len, reverse=True):  # longest first: "var_beta" before "beta"
+        if f"{tail}.{n}" in message:
+            return message.replace(f"{tail}.{n}", f"{section}.{n}", 1)
+    for n in sorted(names, key=len, reverse=True):
+        if n in message.replace(".", " ").replace(":", " ").split():
+            return f"config key {section}.{n}: {message}"
+    return f"config section {section}: {message}"
+
+
+def _plain(value: Any) -> Any:
+    """Tuples -> lists (JSON), recursively."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _coerce(key: str, value: Any, hint: Any) -> Any:
+    """``value`` checked against the field's type hint ``hint``; ``ValueError`` naming ``key``."""
+    origin = typing.get_origin(hint)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"config key {key} must be true or false, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"config key {key} must be an integer, got {value!r}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"config key {key} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"config key {key} must be a finite number, got {value!r}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ValueError(f"config key {key} must be a string, got {value!r}")
+        return value
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"config key {key} must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            item_hints = [args[0]] * len(value)
+        else:
+            if len(value) != len(args):
+                raise ValueError(f"config key {key} must be a list of {len(args)} values, got {len(value)}")
+            item_hints = list(args)
+        return tuple(_coerce(f"{key}[{i}]", v, h) for i, (v, h) in enumerate(zip(value, item_hints)))
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, key)
+    return value  # an annotation we do not check: the section's validate() will
+
+
+def _build(cls: type, values: Any, prefix: str) -> Any:
+    """A ``cls`` instance from a mapping, defaults for what is missing; unknown keys refused."""
+    where = prefix or "the top level"
+    if not isinstance(values, Mapping):
+        raise ValueError(f"config key {prefix} must be a table of settings, got {values!r}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = [k for k in values if k not in names]
+    if unknown:
+        dotted = ", ".join(f"{prefix}.{k}" if prefix else str(k) for k in unknown)
+        raise ValueError(f"unknown config key {dotted} (known at {where}: {', '.join(names)})")
+    kwargs = {}
+    for k, v in values.items():
+        dotted = f"{prefix}.{k}" if prefix else k
+        kwargs[k] = _coerce(dotted, v, hints[k])
+    default = cls()
+    for name in names:  # start from the defaults, nested sections included
+        if name not in kwargs:
+            kwargs[name] = getattr(default, name)
+    return cls(**kwargs)
+
+
+def from_dict(values: Mapping[str, Any]) -> Config:
+    """A validated ``Config`` from nested mappings (what a TOML or JSON file holds)."""
+    return _build(Config, values, "").validate()
+
+
+def _toml_module():
+    try:
+        import tomllib  # Python >= 3.11
+    except ImportError:  # pragma: no cover - Python 3.10
+        try:
+            import tomli as tomllib
+        except ImportError:
+            raise ValueError("TOML config files need Python >= 3.11 (or the tomli package); "
+                             "use a JSON file instead") from None
+    return tomllib
+
+
+def read_file(path: str | os.PathLike) -> dict[str, Any]:
+    """The raw settings of a TOML or JSON config file; ``ValueError`` (one line) if unreadable."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"config file {str(path)!r} does not exist")
+    suffix = path.suffix.lower()
+    tomllib = _toml_module() if suffix == ".toml" else None
+    try:
+        if suffix == ".toml":
+            with open(path, "rb") as fh:
+                return tomllib.load(fh)
+        if suffix == ".json":
+            with open(path, encoding="utf-8") as fh:
+                data = json.load(fh)
+            if not isinstance(data, dict):
+                raise ValueError("the top level must be an object")
+            return data
+    except (json.JSONDecodeError, UnicodeDecodeError, ValueError) as exc:  # TOMLDecodeError is a ValueError
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"config file {str(path)!r} is not valid {suffix[1:].upper()}: {first}") from None
+    raise ValueError(f"config file {str(path)!r} must end in .toml or .json")
+
+
+def with_overrides(config: Config, overrides: Mapping[str, Any]) -> Config:
+    """A copy of ``config`` with dotted keys set (``{"cacla.gamma": 0.95}``), validated."""
+    values = config.to_dict()
+    for dotted, v in overrides.items():
+        node = values
+        *parents, last = dotted.split(".")
+        for p in parents:
+            node = node[p]
+        if last not in node:
+            raise ValueError(f"unknown config key {dotted}")
+        node[last] = v
+    return from_dict(values)
+
+
+def quick(config: Config) -> Config:
+    """``config`` with the tiny ``--quick`` budget."""
+    return with_overrides(config, QUICK_OVERRIDES)
+
+
+def load_config(path: str | os.PathLike | None = None, *, seed: int | None = None,
+                quick_budget: bool = False) -> Config:
+    """Defaults, then the file (if any), then ``seed`` and the quick budget (if asked or set in the file)."""
+    config = from_dict(read_file(path)) if path is not None else Config()
+    if seed is not None:
+        config = with_overrides(config, {"seed": seed})
+    if quick_budget or config.experiment.quick:
+        config = quick(config)
+    return config

@@ -1,0 +1,432 @@
+"""Plots and ``report.html`` of a run, rebuilt from the run folder's files alone (no retraining).
+
+Reads ``config.json``, ``metrics.json``, ``learning_curve.json``,
+``trajectories.npz`` and ``namer_outputs.npz``; writes ``plots/*.png`` and
+``report.html`` (which references the plots by relative path).  Each file is
+written atomically.  The paper's values stand next to ours where it gives one.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from actionwords.lexicon import ACTIONS, OBJECT_WORDS, SLOTS  # noqa: E402
+from actionwords.pipeline import PAPER, check_run_dir, dig, read_json, usual_mode, write_text  # noqa: E402
+
+ACTION_COLORS = {"point": "#1f77b4", "touch": "#2ca02c", "push": "#d62728"}
+#: namer units: verbs solid in neutral colours, colour words dashed in their own colour
+UNIT_COLORS = {"point": "#444444", "touch": "#9467bd", "push": "#ff7f0e", "red": "#d62728", "green": "#2ca02c",
+               "blue": "#1f77b4", "block": "#8c564b", "cylinder": "#17becf", "ball": "#e377c2"}
+PLOTS = ("localizer.png", "action_success.png", "action_pairs.png", "learning_curve.png", "trajectories.png",
+         "namer_outputs.png", "namer_accuracy.png", "generalisation.png")
+
+
+def _save(fig, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=90, bbox_inches="tight", metadata={"Software": None})
+        usual_mode(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        plt.close(fig)
+
+
+def _num(v) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def _load_npz(path: Path, what: str) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise ValueError(f"{what} {str(path)!r} is missing") from None
+    except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
+        raise ValueError(f"{what} {str(path)!r} is corrupt ({type(exc).__name__})") from None
+
+
+def smooth(values, window: int) -> np.ndarray:
+    """Trailing moving average (shorter at the start)."""
+    v = np.asarray(values, dtype=float)
+    if len(v) == 0:
+        return v
+    c = np.cumsum(np.insert(v, 0, 0.0))
+    idx = np.arange(1, len(v) + 1)
+    lo = np.maximum(0, idx - window)
+    return (c[idx] - c[lo]) / (idx - lo)
+
+
+# ---------------------------------------------------------------------------
+# Plots
+# ---------------------------------------------------------------------------
+
+
+def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
+    loc = metrics["localizer"]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [1, 2]})
+    vals = [_num(loc.get("train_accuracy")), _num(loc.get("test_accuracy"))]
+    ax1.bar(["train", "test"], vals, color=["#888", "#1f77b4"])
+    ax1.axhline(PAPER["localizer.test_accuracy"], color="k", ls="--", lw=1, label="paper (test) ~0.95")
+    for i, v in enumerate(vals):
+        ax1.text(i, min(v, 1.0) + 0.02 if np.isfinite(v) else 0.02, f"{v:.2f}", ha="center")
+    ax1.set_ylim(0, 1.1)
+    ax1.set_ylabel("accuracy")
+    ax1.set_title(f"localizer (n = {loc.get('n_train')}/{loc.get('n_test')})")
+    ax1.legend(loc="lower right", fontsize=8)
+    hist = curves.get("localizer", {})
+    for key, label in (("train_accuracy", "train"), ("test_accuracy", "test")):
+        if hist.get(key):
+            ax2.plot(np.arange(1, len(hist[key]) + 1), hist[key], label=label)
+    ax2.axhline(PAPER["localizer.test_accuracy"], color="k", ls="--", lw=1, label="paper ~0.95")
+    ax2.set_xlabel("epoch")
+    ax2.set_ylabel("accuracy")
+    ax2.set_ylim(0, 1.05)
+    ax2.set_title("localizer learning curve")
+    ax2.legend(fontsize=8)
+    _save(fig, path)
+
+
+def plot_action_success(metrics: dict, path: Path) -> None:
+    act = metrics["action"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    for ax, group, names in ((axes[0], "by_action", ACTIONS), (axes[1], "by_position", SLOTS)):
+        x = np.arange(len(names))
+        for k, (cond, label, color) in enumerate((("with_localizer", "localizer's target", "#1f77b4"),
+                                                  ("with_truth", "true target", "#ff7f0e"))):
+            vals = [_num(dig(act, f"{cond}.{group}.{n}")) for n in names]
+            ax.bar(x + (k - 0.5) * 0.38, vals, 0.38, label=label, color=color)
+        ax.set_xticks(x, names)
+        ax.set_ylim(0, 1.05)
+        ax.set_title(f"success {group.replace('_', ' ')}")
+    axes[0].set_ylabel("success rate (greedy, novel postures)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"action learner: overall {_num(act.get('success_rate')):.2f} "
+                 f"({act.get('target_source')} target; paper: \"sufficient for achieving the task\")", fontsize=10)
+    _save(fig, path)
+
+
+def plot_action_pairs(metrics: dict, path: Path) -> None:
+    act = metrics["action"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, cond, title in ((axes[0], "with_localizer", "localizer's target"), (axes[1], "with_truth", "true target")):
+        grid = np.array([[_num(dig(act, f"{cond}.by_pair").get(f"{a} {s}") if dig(act, f"{cond}.by_pair") else None)
+                          for s in SLOTS] for a in ACTIONS])
+        im = ax.imshow(grid, vmin=0, vmax=1, cmap="viridis")
+        for i in range(len(ACTIONS)):
+            for j in range(len(SLOTS)):
+                v = grid[i, j]
+                ax.text(j, i, "–" if not np.isfinite(v) else f"{v:.2f}", ha="center", va="center",
+                        color="w" if (not np.isfinite(v) or v < 0.6) else "k")
+        ax.set_xticks(range(len(SLOTS)), SLOTS)
+        ax.set_yticks(range(len(ACTIONS)), ACTIONS)
+        ax.set_title(f"success by pair ({title})", fontsize=10)
+    fig.colorbar(im, ax=axes, shrink=0.8)
+    _save(fig, path)
+
+
+def plot_learning_curve(curves: dict, path: Path) -> None:
+    cur = curves.get("action", {})
+    n = len(cur.get("episode", []))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+    window = max(5, n // 15)
+    if n:
+        ep = np.asarray(cur["episode"])
+        acts = np.asarray(cur["action"])
+        succ = np.asarray(cur["success"], dtype=float)
+        ret = np.asarray(cur["return"], dtype=float)
+        for a, name in enumerate(ACTIONS):
+            m = acts == a
+            if m.any():
+                w = max(3, window // 3)
+                ax1.plot(ep[m], smooth(succ[m], w), color=ACTION_COLORS[name], label=name)
+                ax2.plot(ep[m], smooth(ret[m], w), color=ACTION_COLORS[name], label=name)
+        ax1.plot(ep, smooth(succ, window), color="k", lw=1.5, label="all")
+    ax1.set_ylim(-0.02, 1.02)
+    ax1.set_xlabel("training episode")
+    ax1.set_ylabel("success (moving average)")
+    ax1.set_title("learning curve: success (exploring)")
+    ax1.legend(fontsize=8)
+    ax2.set_xlabel("training episode")
+    ax2.set_ylabel("return (moving average)")
+    ax2.set_title("learning curve: return")
+    ax2.legend(fontsize=8)
+    _save(fig, path)
+
+
+def plot_trajectories(traj: dict, path: Path) -> None:
+    fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.4))
+    slot_xy = traj.get("slot_xy", np.zeros((0, 2)))
+    table_z = float(traj.get("table_height", 0.0))
+    for k, (x, y) in enumerate(slot_xy):
+        top.add_patch(plt.Rectangle((y - 0.025, x - 0.025), 0.05, 0.05, color="#bbb", zorder=0))
+        top.text(y, x - 0.045, SLOTS[k], ha="center", fontsize=8, color="#555")
+        side.add_patch(plt.Rectangle((x - 0.025, table_z), 0.05, 0.05, color="#ddd", zorder=0))
+    side.axhline(table_z, color="#8b5a2b", lw=2, label="table")
+    seen = set()
+    for i in range(len(traj.get("action", []))):
+        name = ACTIONS[int(traj["action"][i])]
+        h = traj["hand"][i]
+        h = h[np.isfinite(h).all(axis=1)]
+        if len(h) == 0:
+            continue
+        ls = "-" if bool(traj["success"][i]) else "--"
+        label = name if name not in seen else None
+        seen.add(name)
+        top.plot(h[:, 1], h[:, 0], ls, color=ACTION_COLORS[name], lw=1.2, label=label)
+        side.plot(h[:, 0], h[:, 2], ls, color=ACTION_COLORS[name], lw=1.2, label=label)
+        for ax, (u, v) in ((top, (h[:, 1], h[:, 0])), (side, (h[:, 0], h[:, 2]))):
+            ax.plot(u[0], v[0], "o", color=ACTION_COLORS[name], ms=4)
+            ax.plot(u[-1], v[-1], "x", color=ACTION_COLORS[name], ms=6)
+    top.invert_xaxis()  # the robot's left (+y) on the left of the picture
+    top.set_xlabel("y: robot's left <-> right (m)")
+    top.set_ylabel("x: forward (m)")
+    top.set_title("hand trajectories from above (o start, x end; dashed = failed)", fontsize=10)
+    top.set_aspect("equal", adjustable="datalim")
+    side.set_xlabel("x: forward (m)")
+    side.set_ylabel("z: height (m)")
+    side.set_title("from the side", fontsize=10)
+    side.set_aspect("equal", adjustable="datalim")
+    top.legend(fontsize=8)
+    _save(fig, path)
+
+
+def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
+    outputs = rec.get(f"outputs_{activation}")
+    commands = rec.get("command", np.array([]))
+    n = max(1, len(commands))
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), sharey=True, squeeze=False)
+    units = list(ACTIONS) + list(OBJECT_WORDS)
+    for i in range(len(commands)):
+        ax = axes[0, i]
+        y = outputs[i]
+        for u, name in enumerate(units):
+            ax.plot(np.arange(len(y)), y[:, u], "-" if u < len(ACTIONS) else "--", color=UNIT_COLORS.get(name),
+                    lw=1.8 if name in str(commands[i]).split() else 0.9, label=name)
+        ok = "success" if bool(rec["success"][i]) else "failed"
+        ax.set_title(f"\"{commands[i]}\" ({ok})", fontsize=10)
+        ax.axhline(0.5, color="#999", lw=0.6, ls=":")
+        ax.set_xlabel("step")
+    axes[0, 0].set_ylabel(f"namer output ({activation})")
+    axes[0, -1].legend(fontsize=7, ncol=3, loc="lower right")
+    fig.suptitle("namer outputs over one test episode per action (verbs solid, object words dashed; "
+                 "the command's words bold)", fontsize=10)
+    _save(fig, path)
+
+
+def plot_namer_accuracy(metrics: dict, path: Path) -> None:
+    nm = metrics["naming"]
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for key, label in (("verb_accuracy_by_step", "verb"), ("object_accuracy_by_step", "object word"),
+                       ("sentence_accuracy_by_step", "sentence")):
+        vals = [_num(v) for v in nm.get(key, [])]
+        ax.plot(np.arange(len(vals)), vals, label=label)
+    for key, ls in (("verb_onset_step", ":"), ("object_onset_step", "-.")):
+        if nm.get(key) is not None:
+            ax.axvline(nm[key], color="#555", ls=ls, lw=1, label=f"mean {key.replace('_', ' ')} {nm[key]:.1f}")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("step of the episode")
+    ax.set_ylabel("accuracy on test episodes")
+    ax.set_title(f"namer accuracy by step (paper: correct words a few steps after the movement starts)",
+                 fontsize=10)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def plot_generalisation(metrics: dict, path: Path) -> None:
+    gen = metrics.get("generalisation", {})
+    act = metrics["action"]
+    bars = [
+        ("novel postures", dig(gen, "novel_postures.success_rate")),
+        ("true target", dig(act, "with_truth.success_rate")),
+        ("localizer's target", dig(act, "with_localizer.success_rate")),
+    ]
+    if "heldout" in gen:
+        bars += [("held-out pairs\n(held-out actor)", dig(gen, "heldout.success_rate")),
+                 ("trained pairs\n(held-out actor)", dig(gen, "heldout.trained_pairs_success_rate")),
+                 ("same pairs\n(full actor)", dig(gen, "heldout.full_actor_success_rate"))]
+    if "switch" in gen:
+        bars.append(("changed\ncommand", dig(gen, "switch.success_rate")))
+    fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(bars)), 3.8))
+    vals = [_num(v) for _, v in bars]
+    ax.bar(range(len(bars)), vals, color=["#1f77b4"] * 3 + ["#9467bd"] * (len(bars) - 3))
+    for i, v in enumerate(vals):
+        ax.text(i, (v if np.isfinite(v) else 0) + 0.02, "–" if not np.isfinite(v) else f"{v:.2f}", ha="center")
+    ax.set_xticks(range(len(bars)), [b for b, _ in bars], fontsize=8)
+    ax.set_ylim(0, 1.1)
+    ax.set_ylabel("success rate")
+    ax.set_title("generalisation (greedy, novel initial postures)", fontsize=10)
+    _save(fig, path)
+
+
+# ---------------------------------------------------------------------------
+# The page
+# ---------------------------------------------------------------------------
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return html.escape(str(v))
+
+
+def _table(rows: list[tuple], header: tuple) -> str:
+    out = ["<table>", "<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"]
+    for row in rows:
+        out.append("<tr>" + "".join(f"<td>{_fmt(c)}</td>" for c in row) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _figure(name: str, caption: str) -> str:
+    return (f'<figure><img src="plots/{name}" alt="{html.escape(caption)}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+def render_html(metrics: dict, config: dict, name: str) -> str:
+    loc, act, nm = metrics["localizer"], metrics["action"], metrics["naming"]
+    gen = metrics.get("generalisation", {})
+    headline = [
+        ("localizer test accuracy", loc.get("test_accuracy"), "~0.95"),
+        ("localizer train accuracy", loc.get("train_accuracy"), "–"),
+        (f"action success ({act.get('target_source')} target)", act.get("success_rate"),
+         "\"sufficient for achieving the task\""),
+        *[(f"action success: {a}", dig(act, f"by_action.{a}"), "") for a in ACTIONS],
+        *[(f"action success: {s} slot", dig(act, f"by_position.{s}"), "") for s in SLOTS],
+        ("action success, true target", dig(act, "with_truth.success_rate"), ""),
+        ("action success, localizer's target", dig(act, "with_localizer.success_rate"), ""),
+        ("held-out pairs (held-out actor)", dig(gen, "heldout.success_rate"), "journal: generalises"),
+        ("changed command (judged on the new one)", dig(gen, "switch.success_rate"), "journal: adapts"),
+        ("namer sentence accuracy (end of episode)", nm.get("sentence_accuracy"), "–"),
+        ("namer verb accuracy", nm.get("verb_accuracy"), "–"),
+        ("namer object-word accuracy", nm.get("object_accuracy"), "–"),
+        ("indecisive outputs (2+ object units > 0.5)", nm.get("indecisive_rate"), "~0.15"),
+        ("verb onset step (mean)", nm.get("verb_onset_step"), "a few steps after movement onset"),
+        ("object-word onset step (mean)", nm.get("object_onset_step"), "a few steps after movement onset"),
+    ]
+    comparison = metrics.get("naming_comparison", {})
+    comp_rows = [(k, v.get("sentence_accuracy"), v.get("verb_accuracy"), v.get("object_accuracy"),
+                  v.get("indecisive_rate")) for k, v in comparison.items()]
+    errors = loc.get("test_errors") or {}
+    word_rows = [(w, d.get("n"), d.get("accuracy")) for w, d in (errors.get("by_word") or {}).items()]
+    slot_rows = [(s, d.get("n"), d.get("accuracy")) for s, d in (errors.get("by_slot") or {}).items()]
+    training = act.get("training") or {}
+    sw = gen.get("switch") or {}
+    held = gen.get("heldout") or {}
+    title = f"actionwords run: seed {metrics.get('seed')}" + (" (quick budget)" if metrics.get("quick") else "")
+    parts = [
+        "<!DOCTYPE html>",
+        "<html lang=\"en\"><head><meta charset=\"utf-8\">",
+        f"<title>{html.escape(title)}</title>",
+        "<style>body{font-family:sans-serif;max-width:1150px;margin:1em auto;color:#222}"
+        "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}"
+        "th{background:#f0f0f0}figure{margin:1em 0}img{max-width:100%;border:1px solid #eee}"
+        "figcaption{font-size:0.9em;color:#555}pre{background:#f7f7f7;padding:0.5em;font-size:0.8em;"
+        "max-height:30em;overflow:auto}.warn{color:#a00}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+        f"<p>Run folder <code>{html.escape(name)}</code>. Target position seen by the actor: "
+        f"<b>{html.escape(str(act.get('target_source')))}</b>. {act.get('episodes_trained')} training episodes, "
+        f"{act.get('eval_episodes')} greedy evaluation episodes per condition (evaluation seed "
+        f"{metrics.get('eval_seed')}). Reference: Farkaš (ICDL-EPIROB 2011); Farkaš, Malík &amp; Rebrová "
+        "(Front. Neurorobot. 2012).</p>",
+    ]
+    if metrics.get("quick"):
+        parts.append("<p class=\"warn\">Quick budget: a smoke test, not an experiment. The numbers mean nothing.</p>")
+    parts += [
+        "<h2>Headline: ours vs the paper</h2>",
+        _table(headline, ("measure", "ours", "paper")),
+        "<h2>Target localizer</h2>",
+        _figure("localizer.png", "Localizer accuracy on the train and test parts of the 216 inputs, and over epochs; "
+                                 "dashed: the paper's ~95%."),
+        "<h3>Test errors by word and by slot</h3>",
+        "<div style=\"display:flex;gap:2em\">" + _table(word_rows, ("word", "n", "accuracy"))
+        + _table(slot_rows, ("true slot", "n", "accuracy")) + "</div>",
+        "<h2>Action learner (CACLA)</h2>",
+        _figure("action_success.png", "Greedy success from novel initial postures, by action and by slot, with the "
+                                      "localizer's target position and with the true one."),
+        _figure("action_pairs.png", "Success by (action, slot) pair."),
+        _figure("learning_curve.png", "Learning curves (exploring episodes): success and return, moving averages, "
+                                      "per action."),
+        f"<p>Last fifth of training: success {_fmt(training.get('final_fifth_success_rate'))}, "
+        f"mean return {_fmt(training.get('final_fifth_mean_return'))}.</p>",
+        _figure("trajectories.png", "Hand (fingertip) trajectories of greedy episodes, from above and from the side."),
+        "<h2>Generalisation</h2>",
+        _figure("generalisation.png", "Novel postures, true vs localizer's target, held-out action-slot pairs, "
+                                      "changed command half way."),
+    ]
+    if held:
+        parts.append(f"<p>Held-out pairs: {html.escape(', '.join(held.get('pairs', [])))} — left out of the "
+                     f"held-out actor's training; its success on them {_fmt(held.get('success_rate'))}, on the "
+                     f"pairs it trained on {_fmt(held.get('trained_pairs_success_rate'))}; the full actor on the "
+                     f"same pairs {_fmt(held.get('full_actor_success_rate'))}.</p>")
+    if sw:
+        bc = sw.get("by_change") or {}
+        parts.append(f"<p>Changed command: success {_fmt(sw.get('success_rate'))} (verb changed "
+                     f"{_fmt(bc.get('action'))}, object changed {_fmt(bc.get('slot'))}, both "
+                     f"{_fmt(bc.get('both'))}).</p>")
+    parts += [
+        "<h2>Action namer (echo-state network)</h2>",
+        _figure("namer_outputs.png", "The namer's 9 output units over the steps of one test episode per action."),
+        _figure("namer_accuracy.png", "Verb, object-word and sentence accuracy at each step of the test episodes."),
+        "<h3>Linear vs tanh reservoir (same episodes; paper: linear better)</h3>",
+        _table(comp_rows, ("reservoir", "sentence", "verb", "object", "indecisive")),
+        "<h2>Configuration</h2>",
+        f"<pre>{html.escape(json.dumps(config, indent=2))}</pre>",
+        "</body></html>",
+    ]
+    return "\n".join(parts) + "\n"
+
+
+def build(run_dir: str | os.PathLike, require_complete: bool = True, name: str | None = None) -> Path:
+    """(Re)write ``plots/*.png`` and ``report.html`` from the run folder's files; returns the report's path.
+
+    ``name``: the folder name shown in the report (default: the folder's own name).
+    """
+    run_dir = check_run_dir(run_dir, require_complete=require_complete)
+    metrics = read_json(run_dir / "metrics.json", "metrics file")
+    config = read_json(run_dir / "config.json", "run config")
+    curves = read_json(run_dir / "learning_curve.json", "learning curve file")
+    if not all(isinstance(x, dict) for x in (metrics, config, curves)):
+        raise ValueError(f"{str(run_dir)!r}: metrics.json, config.json or learning_curve.json is corrupt")
+    for key in ("localizer", "action", "naming"):
+        if not isinstance(metrics.get(key), dict):
+            raise ValueError(f"metrics file {str(run_dir / 'metrics.json')!r} lacks {key!r}")
+    traj = _load_npz(run_dir / "trajectories.npz", "trajectory file")
+    namer_rec = _load_npz(run_dir / "namer_outputs.npz", "namer output file")
+    activation = str(dig(config, "namer.activation") or "linear")
+    plots = run_dir / "plots"
+    plots.mkdir(exist_ok=True)
+    try:
+        plot_localizer(metrics, curves, plots / "localizer.png")
+        plot_action_success(metrics, plots / "action_success.png")
+        plot_action_pairs(metrics, plots / "action_pairs.png")
+        plot_learning_curve(curves, plots / "learning_curve.png")
+        plot_trajectories(traj, plots / "trajectories.png")
+        plot_namer_outputs(namer_rec, activation, plots / "namer_outputs.png")
+        plot_namer_accuracy(metrics, plots / "namer_accuracy.png")
+        plot_generalisation(metrics, plots / "generalisation.png")
+    except (KeyError, IndexError, TypeError) as exc:
+        raise ValueError(f"{str(run_dir)!r}: a record file is corrupt or incomplete ({type(exc).__name__}: {exc})") \
+            from None
+    out = run_dir / "report.html"
+    write_text(out, render_html(metrics, config, name or run_dir.name))
+    return out

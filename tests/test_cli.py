@@ -1,0 +1,265 @@
+"""The ``actionwords`` command end to end, through the console script, and its handling of bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from actionwords import cli, pipeline
+from actionwords.config import load_config
+
+SPEC_KEYS = {
+    "localizer": {"train_accuracy", "test_accuracy", "n_train", "n_test"},
+    "action": {"success_rate", "by_action", "by_position", "episodes_trained", "eval_episodes"},
+    "naming": {"sentence_accuracy", "verb_accuracy", "object_accuracy", "indecisive_rate", "verb_onset_step",
+               "object_onset_step"},
+}
+
+
+def console() -> list[str]:
+    """The installed ``actionwords`` script beside this Python, else ``python -m actionwords``."""
+    script = Path(sys.executable).with_name("actionwords")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "actionwords"]
+
+
+def aw(*args, cwd=None, timeout=180) -> subprocess.CompletedProcess:
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    return subprocess.run(console() + [str(a) for a in args], capture_output=True, text=True, timeout=timeout,
+                          cwd=cwd, env=env)
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory) -> Path:
+    """One ``train --quick --seed 3`` through the console script, shared by the tests below."""
+    root = tmp_path_factory.mktemp("cli")
+    out = root / "run"
+    proc = aw("train", "--quick", "--seed", 3, "--out", out)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert f"run folder: {out}" in proc.stdout
+    assert "Traceback" not in proc.stderr
+    return out
+
+
+# ---------------------------------------------------------------------------- end to end
+
+
+def test_train_writes_a_complete_run_folder(quick_run):
+    names = {p.name for p in quick_run.iterdir()}
+    assert {"COMPLETE", "config.json", "localizer.npz", "actor_critic.npz", "actor_critic_heldout.npz", "namer.npz",
+            "namer_tanh.npz", "metrics.json", "learning_curve.json", "trajectories.npz", "namer_outputs.npz",
+            "report.html", "plots", "run.json"} <= names
+    assert not [n for n in names if n.endswith(".tmp")]
+    metrics = json.loads((quick_run / "metrics.json").read_text())
+    assert metrics["seed"] == 3
+    for section, keys in SPEC_KEYS.items():
+        assert keys <= set(metrics[section]), section
+    assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
+    assert set(metrics["action"]["by_position"]) == {"left", "middle", "right"}
+    assert metrics["localizer"]["n_train"] == 144 and metrics["localizer"]["n_test"] == 72
+    assert "NaN" not in (quick_run / "metrics.json").read_text()
+    assert {"heldout", "switch", "novel_postures"} <= set(metrics["generalisation"])
+    assert set(metrics["naming_comparison"]) == {"linear", "tanh"}
+    config = load_config(quick_run / "config.json")  # the resolved config loads back
+    assert config.seed == 3 and config.experiment.quick
+
+
+def test_same_seed_gives_byte_identical_metrics(quick_run, tmp_path):
+    again = pipeline.train_run(load_config(seed=3, quick_budget=True), tmp_path / "again", progress=False)
+    assert (again / "metrics.json").read_bytes() == (quick_run / "metrics.json").read_bytes()
+
+
+def test_act_json(quick_run):
+    proc = aw("act", quick_run, "push red", "--scene", "red ball, green block, blue cylinder", "--json")
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(proc.stdout)
+    assert {"command", "scene", "success", "steps", "sentence", "trace"} <= set(res)
+    assert res["command"] == "push red" and res["scene"] == "red ball, green block, blue cylinder"
+    assert isinstance(res["success"], bool) and res["steps"] == len(res["trace"]) > 0
+    step = res["trace"][-1]
+    assert {"verb", "verb_value", "object", "object_value"} <= set(step)
+    assert res["sentence"] == f"{step['verb']} {step['object']}"
+
+
+def test_act_text_says_the_words_and_the_verdict(quick_run):
+    proc = aw("act", quick_run, "touch ball", "--seed", 5)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert lines[-1].startswith(("SUCCESS", "FAILED"))
+    assert any(line.startswith("sentence: ") for line in lines)
+    assert sum(1 for line in lines if line.strip()[:1].isdigit()) == load_config(quick_run / "config.json").env.episode_steps
+
+
+def test_evaluate_json_reproduces_metrics(quick_run):
+    proc = aw("evaluate", quick_run, "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout) == json.loads((quick_run / "metrics.json").read_text())
+    proc = aw("evaluate", quick_run, "--seed", 9)
+    assert proc.returncode == 0 and "localizer" in proc.stdout and "(seed 9)" in proc.stdout
+
+
+class _Images(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.src: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "img":
+            self.src.append(dict(attrs)["src"])
+
+
+def test_report_rebuilds_from_files_alone(quick_run, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(quick_run, copy)
+    shutil.rmtree(copy / "plots")
+    (copy / "report.html").unlink()
+    for weights in copy.glob("*.npz"):  # no network is needed to draw a report
+        if weights.name not in ("trajectories.npz", "namer_outputs.npz"):
+            weights.unlink()
+    proc = aw("report", copy)
+    assert proc.returncode == 0, proc.stderr
+    parser = _Images()
+    parser.feed((copy / "report.html").read_text())
+    assert len(parser.src) >= 8
+    for src in parser.src:
+        assert not Path(src).is_absolute()
+        assert (copy / src).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", src
+
+
+# ---------------------------------------------------------------------------- bad input
+
+
+def assert_one_line_error(proc: subprocess.CompletedProcess) -> None:
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("actionwords: error: "), proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+class InProcess:
+    """``cli.main`` in this process (no interpreter start-up): returncode and stderr like a subprocess."""
+
+    def __init__(self, capsys):
+        self.capsys = capsys
+
+    def __call__(self, *args) -> subprocess.CompletedProcess:
+        self.capsys.readouterr()
+        code = cli.main([str(a) for a in args])
+        out, err = self.capsys.readouterr()
+        return subprocess.CompletedProcess(args, code, out, err)
+
+
+@pytest.fixture
+def main(capsys) -> InProcess:
+    return InProcess(capsys)
+
+
+def files_under(folder: Path) -> set[Path]:
+    return {p for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize("command, scene", [
+    ("jump red", None),
+    ("push purple", None),
+    ("push the red", None),
+    ("push", None),
+    ("push red", "red ball, red block, blue cylinder"),
+    ("push red", "red ball, green block"),
+    ("push red", "red ball, green cube, blue cylinder"),
+])
+def test_act_bad_words(quick_run, tmp_path, main, command, scene):
+    before = files_under(quick_run)
+    video = tmp_path / "v.gif"
+    args = ["act", quick_run, command, "--video", video] + (["--scene", scene] if scene else [])
+    assert_one_line_error(main(*args))
+    assert files_under(quick_run) == before and list(tmp_path.iterdir()) == []
+
+
+def test_bad_input_through_the_console_script(quick_run, tmp_path):
+    assert_one_line_error(aw("act", quick_run, "jump red", "--video", tmp_path / "v.mp4", cwd=tmp_path))
+    assert_one_line_error(aw("act", tmp_path / "nope", "push red", cwd=tmp_path))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_and_corrupt_run_folders(quick_run, tmp_path, main):
+    aw = main  # the same checks in-process: fast
+    assert_one_line_error(aw("act", tmp_path / "nope", "push red"))
+    assert_one_line_error(aw("evaluate", tmp_path / "nope"))
+    assert_one_line_error(aw("report", tmp_path / "nope"))
+    unfinished = tmp_path / "unfinished"
+    shutil.copytree(quick_run, unfinished)
+    (unfinished / "COMPLETE").unlink()
+    for sub in (["act", unfinished, "push red"], ["evaluate", unfinished], ["report", unfinished]):
+        assert_one_line_error(aw(*sub))
+    corrupt = tmp_path / "corrupt"
+    shutil.copytree(quick_run, corrupt)
+    (corrupt / "actor_critic.npz").write_bytes(b"not a zip file")
+    assert_one_line_error(aw("act", corrupt, "push red"))
+    assert_one_line_error(aw("evaluate", corrupt, "--json"))
+    bad_config = tmp_path / "badconfig"
+    shutil.copytree(quick_run, bad_config)
+    (bad_config / "config.json").write_text("{ truncated")
+    assert_one_line_error(aw("act", bad_config, "push red"))
+    (bad_config / "config.json").write_text(json.dumps({"cacla": {"gamma": 7}}))
+    assert_one_line_error(aw("evaluate", bad_config))
+    bad_metrics = tmp_path / "badmetrics"
+    shutil.copytree(quick_run, bad_metrics)
+    (bad_metrics / "metrics.json").write_text("[1, 2")
+    assert_one_line_error(aw("report", bad_metrics))
+
+
+@pytest.mark.parametrize("text, suffix", [
+    ('[cacla]\ngama = 0.9\n', ".toml"),
+    ('[cacla]\ngamma = 1.5\n', ".toml"),
+    ('{"experiment": {"eval_episodes_per_combo": 0}}', ".json"),
+    ('[cacla\n', ".toml"),
+])
+def test_train_bad_config_writes_nothing(tmp_path, main, text, suffix):
+    cfg = tmp_path / f"c{suffix}"
+    cfg.write_text(text)
+    proc = main("train", "--quick", "--config", cfg, "--out", tmp_path / "runs" / "x")
+    assert_one_line_error(proc)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [cfg.name]
+
+
+def test_bad_command_lines_are_one_line_errors(tmp_path, main, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert_one_line_error(main("train", "--seed", "minus"))
+    assert_one_line_error(main("fly"))
+    assert_one_line_error(main("sweep", "--seeds", 0))
+    assert_one_line_error(main("act"))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pipeline, "train_actor", interrupt)
+    assert cli.main(["train", "--quick", "--no-progress", "--out", str(tmp_path / "run")]) == 130
+    assert list(tmp_path.iterdir()) == []
+    assert capsys.readouterr().err.strip() == "actionwords: interrupted"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_during_train_leaves_nothing_that_looks_finished(tmp_path):
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen(console() + ["train", "--quick", "--out", str(tmp_path / "run")], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    deadline = time.time() + 60
+    while time.time() < deadline and not [p for p in tmp_path.iterdir() if ".partial-" in p.name]:
+        time.sleep(0.05)
+    time.sleep(0.5)  # well inside training
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()[-1000:]
+    assert b"Traceback" not in err
+    assert list(tmp_path.iterdir()) == []

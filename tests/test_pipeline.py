@@ -1,0 +1,192 @@
+"""Config loading, the run folder's atomicity, re-evaluation and the sweep's statistics (fast)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from actionwords import config as C
+from actionwords import pipeline
+from actionwords.lexicon import Scene, all_scenes
+
+
+# ---------------------------------------------------------------------------- config
+
+
+def test_defaults_are_valid_and_round_trip_through_json():
+    cfg = C.Config().validate()
+    assert cfg.experiment.target_source == "localizer"
+    again = C.from_dict(json.loads(cfg.to_json()))
+    assert again == cfg
+
+
+def test_toml_sets_nested_sections(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('seed = 7\n[cacla]\ngamma = 0.95\n[env.reward]\nw_distance = 2\n'
+                 '[experiment]\ntarget_source = "truth"\nheldout_pairs = ["push left"]\n')
+    cfg = C.load_config(f)
+    assert cfg.seed == 7 and cfg.cacla.gamma == 0.95 and cfg.env.reward.w_distance == 2.0
+    assert cfg.experiment.target_source == "truth" and cfg.experiment.heldout_pair_indices() == [(2, 0)]
+    # what the file leaves out keeps the default
+    assert cfg.localizer.epochs == C.LocalizerConfig().epochs
+
+
+def test_json_file_and_seed_override(tmp_path):
+    f = tmp_path / "c.json"
+    f.write_text(json.dumps({"localizer": {"epochs": 12}, "namer": {"activation": "tanh"}}))
+    cfg = C.load_config(f, seed=5)
+    assert cfg.localizer.epochs == 12 and cfg.namer.activation == "tanh" and cfg.seed == 5
+
+
+def test_quick_budget_overrides():
+    q = C.load_config(None, quick_budget=True)
+    assert q.experiment.quick and q.localizer.epochs == C.QUICK_OVERRIDES["localizer.epochs"]
+    assert q.cacla.episodes_per_slot == C.QUICK_OVERRIDES["cacla.episodes_per_slot"]
+
+
+@pytest.mark.parametrize("values, key", [
+    ({"cacla": {"gamma": 1.5}}, "cacla.gamma"),
+    ({"cacla": {"gama": 0.9}}, "cacla.gama"),
+    ({"env": {"reward": {"w_distance": -1}}}, "env.reward.w_distance"),
+    ({"env": {"reward": {"bogus": 1}}}, "env.reward.bogus"),
+    ({"env": {"episode_steps": 0}}, "env.episode_steps"),
+    ({"localizer": {"epochs": 0}}, "localizer.epochs"),
+    ({"namer": {"units": 0}}, "namer.units"),
+    ({"vision": {"blur": 2}}, "vision.blur"),
+    ({"experiment": {"target_source": "oracle"}}, "experiment.target_source"),
+    ({"experiment": {"heldout_pairs": ["jump left"]}}, "experiment.heldout_pairs"),
+    ({"cacla": {"gamma": "high"}}, "cacla.gamma"),
+    ({"cacla": {"episodes_per_slot": 2.5}}, "cacla.episodes_per_slot"),
+    ({"experiment": {"heldout": "yes"}}, "experiment.heldout"),
+    ({"env": {"init_low_deg": [1, 2]}}, "env.init_low_deg"),
+    ({"seed": -1}, "seed"),
+    ({"colour": 1}, "colour"),
+    ({"cacla": 3}, "cacla"),
+])
+def test_bad_values_name_the_dotted_key(values, key):
+    with pytest.raises(ValueError) as err:
+        C.from_dict(values)
+    assert key in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_bad_files(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        C.load_config(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[cacla\ngamma = ")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        C.load_config(bad)
+    yaml = tmp_path / "c.yaml"
+    yaml.write_text("seed: 1\n")
+    with pytest.raises(ValueError, match=".toml or .json"):
+        C.load_config(yaml)
+
+
+# ---------------------------------------------------------------------------- pieces
+
+
+def test_jsonable_removes_nan():
+    out = pipeline.dumps({"a": float("nan"), "b": [np.float64(1.5), np.inf], "c": np.int64(3), "d": np.bool_(True)})
+    assert json.loads(out) == {"a": None, "b": [1.5, None], "c": 3, "d": True}
+
+
+def test_mean_ci_uses_the_t_distribution():
+    s = pipeline.mean_ci([1.0, 2.0, 3.0, 4.0, 5.0])
+    sd = math.sqrt(2.5)
+    assert s["mean"] == 3.0 and s["std"] == pytest.approx(sd)
+    assert s["ci95"][1] - 3.0 == pytest.approx(2.776 * sd / math.sqrt(5))
+    assert pipeline.mean_ci([0.5])["ci95"] == [None, None]
+    assert pipeline.mean_ci([None, None])["mean"] is None
+    assert pipeline.t_quantile(30) == 2.042 and 1.96 < pipeline.t_quantile(100) < 1.99
+
+
+def test_summary_table_has_every_headline_metric():
+    runs = [{"localizer": {"test_accuracy": v}, "action": {"success_rate": v / 2}} for v in (0.9, 1.0)]
+    summary = pipeline.summarize_runs(runs, [0, 1])
+    assert set(summary["metrics"]) == set(pipeline.HEADLINE)
+    assert summary["metrics"]["localizer.test_accuracy"]["mean"] == pytest.approx(0.95)
+    assert summary["metrics"]["localizer.test_accuracy"]["paper"] == 0.95
+    md = pipeline.summary_markdown(summary, "actionwords sweep --seeds 2")
+    assert "| localizer.test_accuracy | 0.950 |" in md
+
+
+def test_namer_plan_covers_every_command_and_words_match_slots():
+    scenes = all_scenes()
+    episodes, words = pipeline.namer_plan(36, np.random.default_rng(0), scenes)
+    assert len(episodes) == 36
+    assert sorted({(a, w) for (a, _, _), w in zip(episodes, words)}) == sorted(
+        {(c.action_index, c.word) for c in pipeline.all_commands()})
+    for (a, s, si), w in zip(episodes, words):
+        assert scenes[si].slot_of(w) == s
+
+
+def test_command_words_gives_localizer_code_or_truth():
+    scenes = all_scenes()[:2]
+    codes = np.zeros((2, 6, 3))
+    codes[:, :, 2] = 1.0  # a localizer that always answers "right"
+    table = pipeline.LocalizerTable(scenes, codes, codes, np.zeros((2, 6, 50)))
+    cw = pipeline.CommandWords(table, "localizer", np.random.default_rng(0))
+    assert list(cw(scenes[0], 0, 0)) == [0, 0, 1]
+    assert cw.words[0] in (scenes[0].colors[0], scenes[0].shapes[0]) and cw.correct == [False]
+    truth = pipeline.CommandWords(table, "truth", planned=[scenes[1].shapes[1]])
+    assert list(truth(scenes[1], 2, 1)) == [0, 1, 0]
+
+
+# ---------------------------------------------------------------------------- runs
+
+
+def tiny_config(seed: int = 1) -> C.Config:
+    """Smaller than --quick: these tests check files, not learning."""
+    return C.with_overrides(C.quick(C.Config()), {
+        "seed": seed, "localizer.epochs": 3, "cacla.episodes_per_slot": 3, "experiment.eval_episodes_per_combo": 1,
+        "experiment.namer_train_episodes": 18, "experiment.namer_test_episodes": 6})
+
+
+@pytest.mark.parametrize("stage", ["train_actor", "measure"])
+def test_interrupted_train_leaves_no_run_folder(tmp_path, monkeypatch, stage):
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pipeline, stage, interrupt)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        pipeline.train_run(tiny_config(), out, progress=False)
+    assert list(tmp_path.iterdir()) == []  # neither the run nor its .partial folder
+
+
+def test_unfinished_folder_is_refused(tmp_path):
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "config.json").write_text(C.Config().to_json())
+    with pytest.raises(ValueError, match="not a finished run"):
+        pipeline.load_run(tmp_path / "run")
+    with pytest.raises(ValueError, match="does not exist"):
+        pipeline.load_run(tmp_path / "nothing")
+
+
+def test_existing_output_is_not_overwritten(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    with pytest.raises(ValueError, match="already exists"):
+        pipeline.train_run(tiny_config(), out, progress=False)
+    assert (out / "keep.txt").read_text() == "mine" and len(list(tmp_path.iterdir())) == 1
+
+
+def test_tiny_run_and_act(tmp_path):
+    out = pipeline.train_run(tiny_config(seed=2), tmp_path / "run", progress=False)
+    assert (out / pipeline.COMPLETE).is_file()
+    assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+    run = pipeline.load_run(out)
+    scene = "blue cylinder, red ball, green block"
+    res = pipeline.act(run, "push red", scene=scene, seed=4)
+    assert res["scene"] == str(Scene.parse(scene)) and res["target_slot"] == "middle"
+    assert len(res["trace"]) == res["steps"] == run.config.env.episode_steps
+    assert res == pipeline.act(run, "push red", scene=scene, seed=4)  # same seed, same episode
+    video = pipeline.act(run, "touch ball", seed=1, video=tmp_path / "ep.gif", video_size=(160, 120))["video"]
+    assert video.endswith("ep.gif") and (tmp_path / "ep.gif").stat().st_size > 1000
+    with pytest.raises(ValueError, match="must end in"):
+        pipeline.act(run, "touch ball", video=tmp_path / "ep.avi")
