@@ -35,16 +35,16 @@ import numpy as np
 class CaclaConfig:
     actor_hidden: int = 40
     critic_hidden: int = 20
-    actor_lr: float = 0.02  # alpha
-    critic_lr: float = 0.02  # beta
-    gamma: float = 0.9
-    sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
-    sigma_end: float = 0.1  # ... decayed linearly to this at the last training episode
-    lr_end_fraction: float = 1.0  # learning rates decay linearly to this fraction of their start value
+    actor_lr: float = 0.05  # alpha
+    critic_lr: float = 0.05  # beta
+    gamma: float = 0.7  # short horizon: the approach term already carries the direction
+    sigma_start: float = 0.4  # exploration width (actions are in [-1, 1]) at the first episode
+    sigma_end: float = 0.05  # ... decayed linearly to this at the last training episode
+    lr_end_fraction: float = 0.1  # learning rates decay linearly to this fraction of their start value
     variance_scaled: bool = False  # CACLA+Var
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
-    episodes_per_slot: int = 200  # training budget: episodes per target slot (paper: ~200)
+    episodes_per_slot: int = 600  # training budget: episodes per target slot (paper: ~200; docs/cacla.md)
 
     def validate(self) -> None:
         for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):

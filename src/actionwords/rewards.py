@@ -39,20 +39,22 @@ class RewardConfig:
     touch_clearance: float = 0.005  # touch goal: the fingertip's centre this far above the target's top (m);
     # the finger is 9 mm thick, so there it rests on the top; a goal any lower could only be
     # reached by shoving the target away, which the distance term would then reward
-    push_reach: float = 0.045  # push goal: this far beyond the target's centre (away from the robot), at centre height (m)
+    push_reach: float = 0.02  # push goal: this far beyond the target's centre (away from the robot), at centre height (m)
+    push_height: float = -0.015  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand behind it drags it along
+    touch_goal_follows: bool = False  # the touch goal moves with the target: shoving it never brings the goal closer
     # shaping
-    w_distance: float = 1.0
-    w_approach: float = 0.0  # weight of the step's decrease of the distance (potential-style shaping)
-    w_near: float = 0.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
+    w_distance: float = 0.5
+    w_approach: float = 10.0  # weight of the step's decrease of the distance (potential-style shaping)
+    w_near: float = 1.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
     near_scale: float = 0.02
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
     contact_penalty: float = 1.0  # point: any contact with an object, per step
     wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
     touch_bonus: float = 1.0  # touch: the hand is in contact with the target and it has not moved
     touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
-    push_bonus: float = 1.0  # push: hand near the push goal and target pushed beyond the threshold
-    push_progress_weight: float = 10.0  # push: per metre the target has moved along the table
+    push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
+    push_progress_weight: float = 30.0  # push: per metre the target has moved along the table
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
@@ -64,9 +66,10 @@ class RewardConfig:
     push_other_max_displacement: float = 0.02
 
     def validate(self) -> None:
+        signed = {"touch_clearance", "push_reach", "push_height"}  # offsets, may be negative
         for f in fields(self):
             v = getattr(self, f.name)
-            if not np.isfinite(v) or v < 0:
+            if not np.isfinite(v) or (v < 0 and f.name not in signed):
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
         if self.distance_scale <= 0 or self.near_scale <= 0:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
@@ -109,10 +112,10 @@ class Goal:
         elif action == "touch":
             p = target_top + np.array([0.0, 0.0, config.touch_clearance])
         elif action == "push":
-            p = target_centre + np.array([config.push_reach, 0.0, 0.0])
+            p = target_centre + np.array([config.push_reach, 0.0, config.push_height])
         else:
             raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
-        follows = action == "push" and bool(config.push_goal_follows)
+        follows = (action == "push" and config.push_goal_follows) or (action == "touch" and config.touch_goal_follows)
         return cls(action, int(target), p, follows, np.array(target_centre, dtype=float))
 
 

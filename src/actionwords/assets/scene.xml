@@ -6,7 +6,7 @@
   written here are the slots of the "home" keyframe.
 
   World frame: x forward from the robot, y to the robot's left, z up.
-  Table top at z = 0.55 (5 cm below the iCub root); slots at x = 0.235,
+  Table top at z = 0.55 (5 cm below the iCub root); slots at x = 0.25,
   y = +0.03 / -0.09 / -0.21 (inside the right arm's reach, see docs/world.md).
 -->
 <mujoco model="icub_table_scene">
@@ -28,7 +28,7 @@
 
   <default>
     <default class="object">
-      <geom contype="1" conaffinity="1" condim="4" friction="0.6 0.01 0.001" density="600"/>
+      <geom contype="1" conaffinity="1" condim="4" friction="0.8 0.01 0.001" density="2000"/>
     </default>
   </default>
 
@@ -41,25 +41,25 @@
       <geom name="table_leg" type="box" size="0.04 0.04 0.255" pos="0 0 0.255" material="table" contype="0" conaffinity="0"/>
     </body>
 
-    <site name="slot_left" pos="0.235 0.03 0.55" size="0.004" group="4"/>
-    <site name="slot_middle" pos="0.235 -0.09 0.55" size="0.004" group="4"/>
-    <site name="slot_right" pos="0.235 -0.21 0.55" size="0.004" group="4"/>
+    <site name="slot_left" pos="0.25 0.03 0.55" size="0.004" group="4"/>
+    <site name="slot_middle" pos="0.25 -0.09 0.55" size="0.004" group="4"/>
+    <site name="slot_right" pos="0.25 -0.21 0.55" size="0.004" group="4"/>
 
-    <body name="block" pos="0.235 0.03 0.575">
+    <body name="block" pos="0.25 0.03 0.575">
       <freejoint name="block"/>
       <geom name="block" class="object" type="box" size="0.025 0.025 0.025" rgba="0.85 0.1 0.1 1"/>
     </body>
-    <body name="cylinder" pos="0.235 -0.09 0.578">
+    <body name="cylinder" pos="0.25 -0.09 0.578">
       <freejoint name="cylinder"/>
       <geom name="cylinder" class="object" type="cylinder" size="0.025 0.028" rgba="0.1 0.7 0.15 1"/>
     </body>
-    <body name="ball" pos="0.235 -0.21 0.578">
+    <body name="ball" pos="0.25 -0.21 0.578">
       <freejoint name="ball"/>
-      <geom name="ball" class="object" type="sphere" size="0.028" condim="6" friction="0.6 0.05 0.05" density="1200" rgba="0.1 0.2 0.85 1"/>
+      <geom name="ball" class="object" type="sphere" size="0.028" condim="6" friction="0.8 0.05 0.05" density="2000" rgba="0.1 0.2 0.85 1"/>
     </body>
 
     <!-- one iCub eye (the left one), in the head, looking down at the table -->
-    <camera name="eye" pos="0.06 0.034 0.94" xyaxes="-0.1266 -0.9561 0.2641 0.9017 0 0.4323" fovy="17"/>
+    <camera name="eye" pos="0.06 0.034 0.94" xyaxes="-0.1332 -0.9575 0.2559 0.8870 0 0.4617" fovy="17"/>
     <!-- viewpoints for videos and figures -->
     <camera name="side" pos="0.25 -0.85 0.85" xyaxes="1 0 0 0 0.35 0.94" fovy="45"/>
     <camera name="overview" pos="0.85 -0.55 1.05" xyaxes="0.55 0.83 0 -0.45 0.3 0.84" fovy="45"/>
@@ -69,9 +69,9 @@
   <keyframe>
     <key name="home"
          qpos="-0.5236 0.5236 0.3491 0.8727
-               0.235 0.03 0.575 1 0 0 0
-               0.235 -0.09 0.578 1 0 0 0
-               0.235 -0.21 0.578 1 0 0 0"
+               0.25 0.03 0.575 1 0 0 0
+               0.25 -0.09 0.578 1 0 0 0
+               0.25 -0.21 0.578 1 0 0 0"
          ctrl="-0.5236 0.5236 0.3491 0.8727"/>
   </keyframe>
 </mujoco>
