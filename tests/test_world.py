@@ -88,7 +88,8 @@ def test_pressing_down_on_an_object_turns_touch_on_and_names_it(slot):
     env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "touch"})
     shape = env.world.shape_in_slot(slot)
     top = env.world.object_top(shape)
-    snap = drive_through(env, [top + [0, 0, 0.06], top + [0, 0, -0.01]])
+    # down onto the touch goal (5 mm above the top: the 9 mm finger then presses on it)
+    snap = drive_through(env, [top + [0, 0, 0.06], env.goal.point])
     assert snap.touch == 1.0
     assert snap.hand_contacts[SHAPES.index(shape)]
     assert snap.hand_contacts.sum() == 1
