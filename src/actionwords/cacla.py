@@ -24,11 +24,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Callable
 
 import numpy as np
+
+from actionwords.fileio import write_npz
 
 
 @dataclass
@@ -156,7 +157,7 @@ class CaclaAgent:
         arrays["config"] = np.array(json.dumps(asdict(self.config)))
         arrays["shape"] = np.array([self.n_obs, self.n_act])
         arrays["var"] = np.array(self.var)
-        atomic_savez(path, **arrays)
+        write_npz(path, **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "CaclaAgent":
@@ -177,21 +178,6 @@ class CaclaAgent:
         agent.var = float(data.get("var", 1.0))
         agent.sigma = cfg.sigma_end
         return agent
-
-
-def atomic_savez(path: str | os.PathLike, **arrays) -> None:
-    """np.savez to a temporary file in the same folder, then rename: never a half-written file."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp.npz")
-    os.close(fd)
-    try:
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator | None = None,

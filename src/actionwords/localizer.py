@@ -35,12 +35,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import asdict, dataclass, fields
 from typing import Callable
 
 import numpy as np
 
+from .fileio import write_npz
 from .lexicon import COLORS, OBJECT_WORDS, SHAPES, SLOTS
 
 FORMAT = "actionwords.localizer/1"
@@ -380,22 +380,8 @@ class TargetLocalizer:
 
     def save(self, path) -> None:
         """Write W1, b1, W2, b2 and the config (JSON) to an .npz, atomically (tmp file + os.replace)."""
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=".localizer-", suffix=".npz.tmp", dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(
-                    f,
-                    format=np.array(FORMAT),
-                    config=np.array(json.dumps(asdict(self.config))),
-                    W1=self.W1, b1=self.b1, W2=self.W2, b2=self.b2,
-                )
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
+        write_npz(path, format=np.array(FORMAT), config=np.array(json.dumps(asdict(self.config))),
+                  W1=self.W1, b1=self.b1, W2=self.W2, b2=self.b2)
 
     @classmethod
     def load(cls, path, n_in: int | None = None, n_out: int | None = None) -> "TargetLocalizer":

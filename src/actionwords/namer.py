@@ -31,7 +31,6 @@ import itertools
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -39,6 +38,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import lexicon
+from .fileio import write_npz
 
 ACTIVATIONS = ("linear", "tanh")
 N_OUTPUTS = lexicon.N_SENTENCE_UNITS
@@ -284,15 +284,7 @@ class ActionNamer:
         }
         if self.Wout is not None:
             arrays["Wout"] = self.Wout
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        write_npz(path, **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "ActionNamer":

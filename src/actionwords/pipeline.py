@@ -52,6 +52,7 @@ import numpy as np
 from actionwords import dataset
 from actionwords.cacla import CaclaAgent, evaluate, train, training_plan
 from actionwords.config import Config, from_dict, load_config
+from actionwords.fileio import atomic_path, write_npz, write_text
 from actionwords.lexicon import (
     ACTIONS,
     N_SLOTS,
@@ -135,43 +136,6 @@ def jsonable(value: Any) -> Any:
 def dumps(value: Any) -> str:
     """Deterministic JSON text (no NaN: ``allow_nan=False`` checks it)."""
     return json.dumps(jsonable(value), indent=2, allow_nan=False) + "\n"
-
-
-def usual_mode(path: str | os.PathLike) -> None:
-    """Give a file made by ``mkstemp`` (mode 0600) the umask's usual mode."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)
-
-
-def write_text(path: Path, text: str) -> None:
-    """Write a text file atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        usual_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_npz(path: Path, **arrays) -> None:
-    """``np.savez`` atomically."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        usual_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def read_json(path: Path, what: str) -> Any:
@@ -959,21 +923,13 @@ def write_video(path: Path, frames: list[np.ndarray], trace: NamingTrace, comman
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
             path = path.with_suffix(".gif")  # no ffmpeg: a GIF instead, said in the result
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         if path.suffix.lower() == ".mp4":
             with imageio.get_writer(tmp, format="FFMPEG", fps=fps, macro_block_size=8) as writer:
                 for img in annotated:
                     writer.append_data(img)
         else:
             imageio.mimsave(tmp, annotated, format="GIF", duration=1.0 / fps, loop=0)
-        usual_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

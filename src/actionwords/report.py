@@ -11,7 +11,6 @@ from __future__ import annotations
 import html
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from actionwords.lexicon import ACTIONS, OBJECT_WORDS, SLOTS  # noqa: E402
-from actionwords.pipeline import PAPER, check_run_dir, dig, read_json, usual_mode, write_text  # noqa: E402
+from actionwords.fileio import atomic_path, write_text  # noqa: E402
+from actionwords.pipeline import PAPER, check_run_dir, dig, read_json  # noqa: E402
 
 ACTION_COLORS = {"point": "#1f77b4", "touch": "#2ca02c", "push": "#d62728"}
 #: namer units: verbs solid in neutral colours, colour words dashed in their own colour
@@ -33,16 +33,9 @@ PLOTS = ("localizer.png", "action_success.png", "action_pairs.png", "learning_cu
 
 
 def _save(fig, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=90, bbox_inches="tight", metadata={"Software": None})
-        usual_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=90, bbox_inches="tight", metadata={"Software": None})
     finally:
         plt.close(fig)
 

@@ -130,6 +130,10 @@ class EpisodeMemory:
         self.ever_touched |= snap.arm_contacts
 
 
+#: for each target index, the mask of the other objects
+_OTHERS = [np.arange(len(SHAPES)) != t for t in range(len(SHAPES))]
+
+
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     """Manhattan distance for point, Euclidean for touch and push (the paper's choice)."""
     diff = snap.hand - goal.position(snap)
@@ -138,14 +142,16 @@ def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     return float(np.sqrt(diff @ diff))
 
 
-def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance: float | None = None) -> dict[str, float]:
+def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance: float | None = None,
+                 distance: float | None = None) -> dict[str, float]:
     """Each term of this step's reward (their sum is the reward).
 
-    ``last_distance`` is the hand-to-goal distance before the step (for the approach term).
+    ``last_distance`` is the hand-to-goal distance before the step (for the approach term);
+    ``distance`` this step's, if the caller has it already.
     """
     t = goal.target
-    others = np.arange(len(SHAPES)) != t
-    d = hand_to_goal(snap, goal)
+    others = _OTHERS[t]
+    d = hand_to_goal(snap, goal) if distance is None else distance
     terms = {"distance": -config.w_distance * d / config.distance_scale}
     if config.w_near > 0:
         terms["near"] = config.w_near * float(np.exp(-((d / config.near_scale) ** 2)))
@@ -166,7 +172,7 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         moved = snap.displacement[t]
         terms["progress"] = config.push_progress_weight * min(moved, 2.0 * config.push_min_displacement)
         pushed = moved >= config.push_min_displacement
-        reached = hand_to_goal(snap, goal) < config.push_reach_radius
+        reached = d < config.push_reach_radius
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         terms["stuck"] = -config.push_stuck_penalty * float(snap.arm_contacts[t] and not pushed)
     terms["fallen"] = -config.fall_penalty * float(snap.fallen.any())
@@ -176,9 +182,10 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
 def success(snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: RewardConfig) -> bool:
     """Whether the command is accomplished in this state (judged at the end of an episode)."""
     t = goal.target
-    others = np.arange(len(SHAPES)) != t
+    others = _OTHERS[t]
     if goal.action == "point":
-        d = float(np.linalg.norm(snap.hand - goal.position(snap)))
+        diff = snap.hand - goal.position(snap)
+        d = float(np.sqrt(diff @ diff))
         return d <= config.point_tolerance and not memory.ever_touched.any()
     if goal.action == "touch":
         return bool(

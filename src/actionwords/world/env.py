@@ -129,12 +129,13 @@ class ICubTableEnv(gym.Env):
         self.world.step(base + self._delta * a, self.config.frame_skip)
         self.steps += 1
         snap = self.snapshot()
-        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance)
+        d = hand_to_goal(snap, self.goal)
+        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d)
         self.memory.update(snap)
-        self.memory.last_distance = hand_to_goal(snap, self.goal)
+        self.memory.last_distance = d
         reward = float(sum(terms.values()))
         truncated = self.steps >= self.config.episode_steps
-        return self._observe(snap), reward, False, truncated, self._info(snap, terms)
+        return self._observe(snap), reward, False, truncated, self._info(snap, terms, d)
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -193,14 +194,16 @@ class ICubTableEnv(gym.Env):
 
     def snapshot(self) -> Snapshot:
         w = self.world
+        positions = w.object_positions()
+        arm, hand = w.contacts()
         return Snapshot(
             hand=w.hand_position(),
             touch=w.touch(),
-            arm_contacts=w.arm_contacts(),
-            hand_contacts=w.hand_contacts(),
-            displacement=w.planar_displacements(),
-            positions=w.object_positions(),
-            fallen=w.fallen(),
+            arm_contacts=arm,
+            hand_contacts=hand,
+            displacement=w.planar_displacements(positions),
+            positions=positions,
+            fallen=w.fallen(positions),
         )
 
     def is_success(self, snap: Snapshot | None = None) -> bool:
@@ -215,10 +218,10 @@ class ICubTableEnv(gym.Env):
         obs[8:11] = self.target_code
         return obs.copy()
 
-    def _info(self, snap: Snapshot, terms: dict[str, float]) -> dict[str, Any]:
+    def _info(self, snap: Snapshot, terms: dict[str, float], distance: float | None = None) -> dict[str, Any]:
         info = {f"reward_{k}": v for k, v in terms.items()}
         info["is_success"] = self.is_success(snap)
-        info["hand_to_goal"] = hand_to_goal(snap, self.goal)
+        info["hand_to_goal"] = hand_to_goal(snap, self.goal) if distance is None else distance
         info["action"] = ACTIONS[self.action_index]
         info["slot"] = self.slot
         info["target_displacement"] = float(snap.displacement[self.goal.target])

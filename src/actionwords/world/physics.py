@@ -47,6 +47,7 @@ class TableWorld:
         self._fingertip = m.site("r_fingertip").id
         self._touch_adr = m.sensor_adr[m.sensor("r_touch").id]
         self._obj_body = {s: m.body(s).id for s in SHAPES}
+        self._obj_body_ids = np.array([self._obj_body[s] for s in SHAPES])
         self._obj_geom = {s: m.geom(s).id for s in SHAPES}
         self._obj_qadr = {s: m.jnt_qposadr[m.joint(s).id] for s in SHAPES}
         self._obj_dadr = {s: m.jnt_dofadr[m.joint(s).id] for s in SHAPES}
@@ -128,44 +129,50 @@ class TableWorld:
         """The touch sensor read as 0/1: normal force in the fingertip zone above the threshold."""
         return 1.0 if self.touch_force() > self.touch_threshold else 0.0
 
-    def _contact_objects(self, mask: np.ndarray) -> np.ndarray:
-        """Boolean (3,): which objects (SHAPES order) are in contact with geoms in ``mask``."""
-        touched = np.zeros(len(SHAPES), dtype=bool)
-        n = self.data.ncon
-        if n == 0:
-            return touched
-        g1 = self.data.contact.geom1[:n]
-        g2 = self.data.contact.geom2[:n]
+    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """Boolean (3,) arrays by SHAPES: objects touched now by any arm geom, and by the hand.
+
+        One pass over MuJoCo's contact list serves both (the env reads both every step).
+        """
+        arm = np.zeros(len(SHAPES), dtype=bool)
+        hand = np.zeros(len(SHAPES), dtype=bool)
+        if self.data.ncon == 0:
+            return arm, hand
+        g = self.data.contact.geom
+        g1, g2 = g[:, 0], g[:, 1]
         o1, o2 = self._geom_object[g1], self._geom_object[g2]
-        hit = mask[g1] & (o2 >= 0)
-        touched[o2[hit]] = True
-        hit = mask[g2] & (o1 >= 0)
-        touched[o1[hit]] = True
-        return touched
+        for mine, other in ((g1, o2), (g2, o1)):
+            hit = other >= 0
+            arm[other[hit & self._geom_is_arm[mine]]] = True
+            hand[other[hit & self._geom_is_hand[mine]]] = True
+        return arm, hand
 
     def arm_contacts(self) -> np.ndarray:
         """Boolean (3,) by SHAPES: objects any arm geom touches now."""
-        return self._contact_objects(self._geom_is_arm)
+        return self.contacts()[0]
 
     def hand_contacts(self) -> np.ndarray:
         """Boolean (3,) by SHAPES: objects the hand (palm, finger) touches now."""
-        return self._contact_objects(self._geom_is_hand)
+        return self.contacts()[1]
 
     def object_positions(self) -> np.ndarray:
         """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""
-        return np.array([self.data.xpos[self._obj_body[s]] for s in SHAPES])
+        return self.data.xpos[self._obj_body_ids]
 
     def object_displacements(self) -> np.ndarray:
         """(3, 3) displacement of each object since ``mark_start`` (SHAPES order)."""
         return self.object_positions() - self.start_positions
 
-    def planar_displacements(self) -> np.ndarray:
+    def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(3,) distance each object moved along the table (x, y) since ``mark_start``."""
-        return np.linalg.norm(self.object_displacements()[:, :2], axis=1)
+        p = self.object_positions() if positions is None else positions
+        d = p[:, :2] - self.start_positions[:, :2]
+        return np.sqrt((d * d).sum(axis=1))
 
-    def fallen(self) -> np.ndarray:
+    def fallen(self, positions: np.ndarray | None = None) -> np.ndarray:
         """Boolean (3,): objects whose centre is below the table top by more than the margin."""
-        return self.object_positions()[:, 2] < self.table_height - self.table_margin
+        p = self.object_positions() if positions is None else positions
+        return p[:, 2] < self.table_height - self.table_margin
 
     def arm_below_table(self) -> bool:
         return bool(self.hand_position()[2] < self.table_height)
