@@ -252,8 +252,11 @@ def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_ctrl_c_during_train_leaves_nothing_that_looks_finished(tmp_path):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    # a shell that starts its jobs in the background makes them ignore SIGINT, and a child inherits
+    # that; restore the default so the child's Python installs its KeyboardInterrupt handler
     proc = subprocess.Popen(console() + ["train", "--quick", "--out", str(tmp_path / "run")], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 60
     while time.time() < deadline and not [p for p in tmp_path.iterdir() if ".partial-" in p.name]:
         time.sleep(0.05)
