@@ -45,7 +45,7 @@ class CaclaConfig:
     variance_scaled: bool = False  # CACLA+Var
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
-    episodes_per_slot: int = 600  # training budget: episodes per target slot (paper: ~200; docs/cacla.md)
+    episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
 
     def validate(self) -> None:
         for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
@@ -216,14 +216,16 @@ TargetCode = Callable[[object, int, int], np.ndarray]
 
 def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: int = 36,
                   combos: list[tuple[int, int]] | None = None) -> list[tuple[int, int, int]]:
-    """Episodes as (action, slot, scene index): ``episodes_per_slot`` x 3 slots in all.
+    """Episodes as (action, slot, scene index): ``episodes_per_slot / 3`` per (action, slot) pair.
 
-    The (action, slot) pairs are visited in shuffled rounds so every pair gets an
-    equal share; ``combos`` restricts the pairs (held-out experiments). Scenes
-    are drawn uniformly.
+    With all 9 pairs that is ``episodes_per_slot`` x 3 slots in all; ``combos``
+    restricts the pairs (held-out experiments) and keeps the budget per pair, so
+    an actor trained on fewer pairs is not trained longer on each.  The pairs are
+    visited in shuffled rounds so every pair gets an equal share; scenes are
+    drawn uniformly.
     """
     combos = list(combos) if combos is not None else [(a, s) for a in range(3) for s in range(3)]
-    total = int(episodes_per_slot) * 3
+    total = int(episodes_per_slot) * len(combos) // 3
     plan: list[tuple[int, int, int]] = []
     while len(plan) < total:
         for k in rng.permutation(len(combos)):

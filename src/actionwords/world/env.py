@@ -116,8 +116,10 @@ class ICubTableEnv(gym.Env):
         slot = options.get("slot")
         slot = int(rng.integers(N_SLOTS)) if slot is None else slot_index(slot)
         arm = options.get("arm")
-        arm = self.sample_posture(rng) if arm is None else np.asarray(arm, dtype=float)
-        self.world.reset(scene, arm)
+        if arm is None:
+            self.world.reset(scene, self._init_low)  # check postures against this episode's objects
+            arm = self.sample_posture(rng)
+        self.world.reset(scene, np.asarray(arm, dtype=float))
         self.steps = 0
         self.set_command(action, slot, options.get("target_code"))
         snap = self.snapshot()
@@ -174,18 +176,20 @@ class ICubTableEnv(gym.Env):
         self.memory.last_distance = hand_to_goal(self.snapshot(), self.goal)
 
     def sample_posture(self, rng: np.random.Generator, max_tries: int = 200) -> np.ndarray:
-        """A random initial posture in the configured box with the hand clear of the table and objects."""
+        """A random initial posture in the configured box with the hand clear of the table and objects.
+
+        Checked against the scene the world holds now; ``ValueError`` if the box has no such posture.
+        """
         w = self.world
-        q = self._init_low
         for _ in range(max_tries):
             q = rng.uniform(self._init_low, self._init_high)
-            if w.scene is None:
-                w.reset(self._scenes[0], q)
-            else:
-                w.pose_arm(q)
+            w.pose_arm(q)
             if w.hand_position()[2] >= w.table_height + self.config.init_min_hand_height and not w.arm_in_collision():
                 return q
-        return q
+        raise ValueError(
+            f"no initial posture in env.init_low_deg..init_high_deg keeps the hand "
+            f"{self.config.init_min_hand_height} m above the table clear of everything ({max_tries} tries)"
+        )
 
     # ------------------------------------------------------------------ reading
     def observe(self) -> np.ndarray:
