@@ -266,3 +266,18 @@ def test_ctrl_c_during_train_leaves_nothing_that_looks_finished(tmp_path):
     assert proc.returncode == 130, err.decode()[-1000:]
     assert b"Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_sweep_reuses_a_finished_seed_only_with_the_same_configuration(tmp_path, quick_run):
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    shutil.copytree(quick_run, sweep / "seed3")
+    same = aw("sweep", "--seeds", 1, "--first-seed", 3, "--quick", "--out", sweep)
+    assert same.returncode == 0, same.stderr[-2000:]
+    summary = json.loads((sweep / "summary.json").read_text())
+    assert "--first-seed 3" in summary["command"]
+    other = tmp_path / "g.toml"
+    other.write_text("[cacla]\ngamma = 0.8\n")
+    proc = aw("sweep", "--seeds", 1, "--first-seed", 3, "--quick", "--out", sweep, "--config", other)
+    assert_one_line_error(proc)
+    assert "another configuration" in proc.stderr

@@ -105,10 +105,11 @@ def test_driving_through_an_object_moves_it_and_leaves_the_others(slot):
     c = env.world.start_positions[target]
     snap = drive_through(env, [c + [0.07, 0, 0.06], c + [0.06, 0, 0.0], c + [-0.06, 0, 0.0]])
     moved = snap.displacement
-    assert moved[target] > 0.04, moved
+    assert moved[target] > 0.05, moved
     others = [i for i in range(3) if i != target]
     assert moved[others].max() < 0.01, moved
     assert not snap.fallen.any()
+    assert env.is_success()  # a 5 cm push is physically possible at every slot
 
 
 def test_no_contact_when_the_hand_is_in_the_air():
@@ -183,11 +184,11 @@ def test_initial_postures_are_clear_of_the_table():
 
 
 # ----------------------------------------------------------------- bad input
-@pytest.mark.parametrize("text", ["jump red", "push purple", "push", "push red ball"])
-def test_bad_command_raises_naming_the_value(text):
-    with pytest.raises(ValueError) as e:
+@pytest.mark.parametrize("text,named", [("jump red", "'jump'"), ("push purple", "'purple'"),
+                                        ("push", "'push'"), ("push red ball", "'push red ball'")])
+def test_bad_command_raises_naming_the_value(text, named):
+    with pytest.raises(ValueError, match=named):
         Command.parse(text)
-    assert any(word in str(e.value) for word in text.split()) or "two words" in str(e.value)
 
 
 @pytest.mark.parametrize("text,bad", [("red ball, red block, blue cylinder", "red"),

@@ -4,7 +4,8 @@ Figures (keys carry their units):
 
 - ``env_steps_per_s``: Gymnasium steps of ``ICubTableEnv`` per second (zero actions, no rendering);
 - ``mujoco_steps_per_env_step_s``: seconds of the bare ``mj_step`` calls one environment step makes
-  (``frame_skip`` physics steps), timed on the same model and state sequence;
+  (``frame_skip`` physics steps), timed on the same model from the same start, with targets from
+  the same random actions (added to the start posture, so the arm visits similar states);
 - ``env_overhead_ratio``: env step time / bare MuJoCo time (1.0 = no overhead);
 - ``cacla_update_us`` / ``cacla_act_us``: one CACLA update / one greedy actor call, microseconds;
 - ``train_steps_per_s``: environment steps per second while CACLA explores and learns;

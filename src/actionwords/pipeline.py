@@ -1022,8 +1022,12 @@ def sweep(n_seeds: int, jobs: int = 1, out_dir: str | os.PathLike | None = None,
             while pending and len(running) < jobs:
                 s = pending.pop(0)
                 run_dir = out / f"seed{s}"
-                if (run_dir / COMPLETE).is_file():  # done by an earlier, interrupted sweep
-                    bar.update(1)
+                if (run_dir / COMPLETE).is_file():  # done by an earlier, interrupted sweep ...
+                    wanted = load_config(config_file, seed=s, quick_budget=quick).to_dict()
+                    if read_json(run_dir / "config.json", "config file") != json.loads(json.dumps(wanted)):
+                        raise ValueError(f"{run_dir} was trained with another configuration than this sweep's; "
+                                         "use a new --out folder")
+                    bar.update(1)  # ... with this sweep's configuration: reuse it
                     continue
                 if run_dir.exists():
                     shutil.rmtree(run_dir)
@@ -1068,9 +1072,9 @@ def sweep(n_seeds: int, jobs: int = 1, out_dir: str | os.PathLike | None = None,
             failed.append(s)
     summary = summarize_runs(metrics_list, done)
     summary["failed"] = sorted(failed)
-    command = "actionwords sweep --seeds {}{}{}{}".format(
-        n_seeds, f" --jobs {jobs}" if jobs != 1 else "", " --quick" if quick else "",
-        f" --config {config_file}" if config_file else "")
+    command = "actionwords sweep --seeds {}{}{}{}{}".format(
+        n_seeds, f" --first-seed {first_seed}" if first_seed else "", f" --jobs {jobs}" if jobs != 1 else "",
+        " --quick" if quick else "", f" --config {config_file}" if config_file else "")
     summary["command"] = command
     write_text(out / "summary.json", dumps(summary))
     write_text(out / "summary.md", summary_markdown(summary, command))

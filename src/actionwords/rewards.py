@@ -8,16 +8,18 @@ The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
   penalised;
 - touch: the goal is the top of the target; touching or moving a wrong
   object, or pushing the target, is penalised; resting on the target pays;
-- push: the goal lies on the robot's side of the target, at its centre
-  height; the hand comes from above and in front (the iCub's arm cannot
-  reach low behind an object near its body), so reaching the goal means
-  dragging the target towards the robot along the table; reaching it pays only once
+- push: the goal lies just beyond the target's centre (away from the robot),
+  a little below it, and moves with the target: the hand, coming from above
+  and in front (the iCub's arm cannot reach low on the robot's side of an
+  object near its body), presses on the far side and drags the target
+  towards the robot along the table; reaching it pays only once
   the target has moved beyond a threshold, and touching the target without
   moving it is penalised.
 
 Per step, with ``d`` the distance of the fingertip to the goal (metres)::
 
-    r = -w_distance * d / d_scale + (action's bonuses) - (action's penalties)
+    r = -w_distance * d / d_scale + w_approach * (d_before - d) / d_scale
+        + w_near * exp(-(d / near_scale)^2) + (action's bonuses) - (action's penalties)
 
 Nothing here reads the learner; everything is a function of a ``Snapshot`` of
 the world and of the goal geometry fixed when the command is given.

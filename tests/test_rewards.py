@@ -1,0 +1,121 @@
+"""Success criteria (SPEC 3) at their thresholds, and the reward's shape, on hand-made snapshots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from actionwords.rewards import EpisodeMemory, Goal, RewardConfig, Snapshot, hand_to_goal, reward_terms, success
+
+CFG = RewardConfig()
+EPS = 1e-4
+TOP = np.array([0.25, -0.09, 0.606])
+CENTRE = np.array([0.25, -0.09, 0.578])
+TARGET = 1  # cylinder, in SHAPES order
+
+
+def snap(hand, *, moved=(0.0, 0.0, 0.0), arm=(False, False, False), hand_touch=(False, False, False),
+         fallen=(False, False, False)):
+    positions = np.tile(CENTRE, (3, 1))
+    positions[:, 0] -= np.asarray(moved)  # moved towards the robot along x
+    return Snapshot(hand=np.asarray(hand, float), touch=float(any(hand_touch)), arm_contacts=np.array(arm),
+                    hand_contacts=np.array(hand_touch), displacement=np.asarray(moved, float),
+                    positions=positions, fallen=np.array(fallen))
+
+
+def goal(action):
+    return Goal.make(action, TARGET, TOP, CENTRE, CFG)
+
+
+def memory(touched=(False, False, False)):
+    m = EpisodeMemory()
+    m.ever_touched = np.array(touched)
+    return m
+
+
+# ---------------------------------------------------------------------- point
+def test_point_success_is_within_3_cm_of_the_spot_and_nothing_ever_touched():
+    g = goal("point")
+    spot = TOP + [0, 0, CFG.point_clearance]
+    np.testing.assert_allclose(g.point, spot)
+    assert success(snap(spot + [CFG.point_tolerance - EPS, 0, 0]), memory(), g, CFG)
+    assert not success(snap(spot + [CFG.point_tolerance + EPS, 0, 0]), memory(), g, CFG)
+    assert not success(snap(spot), memory(touched=(True, False, False)), g, CFG)
+
+
+def test_point_distance_is_manhattan_touch_and_push_euclidean():
+    s = snap(TOP + [CFG.point_clearance + 0.03, 0.04, 0])
+    d = s.hand - goal("point").point
+    assert hand_to_goal(s, goal("point")) == pytest.approx(np.abs(d).sum())
+    d = s.hand - goal("touch").point
+    assert hand_to_goal(s, goal("touch")) == pytest.approx(np.linalg.norm(d))
+
+
+# ---------------------------------------------------------------------- touch
+def test_touch_success_needs_hand_contact_with_an_unmoved_target():
+    g = goal("touch")
+    on = dict(hand_touch=(False, True, False), arm=(False, True, False))
+    assert success(snap(g.point, **on), memory((False, True, False)), g, CFG)
+    assert not success(snap(g.point), memory(), g, CFG)  # no contact
+    moved = (0.0, CFG.touch_max_displacement + EPS, 0.0)
+    assert not success(snap(g.point, moved=moved, **on), memory((False, True, False)), g, CFG)
+    almost = (0.0, CFG.touch_max_displacement - EPS, 0.0)
+    assert success(snap(g.point, moved=almost, **on), memory((False, True, False)), g, CFG)
+
+
+def test_touch_fails_if_another_object_was_touched_or_moved():
+    g = goal("touch")
+    on = dict(hand_touch=(False, True, False), arm=(False, True, False))
+    assert not success(snap(g.point, **on), memory((True, True, False)), g, CFG)
+    other = (CFG.touch_other_max_displacement + EPS, 0.0, 0.0)
+    assert not success(snap(g.point, moved=other, **on), memory((False, True, False)), g, CFG)
+
+
+# ----------------------------------------------------------------------- push
+def test_push_success_is_5_cm_of_target_motion_with_the_others_in_place():
+    g = goal("push")
+    hand = CENTRE + [0.03, 0, 0]
+    assert success(snap(hand, moved=(0.0, CFG.push_min_displacement + EPS, 0.0)), memory(), g, CFG)
+    assert not success(snap(hand, moved=(0.0, CFG.push_min_displacement - EPS, 0.0)), memory(), g, CFG)
+    other = (CFG.push_other_max_displacement + EPS, 0.06, 0.0)
+    assert not success(snap(hand, moved=other), memory(), g, CFG)
+    assert not success(snap(hand, moved=(0, 0.06, 0), fallen=(False, True, False)), memory(), g, CFG)
+
+
+def test_push_goal_follows_the_target():
+    g = goal("push")
+    s0, s1 = snap(CENTRE), snap(CENTRE, moved=(0.0, 0.04, 0.0))
+    np.testing.assert_allclose(g.position(s1) - g.position(s0), [-0.04, 0, 0])
+
+
+# ------------------------------------------------------------------- rewards
+def test_reward_grows_as_the_hand_nears_the_goal():
+    for action in ("point", "touch", "push"):
+        g = goal(action)
+        far, near = snap(g.point + [0.1, 0, 0.05]), snap(g.point + [0.01, 0, 0])
+        r_far = sum(reward_terms(far, g, CFG).values())
+        r_near = sum(reward_terms(near, g, CFG).values())
+        assert r_near > r_far, action
+
+
+def test_penalties_of_the_paper():
+    # point: any contact
+    g = goal("point")
+    assert reward_terms(snap(g.point, arm=(True, False, False)), g, CFG)["contact"] < 0
+    # touch: wrong object, and pushing the target
+    g = goal("touch")
+    assert reward_terms(snap(g.point, arm=(True, False, False)), g, CFG)["wrong_object"] < 0
+    assert reward_terms(snap(g.point, moved=(0, 0.03, 0)), g, CFG)["pushed_target"] < 0
+    # push: touched but not pushed is penalised; pushed beyond the threshold at the goal pays
+    g = goal("push")
+    stuck = reward_terms(snap(g.point, arm=(False, True, False)), g, CFG)
+    assert stuck["stuck"] < 0 and stuck["pushed"] == 0
+    done = snap(g.point + [-0.06, 0, 0], moved=(0, 0.06, 0), arm=(False, True, False))
+    assert reward_terms(done, g, CFG)["pushed"] > 0
+
+
+def test_approach_term_rewards_the_step_towards_the_goal():
+    g = goal("touch")
+    s = snap(g.point + [0.05, 0, 0])
+    assert reward_terms(s, g, CFG, last_distance=0.06)["approach"] > 0
+    assert reward_terms(s, g, CFG, last_distance=0.04)["approach"] < 0
