@@ -1012,6 +1012,13 @@ def sweep(n_seeds: int, jobs: int = 1, out_dir: str | os.PathLike | None = None,
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(first_seed, first_seed + n_seeds))
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    for s in seeds:  # a finished seed is reused only if it was trained with this sweep's configuration
+        run_dir = out / f"seed{s}"
+        if (run_dir / COMPLETE).is_file():
+            wanted = json.loads(json.dumps(load_config(config_file, seed=s, quick_budget=quick).to_dict()))
+            if read_json(run_dir / "config.json", "config file") != wanted:
+                raise ValueError(f"{run_dir} was trained with another configuration than this sweep's; "
+                                 "use a new --out folder")
     pending = list(seeds)
     running: dict[int, tuple[subprocess.Popen, Any]] = {}
     failed: list[int] = []
@@ -1022,12 +1029,8 @@ def sweep(n_seeds: int, jobs: int = 1, out_dir: str | os.PathLike | None = None,
             while pending and len(running) < jobs:
                 s = pending.pop(0)
                 run_dir = out / f"seed{s}"
-                if (run_dir / COMPLETE).is_file():  # done by an earlier, interrupted sweep ...
-                    wanted = load_config(config_file, seed=s, quick_budget=quick).to_dict()
-                    if read_json(run_dir / "config.json", "config file") != json.loads(json.dumps(wanted)):
-                        raise ValueError(f"{run_dir} was trained with another configuration than this sweep's; "
-                                         "use a new --out folder")
-                    bar.update(1)  # ... with this sweep's configuration: reuse it
+                if (run_dir / COMPLETE).is_file():  # done by an earlier sweep with this configuration
+                    bar.update(1)
                     continue
                 if run_dir.exists():
                     shutil.rmtree(run_dir)
