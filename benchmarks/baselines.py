@@ -49,6 +49,8 @@ from actionwords.seeding import component_rng
 EPISODE_STEPS = 40
 PAIRS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
 SUCCESS_GOAL = 0.9
+#: CACLA's budgets in env steps: 200 episodes per slot (the paper's, today's default) and 600 (the earlier default)
+CACLA_BUDGETS = (200 * 3 * EPISODE_STEPS, 600 * 3 * EPISODE_STEPS)
 
 
 # ---------------------------------------------------------------------------
@@ -102,6 +104,7 @@ class Checkpoints:
     """Greedy evaluation at every ``every`` steps; keeps the curve and the time spent evaluating."""
 
     partial_path: str | None = None  # where each checkpoint also writes the curve so far
+    meta: dict = {}  # algo, seed and planned steps, written with it
 
     def __init__(self, policy: Callable[[np.ndarray], np.ndarray], every: int, episodes: list[dict], log=print):
         self.env = gym.make(actionwords.ENV_ID)
@@ -125,7 +128,7 @@ class Checkpoints:
         acts = " ".join(f"{k}={v:.2f}" for k, v in s["by_action"].items())
         if self.partial:  # the curve so far, in case a long run is stopped
             with open(self.partial, "w") as f:
-                json.dump({"curve": self.curve, "eval_s": self.eval_s}, f)
+                json.dump({"curve": self.curve, "eval_s": self.eval_s, **Checkpoints.meta}, f)
         self.log(f"  steps={steps:>8d} episodes={episodes_trained:>6d} success={s['success_rate']:.3f} ({acts}) "
                  f"train {rec['train_wall_s']:.0f}s", flush=True)
 
@@ -212,6 +215,7 @@ def first_reaching(curve: list[dict], goal: float = SUCCESS_GOAL) -> dict | None
 def run(args) -> dict:
     episodes = eval_episodes(args.eval_per_pair, args.eval_seed)
     Checkpoints.partial_path = args.out + ".partial" if args.out else None
+    Checkpoints.meta = {"algo": args.algo, "seed": args.seed, "planned_steps": args.steps}
     t = time.perf_counter()
     if args.algo == "cacla":
         ck, total, hyper, policy = train_cacla(args.seed, args.steps, args.eval_every, episodes)
@@ -242,6 +246,7 @@ def run(args) -> dict:
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
                     "nice": os.nice(0)},
         "versions": versions,
+        "actionwords_file": actionwords.__file__,  # which copy of the package ran (PYTHONPATH pins one)
     }
 
 
@@ -250,14 +255,36 @@ def run(args) -> dict:
 # ---------------------------------------------------------------------------
 
 
+def load_result(path: str) -> dict:
+    """A result file, or the ``.partial`` curve of a run stopped before its end.
+
+    A stopped run has no final evaluation: its "final" figures are those of its
+    last checkpoint (the 36 fixed episodes), and ``stopped_at`` says where it stopped.
+    """
+    with open(path) as fh:
+        r = json.load(fh)
+    if not path.endswith(".partial"):
+        return r
+    base = os.path.basename(path)[: -len(".json.partial")]  # "<algo>_s<seed>"
+    algo, seed = base.rsplit("_s", 1)
+    last = r["curve"][-1]
+    train_s = last["train_wall_s"]
+    best = max(r["curve"], key=lambda c: c["success_rate"])
+    return {"algo": r.get("algo", algo), "seed": int(r.get("seed", seed)), "env_steps": r.get("planned_steps", 72000),
+            "stopped_at": last["env_steps"], "curve": r["curve"], "reached_90": first_reaching(r["curve"]),
+            "best": {"success_rate": best["success_rate"], "env_steps": best["env_steps"]},
+            "final": {"success_rate": last["success_rate"], "by_action": last["by_action"]},
+            "train_wall_s": train_s, "train_steps_per_s": last["env_steps"] / max(1e-9, train_s)}
+
+
 def report(files: list[str], png: str | None) -> str:
-    runs = []
-    for f in files:
-        with open(f) as fh:
-            runs.append(json.load(fh))
+    runs = [load_result(f) for f in files]
     by_algo: dict[str, list[dict]] = {}
     for r in runs:
-        by_algo.setdefault(f"{r['algo']} ({r['env_steps'] // 1000}k steps)", []).append(r)
+        name = f"{r['algo']} ({r['env_steps'] // 1000}k steps)"
+        if r.get("stopped_at") is not None:
+            name = f"{r['algo']} (stopped at {r['stopped_at'] // 1000}k of {r['env_steps'] // 1000}k steps)"
+        by_algo.setdefault(name, []).append(r)
 
     def ms(values):
         values = [v for v in values if v is not None]
@@ -271,13 +298,13 @@ def report(files: list[str], png: str | None) -> str:
         hits = [c["success_rate"] for c in r["curve"] if c["env_steps"] == steps]
         return hits[0] if hits else None
 
-    budget = 600 * 3 * EPISODE_STEPS  # CACLA's default plan
     def ms0(values):
-        return ms(values).replace(".00", "") if len(values) == 1 else f"{np.mean(values):.0f} ± {np.std(values, ddof=1):.0f}"
+        return f"{values[0]:.0f}" if len(values) == 1 else f"{np.mean(values):.0f} ± {np.std(values, ddof=1):.0f}"
 
     lines = ["| learner (budget) | seeds | steps to 90% (episodes) | best checkpoint (at steps) "
-             f"| checkpoint at {budget // 1000}k | final success | point | touch | push | train wall s | steps/s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             + "".join(f"| checkpoint at {b // 1000}k " for b in CACLA_BUDGETS)
+             + "| final success | point | touch | push | train wall s | steps/s |",
+             "|---|---|---|---|" + "---|" * len(CACLA_BUDGETS) + "---|---|---|---|---|---|"]
     for name, rs in sorted(by_algo.items()):
         reach = [r["reached_90"] for r in rs]
         reach_txt = ", ".join(f"{x['env_steps']} ({x['episodes']})" if x else "not reached" for x in reach)
@@ -285,7 +312,8 @@ def report(files: list[str], png: str | None) -> str:
         fin = [r["final"] for r in rs]
         lines.append(
             f"| {name} | {','.join(str(r['seed']) for r in rs)} | {reach_txt} | {best_txt} "
-            f"| {ms([at(r, budget) for r in rs])} | {ms([f['success_rate'] for f in fin])} "
+            + "".join(f"| {ms([at(r, b) for r in rs])} " for b in CACLA_BUDGETS)
+            + f"| {ms([f['success_rate'] for f in fin])} "
             + " ".join(f"| {ms([f['by_action'][a] for f in fin])}" for a in ACTIONS)
             + f" | {ms0([r['train_wall_s'] for r in rs])} | {ms0([r['train_steps_per_s'] for r in rs])} |")
     text = "\n".join(lines)
@@ -301,18 +329,23 @@ def report(files: list[str], png: str | None) -> str:
         for r in sorted(runs, key=lambda r: (r["algo"], r["seed"])):
             x = [c["env_steps"] for c in r["curve"]]
             y = [c["success_rate"] for c in r["curve"]]
-            label = r["algo"].upper() if r["algo"] not in seen else None
-            seen.add(r["algo"])
-            ax.plot(x, y, color=colours.get(r["algo"], "k"), alpha=0.8, lw=1.5, label=label)
-        cacla_steps = 600 * 3 * EPISODE_STEPS
-        ax.axvline(cacla_steps, color="grey", ls=":", lw=1)
-        ax.text(cacla_steps, 1.02, " CACLA budget", color="grey", fontsize=8, va="bottom")
+            key = r["algo"] if r["algo"] != "cacla" else f"cacla {r['env_steps'] // 1000}k"
+            label = r["algo"].upper() if r["algo"] != "cacla" else f"CACLA ({r['env_steps'] // 1000}k-step plan)"
+            label = label if key not in seen else None
+            seen.add(key)
+            colour = "tab:orange" if key == "cacla 24k" else colours.get(r["algo"], "k")
+            ls = "--" if r.get("stopped_at") is not None else "-"
+            ax.plot(x, y, color=colour, alpha=0.8, lw=1.5, ls=ls, label=label)
+        for b, label in zip(CACLA_BUDGETS, ("CACLA 200/slot", "CACLA 600/slot")):
+            ax.axvline(b, color="grey", ls=":", lw=1)
+            ax.text(b, 1.02, " " + label, color="grey", fontsize=8, va="bottom")
         ax.axhline(SUCCESS_GOAL, color="grey", ls="--", lw=0.8)
         ax.set_xlabel("environment steps")
         ax.set_ylabel("greedy success (36 fixed episodes)")
         ax.set_ylim(-0.02, 1.08)
-        ax.set_title("ICubTable-v0: greedy success vs environment steps (one line per seed)")
-        ax.legend(loc="upper left")
+        ax.set_title("ICubTable-v0: greedy success vs environment steps (one line per seed; dashed: stopped early)",
+                     fontsize=10)
+        ax.legend(loc="lower right", fontsize=8)
         ax.grid(alpha=0.3)
         fig.tight_layout()
         os.makedirs(os.path.dirname(os.path.abspath(png)), exist_ok=True)
