@@ -24,8 +24,9 @@ Table and plot from result files::
 SB3 learners use the library's defaults (what a user would pick first); only
 ``--threads`` (torch threads, default 1) and the seed are set.  CACLA uses
 ``CaclaConfig()`` and ``training_plan``/``train`` from ``actionwords.cacla``;
-its budget is its own plan (``episodes_per_slot`` x 3 episodes x 40 steps =
-72,000 steps by default), and ``--steps`` other than that resizes the plan.
+its budget is its own plan (``episodes_per_slot`` x 3 episodes x 40 steps:
+24,000 steps at today's default of 200 per slot), and ``--steps`` other than
+that resizes the plan to ``ceil(steps / 120)`` episodes per slot.
 """
 
 from __future__ import annotations
@@ -343,9 +344,10 @@ def report(files: list[str], png: str | None) -> str:
         ax.set_xlabel("environment steps")
         ax.set_ylabel("greedy success (36 fixed episodes)")
         ax.set_ylim(-0.02, 1.08)
-        ax.set_title("ICubTable-v0: greedy success vs environment steps (one line per seed; dashed: stopped early)",
-                     fontsize=10)
-        ax.legend(loc="lower right", fontsize=8)
+        stopped = any(r.get("stopped_at") is not None for r in runs)
+        ax.set_title("ICubTable-v0: greedy success vs environment steps (one line per seed"
+                     + ("; dashed: stopped early)" if stopped else ")"), fontsize=10)
+        ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
         fig.tight_layout()
         os.makedirs(os.path.dirname(os.path.abspath(png)), exist_ok=True)
