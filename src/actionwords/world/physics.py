@@ -159,10 +159,6 @@ class TableWorld:
         """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""
         return self.data.xpos[self._obj_body_ids]
 
-    def object_displacements(self) -> np.ndarray:
-        """(3, 3) displacement of each object since ``mark_start`` (SHAPES order)."""
-        return self.object_positions() - self.start_positions
-
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(3,) distance each object moved along the table (x, y) since ``mark_start``."""
         p = self.object_positions() if positions is None else positions
@@ -174,26 +170,16 @@ class TableWorld:
         p = self.object_positions() if positions is None else positions
         return p[:, 2] < self.table_height - self.table_margin
 
-    def arm_below_table(self) -> bool:
-        return bool(self.hand_position()[2] < self.table_height)
-
     # -------------------------------------------------------- scene geometry
     def shape_in_slot(self, slot: int | str) -> str:
         assert self.scene is not None, "reset the world with a scene first"
         return self.scene.shapes[slot_index(slot)]
-
-    def object_index(self, slot: int | str) -> int:
-        """Index (SHAPES order) of the object standing in ``slot`` in the current scene."""
-        return SHAPES.index(self.shape_in_slot(slot))
 
     def object_top(self, shape: str, start: bool = True) -> np.ndarray:
         """Centre of the top of ``shape`` (at its start position, or where it is now)."""
         i = SHAPES.index(shape)
         p = self.start_positions[i] if start else self.object_positions()[i]
         return p + np.array([0.0, 0.0, self._rest_z[shape]])
-
-    def object_height(self, shape: str) -> float:
-        return 2.0 * self._rest_z[shape]
 
     def arm_in_collision(self) -> bool:
         """Whether any arm geom touches the table or an object (used to reject initial postures)."""
