@@ -47,8 +47,10 @@ def test_point_distance_is_manhattan_touch_and_push_euclidean():
     s = snap(TOP + [CFG.point_clearance + 0.03, 0.04, 0])
     d = s.hand - goal("point").point
     assert hand_to_goal(s, goal("point")) == pytest.approx(np.abs(d).sum())
-    d = s.hand - goal("touch").point
-    assert hand_to_goal(s, goal("touch")) == pytest.approx(np.linalg.norm(d))
+    d = s.hand - goal("push").point
+    assert hand_to_goal(s, goal("push")) == pytest.approx(np.linalg.norm(d))
+    flat = Goal.make("touch", TARGET, TOP, CENTRE, RewardConfig(touch_cone=0.0))  # touch without its funnel
+    assert hand_to_goal(s, flat) == pytest.approx(np.linalg.norm(s.hand - flat.point))
 
 
 # ---------------------------------------------------------------------- touch
@@ -119,3 +121,34 @@ def test_approach_term_rewards_the_step_towards_the_goal():
     s = snap(g.point + [0.05, 0, 0])
     assert reward_terms(s, g, CFG, last_distance=0.06)["approach"] > 0
     assert reward_terms(s, g, CFG, last_distance=0.04)["approach"] < 0
+
+
+def test_touch_cone_makes_the_goal_rise_with_horizontal_distance_beyond_its_radius():
+    cfg = RewardConfig(touch_cone=1.0, cone_radius=0.02)
+    g = Goal.make("touch", TARGET, TOP, CENTRE, cfg)
+    # within the radius the funnel is flat: the distance is the plain Euclidean one
+    near = snap(g.point + [0.015, 0.0, 0.01])
+    assert hand_to_goal(near, g) == pytest.approx(np.linalg.norm([0.015, 0.0, 0.01]))
+    # 6 cm away horizontally the goal sits 4 cm higher: a hand there, 4 cm up, is on the funnel
+    above = snap(g.point + [0.0, 0.06, 0.04])
+    level = snap(g.point + [0.0, 0.06, 0.0])
+    assert hand_to_goal(above, g) == pytest.approx(0.06)
+    assert hand_to_goal(level, g) > hand_to_goal(above, g)  # coming in at the top's height is worse
+    # success does not read the funnel
+    on = dict(hand_touch=(False, True, False), arm=(False, True, False))
+    assert success(snap(g.point, **on), memory((False, True, False)), g, cfg)
+    # point has no funnel
+    assert Goal.make("point", TARGET, TOP, CENTRE, cfg).cone == 0.0
+
+
+def test_push_contact_is_taxed_only_in_steps_where_the_target_does_not_move():
+    g = goal("push")
+    on = dict(arm=(False, True, False))
+    before = np.array([0.0, 0.02, 0.0])
+    moving = snap(g.point, moved=(0.0, 0.02 + 2 * CFG.push_stuck_step, 0.0), **on)
+    still = snap(g.point, moved=(0.0, 0.02, 0.0), **on)
+    assert reward_terms(moving, g, CFG, last_displacement=before)["stuck"] == 0
+    assert reward_terms(still, g, CFG, last_displacement=before)["stuck"] < 0
+    # with push_stuck_step = 0 every step of contact below the threshold is taxed
+    every = RewardConfig(push_stuck_step=0.0)
+    assert reward_terms(moving, Goal.make("push", TARGET, TOP, CENTRE, every), every, last_displacement=before)["stuck"] < 0

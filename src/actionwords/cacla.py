@@ -39,7 +39,7 @@ class CaclaConfig:
     actor_lr: float = 0.05  # alpha
     critic_lr: float = 0.05  # beta
     gamma: float = 0.7  # short horizon: the approach term already carries the direction
-    sigma_start: float = 0.4  # exploration width (actions are in [-1, 1]) at the first episode
+    sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
     sigma_end: float = 0.05  # ... decayed linearly to this at the last training episode
     lr_end_fraction: float = 0.1  # learning rates decay linearly to this fraction of their start value
     variance_scaled: bool = False  # CACLA+Var

@@ -6,15 +6,17 @@ The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
   distance for point, **Euclidean** for touch and push;
 - point: the goal is a spot above the target; any contact with an object is
   penalised;
-- touch: the goal is the top of the target; touching or moving a wrong
-  object, or pushing the target, is penalised; resting on the target pays;
-- push: the goal lies just beyond the target's centre (away from the robot),
-  a little below it, and moves with the target: the hand, coming from above
-  and in front (the iCub's arm cannot reach low on the robot's side of an
-  object near its body), presses on the far side and drags the target
-  towards the robot along the table; reaching it pays only once
-  the target has moved beyond a threshold, and touching the target without
-  moving it is penalised.
+- touch: the goal is the top of the target, seen through a funnel
+  (``touch_cone``: beyond 2 cm horizontally the goal rises 1 m per metre, so
+  the hand comes down onto the top instead of into the target's side);
+  touching or moving a wrong object, or pushing the target, is penalised;
+  resting on the target pays;
+- push: the goal lies inside the target's near face (2 cm in front of its
+  centre, at centre height) and moves with the target, so the hand that
+  reaches it presses the target away from the robot along the table;
+  reaching it pays only once the target has moved beyond a threshold, and
+  touching the target without moving it (a step of contact in which it moves
+  less than ``push_stuck_step``) is penalised.
 
 Per step, with ``d`` the distance of the fingertip to the goal (metres)::
 
@@ -41,23 +43,30 @@ class RewardConfig:
     touch_clearance: float = 0.005  # touch goal: the fingertip's centre this far above the target's top (m);
     # the finger is 9 mm thick, so there it rests on the top; a goal any lower could only be
     # reached by shoving the target away, which the distance term would then reward
-    push_reach: float = 0.02  # push goal: this far beyond the target's centre (away from the robot), at centre height (m)
-    push_height: float = -0.015  # push goal: this far above the target's centre (m)
+    push_reach: float = -0.02  # push goal: this far beyond the target's centre, away from the robot (m); negative:
+    # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
+    push_height: float = 0.0  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand behind it drags it along
     touch_goal_follows: bool = False  # the touch goal moves with the target: shoving it never brings the goal closer
+    touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
+    # a funnel that brings the hand down onto the top from above instead of into the target's side
+    push_cone: float = 0.0  # push: the same funnel for the push goal
+    cone_radius: float = 0.02  # the funnel is flat (the goal itself) within this horizontal distance (m)
     # shaping
     w_distance: float = 0.5
-    w_approach: float = 10.0  # weight of the step's decrease of the distance (potential-style shaping)
+    w_approach: float = 20.0  # weight of the step's decrease of the distance (potential-style shaping)
     w_near: float = 1.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
     near_scale: float = 0.02
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
     contact_penalty: float = 1.0  # point: any contact with an object, per step
     wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
-    touch_bonus: float = 1.0  # touch: the hand is in contact with the target and it has not moved
+    touch_bonus: float = 3.0  # touch: the hand is in contact with the target and it has not moved
     touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
     push_progress_weight: float = 30.0  # push: per metre the target has moved along the table
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
+    push_stuck_step: float = 0.001  # push: ... counted only in steps where the target moved less than this (m);
+    # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
     # success criteria (SPEC 3)
@@ -99,6 +108,8 @@ class Goal:
     point: np.ndarray  # (3,) the goal position of the fingertip (when the command is given)
     follows: bool = False  # the goal moves with the target (push)
     start: np.ndarray | None = None  # (3,) the target's centre when the command was given
+    cone: float = 0.0  # the goal rises by cone x the hand's horizontal distance to it beyond cone_radius
+    cone_radius: float = 0.0
 
     def position(self, snap: "Snapshot") -> np.ndarray:
         """Where the fingertip should be now."""
@@ -118,7 +129,9 @@ class Goal:
         else:
             raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
         follows = (action == "push" and config.push_goal_follows) or (action == "touch" and config.touch_goal_follows)
-        return cls(action, int(target), p, follows, np.array(target_centre, dtype=float))
+        cone = config.touch_cone if action == "touch" else config.push_cone if action == "push" else 0.0
+        return cls(action, int(target), p, follows, np.array(target_centre, dtype=float), float(cone),
+                   float(config.cone_radius))
 
 
 @dataclass
@@ -127,9 +140,11 @@ class EpisodeMemory:
 
     ever_touched: np.ndarray = field(default_factory=lambda: np.zeros(len(SHAPES), dtype=bool))
     last_distance: float | None = None  # hand-to-goal distance before this step
+    last_displacement: np.ndarray | None = None  # each object's displacement before this step
 
     def update(self, snap: Snapshot) -> None:
         self.ever_touched |= snap.arm_contacts
+        self.last_displacement = snap.displacement.copy()
 
 
 #: for each target index, the mask of the other objects
@@ -141,15 +156,18 @@ def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     diff = snap.hand - goal.position(snap)
     if goal.action == "point":
         return float(np.abs(diff).sum())
+    if goal.cone > 0.0:
+        diff[2] -= goal.cone * max(0.0, float(np.sqrt(diff[0] ** 2 + diff[1] ** 2)) - goal.cone_radius)
     return float(np.sqrt(diff @ diff))
 
 
 def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance: float | None = None,
-                 distance: float | None = None) -> dict[str, float]:
+                 distance: float | None = None, last_displacement: np.ndarray | None = None) -> dict[str, float]:
     """Each term of this step's reward (their sum is the reward).
 
     ``last_distance`` is the hand-to-goal distance before the step (for the approach term);
-    ``distance`` this step's, if the caller has it already.
+    ``distance`` this step's, if the caller has it already; ``last_displacement`` the objects'
+    displacements before the step (for ``push_stuck_step``).
     """
     t = goal.target
     others = _OTHERS[t]
@@ -176,7 +194,10 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         pushed = moved >= config.push_min_displacement
         reached = d < config.push_reach_radius
         terms["pushed"] = config.push_bonus * float(reached and pushed)
-        terms["stuck"] = -config.push_stuck_penalty * float(snap.arm_contacts[t] and not pushed)
+        stuck = snap.arm_contacts[t] and not pushed
+        if stuck and config.push_stuck_step > 0 and last_displacement is not None:
+            stuck = moved - float(last_displacement[t]) < config.push_stuck_step
+        terms["stuck"] = -config.push_stuck_penalty * float(stuck)
     terms["fallen"] = -config.fall_penalty * float(snap.fallen.any())
     return terms
 

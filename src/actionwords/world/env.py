@@ -132,7 +132,8 @@ class ICubTableEnv(gym.Env):
         self.steps += 1
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)
-        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d)
+        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
+                             self.memory.last_displacement)
         self.memory.update(snap)
         self.memory.last_distance = d
         reward = float(sum(terms.values()))
@@ -173,7 +174,9 @@ class ICubTableEnv(gym.Env):
         self.goal = Goal.make(ACTIONS[self.action_index], target, w.object_top(shape),
                               w.start_positions[target], self.config.reward)
         self.memory = EpisodeMemory()
-        self.memory.last_distance = hand_to_goal(self.snapshot(), self.goal)
+        snap = self.snapshot()
+        self.memory.last_distance = hand_to_goal(snap, self.goal)
+        self.memory.last_displacement = snap.displacement.copy()
 
     def sample_posture(self, rng: np.random.Generator, max_tries: int = 200) -> np.ndarray:
         """A random initial posture in the configured box with the hand clear of the table and objects.

@@ -1,0 +1,124 @@
+"""Train one CACLA actor with the true target slot and say how each action fails.
+
+The tuning tool behind the tables in docs/cacla.md: one seed, any config
+overrides, greedy evaluation on fresh postures, and for every failed episode
+the reason the success test gave (SPEC 3)::
+
+    python benchmarks/cacla_probe.py --seed 0 --set cacla.gamma=0.9 --set env.action_base=target
+
+Prints one JSON line: success by action, slot and pair, and the failure
+reasons per action.  The actor sees the true target slot (no localizer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+
+from actionwords.cacla import CaclaAgent, train, training_plan
+from actionwords.config import Config, with_overrides
+from actionwords.lexicon import ACTIONS, SLOTS, all_scenes
+from actionwords.seeding import component_rng
+from actionwords.world.env import OBS_SIZE, ICubTableEnv
+
+
+def parse_value(text: str):
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def failure_reason(env) -> str:
+    """Why the episode that just ended failed (the first unmet condition of its success test)."""
+    snap = env.snapshot()
+    goal, mem, rc = env.goal, env.memory, env.config.reward
+    t = goal.target
+    others = np.arange(3) != t
+    if goal.action == "point":
+        if mem.ever_touched.any():
+            return "touched an object"
+        return "too far from the spot"
+    if goal.action == "touch":
+        if mem.ever_touched[others].any() or (snap.displacement[others] > rc.touch_other_max_displacement).any():
+            return "touched/moved another object"
+        if snap.displacement[t] >= rc.touch_max_displacement:
+            return "moved the target"
+        if snap.arm_contacts[t] and not snap.hand_contacts[t]:
+            return "arm (not hand) on target"
+        return "not in contact at the end"
+    if snap.fallen.any():
+        return "something fell"
+    if (snap.displacement[others] > rc.push_other_max_displacement).any():
+        return "moved another object"
+    d = snap.displacement[t]
+    if d < 0.005:
+        return "target not moved"
+    return f"target moved {int(d * 100)}-{int(d * 100) + 1} cm"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a dotted config override")
+    p.add_argument("--per-pair", type=int, default=20, help="greedy evaluation episodes per action-slot pair")
+    p.add_argument("--save", default=None, help="also save the trained actor and critic here (.npz)")
+    args = p.parse_args(argv)
+    overrides = {"seed": args.seed}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        overrides[key] = parse_value(value)
+    config = with_overrides(Config(), overrides)
+    seed = config.seed
+    scenes = all_scenes()
+    env = ICubTableEnv(config.env)
+    env.reset(seed=int(component_rng(seed, "env").integers(2**31)))
+    agent = CaclaAgent(OBS_SIZE, 4, config.cacla, component_rng(seed, "actor.init"))
+    plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes))
+    t0 = time.perf_counter()
+    curve = train(env, agent, plan, scenes, component_rng(seed, "actor.train"))
+    train_s = time.perf_counter() - t0
+    if args.save:
+        agent.save(args.save)
+    rng = component_rng(seed, "probe.eval")
+    wins: dict[tuple[int, int], list[bool]] = {}
+    reasons = {a: Counter() for a in ACTIONS}
+    shapes = {a: Counter() for a in ACTIONS}
+    for a in range(3):
+        for s in range(3):
+            for _ in range(args.per_pair):
+                obs, info = env.reset(seed=int(rng.integers(2**31)),
+                                      options={"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]})
+                done = False
+                while not done:
+                    obs, r, term, trunc, info = env.step(agent.act(obs))
+                    done = term or trunc
+                ok = bool(info["is_success"])
+                wins.setdefault((a, s), []).append(ok)
+                if not ok:
+                    reasons[ACTIONS[a]][failure_reason(env)] += 1
+                    shapes[ACTIONS[a]][env.world.shape_in_slot(s)] += 1
+    by_pair = {f"{ACTIONS[a]} {SLOTS[s]}": float(np.mean(v)) for (a, s), v in wins.items()}
+    out = {
+        "seed": seed,
+        "overrides": {k: v for k, v in overrides.items() if k != "seed"},
+        "overall": float(np.mean([x for v in wins.values() for x in v])),
+        "by_action": {ACTIONS[a]: float(np.mean([x for (aa, _), v in wins.items() if aa == a for x in v])) for a in range(3)},
+        "by_slot": {SLOTS[s]: float(np.mean([x for (_, ss), v in wins.items() if ss == s for x in v])) for s in range(3)},
+        "by_pair": by_pair,
+        "failures": {a: dict(c.most_common()) for a, c in reasons.items()},
+        "failed_shapes": {a: dict(c.most_common()) for a, c in shapes.items()},
+        "train_success_last_100": float(np.mean([r["success"] for r in curve[-100:]])),
+        "train_s": round(train_s, 1),
+    }
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
