@@ -152,3 +152,15 @@ def test_push_contact_is_taxed_only_in_steps_where_the_target_does_not_move():
     # with push_stuck_step = 0 every step of contact below the threshold is taxed
     every = RewardConfig(push_stuck_step=0.0)
     assert reward_terms(moving, Goal.make("push", TARGET, TOP, CENTRE, every), every, last_displacement=before)["stuck"] < 0
+
+
+def test_push_cone_moves_the_goal_towards_the_robot_as_the_hand_rises():
+    cfg = RewardConfig(push_cone=1.0, cone_radius=0.01)
+    g = Goal.make("push", TARGET, TOP, CENTRE, cfg)
+    low = snap(g.point + [0.0, 0.0, 0.005])  # within the radius: the plain distance
+    assert hand_to_goal(low, g) == pytest.approx(0.005)
+    # 5 cm up, the goal has retreated 4 cm towards the robot (-x): a hand there is 4 cm in front of the target
+    high_in_front = snap(g.point + [-0.04, 0.0, 0.05])
+    high_above = snap(g.point + [0.0, 0.0, 0.05])
+    assert hand_to_goal(high_in_front, g) == pytest.approx(0.05)
+    assert hand_to_goal(high_above, g) > hand_to_goal(high_in_front, g)

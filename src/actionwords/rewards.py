@@ -50,7 +50,8 @@ class RewardConfig:
     touch_goal_follows: bool = False  # the touch goal moves with the target: shoving it never brings the goal closer
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
-    push_cone: float = 0.0  # push: the same funnel for the push goal
+    push_cone: float = 0.0  # push: the goal retreats towards the robot by this many metres per metre the hand is
+    # above it (beyond cone_radius), a funnel that brings the hand down in front of the target instead of onto it
     cone_radius: float = 0.02  # the funnel is flat (the goal itself) within this horizontal distance (m)
     # shaping
     w_distance: float = 0.5
@@ -108,7 +109,8 @@ class Goal:
     point: np.ndarray  # (3,) the goal position of the fingertip (when the command is given)
     follows: bool = False  # the goal moves with the target (push)
     start: np.ndarray | None = None  # (3,) the target's centre when the command was given
-    cone: float = 0.0  # the goal rises by cone x the hand's horizontal distance to it beyond cone_radius
+    cone: float = 0.0  # touch: the goal rises by cone x the hand's horizontal distance to it beyond cone_radius;
+    # push: it retreats towards the robot by cone x the hand's height above it beyond cone_radius
     cone_radius: float = 0.0
 
     def position(self, snap: "Snapshot") -> np.ndarray:
@@ -156,8 +158,10 @@ def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     diff = snap.hand - goal.position(snap)
     if goal.action == "point":
         return float(np.abs(diff).sum())
-    if goal.cone > 0.0:
+    if goal.cone > 0.0 and goal.action == "touch":  # the goal rises with the horizontal distance
         diff[2] -= goal.cone * max(0.0, float(np.sqrt(diff[0] ** 2 + diff[1] ** 2)) - goal.cone_radius)
+    elif goal.cone > 0.0:  # push: the goal retreats towards the robot (-x) with the hand's height above it
+        diff[0] += goal.cone * max(0.0, float(diff[2]) - goal.cone_radius)
     return float(np.sqrt(diff @ diff))
 
 
