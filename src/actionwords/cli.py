@@ -146,7 +146,7 @@ def summary_lines(m: dict) -> str:
         f"actor       success {_f(act['success_rate'])}  "
         + "  ".join(f"{k} {_f(v)}" for k, v in act["by_action"].items())
         + f"  ({act.get('target_source')} target, {act['eval_episodes']} episodes)",
-        f"            by slot " + "  ".join(f"{k} {_f(v)}" for k, v in act["by_position"].items())
+        "            by slot " + "  ".join(f"{k} {_f(v)}" for k, v in act["by_position"].items())
         + f"  | true target {_f(act['with_truth']['success_rate'])}"
         + f"  localizer's {_f(act['with_localizer']['success_rate'])}",
     ]
@@ -248,25 +248,21 @@ COMMANDS = {"train": cmd_train, "evaluate": cmd_evaluate, "act": cmd_act, "repor
             "sweep": cmd_sweep, "bench": cmd_bench}
 
 
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return text or type(exc).__name__
-
-
 def main(argv: Sequence[str] | None = None) -> int:
+    from actionwords.checks import one_line
     from actionwords.pipeline import SweepFailed
 
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except UsageError as exc:
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except (ValueError, FileNotFoundError, OSError) as exc:
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except SweepFailed as exc:
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

@@ -33,13 +33,13 @@ fast although it is exactly online back-propagation.
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import asdict, dataclass, fields
 from typing import Callable
 
 import numpy as np
 
+from .checks import is_int, is_real
 from .fileio import write_npz
 from .lexicon import COLORS, OBJECT_WORDS, SHAPES, SLOTS
 
@@ -70,12 +70,6 @@ class LocalizerConfig:
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the key of the first out-of-range value."""
-
-        def is_int(v) -> bool:
-            return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-        def is_real(v) -> bool:
-            return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
 
         for key in ("hidden", "epochs", "batch_size"):
             v = getattr(self, key)

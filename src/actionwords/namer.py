@@ -29,7 +29,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +37,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import lexicon
+from .checks import is_int, is_real, one_line
 from .fileio import write_npz
 
 ACTIVATIONS = ("linear", "tanh")
@@ -70,12 +70,6 @@ class NamerConfig:
 
         def fail(key: str, expected: str) -> None:
             raise ValueError(f"namer config: {key} must be {expected}, got {getattr(self, key)!r}")
-
-        def is_int(v: Any) -> bool:
-            return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-        def is_real(v: Any) -> bool:
-            return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
 
         if not is_int(self.units) or self.units < 1:
             fail("units", "an integer >= 1")
@@ -299,7 +293,7 @@ class ActionNamer:
         except FileNotFoundError:
             raise ValueError(f"namer file {str(path)!r} does not exist") from None
         except Exception as exc:  # zip, npz, json, key and config errors all mean "not a namer file"
-            raise ValueError(f"namer file {str(path)!r} is corrupt or not a namer file: {_one_line(exc)}") from None
+            raise ValueError(f"namer file {str(path)!r} is corrupt or not a namer file: {one_line(exc, with_type=True)}") from None
         namer = cls.__new__(cls)
         namer.config, namer.n_inputs = config, n_inputs
         N = config.units
@@ -345,11 +339,6 @@ def _recurrent_weights(units: int, density: float, sr: float, rng: np.random.Gen
         if rho > 1e-8:  # a very sparse draw can be nilpotent: it cannot be rescaled
             return W * (sr / rho)
     raise ValueError(f"namer config: connectivity={density} is too sparse for {units} units (W keeps a zero spectral radius)")
-
-
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
 # -- evaluation ----------------------------------------------------------------

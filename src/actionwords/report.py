@@ -235,7 +235,7 @@ def plot_namer_accuracy(metrics: dict, path: Path) -> None:
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("step of the episode")
     ax.set_ylabel("accuracy on test episodes")
-    ax.set_title(f"namer accuracy by step (paper: correct words a few steps after the movement starts)",
+    ax.set_title("namer accuracy by step (paper: correct words a few steps after the movement starts)",
                  fontsize=10)
     ax.legend(fontsize=8)
     _save(fig, path)
