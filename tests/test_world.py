@@ -112,6 +112,34 @@ def test_driving_through_an_object_moves_it_and_leaves_the_others(slot):
     assert env.is_success()  # a 5 cm push is physically possible at every slot
 
 
+@pytest.mark.parametrize("slot", [0, 1, 2])
+def test_pressing_an_object_away_from_the_robot_pushes_it_5_cm(slot):
+    # the default push (reward.push_reach < 0): come down in front of the target, press it away along x
+    env = ICubTableEnv()
+    env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "push"})
+    target = env.goal.target
+    c = env.world.start_positions[target]
+    snap = drive_through(env, [c + [-0.08, 0, 0.06], c + [-0.08, 0, -0.005], c + [0.12, 0, -0.005]])
+    assert snap.displacement[target] > 0.05, snap.displacement
+    assert env.is_success()
+
+
+def test_contacts_between_control_steps_are_counted():
+    # a fast sweep of the arm across the objects: some step must touch one only in mid-step
+    env = ICubTableEnv(EnvConfig(max_joint_delta_deg=30.0))
+    env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "point"})
+    w = env.world
+    caught = False
+    for q_deg in ([-20, 30, 60, 80], [-5, 20, 60, 60], [-5, 20, 10, 60], [-5, 20, 60, 60], [-5, 20, 10, 60]):
+        w.step(np.radians(q_deg), 8)
+        snap = env.snapshot()
+        assert not (snap.arm_contacts & ~snap.arm_contacts_step).any()  # the end of the step is one of its moments
+        caught |= bool((snap.arm_contacts_step & ~snap.arm_contacts).any())
+        env.memory.update(snap)
+    assert caught
+    assert env.memory.ever_touched.any()
+
+
 def test_no_contact_when_the_hand_is_in_the_air():
     env = ICubTableEnv()
     env.reset(seed=0, options={"scene": SCENE, "slot": 0, "action": "point"})

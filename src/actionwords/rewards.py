@@ -98,6 +98,7 @@ class Snapshot:
     displacement: np.ndarray  # (3,) planar distance each object moved since the command
     positions: np.ndarray  # (3, 3) centre of each object now
     fallen: np.ndarray  # (3,) bool
+    arm_contacts_step: np.ndarray | None = None  # (3,) bool: objects the arm touched at any physics step since the last control step
 
 
 @dataclass
@@ -146,6 +147,8 @@ class EpisodeMemory:
 
     def update(self, snap: Snapshot) -> None:
         self.ever_touched |= snap.arm_contacts
+        if snap.arm_contacts_step is not None:
+            self.ever_touched |= snap.arm_contacts_step
         self.last_displacement = snap.displacement.copy()
 
 
@@ -182,7 +185,8 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     if config.w_approach > 0 and last_distance is not None:
         terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
     if goal.action == "point":
-        terms["contact"] = -config.contact_penalty * float(snap.arm_contacts.any())
+        touched = snap.arm_contacts.any() or (snap.arm_contacts_step is not None and snap.arm_contacts_step.any())
+        terms["contact"] = -config.contact_penalty * float(touched)
     elif goal.action == "touch":
         wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.touch_other_max_displacement).any()
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)

@@ -126,7 +126,7 @@ class ICubTableEnv(gym.Env):
         return self._observe(snap), self._info(snap, {})
 
     def step(self, action):
-        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
         self.world.step(base + self._delta * a, self.config.frame_skip)
         self.steps += 1
@@ -211,6 +211,7 @@ class ICubTableEnv(gym.Env):
             displacement=w.planar_displacements(positions),
             positions=positions,
             fallen=w.fallen(positions),
+            arm_contacts_step=w.step_contacts.copy(),
         )
 
     def is_success(self, snap: Snapshot | None = None) -> bool:
@@ -218,7 +219,7 @@ class ICubTableEnv(gym.Env):
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
         obs = self._obs
-        obs[:4] = np.clip(self.world.scaled_arm_angles(), -1.0, 1.0)
+        obs[:4] = np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0)
         obs[4] = snap.touch
         obs[5:8] = 0.0
         obs[5 + self.action_index] = 1.0

@@ -62,10 +62,21 @@ class TableWorld:
         self._geom_is_arm[[m.geom(g).id for g in ARM_GEOMS]] = True
         self._geom_is_hand = np.zeros(m.ngeom, dtype=bool)
         self._geom_is_hand[[m.geom(g).id for g in HAND_GEOMS]] = True
+        # (geom, geom) -> the object index when one is an arm geom and the other an object, else -1
+        arm_obj = np.full((m.ngeom, m.ngeom), -1, dtype=np.intp)
+        for a in np.flatnonzero(self._geom_is_arm):
+            for g in np.flatnonzero(self._geom_object >= 0):
+                arm_obj[a, g] = arm_obj[g, a] = self._geom_object[g]
+        hand_obj = np.where(self._geom_is_hand[:, None] | self._geom_is_hand[None, :], arm_obj, -1)
+        self._arm_object_pair = arm_obj.ravel()  # indexed by geom1 * ngeom + geom2
+        self._hand_object_pair = hand_obj.ravel()
+        self._pair_index = np.array([m.ngeom, 1])
+        self._contacts_now: tuple[np.ndarray, np.ndarray] | None = None  # set by step(), cleared by anything else
         # resting height of each shape's centre above the table
         self._rest_z = {s: self._half_height(s) for s in SHAPES}
         self.scene: Scene | None = None
         self.start_positions = np.zeros((len(SHAPES), 3))
+        self.step_contacts = np.zeros(len(SHAPES), dtype=bool)  # objects the arm touched during the last step
 
     def _half_height(self, shape: str) -> float:
         g = self._obj_geom[shape]
@@ -87,6 +98,8 @@ class TableWorld:
         d.qpos[self._arm_qpos] = arm_qpos
         d.ctrl[:] = arm_qpos
         mujoco.mj_forward(m, d)
+        self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
+        self._contacts_now = None
         self.mark_start()
 
     def pose_arm(self, arm_qpos: np.ndarray) -> None:
@@ -95,15 +108,38 @@ class TableWorld:
         self.data.qvel[self._arm_dof] = 0.0
         self.data.ctrl[:] = arm_qpos
         mujoco.mj_forward(self.model, self.data)
+        self._contacts_now = None
 
     def mark_start(self) -> None:
         """Take the objects' current positions as the origin of their displacements."""
         self.start_positions = self.object_positions().copy()
 
     def step(self, joint_targets: np.ndarray, n_substeps: int) -> None:
-        """Set the position actuators' targets and advance ``n_substeps`` physics steps."""
-        self.data.ctrl[:] = np.clip(joint_targets, self.joint_low, self.joint_high)
-        mujoco.mj_step(self.model, self.data, nstep=n_substeps)
+        """Set the position actuators' targets and advance ``n_substeps`` physics steps.
+
+        The contact list is read after every physics step, so ``step_contacts``
+        holds each object any arm geom touched at any moment of the step, not
+        only at its end (a brush between two control steps counts).
+        """
+        m, d = self.model, self.data
+        d.ctrl[:] = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
+        n = len(SHAPES)
+        touched = np.zeros(n + 1, dtype=bool)  # the last entry collects "no arm-object pair" (index -1)
+        arm_now = np.zeros(n + 1, dtype=bool)
+        hand_now = np.zeros(n + 1, dtype=bool)
+        arm_pair, hand_pair, mult = self._arm_object_pair, self._hand_object_pair, self._pair_index
+        for k in range(n_substeps):
+            mujoco.mj_step(m, d)
+            if d.ncon:
+                pairs = d.contact.geom @ mult
+                if k == n_substeps - 1:  # the contacts at the end of the step, read by contacts()
+                    arm_now[arm_pair[pairs]] = True
+                    hand_now[hand_pair[pairs]] = True
+                else:
+                    touched[arm_pair[pairs]] = True
+        touched |= arm_now
+        self.step_contacts = touched[:-1]
+        self._contacts_now = (arm_now[:-1], hand_now[:-1])
 
     # ------------------------------------------------------------ measurements
     def arm_angles(self) -> np.ndarray:
@@ -132,8 +168,12 @@ class TableWorld:
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """Boolean (3,) arrays by SHAPES: objects touched now by any arm geom, and by the hand.
 
-        One pass over MuJoCo's contact list serves both (the env reads both every step).
+        One pass over MuJoCo's contact list serves both (the env reads both every step);
+        right after ``step`` they come from the pass ``step`` made over its last physics step.
         """
+        if self._contacts_now is not None:
+            arm, hand = self._contacts_now
+            return arm.copy(), hand.copy()
         arm = np.zeros(len(SHAPES), dtype=bool)
         hand = np.zeros(len(SHAPES), dtype=bool)
         if self.data.ncon == 0:
