@@ -164,3 +164,13 @@ def test_push_cone_moves_the_goal_towards_the_robot_as_the_hand_rises():
     high_above = snap(g.point + [0.0, 0.0, 0.05])
     assert hand_to_goal(high_in_front, g) == pytest.approx(0.05)
     assert hand_to_goal(high_above, g) > hand_to_goal(high_in_front, g)
+
+
+def test_a_brush_within_the_step_is_penalised_like_the_success_test_counts_it():
+    brushed = snap(TOP + [0, 0, 0.05])
+    brushed.arm_contacts_step = np.array([True, False, False])  # touched the block in mid-step only
+    for action, term in (("point", "contact"), ("touch", "wrong_object"), ("push", "wrong_object")):
+        assert reward_terms(brushed, goal(action), CFG)[term] < 0, action
+    m = memory()
+    m.update(brushed)
+    assert m.ever_touched[0]

@@ -15,7 +15,12 @@ def is_int(v: Any) -> bool:
 
 def is_real(v: Any) -> bool:
     """A finite real number (NumPy's too), not a bool."""
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
+    if not isinstance(v, (int, float, np.integer, np.floating)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an int too large for a float
+        return False
 
 
 def one_line(exc: BaseException, with_type: bool = False) -> str:

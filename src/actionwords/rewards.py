@@ -15,8 +15,8 @@ The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
   centre, at centre height) and moves with the target, so the hand that
   reaches it presses the target away from the robot along the table;
   reaching it pays only once the target has moved beyond a threshold, and
-  touching the target without moving it (a step of contact in which it moves
-  less than ``push_stuck_step``) is penalised.
+  touching the target without moving it (a step of contact in which its
+  displacement from the start grows less than ``push_stuck_step``) is penalised.
 
 Per step, with ``d`` the distance of the fingertip to the goal (metres)::
 
@@ -46,13 +46,14 @@ class RewardConfig:
     push_reach: float = -0.02  # push goal: this far beyond the target's centre, away from the robot (m); negative:
     # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
-    push_goal_follows: bool = True  # the push goal moves with the target, so the hand behind it drags it along
+    push_goal_follows: bool = True  # the push goal moves with the target, so the hand pressing on it keeps pressing
     touch_goal_follows: bool = False  # the touch goal moves with the target: shoving it never brings the goal closer
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
     push_cone: float = 0.0  # push: the goal retreats towards the robot by this many metres per metre the hand is
     # above it (beyond cone_radius), a funnel that brings the hand down in front of the target instead of onto it
-    cone_radius: float = 0.02  # the funnel is flat (the goal itself) within this horizontal distance (m)
+    cone_radius: float = 0.02  # the funnel is flat (the goal itself) within this distance (m): horizontal for touch,
+    # the hand's height above the goal for push
     # shaping
     w_distance: float = 0.5
     w_approach: float = 20.0  # weight of the step's decrease of the distance (potential-style shaping)
@@ -66,7 +67,8 @@ class RewardConfig:
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
     push_progress_weight: float = 30.0  # push: per metre the target has moved along the table
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
-    push_stuck_step: float = 0.001  # push: ... counted only in steps where the target moved less than this (m);
+    push_stuck_step: float = 0.001  # push: ... counted only in steps where the target's displacement from its start
+    # grew less than this (m);
     # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
@@ -184,23 +186,28 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         terms["near"] = config.w_near * float(np.exp(-((d / config.near_scale) ** 2)))
     if config.w_approach > 0 and last_distance is not None:
         terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
+    # contacts at the end of the step or at any physics step of it (what success's "ever touched" counts)
+    contacts = snap.arm_contacts if snap.arm_contacts_step is None else snap.arm_contacts | snap.arm_contacts_step
     if goal.action == "point":
-        touched = snap.arm_contacts.any() or (snap.arm_contacts_step is not None and snap.arm_contacts_step.any())
-        terms["contact"] = -config.contact_penalty * float(touched)
+        terms["contact"] = -config.contact_penalty * float(contacts.any())
     elif goal.action == "touch":
-        wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.touch_other_max_displacement).any()
+        wrong = contacts[others].any() or (snap.displacement[others] > config.touch_other_max_displacement).any()
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
         # graded, so the learner feels the target start to slide long before it fails
         moved = snap.displacement[t] / config.touch_max_displacement
         terms["pushed_target"] = -config.touch_push_penalty * min(moved, 2.0)
         terms["touching"] = config.touch_bonus * float(snap.hand_contacts[t] and moved < 1.0)
     else:  # push
-        wrong = snap.arm_contacts[others].any() or (snap.displacement[others] > config.push_other_max_displacement).any()
+        wrong = contacts[others].any() or (snap.displacement[others] > config.push_other_max_displacement).any()
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
         moved = snap.displacement[t]
         terms["progress"] = config.push_progress_weight * min(moved, 2.0 * config.push_min_displacement)
         pushed = moved >= config.push_min_displacement
-        reached = d < config.push_reach_radius
+        if goal.cone > 0.0:  # "reached" is about the goal itself, not the funnel above it
+            diff = snap.hand - goal.position(snap)
+            reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
+        else:
+            reached = d < config.push_reach_radius
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         stuck = snap.arm_contacts[t] and not pushed
         if stuck and config.push_stuck_step > 0 and last_displacement is not None:

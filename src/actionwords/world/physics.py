@@ -121,6 +121,8 @@ class TableWorld:
         holds each object any arm geom touched at any moment of the step, not
         only at its end (a brush between two control steps counts).
         """
+        if n_substeps < 1:
+            raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
         m, d = self.model, self.data
         d.ctrl[:] = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
         n = len(SHAPES)
