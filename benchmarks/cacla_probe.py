@@ -20,9 +20,10 @@ from collections import Counter
 
 import numpy as np
 
-from actionwords.cacla import CaclaAgent, train, training_plan
+from actionwords.cacla import CaclaAgent, run_episode, train, training_plan
 from actionwords.config import Config, with_overrides
-from actionwords.lexicon import ACTIONS, SLOTS, all_scenes
+from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.pipeline import summarize
 from actionwords.seeding import component_rng
 from actionwords.world.env import OBS_SIZE, ICubTableEnv
 
@@ -77,7 +78,6 @@ def main(argv=None) -> int:
     seed = config.seed
     scenes = all_scenes()
     env = ICubTableEnv(config.env)
-    env.reset(seed=int(component_rng(seed, "env").integers(2**31)))
     agent = CaclaAgent(OBS_SIZE, 4, config.cacla, component_rng(seed, "actor.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes))
     t0 = time.perf_counter()
@@ -86,31 +86,27 @@ def main(argv=None) -> int:
     if args.save:
         agent.save(args.save)
     rng = component_rng(seed, "probe.eval")
-    wins: dict[tuple[int, int], list[bool]] = {}
+    results = []
     reasons = {a: Counter() for a in ACTIONS}
     shapes = {a: Counter() for a in ACTIONS}
     for a in range(3):
         for s in range(3):
             for _ in range(args.per_pair):
-                obs, info = env.reset(seed=int(rng.integers(2**31)),
-                                      options={"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]})
-                done = False
-                while not done:
-                    obs, r, term, trunc, info = env.step(agent.act(obs))
-                    done = term or trunc
-                ok = bool(info["is_success"])
-                wins.setdefault((a, s), []).append(ok)
-                if not ok:
+                episode_seed = int(rng.integers(2**31))
+                options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
+                res = run_episode(env, agent, options, seed=episode_seed)  # greedy
+                results.append({**res, "action": a, "slot": s})
+                if not res["success"]:
                     reasons[ACTIONS[a]][failure_reason(env)] += 1
                     shapes[ACTIONS[a]][env.world.shape_in_slot(s)] += 1
-    by_pair = {f"{ACTIONS[a]} {SLOTS[s]}": float(np.mean(v)) for (a, s), v in wins.items()}
+    summary = summarize(results)
     out = {
         "seed": seed,
         "overrides": {k: v for k, v in overrides.items() if k != "seed"},
-        "overall": float(np.mean([x for v in wins.values() for x in v])),
-        "by_action": {ACTIONS[a]: float(np.mean([x for (aa, _), v in wins.items() if aa == a for x in v])) for a in range(3)},
-        "by_slot": {SLOTS[s]: float(np.mean([x for (_, ss), v in wins.items() if ss == s for x in v])) for s in range(3)},
-        "by_pair": by_pair,
+        "overall": summary["success_rate"],
+        "by_action": summary["by_action"],
+        "by_slot": summary["by_position"],
+        "by_pair": summary["by_pair"],
         "failures": {a: dict(c.most_common()) for a, c in reasons.items()},
         "failed_shapes": {a: dict(c.most_common()) for a, c in shapes.items()},
         "train_success_last_100": float(np.mean([r["success"] for r in curve[-100:]])),

@@ -97,31 +97,28 @@ def test_pressing_down_on_an_object_turns_touch_on_and_names_it(slot):
     assert env.is_success()
 
 
+#: hand waypoints relative to the target's centre: drag it towards the robot from behind, or
+#: (the default push, reward.push_reach < 0) come down in front of it and press it away along x
+PUSH_PATHS = {
+    "towards": ([0.07, 0, 0.06], [0.06, 0, 0.0], [-0.06, 0, 0.0]),
+    "away": ([-0.08, 0, 0.06], [-0.08, 0, -0.005], [0.12, 0, -0.005]),
+}
+
+
 @pytest.mark.parametrize("slot", [0, 1, 2])
-def test_driving_through_an_object_moves_it_and_leaves_the_others(slot):
+@pytest.mark.parametrize("direction", sorted(PUSH_PATHS))
+def test_driving_through_an_object_moves_it_and_leaves_the_others(direction, slot):
     env = ICubTableEnv()
     env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "push"})
     target = env.goal.target
     c = env.world.start_positions[target]
-    snap = drive_through(env, [c + [0.07, 0, 0.06], c + [0.06, 0, 0.0], c + [-0.06, 0, 0.0]])
+    snap = drive_through(env, [c + p for p in PUSH_PATHS[direction]])
     moved = snap.displacement
     assert moved[target] > 0.05, moved
     others = [i for i in range(3) if i != target]
     assert moved[others].max() < 0.01, moved
     assert not snap.fallen.any()
-    assert env.is_success()  # a 5 cm push is physically possible at every slot
-
-
-@pytest.mark.parametrize("slot", [0, 1, 2])
-def test_pressing_an_object_away_from_the_robot_pushes_it_5_cm(slot):
-    # the default push (reward.push_reach < 0): come down in front of the target, press it away along x
-    env = ICubTableEnv()
-    env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "push"})
-    target = env.goal.target
-    c = env.world.start_positions[target]
-    snap = drive_through(env, [c + [-0.08, 0, 0.06], c + [-0.08, 0, -0.005], c + [0.12, 0, -0.005]])
-    assert snap.displacement[target] > 0.05, snap.displacement
-    assert env.is_success()
+    assert env.is_success()  # a 5 cm push is physically possible at every slot, both ways
 
 
 def test_contacts_between_control_steps_are_counted():

@@ -29,6 +29,7 @@ from typing import Callable
 
 import numpy as np
 
+from actionwords.checks import is_real
 from actionwords.fileio import write_npz
 
 
@@ -53,7 +54,7 @@ class CaclaConfig:
                 raise ValueError(f"cacla.{name} must be >= 1")
         for name in ("actor_lr", "critic_lr", "sigma_start", "sigma_end", "var_beta", "init_scale", "lr_end_fraction"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            if not is_real(v) or v < 0:
                 raise ValueError(f"cacla.{name} must be a finite number >= 0, got {v!r}")
         if not 0.0 <= self.gamma < 1.0:
             raise ValueError("cacla.gamma must be in [0, 1)")

@@ -203,11 +203,8 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         moved = snap.displacement[t]
         terms["progress"] = config.push_progress_weight * min(moved, 2.0 * config.push_min_displacement)
         pushed = moved >= config.push_min_displacement
-        if goal.cone > 0.0:  # "reached" is about the goal itself, not the funnel above it
-            diff = snap.hand - goal.position(snap)
-            reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
-        else:
-            reached = d < config.push_reach_radius
+        diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself, not a funnel above it
+        reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         stuck = snap.arm_contacts[t] and not pushed
         if stuck and config.push_stuck_step > 0 and last_displacement is not None:

@@ -125,23 +125,28 @@ class TableWorld:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
         m, d = self.model, self.data
         d.ctrl[:] = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
-        n = len(SHAPES)
-        touched = np.zeros(n + 1, dtype=bool)  # the last entry collects "no arm-object pair" (index -1)
-        arm_now = np.zeros(n + 1, dtype=bool)
-        hand_now = np.zeros(n + 1, dtype=bool)
-        arm_pair, hand_pair, mult = self._arm_object_pair, self._hand_object_pair, self._pair_index
-        for k in range(n_substeps):
+        touched = np.zeros(len(SHAPES) + 1, dtype=bool)
+        for _ in range(n_substeps - 1):
             mujoco.mj_step(m, d)
-            if d.ncon:
-                pairs = d.contact.geom @ mult
-                if k == n_substeps - 1:  # the contacts at the end of the step, read by contacts()
-                    arm_now[arm_pair[pairs]] = True
-                    hand_now[hand_pair[pairs]] = True
-                else:
-                    touched[arm_pair[pairs]] = True
-        touched |= arm_now
-        self.step_contacts = touched[:-1]
-        self._contacts_now = (arm_now[:-1], hand_now[:-1])
+            self._mark_contacts(touched)
+        mujoco.mj_step(m, d)
+        self._contacts_now = None
+        arm, hand = self.contacts()  # at the end of the step, kept for contacts() until the next change
+        self._contacts_now = (arm, hand)
+        self.step_contacts = touched[:-1] | arm
+
+    def _mark_contacts(self, arm: np.ndarray, hand: np.ndarray | None = None) -> None:
+        """Set ``arm[i]`` (and ``hand[i]``) for each object i an arm (hand) geom touches now.
+
+        Both arrays have one entry more than there are objects: pairs that are not
+        arm-object contacts look up -1 and land there.
+        """
+        d = self.data
+        if d.ncon:
+            pairs = d.contact.geom @ self._pair_index
+            arm[self._arm_object_pair[pairs]] = True
+            if hand is not None:
+                hand[self._hand_object_pair[pairs]] = True
 
     # ------------------------------------------------------------ measurements
     def arm_angles(self) -> np.ndarray:
@@ -171,31 +176,15 @@ class TableWorld:
         """Boolean (3,) arrays by SHAPES: objects touched now by any arm geom, and by the hand.
 
         One pass over MuJoCo's contact list serves both (the env reads both every step);
-        right after ``step`` they come from the pass ``step`` made over its last physics step.
+        right after ``step`` they are the ones ``step`` read after its last physics step.
         """
         if self._contacts_now is not None:
             arm, hand = self._contacts_now
             return arm.copy(), hand.copy()
-        arm = np.zeros(len(SHAPES), dtype=bool)
-        hand = np.zeros(len(SHAPES), dtype=bool)
-        if self.data.ncon == 0:
-            return arm, hand
-        g = self.data.contact.geom
-        g1, g2 = g[:, 0], g[:, 1]
-        o1, o2 = self._geom_object[g1], self._geom_object[g2]
-        for mine, other in ((g1, o2), (g2, o1)):
-            hit = other >= 0
-            arm[other[hit & self._geom_is_arm[mine]]] = True
-            hand[other[hit & self._geom_is_hand[mine]]] = True
-        return arm, hand
-
-    def arm_contacts(self) -> np.ndarray:
-        """Boolean (3,) by SHAPES: objects any arm geom touches now."""
-        return self.contacts()[0]
-
-    def hand_contacts(self) -> np.ndarray:
-        """Boolean (3,) by SHAPES: objects the hand (palm, finger) touches now."""
-        return self.contacts()[1]
+        arm = np.zeros(len(SHAPES) + 1, dtype=bool)
+        hand = np.zeros(len(SHAPES) + 1, dtype=bool)
+        self._mark_contacts(arm, hand)
+        return arm[:-1], hand[:-1]
 
     def object_positions(self) -> np.ndarray:
         """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""
