@@ -100,6 +100,19 @@ def main(argv=None) -> int:
                     reasons[ACTIONS[a]][failure_reason(env)] += 1
                     shapes[ACTIONS[a]][env.world.shape_in_slot(s)] += 1
     summary = summarize(results)
+    held = None
+    if config.env.terminate_on_success:  # the same episodes again, run to the time limit
+        hold_env = ICubTableEnv(with_overrides(config, {"env.terminate_on_success": False}).env)
+        rng = component_rng(seed, "probe.eval")
+        held_results = []
+        for a in range(3):
+            for s in range(3):
+                for _ in range(args.per_pair):
+                    episode_seed = int(rng.integers(2**31))
+                    options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
+                    held_results.append({**run_episode(hold_env, agent, options, seed=episode_seed),
+                                         "action": a, "slot": s})
+        held = summarize(held_results)
     out = {
         "seed": seed,
         "overrides": {k: v for k, v in overrides.items() if k != "seed"},
@@ -109,6 +122,8 @@ def main(argv=None) -> int:
         "by_pair": summary["by_pair"],
         "failures": {a: dict(c.most_common()) for a, c in reasons.items()},
         "failed_shapes": {a: dict(c.most_common()) for a, c in shapes.items()},
+        "held_to_end": None if held is None else {"overall": held["success_rate"], "by_action": held["by_action"]},
+        "mean_steps": float(np.mean([r["steps"] for r in results])),
         "train_success_last_100": float(np.mean([r["success"] for r in curve[-100:]])),
         "train_s": round(train_s, 1),
     }

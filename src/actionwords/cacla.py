@@ -282,6 +282,8 @@ def evaluate(env, agent: CaclaAgent, episodes: list[tuple[int, int, int]], scene
             options["target_code"] = target_code(scenes[si], a, s)
         obs, info = env.reset(seed=int(rng.integers(2**31)), options=options)
         steps = env.config.episode_steps
+        if switch is not None:
+            env.allow_termination = False  # the first command may not end the episode
         obs_trace, hid_trace, hand_trace = [], [], [env.world.hand_position()]
         total = 0.0
         for t in range(steps):
@@ -289,6 +291,7 @@ def evaluate(env, agent: CaclaAgent, episodes: list[tuple[int, int, int]], scene
                 na, ns = switch[i]
                 code = target_code(scenes[si], na, ns) if target_code is not None else None
                 env.set_command(na, ns, code)
+                env.allow_termination = True
                 obs = env.observe()
             if record:
                 obs_trace.append(obs)

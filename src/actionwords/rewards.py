@@ -66,12 +66,16 @@ class RewardConfig:
     touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
     push_progress_weight: float = 30.0  # push: per metre the target has moved along the table
+    push_drive: float = 0.0  # push: per 10 cm the target moved during this step, up to the threshold (shaping on
+    # the target's displacement, as w_approach is on the hand's distance: the goal follows the target, so pushing
+    # it does not bring the hand closer and the approach term alone does not pay for pushing)
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
     push_stuck_step: float = 0.001  # push: ... counted only in steps where the target's displacement from its start
     # grew less than this (m);
     # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
+    success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     # success criteria (SPEC 3)
     point_tolerance: float = 0.03
     touch_max_displacement: float = 0.02
@@ -202,6 +206,10 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
         moved = snap.displacement[t]
         terms["progress"] = config.push_progress_weight * min(moved, 2.0 * config.push_min_displacement)
+        if config.push_drive > 0 and last_displacement is not None:
+            cap = config.push_min_displacement
+            gained = min(moved, cap) - min(float(last_displacement[t]), cap)
+            terms["drive"] = config.push_drive * gained / config.distance_scale
         pushed = moved >= config.push_min_displacement
         diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself, not a funnel above it
         reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius

@@ -50,6 +50,7 @@ class EnvConfig:
     init_high_deg: tuple[float, float, float, float] = (-20.0, 50.0, 50.0, 100.0)
     init_min_hand_height: float = 0.12  # initial fingertip at least this high above the table (m)
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
+    terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def validate(self) -> None:
@@ -98,6 +99,7 @@ class ICubTableEnv(gym.Env):
         self.target_code = one_hot(0, N_SLOTS)
         self.goal: Goal | None = None
         self.memory = EpisodeMemory()
+        self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
         self._obs = np.zeros(OBS_SIZE)
 
     # ------------------------------------------------------------------ gym API
@@ -121,6 +123,7 @@ class ICubTableEnv(gym.Env):
             arm = self.sample_posture(rng)
         self.world.reset(scene, np.asarray(arm, dtype=float))
         self.steps = 0
+        self.allow_termination = True
         self.set_command(action, slot, options.get("target_code"))
         snap = self.snapshot()
         return self._observe(snap), self._info(snap, {})
@@ -136,9 +139,13 @@ class ICubTableEnv(gym.Env):
                              self.memory.last_displacement)
         self.memory.update(snap)
         self.memory.last_distance = d
+        terminated = False
+        if self.config.terminate_on_success and self.allow_termination and self.is_success(snap):
+            terminated = True
+            terms["success"] = self.config.reward.success_bonus
         reward = float(sum(terms.values()))
-        truncated = self.steps >= self.config.episode_steps
-        return self._observe(snap), reward, False, truncated, self._info(snap, terms, d)
+        truncated = self.steps >= self.config.episode_steps and not terminated
+        return self._observe(snap), reward, terminated, truncated, self._info(snap, terms, d)
 
     def render(self):
         if self.render_mode != "rgb_array":
