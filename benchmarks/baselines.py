@@ -188,7 +188,8 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
               f"(default {default_steps} steps)", file=sys.stderr)
     env = gym.make(actionwords.ENV_ID)
     agent = CaclaAgent(OBS_SIZE, env.action_space.shape[0], config, component_rng(seed, "baselines.cacla.init"))
-    plan = training_plan(config.episodes_per_slot, component_rng(seed, "baselines.cacla.plan"))
+    plan = training_plan(config.episodes_per_slot, component_rng(seed, "baselines.cacla.plan"),
+                         shares=config.action_shares)
     ck = Checkpoints(agent.act, checkpoints_every, episodes)
     done = {"episodes": 0}
 

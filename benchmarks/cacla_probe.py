@@ -79,7 +79,8 @@ def main(argv=None) -> int:
     scenes = all_scenes()
     env = ICubTableEnv(config.env)
     agent = CaclaAgent(OBS_SIZE, 4, config.cacla, component_rng(seed, "actor.init"))
-    plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes))
+    plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes),
+                         shares=config.cacla.action_shares)
     t0 = time.perf_counter()
     curve = train(env, agent, plan, scenes, component_rng(seed, "actor.train"))
     train_s = time.perf_counter() - t0

@@ -47,6 +47,8 @@ class CaclaConfig:
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
+    action_shares: tuple[float, float, float] = (1.0, 1.0, 1.0)  # how a slot's episodes are split among
+    # point, touch and push (relative weights)
 
     def validate(self) -> None:
         for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
@@ -58,6 +60,9 @@ class CaclaConfig:
                 raise ValueError(f"cacla.{name} must be a finite number >= 0, got {v!r}")
         if not 0.0 <= self.gamma < 1.0:
             raise ValueError("cacla.gamma must be in [0, 1)")
+        shares = tuple(self.action_shares)
+        if len(shares) != 3 or not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0:
+            raise ValueError(f"cacla.action_shares must be 3 finite weights >= 0 with a positive sum, got {shares!r}")
         if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
             raise ValueError("cacla.var_beta must be in (0, 1]")
 
@@ -216,7 +221,8 @@ TargetCode = Callable[[object, int, int], np.ndarray]
 
 
 def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: int = 36,
-                  combos: list[tuple[int, int]] | None = None) -> list[tuple[int, int, int]]:
+                  combos: list[tuple[int, int]] | None = None,
+                  shares: tuple[float, float, float] | None = None) -> list[tuple[int, int, int]]:
     """Episodes as (action, slot, scene index): ``episodes_per_slot / 3`` per (action, slot) pair.
 
     With all 9 pairs that is ``episodes_per_slot`` x 3 slots in all; ``combos``
@@ -224,8 +230,20 @@ def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: in
     an actor trained on fewer pairs is not trained longer on each.  The pairs are
     visited in shuffled rounds so every pair gets an equal share; scenes are
     drawn uniformly.
+
+    ``shares`` (a weight per action) splits each slot's episodes unequally among
+    the actions: pair (a, s) gets ``episodes_per_slot * shares[a] / sum(shares)``
+    episodes, spread evenly (jittered) over the whole plan.
     """
     combos = list(combos) if combos is not None else [(a, s) for a in range(3) for s in range(3)]
+    if shares is not None and len(set(float(w) for w in shares)) > 1:
+        weights = np.asarray(shares, dtype=float) / float(np.sum(shares))
+        keyed = []
+        for a, s in combos:
+            n = int(round(int(episodes_per_slot) * weights[a]))
+            keyed.extend(((i + rng.random()) / n, a, s) for i in range(n))
+        keyed.sort()
+        return [(a, s, int(rng.integers(n_scenes))) for _, a, s in keyed]
     total = int(episodes_per_slot) * len(combos) // 3
     plan: list[tuple[int, int, int]] = []
     while len(plan) < total:

@@ -549,8 +549,12 @@ def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, sce
         "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
         "units": np.array(ACTIONS + OBJECT_WORDS, dtype=str),
     }
-    for act, namer in namers.items():
-        rec[f"outputs_{act}"] = np.stack([namer.outputs(inputs[i]) for i in chosen]) if chosen else np.zeros((0, 0, 9))
+    for act, namer in namers.items():  # episodes end at success, so their lengths differ: NaN after the end
+        outs = [namer.outputs(inputs[i]) for i in chosen]
+        arr = np.full((len(outs), max((len(y) for y in outs), default=0), len(ACTIONS) + len(OBJECT_WORDS)), np.nan)
+        for i, y in enumerate(outs):
+            arr[i, : len(y)] = y
+        rec[f"outputs_{act}"] = arr
     return rec
 
 
@@ -574,7 +578,7 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
     seed, ex = config.seed, config.experiment
     agent = CaclaAgent(OBS_SIZE, N_JOINT_CHANGES, config.cacla, component_rng(seed, f"{name}.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, f"{name}.plan"), n_scenes=len(scenes),
-                         combos=combos)
+                         combos=combos, shares=config.cacla.action_shares)
     words = CommandWords(table, ex.target_source, component_rng(seed, f"{name}.words"))
     with progress.bar(len(plan), desc) as bar:
         window: list[bool] = []

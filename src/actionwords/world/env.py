@@ -42,7 +42,7 @@ OBS_SIZE = 4 + 1 + N_ACTIONS + N_SLOTS
 
 @dataclass
 class EnvConfig:
-    episode_steps: int = 40
+    episode_steps: int = 60
     frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
     max_joint_delta_deg: float = 6.0  # largest joint change per step
     action_base: str = "position"  # "position" (paper) or "target" (SPEC)
@@ -50,7 +50,7 @@ class EnvConfig:
     init_high_deg: tuple[float, float, float, float] = (-20.0, 50.0, 50.0, 100.0)
     init_min_hand_height: float = 0.12  # initial fingertip at least this high above the table (m)
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
-    terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
+    terminate_on_success: bool = True  # the episode ends (terminated) at the first step the command succeeds
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def validate(self) -> None:
