@@ -168,7 +168,21 @@ def test_training_plan_is_balanced_and_respects_held_out_pairs():
     assert {(a, s) for a, s, _ in plan} == set(kept)
 
 
-@pytest.mark.parametrize("bad", [{"gamma": 1.0}, {"actor_lr": -1}, {"actor_hidden": 0}, {"sigma_start": float("nan")}])
+def test_action_shares_split_each_slots_episodes_among_the_actions():
+    rng = np.random.default_rng(0)
+    plan = training_plan(60, rng, shares=(1.0, 1.0, 4.0))
+    counts = {}
+    for a, s, _ in plan:
+        counts[(a, s)] = counts.get((a, s), 0) + 1
+    assert len(plan) == 180  # still 60 per slot
+    assert {counts[(0, s)] for s in range(3)} == {10} and {counts[(2, s)] for s in range(3)} == {40}
+    # spread over the whole plan, not in blocks: every third of it holds some of each action
+    for third in (plan[:60], plan[60:120], plan[120:]):
+        assert {a for a, _, _ in third} == {0, 1, 2}
+
+
+@pytest.mark.parametrize("bad", [{"gamma": 1.0}, {"actor_lr": -1}, {"actor_hidden": 0}, {"sigma_start": float("nan")},
+                                 {"action_shares": (1.0, -1.0, 1.0)}, {"action_shares": (0.0, 0.0, 0.0)}])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError, match=list(bad)[0]):
         CaclaConfig(**bad).validate()

@@ -64,6 +64,9 @@ def test_train_writes_a_complete_run_folder(quick_run):
         assert keys <= set(metrics[section]), section
     assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
     assert set(metrics["action"]["by_position"]) == {"left", "middle", "right"}
+    # episodes end at success (the default), so the same episodes are also judged at the time limit
+    assert set(metrics["action"]["held_to_end"]["by_action"]) == {"point", "touch", "push"}
+    assert 0 <= metrics["action"]["held_to_end"]["success_rate"] <= 1
     assert metrics["localizer"]["n_train"] == 144 and metrics["localizer"]["n_test"] == 72
     assert "NaN" not in (quick_run / "metrics.json").read_text()
     assert {"heldout", "switch", "novel_postures"} <= set(metrics["generalisation"])

@@ -174,3 +174,17 @@ def test_a_brush_within_the_step_is_penalised_like_the_success_test_counts_it():
     m = memory()
     m.update(brushed)
     assert m.ever_touched[0]
+
+
+def test_push_drive_pays_for_the_target_motion_of_the_step_up_to_the_threshold():
+    cfg = RewardConfig(push_drive=40.0)
+    g = Goal.make("push", TARGET, TOP, CENTRE, cfg)
+    before = np.array([0.0, 0.02, 0.0])
+    one_cm = reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), g, cfg, last_displacement=before)["drive"]
+    assert one_cm == pytest.approx(40.0 * 0.01 / cfg.distance_scale)
+    # past the threshold (5 cm) further motion earns nothing more
+    near = np.array([0.0, 0.045, 0.0])
+    capped = reward_terms(snap(g.point, moved=(0.0, 0.08, 0.0)), g, cfg, last_displacement=near)["drive"]
+    assert capped == pytest.approx(40.0 * 0.005 / cfg.distance_scale)
+    assert "drive" not in reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), goal("push"), CFG,
+                                       last_displacement=before)  # off by default

@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 import actionwords
 from actionwords import dataset
 from actionwords.lexicon import SHAPES, Command, Scene, all_scenes
+from actionwords.cacla import evaluate
 from actionwords.world.env import EnvConfig, ICubTableEnv
 from actionwords.world.kinematics import end_effector_pose
 from actionwords.world.physics import TableWorld, scene_xml_path
@@ -183,6 +184,48 @@ def test_observation_layout_and_truncation():
         assert trunc == (i == 4)
     assert "reward_distance" in info and "is_success" in info
     assert sum(v for k, v in info.items() if k.startswith("reward_")) == pytest.approx(r)
+
+
+@pytest.mark.parametrize("terminate, allow", [(True, True), (True, False), (False, True)])
+def test_an_episode_ends_on_the_step_the_command_succeeds(terminate, allow):
+    env = ICubTableEnv(EnvConfig(terminate_on_success=terminate))
+    env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
+    top = env.world.object_top(env.world.shape_in_slot(1))
+    drive_through(env, [top + [0, 0, 0.06]])  # above the target: not yet a success
+    _, _, term, trunc, info = env.step(np.zeros(4))
+    assert not info["is_success"] and not term and "reward_success" not in info
+    drive_through(env, [env.goal.point])  # down onto it, by test-only IK
+    env.allow_termination = allow  # what the changed-command experiment sets before its switch
+    _, r, term, trunc, info = env.step(np.zeros(4))
+    assert info["is_success"]
+    assert term == (terminate and allow) and not trunc
+    assert ("reward_success" in info) == (terminate and allow)
+    if term:
+        assert info["reward_success"] == env.config.reward.success_bonus
+    assert sum(v for k, v in info.items() if k.startswith("reward_")) == pytest.approx(r)
+
+
+def test_a_changed_command_cannot_end_the_episode_before_the_switch():
+    env = ICubTableEnv(EnvConfig(episode_steps=6))
+    allowed = []
+    step = env.step
+
+    def recording_step(action):
+        allowed.append((env.action_index, env.allow_termination))
+        return step(action)
+
+    env.step = recording_step
+
+    class Still:
+        def act(self, obs):
+            return np.zeros(4)
+
+    scenes = [Scene.parse(SCENE)]
+    evaluate(env, Still(), [(1, 1, 0)], scenes, np.random.default_rng(0), switch=[(0, 2)])
+    assert allowed == [(1, False)] * 3 + [(0, True)] * 3  # held off under the first command, not after the switch
+    allowed.clear()
+    evaluate(env, Still(), [(1, 1, 0)], scenes, np.random.default_rng(0))
+    assert allowed == [(1, True)] * 6
 
 
 def test_target_code_is_what_the_actor_sees_and_success_uses_the_true_slot():

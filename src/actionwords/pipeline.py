@@ -96,6 +96,10 @@ HEADLINE = (
     "action.by_position.right",
     "action.with_truth.success_rate",
     "action.with_localizer.success_rate",
+    "action.held_to_end.success_rate",
+    "action.held_to_end.by_action.point",
+    "action.held_to_end.by_action.touch",
+    "action.held_to_end.by_action.push",
     "generalisation.heldout.success_rate",
     "generalisation.heldout.trained_pairs_success_rate",
     "generalisation.switch.success_rate",
@@ -418,6 +422,15 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
                 records["trajectories"] = trajectory_records(results, words.words, ex.trajectories_per_action,
                                                              env, scenes)
         head = conditions[ex.target_source]
+        held_to_end = None
+        if cfg.env.terminate_on_success:  # the same episodes run to the time limit, success judged at its end
+            hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False))
+            words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
+            with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
+                hres = summarize(run_greedy(hold_env, model.agent, plan, scenes,
+                                            component_rng(eval_seed, "eval.postures"), words, bar))
+            held_to_end = {key: hres[key] for key in ("success_rate", "by_action", "by_position")}
+            hold_env.close()
         action = {key: head[key] for key in ("success_rate", "by_action", "by_position")}
         action["episodes_trained"] = (training or {}).get("episodes_trained",
                                                           cfg.cacla.episodes_per_slot * N_SLOTS)
@@ -427,6 +440,8 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
         action["mean_final_distance"] = head["mean_final_distance"]
         action["with_truth"] = conditions["truth"]
         action["with_localizer"] = conditions["localizer"]
+        if held_to_end is not None:
+            action["held_to_end"] = held_to_end
         if training and "training" in training:
             action["training"] = training["training"]
         metrics["action"] = action
