@@ -2,7 +2,12 @@
 
 Every learner trains on ``gym.make("actionwords/ICubTable-v0")``: a random
 command (action, slot) and scene per episode, the same reward, 40-step
-episodes, the ground-truth target slot as the 3 target inputs.  At every
+episodes, the ground-truth target slot as the 3 target inputs.  The episodes
+are those the baselines were first measured on (``BASELINE_ENV``): 40 steps,
+never ending early, success judged at the last one.  ``actionwords train``
+has ended episodes at success since the third session (60 steps at most);
+the fixed-length task is the harder one, and the SAC and PPO runs of
+docs/PERFORMANCE.md (hours of CPU) were measured on it.  At every
 checkpoint (each ``--eval-every`` environment steps, and at the end) the greedy
 policy (SB3: ``deterministic=True``; CACLA: the actor's output) runs a fixed
 set of evaluation episodes: ``--eval-per-pair`` episodes of each of the 9
@@ -48,10 +53,18 @@ from actionwords.lexicon import ACTIONS, SLOTS, all_scenes
 from actionwords.seeding import component_rng
 
 EPISODE_STEPS = 40
+#: the environment every learner here trains and is evaluated on (``EnvConfig`` keys)
+BASELINE_ENV = {"episode_steps": EPISODE_STEPS, "terminate_on_success": False}
 PAIRS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
 SUCCESS_GOAL = 0.9
 #: CACLA's budgets in env steps: 200 episodes per slot (the paper's, today's default) and 600 (the earlier default)
 CACLA_BUDGETS = (200 * 3 * EPISODE_STEPS, 600 * 3 * EPISODE_STEPS)
+
+
+def make_env():
+    from actionwords.world.env import EnvConfig
+
+    return gym.make(actionwords.ENV_ID, config=EnvConfig(**BASELINE_ENV))
 
 
 # ---------------------------------------------------------------------------
@@ -108,7 +121,7 @@ class Checkpoints:
     meta: dict = {}  # algo, seed and planned steps, written with it
 
     def __init__(self, policy: Callable[[np.ndarray], np.ndarray], every: int, episodes: list[dict], log=print):
-        self.env = gym.make(actionwords.ENV_ID)
+        self.env = make_env()
         self.policy = policy
         self.every = int(every)
         self.episodes = episodes
@@ -150,7 +163,7 @@ def train_sb3(algo: str, seed: int, steps: int, checkpoints_every: int, episodes
     from stable_baselines3.common.callbacks import BaseCallback
 
     torch.set_num_threads(threads)
-    env = gym.make(actionwords.ENV_ID)
+    env = make_env()
     cls = {"sac": SAC, "ppo": PPO}[algo]
     model = cls("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **(overrides or {}))
     ck = Checkpoints(lambda obs: model.predict(obs, deterministic=True)[0], checkpoints_every, episodes)
@@ -186,7 +199,7 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
         config.episodes_per_slot = max(1, math.ceil(steps / (3 * EPISODE_STEPS)))
         print(f"cacla: --steps {steps} resizes the plan to episodes_per_slot={config.episodes_per_slot} "
               f"(default {default_steps} steps)", file=sys.stderr)
-    env = gym.make(actionwords.ENV_ID)
+    env = make_env()
     agent = CaclaAgent(OBS_SIZE, env.action_space.shape[0], config, component_rng(seed, "baselines.cacla.init"))
     plan = training_plan(config.episodes_per_slot, component_rng(seed, "baselines.cacla.plan"),
                          shares=config.action_shares)

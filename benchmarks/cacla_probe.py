@@ -68,8 +68,14 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a dotted config override")
     p.add_argument("--per-pair", type=int, default=20, help="greedy evaluation episodes per action-slot pair")
+    p.add_argument("--actions", default=",".join(ACTIONS),
+                   help="comma-separated actions to train and test on (default all three), e.g. 'push'")
     p.add_argument("--save", default=None, help="also save the trained actor and critic here (.npz)")
     args = p.parse_args(argv)
+    try:
+        acts = [ACTIONS.index(a.strip()) for a in args.actions.split(",")]
+    except ValueError:
+        p.error(f"--actions must name some of {', '.join(ACTIONS)}, got {args.actions!r}")
     overrides = {"seed": args.seed}
     for item in args.set:
         key, _, value = item.partition("=")
@@ -80,7 +86,7 @@ def main(argv=None) -> int:
     env = ICubTableEnv(config.env)
     agent = CaclaAgent(OBS_SIZE, 4, config.cacla, component_rng(seed, "actor.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes),
-                         shares=config.cacla.action_shares)
+                         combos=[(a, s) for a in acts for s in range(3)], shares=config.cacla.action_shares)
     t0 = time.perf_counter()
     curve = train(env, agent, plan, scenes, component_rng(seed, "actor.train"))
     train_s = time.perf_counter() - t0
@@ -90,7 +96,7 @@ def main(argv=None) -> int:
     results = []
     reasons = {a: Counter() for a in ACTIONS}
     shapes = {a: Counter() for a in ACTIONS}
-    for a in range(3):
+    for a in acts:
         for s in range(3):
             for _ in range(args.per_pair):
                 episode_seed = int(rng.integers(2**31))
@@ -106,7 +112,7 @@ def main(argv=None) -> int:
         hold_env = ICubTableEnv(with_overrides(config, {"env.terminate_on_success": False}).env)
         rng = component_rng(seed, "probe.eval")
         held_results = []
-        for a in range(3):
+        for a in acts:
             for s in range(3):
                 for _ in range(args.per_pair):
                     episode_seed = int(rng.integers(2**31))

@@ -205,6 +205,16 @@ def test_an_episode_ends_on_the_step_the_command_succeeds(terminate, allow):
     assert sum(v for k, v in info.items() if k.startswith("reward_")) == pytest.approx(r)
 
 
+def test_terminate_actions_limits_which_commands_end_early():
+    env = ICubTableEnv(EnvConfig(terminate_actions=("push",)))
+    env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
+    drive_through(env, [env.world.object_top(env.world.shape_in_slot(1)) + [0, 0, 0.06], env.goal.point])
+    _, _, term, _, info = env.step(np.zeros(4))
+    assert info["is_success"] and not term
+    with pytest.raises(ValueError, match="terminate_actions"):
+        EnvConfig(terminate_actions=("wave",)).validate()
+
+
 def test_a_changed_command_cannot_end_the_episode_before_the_switch():
     env = ICubTableEnv(EnvConfig(episode_steps=6))
     allowed = []

@@ -20,8 +20,12 @@ is drawn from ``np_random``.  ``set_command`` changes the command during an
 episode; success is then judged against the new one.
 
 ``info`` carries every reward term (``reward_<term>``), ``is_success``, the
-hand-to-goal distance and the command.  Episodes are truncated after
-``episode_steps`` steps; they never terminate early.
+hand-to-goal distance and the command.  With ``terminate_on_success`` (the
+default) an episode terminates on the first step at which the command
+succeeds, and that step's reward carries ``reward.success_bonus``; otherwise
+it is truncated after ``episode_steps`` steps.  ``allow_termination = False``
+(set after ``reset``) holds termination off, as the changed-command
+experiment does until its switch.
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ class EnvConfig:
     init_min_hand_height: float = 0.12  # initial fingertip at least this high above the table (m)
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = True  # the episode ends (terminated) at the first step the command succeeds
+    terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def validate(self) -> None:
@@ -66,6 +71,9 @@ class EnvConfig:
             raise ValueError("env.init_low_deg and env.init_high_deg need 4 angles each")
         if any(lo > hi for lo, hi in zip(self.init_low_deg, self.init_high_deg)):
             raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
+        if not set(self.terminate_actions) <= set(ACTIONS):
+            raise ValueError(f"env.terminate_actions must name some of {', '.join(ACTIONS)}, "
+                             f"got {list(self.terminate_actions)!r}")
         if self.init_min_hand_height < 0 or self.touch_threshold < 0:
             raise ValueError("env.init_min_hand_height and env.touch_threshold must be >= 0")
         self.reward.validate()
@@ -140,7 +148,8 @@ class ICubTableEnv(gym.Env):
         self.memory.update(snap)
         self.memory.last_distance = d
         terminated = False
-        if self.config.terminate_on_success and self.allow_termination and self.is_success(snap):
+        if (self.config.terminate_on_success and self.allow_termination
+                and ACTIONS[self.action_index] in self.config.terminate_actions and self.is_success(snap)):
             terminated = True
             terms["success"] = self.config.reward.success_bonus
         reward = float(sum(terms.values()))
