@@ -179,6 +179,12 @@ def test_action_shares_split_each_slots_episodes_among_the_actions():
     # spread over the whole plan, not in blocks: every third of it holds some of each action
     for third in (plan[:60], plan[60:120], plan[120:]):
         assert {a for a, _, _ in third} == {0, 1, 2}
+    # shares that do not divide the budget: each slot still gets exactly its episodes
+    for per_slot, shares in ((10, (1.0, 1.0, 2.0)), (6, (1.0, 1.0, 2.0)), (1, (1.0, 1.0, 1.5)), (7, (0.5, 1.0, 2.5))):
+        plan = training_plan(per_slot, rng, shares=shares)
+        assert len(plan) == 3 * per_slot
+        for s in range(3):
+            assert sum(1 for _, slot, _ in plan if slot == s) == per_slot
 
 
 @pytest.mark.parametrize("bad", [{"gamma": 1.0}, {"actor_lr": -1}, {"actor_hidden": 0}, {"sigma_start": float("nan")},

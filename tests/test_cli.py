@@ -98,7 +98,10 @@ def test_act_text_says_the_words_and_the_verdict(quick_run):
     lines = proc.stdout.strip().splitlines()
     assert lines[-1].startswith(("SUCCESS", "FAILED"))
     assert any(line.startswith("sentence: ") for line in lines)
-    assert sum(1 for line in lines if line.strip()[:1].isdigit()) == load_config(quick_run / "config.json").env.episode_steps
+    steps = sum(1 for line in lines if line.strip()[:1].isdigit())
+    limit = load_config(quick_run / "config.json").env.episode_steps
+    assert 1 <= steps <= limit
+    assert steps == limit or lines[-1].startswith("SUCCESS")  # only a success ends an episode early
 
 
 def test_evaluate_json_reproduces_metrics(quick_run):

@@ -184,7 +184,8 @@ def test_tiny_run_and_act(tmp_path):
     scene = "blue cylinder, red ball, green block"
     res = pipeline.act(run, "push red", scene=scene, seed=4)
     assert res["scene"] == str(Scene.parse(scene)) and res["target_slot"] == "middle"
-    assert len(res["trace"]) == res["steps"] == run.config.env.episode_steps
+    assert len(res["trace"]) == res["steps"] <= run.config.env.episode_steps
+    assert res["steps"] == run.config.env.episode_steps or res["success"]  # only a success ends it early
     assert res == pipeline.act(run, "push red", scene=scene, seed=4)  # same seed, same episode
     video = pipeline.act(run, "touch ball", seed=1, video=tmp_path / "ep.gif", video_size=(160, 120))["video"]
     assert video.endswith("ep.gif") and (tmp_path / "ep.gif").stat().st_size > 1000

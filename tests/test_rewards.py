@@ -182,6 +182,9 @@ def test_push_drive_pays_for_the_target_motion_of_the_step_up_to_the_threshold()
     before = np.array([0.0, 0.02, 0.0])
     one_cm = reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), g, cfg, last_displacement=before)["drive"]
     assert one_cm == pytest.approx(40.0 * 0.01 / cfg.distance_scale)
+    # only the target's motion counts: the others moving (penalised elsewhere) adds nothing here
+    others = reward_terms(snap(g.point, moved=(0.015, 0.03, 0.01)), g, cfg, last_displacement=before)["drive"]
+    assert others == pytest.approx(one_cm)
     # past the threshold (5 cm) further motion earns nothing more
     near = np.array([0.0, 0.045, 0.0])
     capped = reward_terms(snap(g.point, moved=(0.0, 0.08, 0.0)), g, cfg, last_displacement=near)["drive"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import warnings
 
 import gymnasium as gym
@@ -205,6 +207,26 @@ def test_an_episode_ends_on_the_step_the_command_succeeds(terminate, allow):
     assert sum(v for k, v in info.items() if k.startswith("reward_")) == pytest.approx(r)
 
 
+def test_a_success_on_the_last_step_is_terminated_not_truncated():
+    env = ICubTableEnv(EnvConfig(episode_steps=1))
+    env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
+    drive_through(env, [env.world.object_top(env.world.shape_in_slot(1)) + [0, 0, 0.06], env.goal.point])
+    _, _, term, trunc, info = env.step(np.zeros(4))
+    assert info["is_success"] and term and not trunc
+
+
+def test_an_old_run_config_keeps_the_episodes_it_was_made_with(tmp_path):
+    from actionwords.config import Config
+    from actionwords.pipeline import load_config_file
+
+    values = json.loads(Config().to_json())
+    del values["env"]["terminate_on_success"], values["env"]["terminate_actions"]  # written before they existed
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    assert load_config_file(tmp_path / "config.json").env.terminate_on_success is False
+    (tmp_path / "config.json").write_text(Config().to_json())
+    assert load_config_file(tmp_path / "config.json").env.terminate_on_success is True
+
+
 def test_terminate_actions_limits_which_commands_end_early():
     env = ICubTableEnv(EnvConfig(terminate_actions=("push",)))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
@@ -234,6 +256,7 @@ def test_a_changed_command_cannot_end_the_episode_before_the_switch():
     evaluate(env, Still(), [(1, 1, 0)], scenes, np.random.default_rng(0), switch=[(0, 2)])
     assert allowed == [(1, False)] * 3 + [(0, True)] * 3  # held off under the first command, not after the switch
     allowed.clear()
+    env.allow_termination = False  # reset() must allow it again
     evaluate(env, Still(), [(1, 1, 0)], scenes, np.random.default_rng(0))
     assert allowed == [(1, True)] * 6
 

@@ -49,8 +49,8 @@ def bench_env(n_steps: int = 2000) -> dict:
 
     t = time.perf_counter()
     for i in range(n_steps):
-        _, _, _, truncated, _ = env.step(actions[i])
-        if truncated:
+        _, _, terminated, truncated, _ = env.step(actions[i])
+        if terminated or truncated:
             env.steps = 0  # keep stepping the same episode: reset cost is not a step
     env_s = (time.perf_counter() - t) / n_steps
 

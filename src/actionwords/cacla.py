@@ -233,14 +233,18 @@ def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: in
 
     ``shares`` (a weight per action) splits each slot's episodes unequally among
     the actions: pair (a, s) gets ``episodes_per_slot * shares[a] / sum(shares)``
-    episodes, spread evenly (jittered) over the whole plan.
+    episodes (rounded by largest remainder, so a slot keeps ``episodes_per_slot``),
+    spread evenly (jittered) over the whole plan.
     """
     combos = list(combos) if combos is not None else [(a, s) for a in range(3) for s in range(3)]
     if shares is not None and len(set(float(w) for w in shares)) > 1:
-        weights = np.asarray(shares, dtype=float) / float(np.sum(shares))
+        exact = int(episodes_per_slot) * np.asarray(shares, dtype=float) / float(np.sum(shares))
+        counts = np.floor(exact).astype(int)  # per action, within each slot; largest remainders get the rest
+        for a in np.argsort(-(exact - counts), kind="stable")[: int(episodes_per_slot) - int(counts.sum())]:
+            counts[a] += 1
         keyed = []
         for a, s in combos:
-            n = int(round(int(episodes_per_slot) * weights[a]))
+            n = int(counts[a])
             keyed.extend(((i + rng.random()) / n, a, s) for i in range(n))
         keyed.sort()
         return [(a, s, int(rng.integers(n_scenes))) for _, a, s in keyed]

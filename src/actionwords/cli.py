@@ -150,6 +150,10 @@ def summary_lines(m: dict) -> str:
         + f"  | true target {_f(act['with_truth']['success_rate'])}"
         + f"  localizer's {_f(act['with_localizer']['success_rate'])}",
     ]
+    if "held_to_end" in act:
+        held = act["held_to_end"]
+        lines.append("            judged at the time limit " + _f(held["success_rate"]) + "  "
+                     + "  ".join(f"{k} {_f(v)}" for k, v in held["by_action"].items()))
     extra = []
     if "heldout" in gen:
         extra.append(f"held-out pairs {_f(gen['heldout']['success_rate'])}")

@@ -423,7 +423,7 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
                                                              env, scenes)
         head = conditions[ex.target_source]
         held_to_end = None
-        if cfg.env.terminate_on_success:  # the same episodes run to the time limit, success judged at its end
+        if cfg.env.terminate_on_success and cfg.env.terminate_actions:  # the same episodes run to the time limit
             hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False))
             words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
             with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
@@ -774,6 +774,10 @@ def load_config_file(path: Path) -> Config:
     values = read_json(path, "run config")
     if not isinstance(values, dict):
         raise ValueError(f"run config {str(path)!r} is corrupt (not an object)")
+    env = values.get("env")
+    if isinstance(env, dict) and "terminate_on_success" not in env:
+        # written before episodes ended at success: keep the episodes the run was trained and measured on
+        values = {**values, "env": {**env, "terminate_on_success": False}}
     try:
         return from_dict(values)
     except ValueError as exc:

@@ -307,6 +307,8 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
         *[(f"action success: {s} slot", dig(act, f"by_position.{s}"), "") for s in SLOTS],
         ("action success, true target", dig(act, "with_truth.success_rate"), ""),
         ("action success, localizer's target", dig(act, "with_localizer.success_rate"), ""),
+        *([("action success, the same episodes judged at the time limit", dig(act, "held_to_end.success_rate"), "")]
+          if "held_to_end" in act else []),
         ("held-out pairs (held-out actor)", dig(gen, "heldout.success_rate"), "journal: generalises"),
         ("changed command (judged on the new one)", dig(gen, "switch.success_rate"), "journal: adapts"),
         ("namer sentence accuracy (end of episode)", nm.get("sentence_accuracy"), "–"),
