@@ -192,8 +192,6 @@ def test_push_drive_pays_for_the_target_motion_of_the_step_up_to_the_threshold()
     off = RewardConfig(push_drive=0.0)
     assert "drive" not in reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), Goal.make("push", TARGET, TOP, CENTRE, off),
                                        off, last_displacement=before)
-    # the default pays for motion (a difference), not for where the target is (the old level term is off)
-    assert CFG.push_drive > 0 and CFG.push_progress_weight == 0
-    held = reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), goal("push"), CFG,
-                        last_displacement=np.array([0.0, 0.03, 0.0]))
-    assert held["drive"] == 0 and "progress" not in held
+    # a difference, not a level: a target that stays where it is earns nothing from it
+    held = reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), g, cfg, last_displacement=np.array([0.0, 0.03, 0.0]))
+    assert held["drive"] == 0

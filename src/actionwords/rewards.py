@@ -65,10 +65,9 @@ class RewardConfig:
     touch_bonus: float = 3.0  # touch: the hand is in contact with the target and it has not moved
     touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
-    push_progress_weight: float = 0.0  # push: per metre the target has moved along the table, paid every step
-    # (a level: 30 until the third session; with episodes that end at success it paid the hand to hover short of
-    # the threshold, so push_drive, a difference, replaced it)
-    push_drive: float = 80.0  # push: per 10 cm the target moved during this step, up to the threshold (shaping on
+    push_progress_weight: float = 30.0  # push: per metre the target has moved along the table (a level, paid every
+    # step; push_drive 80 with this at 0 pays for motion instead: docs/cacla.md, third session, not adopted)
+    push_drive: float = 0.0  # push: per 10 cm the target moved during this step, up to the threshold (shaping on
     # the target's displacement, as w_approach is on the hand's distance: the goal follows the target, so pushing
     # it does not bring the hand closer and the approach term alone does not pay for pushing)
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
