@@ -92,34 +92,31 @@ def main(argv=None) -> int:
     train_s = time.perf_counter() - t0
     if args.save:
         agent.save(args.save)
-    rng = component_rng(seed, "probe.eval")
-    results = []
     reasons = {a: Counter() for a in ACTIONS}
     shapes = {a: Counter() for a in ACTIONS}
-    for a in acts:
-        for s in range(3):
-            for _ in range(args.per_pair):
-                episode_seed = int(rng.integers(2**31))
-                options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
-                res = run_episode(env, agent, options, seed=episode_seed)  # greedy
-                results.append({**res, "action": a, "slot": s})
-                if not res["success"]:
-                    reasons[ACTIONS[a]][failure_reason(env)] += 1
-                    shapes[ACTIONS[a]][env.world.shape_in_slot(s)] += 1
-    summary = summarize(results)
-    held = None
-    if config.env.terminate_on_success:  # the same episodes again, run to the time limit
-        hold_env = ICubTableEnv(with_overrides(config, {"env.terminate_on_success": False}).env)
+
+    def greedy(on_env, explain: bool) -> list[dict]:
+        """args.per_pair greedy episodes of each trained pair; the same episodes on every call."""
         rng = component_rng(seed, "probe.eval")
-        held_results = []
+        results = []
         for a in acts:
             for s in range(3):
                 for _ in range(args.per_pair):
                     episode_seed = int(rng.integers(2**31))
                     options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
-                    held_results.append({**run_episode(hold_env, agent, options, seed=episode_seed),
-                                         "action": a, "slot": s})
-        held = summarize(held_results)
+                    res = run_episode(on_env, agent, options, seed=episode_seed)
+                    results.append({**res, "action": a, "slot": s})
+                    if explain and not res["success"]:
+                        reasons[ACTIONS[a]][failure_reason(on_env)] += 1
+                        shapes[ACTIONS[a]][on_env.world.shape_in_slot(s)] += 1
+        return results
+
+    results = greedy(env, explain=True)
+    summary = summarize(results)
+    held = None
+    if config.env.terminate_on_success:  # the same episodes again, run to the time limit
+        held = summarize(greedy(ICubTableEnv(with_overrides(config, {"env.terminate_on_success": False}).env),
+                                explain=False))
     out = {
         "seed": seed,
         "overrides": {k: v for k, v in overrides.items() if k != "seed"},
