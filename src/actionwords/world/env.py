@@ -147,14 +147,14 @@ class ICubTableEnv(gym.Env):
                              self.memory.last_displacement)
         self.memory.update(snap)
         self.memory.last_distance = d
-        terminated = False
-        if (self.config.terminate_on_success and self.allow_termination
-                and ACTIONS[self.action_index] in self.config.terminate_actions and self.is_success(snap)):
-            terminated = True
+        ok = self.is_success(snap)
+        terminated = (ok and self.config.terminate_on_success and self.allow_termination
+                      and ACTIONS[self.action_index] in self.config.terminate_actions)
+        if terminated:
             terms["success"] = self.config.reward.success_bonus
         reward = float(sum(terms.values()))
         truncated = self.steps >= self.config.episode_steps and not terminated
-        return self._observe(snap), reward, terminated, truncated, self._info(snap, terms, d)
+        return self._observe(snap), reward, terminated, truncated, self._info(snap, terms, d, ok)
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -242,9 +242,10 @@ class ICubTableEnv(gym.Env):
         obs[8:11] = self.target_code
         return obs.copy()
 
-    def _info(self, snap: Snapshot, terms: dict[str, float], distance: float | None = None) -> dict[str, Any]:
+    def _info(self, snap: Snapshot, terms: dict[str, float], distance: float | None = None,
+              succeeded: bool | None = None) -> dict[str, Any]:
         info = {f"reward_{k}": v for k, v in terms.items()}
-        info["is_success"] = self.is_success(snap)
+        info["is_success"] = self.is_success(snap) if succeeded is None else succeeded
         info["hand_to_goal"] = hand_to_goal(snap, self.goal) if distance is None else distance
         info["action"] = ACTIONS[self.action_index]
         info["slot"] = self.slot
