@@ -28,7 +28,7 @@
 
   <default>
     <default class="object">
-      <geom contype="1" conaffinity="1" condim="4" friction="0.8 0.01 0.001" density="2000"/>
+      <geom contype="1" conaffinity="1" condim="4" friction="0.5 0.01 0.001" density="1000"/>
     </default>
   </default>
 
@@ -37,7 +37,7 @@
     <geom name="floor" type="plane" size="2 2 0.05" material="floor" contype="1" conaffinity="1"/>
 
     <body name="table" pos="0.30 -0.09 0.0">
-      <geom name="table_top" type="box" size="0.22 0.30 0.02" pos="0 0 0.53" material="table" contype="1" conaffinity="1" friction="0.6 0.01 0.001"/>
+      <geom name="table_top" type="box" size="0.22 0.30 0.02" pos="0 0 0.53" material="table" contype="1" conaffinity="1" friction="0.4 0.01 0.001"/>
       <geom name="table_leg" type="box" size="0.04 0.04 0.255" pos="0 0 0.255" material="table" contype="0" conaffinity="0"/>
     </body>
 
@@ -55,7 +55,7 @@
     </body>
     <body name="ball" pos="0.25 -0.21 0.578">
       <freejoint name="ball"/>
-      <geom name="ball" class="object" type="sphere" size="0.028" condim="6" friction="0.8 0.05 0.05" density="2000" rgba="0.1 0.2 0.85 1"/>
+      <geom name="ball" class="object" type="sphere" size="0.028" condim="6" friction="0.5 0.05 0.05" density="1000" rgba="0.1 0.2 0.85 1"/>
     </body>
 
     <!-- one iCub eye (the left one), in the head, looking down at the table -->

@@ -50,8 +50,10 @@ class EnvConfig:
     frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
     max_joint_delta_deg: float = 6.0  # largest joint change per step
     action_base: str = "position"  # "position" (paper) or "target" (SPEC)
-    init_low_deg: tuple[float, float, float, float] = (-60.0, 15.0, 0.0, 40.0)
-    init_high_deg: tuple[float, float, float, float] = (-20.0, 50.0, 50.0, 100.0)
+    init_low_deg: tuple[float, float, float, float] = (-70.0, 15.0, 0.0, 16.0)
+    init_high_deg: tuple[float, float, float, float] = (-30.0, 50.0, 50.0, 60.0)
+    # (fourth session) a reaching arm, elbow 16-60 deg: the hand starts 9-14 cm beyond the objects and 12-28 cm
+    # above the table; the old box (-60, 15, 0, 40)..(-20, 50, 50, 100) started it 2-12 cm beyond them (docs/cacla.md)
     init_min_hand_height: float = 0.12  # initial fingertip at least this high above the table (m)
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = True  # the episode ends (terminated) at the first step the command succeeds
