@@ -54,7 +54,10 @@ from actionwords.seeding import component_rng
 
 EPISODE_STEPS = 40
 #: the environment every learner here trains and is evaluated on (``EnvConfig`` keys)
-BASELINE_ENV = {"episode_steps": EPISODE_STEPS, "terminate_on_success": False}
+BASELINE_ENV = {"episode_steps": EPISODE_STEPS, "terminate_on_success": False,
+                # the starting-posture box the baselines were measured with (the default until the fourth session);
+                # the objects' lighter mass and lower friction of a8bdca7 are in the shared scene and apply here too
+                "init_low_deg": (-60.0, 15.0, 0.0, 40.0), "init_high_deg": (-20.0, 50.0, 50.0, 100.0)}
 PAIRS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
 SUCCESS_GOAL = 0.9
 #: CACLA's budgets in env steps: 200 episodes per slot (the paper's, today's default) and 600 (the earlier default)
