@@ -39,9 +39,7 @@ from actionwords.lexicon import ACTIONS, SHAPES
 @dataclass
 class RewardConfig:
     # goals
-    point_clearance: float = 0.05  # pointing spot: this far above the target's top (m); with the 3 cm tolerance the
-    # fingertip ends 2-8 cm above the top. 3.5 cm (until the fourth session) put it among the objects' tops, where a
-    # brush fails the point: probe 0.904 against 0.888 over 16 seeds, point 0.96 against 0.90 (docs/cacla.md)
+    point_clearance: float = 0.035  # pointing spot: this far above the target's top (m)
     touch_clearance: float = 0.005  # touch goal: the fingertip's centre this far above the target's top (m);
     # the finger is 9 mm thick, so there it rests on the top; a goal any lower could only be
     # reached by shoving the target away, which the distance term would then reward
