@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, training_plan
+import actionwords.cacla as cacla_module
+from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, train, training_plan
 
 
 class PointMass1D:
@@ -166,6 +167,37 @@ def test_training_plan_is_balanced_and_respects_held_out_pairs():
     kept = [(0, 1), (1, 2), (2, 0)]
     plan = training_plan(4, rng, combos=kept)
     assert {(a, s) for a, s, _ in plan} == set(kept)
+
+
+def _record_training_episodes(monkeypatch, plan, code_slot, attend):
+    """Run ``train`` with a stub episode runner; returns the options each episode was given, and the curve."""
+    seen = []
+
+    def fake_episode(env, agent, options, rng=None, learn=False, seed=None, on_step=None):
+        seen.append(dict(options))
+        return {"return": 0.0, "success": False, "steps": 1, "final_distance": 0.1}
+
+    monkeypatch.setattr(cacla_module, "run_episode", fake_episode)
+    agent = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
+    code = lambda scene, a, s: np.eye(3)[code_slot(a, s)]  # noqa: E731 - a localizer that may be wrong
+    curve = train(None, agent, plan, [None] * 36, np.random.default_rng(1), target_code=code, attend=attend)
+    return seen, curve
+
+
+def test_attended_training_goal_is_the_slot_the_code_points_at(monkeypatch):
+    plan = [(0, 0, 3), (0, 1, 4), (1, 1, 5), (0, 2, 6)]
+    wrong = lambda a, s: (s + 1) % 3  # noqa: E731 - always the next slot
+    seen, curve = _record_training_episodes(monkeypatch, plan, wrong, attend=True)
+    # (1, 1) -> code 2: pair (1, 2) is not in the plan (held out), so that episode keeps its slot and the true code
+    assert [o["slot"] for o in seen] == [1, 2, 1, 0]
+    assert [int(np.argmax(o["target_code"])) for o in seen] == [1, 2, 1, 0]
+    assert [r.get("goal_slot") for r in curve] == [1, 2, None, 0]
+    assert [r["slot"] for r in curve] == [0, 1, 1, 2]  # the planned (word's) slot stays in the record
+    # "word": the goal is the word's object whatever the code says
+    seen, curve = _record_training_episodes(monkeypatch, plan, wrong, attend=False)
+    assert [o["slot"] for o in seen] == [0, 1, 1, 2]
+    assert [int(np.argmax(o["target_code"])) for o in seen] == [1, 2, 2, 0]
+    assert all("goal_slot" not in r for r in curve)
 
 
 def test_action_shares_split_each_slots_episodes_among_the_actions():

@@ -57,6 +57,7 @@ def test_quick_budget_overrides():
     ({"namer": {"units": 0}}, "namer.units"),
     ({"vision": {"blur": 2}}, "vision.blur"),
     ({"experiment": {"target_source": "oracle"}}, "experiment.target_source"),
+    ({"experiment": {"train_goal": "nearest"}}, "experiment.train_goal"),
     ({"experiment": {"heldout_pairs": ["jump left"]}}, "experiment.heldout_pairs"),
     ({"cacla": {"gamma": "high"}}, "cacla.gamma"),
     ({"cacla": {"episodes_per_slot": 2.5}}, "cacla.episodes_per_slot"),

@@ -45,12 +45,30 @@ def test_point_success_is_within_3_cm_of_the_spot_and_nothing_ever_touched():
 
 def test_point_distance_is_manhattan_touch_and_push_euclidean():
     s = snap(TOP + [CFG.point_clearance + 0.03, 0.04, 0])
-    d = s.hand - goal("point").point
-    assert hand_to_goal(s, goal("point")) == pytest.approx(np.abs(d).sum())
+    plain = Goal.make("point", TARGET, TOP, CENTRE, RewardConfig(point_cone=0.0))  # point without its funnel
+    d = s.hand - plain.point
+    assert hand_to_goal(s, plain) == pytest.approx(np.abs(d).sum())
     d = s.hand - goal("push").point
     assert hand_to_goal(s, goal("push")) == pytest.approx(np.linalg.norm(d))
     flat = Goal.make("touch", TARGET, TOP, CENTRE, RewardConfig(touch_cone=0.0))  # touch without its funnel
     assert hand_to_goal(s, flat) == pytest.approx(np.linalg.norm(s.hand - flat.point))
+
+
+def test_point_funnel_raises_the_spot_with_horizontal_distance_and_leaves_success_alone():
+    g = goal("point")
+    assert CFG.point_cone > 0
+    spot = g.point
+    near = spot + [CFG.cone_radius - EPS, 0, 0]  # inside the flat centre: the plain Manhattan distance
+    assert hand_to_goal(snap(near), g) == pytest.approx(CFG.cone_radius - EPS)
+    far = spot + [0.10, 0, 0]  # 10 cm beyond: the spot the distance sees is cone x (10 - 2) cm higher
+    rise = CFG.point_cone * (0.10 - CFG.cone_radius)
+    assert hand_to_goal(snap(far), g) == pytest.approx(0.10 + rise)
+    assert hand_to_goal(snap(far + [0, 0, rise]), g) == pytest.approx(0.10)  # at the raised spot's height
+    # from 10 cm out, being high is better than being at the spot's own height
+    assert hand_to_goal(snap(far + [0, 0, 0.04]), g) < hand_to_goal(snap(far), g)
+    # success is judged at the spot itself, not at the raised one
+    assert success(snap(spot + [0, 0, CFG.point_tolerance - EPS]), memory(), g, CFG)
+    assert not success(snap(far + [0, 0, rise]), memory(), g, CFG)
 
 
 # ---------------------------------------------------------------------- touch
@@ -137,8 +155,9 @@ def test_touch_cone_makes_the_goal_rise_with_horizontal_distance_beyond_its_radi
     # success does not read the funnel
     on = dict(hand_touch=(False, True, False), arm=(False, True, False))
     assert success(snap(g.point, **on), memory((False, True, False)), g, cfg)
-    # point has no funnel
-    assert Goal.make("point", TARGET, TOP, CENTRE, cfg).cone == 0.0
+    # each action reads its own funnel
+    assert Goal.make("point", TARGET, TOP, CENTRE, RewardConfig(point_cone=0.0)).cone == 0.0
+    assert Goal.make("push", TARGET, TOP, CENTRE, cfg).cone == cfg.push_cone
 
 
 def test_push_contact_is_taxed_only_in_steps_where_the_target_does_not_move():

@@ -260,7 +260,8 @@ def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: in
 
 
 def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list, rng: np.random.Generator,
-          target_code: TargetCode | None = None, progress: Callable[[dict], None] | None = None) -> list[dict]:
+          target_code: TargetCode | None = None, progress: Callable[[dict], None] | None = None,
+          attend: bool = False) -> list[dict]:
     """Run CACLA over the plan; returns the learning curve (one record per episode).
 
     Exploration width decays linearly from ``sigma_start`` to ``sigma_end``, and
@@ -269,6 +270,7 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
     c = agent.config
     curve = []
     n = len(plan)
+    pairs = {(a, s) for a, s, _ in plan}
     for ep, (a, s, si) in enumerate(plan):
         frac = ep / max(1, n - 1)
         agent.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
@@ -276,9 +278,19 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
         options = {"action": a, "slot": s, "scene": scenes[si]}
         if target_code is not None:
             options["target_code"] = target_code(scenes[si], a, s)
-        res = run_episode(env, agent, options, rng=rng, learn=True, seed=int(rng.integers(2**31)))
+        episode_seed = int(rng.integers(2**31))
+        goal_slot = s
+        if attend and target_code is not None:
+            goal_slot = int(np.argmax(options["target_code"]))
+            if (a, goal_slot) not in pairs:  # it points at a pair this actor must never see: the true slot instead
+                goal_slot = s
+                options["target_code"] = np.eye(len(options["target_code"]))[s]
+            options["slot"] = goal_slot
+        res = run_episode(env, agent, options, rng=rng, learn=True, seed=episode_seed)
         rec = {"episode": ep, "action": a, "slot": s, "scene": si, "return": res["return"],
                "success": res["success"], "final_distance": res["final_distance"]}
+        if goal_slot != s:
+            rec["goal_slot"] = goal_slot
         curve.append(rec)
         if progress is not None:
             progress(rec)

@@ -47,6 +47,10 @@ class ExperimentConfig:
     """TGT-POSITION the actor sees while training (and in the headline evaluation):
     "localizer" = the one-hot of the trained localizer's answer for (scene image,
     command word), the paper's full pipeline; "truth" = the true slot."""
+    train_goal: str = "attended"
+    """what a training episode's reward is about when the actor sees the localizer's answer: "attended" = the
+    object at the position the localizer points at (a localizer error makes the robot act on that object),
+    "word" = the object the command word names (the actor is then taught to go elsewhere than its input says)."""
     n_train: int = 144
     """localizer data: inputs in the training part of the seeded split (of 216; paper: 2/3)."""
     eval_episodes_per_combo: int = 20
@@ -70,6 +74,8 @@ class ExperimentConfig:
         if self.target_source not in TARGET_SOURCES:
             raise ValueError(f"experiment.target_source must be one of {', '.join(TARGET_SOURCES)}, "
                              f"got {self.target_source!r}")
+        if self.train_goal not in ("attended", "word"):
+            raise ValueError(f"experiment.train_goal must be 'attended' or 'word', got {self.train_goal!r}")
         if not 1 <= self.n_train <= 215:
             raise ValueError(f"experiment.n_train must be in 1..215, got {self.n_train!r}")
         for key in ("eval_episodes_per_combo", "namer_train_episodes", "namer_test_episodes"):

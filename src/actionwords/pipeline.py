@@ -11,6 +11,10 @@ Order (Farkas 2011):
    target slot; with ``experiment.target_source = "localizer"`` the actor's
    TGT-POSITION is the one-hot of the trained localizer's answer for (scene
    image, word), the paper's full pipeline; with ``"truth"`` it is the true slot.
+   With ``experiment.train_goal = "attended"`` (default) the episode's reward is
+   about the object at the position the actor is given (where the localizer's
+   answer is wrong, the robot learns to act where it was told, not elsewhere);
+   ``"word"`` keeps the word's own object as the goal.
 3. **Evaluation** of the greedy actor from unseen initial postures (its own
    random streams): success by action, by slot and overall, with the true target
    position and with the localizer's; the held-out-pairs actor and the
@@ -316,6 +320,7 @@ def training_summary(curve: list[dict]) -> dict:
     tail = curve[-max(1, len(curve) // 5):]
     return {
         "episodes": len(curve),
+        "episodes_goal_moved_to_attended_slot": sum(1 for r in curve if "goal_slot" in r),
         "final_fifth_success_rate": _rate([r["success"] for r in tail]),
         "final_fifth_mean_return": float(np.mean([r["return"] for r in tail])) if tail else None,
         "final_fifth_by_action": {name: _rate([r["success"] for r in tail if r["action"] == a])
@@ -328,6 +333,7 @@ def curve_columns(curve: list[dict], words: list[str]) -> dict:
     cols = {k: [r[k] for r in curve] for k in ("episode", "action", "slot", "scene", "return", "success",
                                                  "final_distance")}
     cols["word"] = list(words[:len(curve)])
+    cols["goal_slot"] = [r.get("goal_slot", r["slot"]) for r in curve]  # the slot the reward was about
     return cols
 
 
@@ -605,7 +611,7 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
             bar.set_postfix_str(f"success(last 50)={np.mean(window):.2f}")
 
         curve = train(env, agent, plan, scenes, component_rng(seed, f"{name}.train"), target_code=words,
-                      progress=tick)
+                      progress=tick, attend=ex.train_goal == "attended")
     return agent, curve, words.words
 
 

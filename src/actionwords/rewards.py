@@ -39,7 +39,7 @@ from actionwords.lexicon import ACTIONS, SHAPES
 @dataclass
 class RewardConfig:
     # goals
-    point_clearance: float = 0.035  # pointing spot: this far above the target's top (m)
+    point_clearance: float = 0.05  # pointing spot: this far above the target's top (m); 0.035 until the fifth session
     touch_clearance: float = 0.005  # touch goal: the fingertip's centre this far above the target's top (m);
     # the finger is 9 mm thick, so there it rests on the top; a goal any lower could only be
     # reached by shoving the target away, which the distance term would then reward
@@ -50,6 +50,9 @@ class RewardConfig:
     touch_goal_follows: bool = False  # the touch goal moves with the target: shoving it never brings the goal closer
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
+    point_cone: float = 1.0  # point: the spot, as the distance term sees it, rises by this many metres per metre of
+    # horizontal distance to it (beyond cone_radius), so the hand comes in from above instead of low over the
+    # objects (success is still judged at the spot itself); 0 until the fifth session
     push_cone: float = 0.0  # push: the goal retreats towards the robot by this many metres per metre the hand is
     # above it (beyond cone_radius), a funnel that brings the hand down in front of the target instead of onto it
     cone_radius: float = 0.02  # the funnel is flat (the goal itself) within this distance (m): horizontal for touch,
@@ -139,7 +142,7 @@ class Goal:
         else:
             raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
         follows = (action == "push" and config.push_goal_follows) or (action == "touch" and config.touch_goal_follows)
-        cone = config.touch_cone if action == "touch" else config.push_cone if action == "push" else 0.0
+        cone = {"touch": config.touch_cone, "push": config.push_cone, "point": config.point_cone}[action]
         return cls(action, int(target), p, follows, np.array(target_centre, dtype=float), float(cone),
                    float(config.cone_radius))
 
@@ -166,12 +169,12 @@ _OTHERS = [np.arange(len(SHAPES)) != t for t in range(len(SHAPES))]
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
     """Manhattan distance for point, Euclidean for touch and push (the paper's choice)."""
     diff = snap.hand - goal.position(snap)
-    if goal.action == "point":
-        return float(np.abs(diff).sum())
-    if goal.cone > 0.0 and goal.action == "touch":  # the goal rises with the horizontal distance
+    if goal.cone > 0.0 and goal.action in ("touch", "point"):  # the goal rises with the horizontal distance
         diff[2] -= goal.cone * max(0.0, float(np.sqrt(diff[0] ** 2 + diff[1] ** 2)) - goal.cone_radius)
     elif goal.cone > 0.0:  # push: the goal retreats towards the robot (-x) with the hand's height above it
         diff[0] += goal.cone * max(0.0, float(diff[2]) - goal.cone_radius)
+    if goal.action == "point":
+        return float(np.abs(diff).sum())
     return float(np.sqrt(diff @ diff))
 
 
