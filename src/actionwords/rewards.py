@@ -4,8 +4,10 @@ The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
 
 - reward grows as the hand's distance to the goal shrinks: **Manhattan**
   distance for point, **Euclidean** for touch and push;
-- point: the goal is a spot above the target; any contact with an object is
-  penalised;
+- point: the goal is a spot above the target, seen through a funnel
+  (``point_cone``: beyond 2 cm horizontally the spot rises 1 m per metre, so
+  the hand comes in from above instead of low over the objects); any contact
+  with an object is penalised;
 - touch: the goal is the top of the target, seen through a funnel
   (``touch_cone``: beyond 2 cm horizontally the goal rises 1 m per metre, so
   the hand comes down onto the top instead of into the target's side);
