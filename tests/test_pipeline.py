@@ -192,3 +192,30 @@ def test_tiny_run_and_act(tmp_path):
     assert video.endswith("ep.gif") and (tmp_path / "ep.gif").stat().st_size > 1000
     with pytest.raises(ValueError, match="must end in"):
         pipeline.act(run, "touch ball", video=tmp_path / "ep.avi")
+
+
+def test_curve_and_summary_record_the_attended_goal():
+    from actionwords.pipeline import curve_columns, training_summary
+
+    curve = [{"episode": 0, "action": 0, "slot": 0, "scene": 1, "return": 1.0, "success": True, "final_distance": 0.01,
+              "goal_slot": 2},
+             {"episode": 1, "action": 1, "slot": 1, "scene": 2, "return": 0.0, "success": False, "final_distance": 0.1}]
+    cols = curve_columns(curve, ["red", "ball"])
+    assert cols["slot"] == [0, 1] and cols["goal_slot"] == [2, 1]
+    assert training_summary(curve)["episodes_goal_moved_to_attended_slot"] == 1
+
+
+def test_train_goal_reaches_the_trainer(monkeypatch):
+    import actionwords.pipeline as P
+
+    seen = {}
+
+    def fake_train(env, agent, plan, scenes, rng, target_code=None, progress=None, attend=False):
+        seen["attend"] = attend
+        return []
+
+    monkeypatch.setattr(P, "train", fake_train)
+    for goal, attend in (("attended", True), ("word", False)):
+        cfg = C.from_dict({"experiment": {"train_goal": goal}, "cacla": {"episodes_per_slot": 3}})
+        P.train_actor(None, cfg, None, [None] * 36, P.Progress(False), "cacla")
+        assert seen["attend"] is attend

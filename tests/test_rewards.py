@@ -66,7 +66,11 @@ def test_point_funnel_raises_the_spot_with_horizontal_distance_and_leaves_succes
     assert hand_to_goal(snap(far + [0, 0, rise]), g) == pytest.approx(0.10)  # at the raised spot's height
     # from 10 cm out, being high is better than being at the spot's own height
     assert hand_to_goal(snap(far + [0, 0, 0.04]), g) < hand_to_goal(snap(far), g)
-    # success is judged at the spot itself, not at the raised one
+    # success is judged at the spot itself, not at the raised one: 2.8 cm to the side is a success,
+    # though the funnel's distance there (2.8 cm + 0.8 cm of rise) is beyond the 3 cm tolerance
+    side = snap(spot + [0.028, 0, 0])
+    assert hand_to_goal(side, g) > CFG.point_tolerance
+    assert success(side, memory(), g, CFG)
     assert success(snap(spot + [0, 0, CFG.point_tolerance - EPS]), memory(), g, CFG)
     assert not success(snap(far + [0, 0, rise]), memory(), g, CFG)
 

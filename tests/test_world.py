@@ -227,6 +227,20 @@ def test_an_old_run_config_keeps_the_episodes_it_was_made_with(tmp_path):
     assert load_config_file(tmp_path / "config.json").env.terminate_on_success is True
 
 
+def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
+    from actionwords.config import Config
+    from actionwords.pipeline import load_config_file
+
+    values = json.loads(Config().to_json())
+    del values["env"]["reward"]["point_cone"], values["experiment"]["train_goal"]  # written before they existed
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    old = load_config_file(tmp_path / "config.json")
+    assert old.env.reward.point_cone == 0.0 and old.experiment.train_goal == "word"
+    (tmp_path / "config.json").write_text(Config().to_json())
+    new = load_config_file(tmp_path / "config.json")
+    assert new.env.reward.point_cone == 1.0 and new.experiment.train_goal == "attended"
+
+
 def test_terminate_actions_limits_which_commands_end_early():
     env = ICubTableEnv(EnvConfig(terminate_actions=("push",)))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})

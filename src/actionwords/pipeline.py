@@ -784,6 +784,15 @@ def load_config_file(path: Path) -> Config:
     if isinstance(env, dict) and "terminate_on_success" not in env:
         # written before episodes ended at success: keep the episodes the run was trained and measured on
         values = {**values, "env": {**env, "terminate_on_success": False}}
+    env = values.get("env")
+    reward = env.get("reward") if isinstance(env, dict) else None
+    if isinstance(reward, dict) and "point_cone" not in reward:
+        # written before the pointing funnel (fifth session): no funnel
+        values = {**values, "env": {**env, "reward": {**reward, "point_cone": 0.0}}}
+    experiment = values.get("experiment")
+    if isinstance(experiment, dict) and "train_goal" not in experiment:
+        # written before the attended training goal (fifth session): trained on the word's object
+        values = {**values, "experiment": {**experiment, "train_goal": "word"}}
     try:
         return from_dict(values)
     except ValueError as exc:

@@ -122,7 +122,7 @@ class Goal:
     point: np.ndarray  # (3,) the goal position of the fingertip (when the command is given)
     follows: bool = False  # the goal moves with the target (push)
     start: np.ndarray | None = None  # (3,) the target's centre when the command was given
-    cone: float = 0.0  # touch: the goal rises by cone x the hand's horizontal distance to it beyond cone_radius;
+    cone: float = 0.0  # touch, point: the goal rises by cone x the hand's horizontal distance to it beyond cone_radius;
     # push: it retreats towards the robot by cone x the hand's height above it beyond cone_radius
     cone_radius: float = 0.0
 
