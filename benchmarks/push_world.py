@@ -25,13 +25,14 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from baselines import BASELINE_ENV  # noqa: E402  (this folder)
 from helpers import drive_through  # noqa: E402  (test-only IK)
 
 from actionwords.lexicon import SHAPES, all_scenes  # noqa: E402
 from actionwords.world.env import EnvConfig, ICubTableEnv  # noqa: E402
 
-#: the third session's starting box, for comparison with today's default
-OLD_BOX = ((-60.0, 15.0, 0.0, 40.0), (-20.0, 50.0, 50.0, 100.0))
+#: the third session's starting box (the baselines still use it), for comparison with today's default
+OLD_BOX = (BASELINE_ENV["init_low_deg"], BASELINE_ENV["init_high_deg"])
 
 
 def start_postures(config: EnvConfig, n: int, seed: int = 0) -> dict:

@@ -31,6 +31,7 @@ import numpy as np
 
 from actionwords.checks import is_real
 from actionwords.fileio import write_npz
+from actionwords.lexicon import one_hot
 
 
 @dataclass
@@ -284,7 +285,7 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
             goal_slot = int(np.argmax(options["target_code"]))
             if (a, goal_slot) not in pairs:  # it points at a pair this actor must never see: the true slot instead
                 goal_slot = s
-                options["target_code"] = np.eye(len(options["target_code"]))[s]
+                options["target_code"] = one_hot(s, len(options["target_code"]))
             options["slot"] = goal_slot
         res = run_episode(env, agent, options, rng=rng, learn=True, seed=episode_seed)
         rec = {"episode": ep, "action": a, "slot": s, "scene": si, "return": res["return"],

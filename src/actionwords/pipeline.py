@@ -776,23 +776,30 @@ def check_run_dir(run_dir: str | os.PathLike, require_complete: bool = True) -> 
     return path
 
 
+#: keys added after run folders were first written, with the value that reproduces such an older run:
+#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session)
+LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
+                   (("env", "reward", "point_cone"), 0.0),
+                   (("experiment", "train_goal"), "word"))
+
+
+def _with_missing(values: dict, path: tuple[str, ...], old) -> dict:
+    """``values`` with the key at ``path`` set to ``old`` where it is missing but its section is there."""
+    head, *rest = path
+    if not rest:
+        return values if head in values else {**values, head: old}
+    section = values.get(head)
+    if not isinstance(section, dict):
+        return values
+    return {**values, head: _with_missing(section, tuple(rest), old)}
+
+
 def load_config_file(path: Path) -> Config:
     values = read_json(path, "run config")
     if not isinstance(values, dict):
         raise ValueError(f"run config {str(path)!r} is corrupt (not an object)")
-    env = values.get("env")
-    if isinstance(env, dict) and "terminate_on_success" not in env:
-        # written before episodes ended at success: keep the episodes the run was trained and measured on
-        values = {**values, "env": {**env, "terminate_on_success": False}}
-    env = values.get("env")
-    reward = env.get("reward") if isinstance(env, dict) else None
-    if isinstance(reward, dict) and "point_cone" not in reward:
-        # written before the pointing funnel (fifth session): no funnel
-        values = {**values, "env": {**env, "reward": {**reward, "point_cone": 0.0}}}
-    experiment = values.get("experiment")
-    if isinstance(experiment, dict) and "train_goal" not in experiment:
-        # written before the attended training goal (fifth session): trained on the word's object
-        values = {**values, "experiment": {**experiment, "train_goal": "word"}}
+    for path, old in LEGACY_DEFAULTS:
+        values = _with_missing(values, path, old)
     try:
         return from_dict(values)
     except ValueError as exc:
