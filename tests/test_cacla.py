@@ -83,6 +83,34 @@ def test_actor_moves_towards_explored_action_when_td_error_is_positive():
     assert np.abs(a - agent.act(s)).sum() < gap_before
 
 
+class _Clipping:
+    """One step; the environment carries out only ``applied`` of any action and pays a large reward."""
+
+    applied = np.array([0.0, 0.3])
+
+    def reset(self, seed=None, options=None):
+        return np.array([0.1, -0.2, 0.3]), {}
+
+    def step(self, a):
+        return np.array([0.2, 0.0, -0.1]), 100.0, True, False, {"is_success": True, "hand_to_goal": 0.0,
+                                                                 "applied_action": self.applied.copy()}
+
+
+def test_the_actor_learns_the_applied_action_not_the_explored_one():
+    s = np.array([0.1, -0.2, 0.3])
+    after = {}
+    for applied in (True, False):
+        agent = _agent(gamma=0.9, actor_lr=0.2, learn_applied_action=applied)  # the same initial weights
+        agent.sigma = 0.5
+        explored = agent.explore(s, np.random.default_rng(3))  # the draw run_episode makes below
+        run_episode(_Clipping(), agent, {}, rng=np.random.default_rng(3), learn=True)
+        after[applied] = agent.act(s)
+    assert np.abs(explored - _Clipping.applied).sum() > 0.2  # the two targets differ enough to tell apart
+    gap = {k: np.abs(v - _Clipping.applied).sum() for k, v in after.items()}
+    assert gap[True] < gap[False]  # learning the applied action lands nearer it ...
+    assert np.abs(after[False] - explored).sum() < np.abs(after[True] - explored).sum()  # ... the other, nearer the explored
+
+
 def test_critic_moves_towards_td_target():
     agent = _agent(gamma=0.5, critic_lr=0.1)
     s, s2 = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.0, -0.1])

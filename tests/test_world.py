@@ -233,12 +233,34 @@ def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
 
     values = json.loads(Config().to_json())
     del values["env"]["reward"]["point_cone"], values["experiment"]["train_goal"]  # written before they existed
+    del values["cacla"]["learn_applied_action"]
     (tmp_path / "config.json").write_text(json.dumps(values))
     old = load_config_file(tmp_path / "config.json")
     assert old.env.reward.point_cone == 0.0 and old.experiment.train_goal == "word"
+    assert old.cacla.learn_applied_action is False
     (tmp_path / "config.json").write_text(Config().to_json())
     new = load_config_file(tmp_path / "config.json")
     assert new.env.reward.point_cone == 1.0 and new.experiment.train_goal == "attended"
+    assert new.cacla.learn_applied_action is True
+
+
+def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_limit():
+    env = ICubTableEnv()
+    w = env.world
+    mid = (w.joint_low + w.joint_high) / 2
+    env.reset(seed=0, options={"scene": SCENE, "action": "touch", "slot": "middle", "arm": mid})
+    a = np.array([0.5, -0.3, 0.2, -0.7])
+    *_, info = env.step(a)
+    np.testing.assert_allclose(info["applied_action"], a, atol=1e-12)  # far from every limit: as commanded
+    *_, info = env.step(np.array([2.0, 0.0, 0.0, 0.0]))  # outside the action box: clipped to it
+    assert info["applied_action"][0] == pytest.approx(1.0)
+    at_limit = mid.copy()
+    at_limit[0] = w.joint_high[0]  # shoulder pitch at its upper limit
+    env.reset(seed=0, options={"scene": SCENE, "action": "touch", "slot": "middle", "arm": at_limit})
+    for _ in range(3):
+        *_, info = env.step(np.array([0.8, 0.0, 0.0, 0.4]))  # press it further
+    assert abs(info["applied_action"][0]) < 0.05  # the arm cannot go there: (almost) nothing of it is carried out
+    assert info["applied_action"][3] == pytest.approx(0.4)  # the elbow, inside its range, moves as asked
 
 
 def test_terminate_actions_limits_which_commands_end_early():

@@ -20,7 +20,9 @@ is drawn from ``np_random``.  ``set_command`` changes the command during an
 episode; success is then judged against the new one.
 
 ``info`` carries every reward term (``reward_<term>``), ``is_success``, the
-hand-to-goal distance and the command.  With ``terminate_on_success`` (the
+hand-to-goal distance and the command; ``step``'s also ``applied_action``, the
+action as the arm carried it out: clipped to [-1, 1] and to the joint ranges
+(a joint at its limit, pressed further, shows 0 there).  With ``terminate_on_success`` (the
 default) an episode terminates on the first step at which the command
 succeeds, and that step's reward carries ``reward.success_bonus``; otherwise
 it is truncated after ``episode_steps`` steps.  ``allow_termination = False``
@@ -141,7 +143,9 @@ class ICubTableEnv(gym.Env):
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
-        self.world.step(base + self._delta * a, self.config.frame_skip)
+        target = np.minimum(np.maximum(base + self._delta * a, self.world.joint_low), self.world.joint_high)
+        self.world.step(target, self.config.frame_skip)
+        applied = (target - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)
@@ -156,7 +160,9 @@ class ICubTableEnv(gym.Env):
             terms["success"] = self.config.reward.success_bonus
         reward = float(sum(terms.values()))
         truncated = self.steps >= self.config.episode_steps and not terminated
-        return self._observe(snap), reward, terminated, truncated, self._info(snap, terms, d, ok)
+        info = self._info(snap, terms, d, ok)
+        info["applied_action"] = applied
+        return self._observe(snap), reward, terminated, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":
