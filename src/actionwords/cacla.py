@@ -44,10 +44,10 @@ class CaclaConfig:
     sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
     sigma_end: float = 0.05  # ... decayed linearly to this at the last training episode
     lr_end_fraction: float = 0.1  # learning rates decay linearly to this fraction of their start value
-    learn_applied_action: bool = True  # (sixth session) the actor moves towards the action the arm carried out
-    # (env info "applied_action": joint limits applied), not the explored one: an actor pressing a joint against
-    # its limit is pulled back to what the arm can do, instead of staying pinned where no exploration at
-    # sigma_end can change the outcome (docs/cacla.md, sixth session)
+    learn_applied_action: bool = False  # (sixth session, an option) the actor moves towards the action the arm
+    # carried out (env info "applied_action": joint limits applied), not the explored one, so an actor pressing a
+    # joint against its limit is pulled back to what the arm can do; probe 0.917 against 0.908, ten-seed sweep
+    # 0.889 against 0.898: a tie, so the paper's rule stays the default (docs/cacla.md, sixth session)
     variance_scaled: bool = False  # CACLA+Var
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)

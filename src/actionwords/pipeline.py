@@ -777,12 +777,10 @@ def check_run_dir(run_dir: str | os.PathLike, require_complete: bool = True) -> 
 
 
 #: keys added after run folders were first written, with the value that reproduces such an older run:
-#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session),
-#: the actor learning the applied action (sixth session)
+#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session)
 LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    (("env", "reward", "point_cone"), 0.0),
-                   (("experiment", "train_goal"), "word"),
-                   (("cacla", "learn_applied_action"), False))
+                   (("experiment", "train_goal"), "word"))
 
 
 def _with_missing(values: dict, path: tuple[str, ...], old) -> dict:
