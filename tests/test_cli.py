@@ -143,6 +143,25 @@ def test_report_rebuilds_from_files_alone(quick_run, tmp_path):
 # ---------------------------------------------------------------------------- bad input
 
 
+def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
+    """benchmarks/greedy_traces.py, the tool behind docs/cacla.md's traces, on a finished run."""
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "greedy_traces.py"
+    proc = subprocess.run([sys.executable, str(script), str(quick_run), "--action", "push", "--slot", "left",
+                           "-n", "2", "--json"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert len(rows) == 2
+    for r in rows:
+        assert 1 <= r["steps"] <= 60 and isinstance(r["success"], bool)
+        if r["success"]:  # push's success (SPEC 3), to the 0.1 cm the trace rounds to
+            assert r["target_moved_cm"] >= 4.95 and r["others_moved_cm"] <= 2.05 and not r["fell"]
+        else:
+            assert r["target_moved_cm"] < 5.05 or r["others_moved_cm"] > 1.95 or r["fell"]
+        assert len(r["hand_minus_target_cm"]) == 3 and set(r["pinned"]) <= {"pitch", "roll", "yaw", "elbow"}
+    missing = subprocess.run([sys.executable, str(script), str(quick_run / "nope")], capture_output=True, text=True)
+    assert missing.returncode == 2 and missing.stderr.count("\n") == 1 and missing.stderr.startswith("error:")
+
+
 def assert_one_line_error(proc: subprocess.CompletedProcess) -> None:
     assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
     err = proc.stderr.strip().splitlines()
