@@ -34,6 +34,16 @@ def test_toml_sets_nested_sections(tmp_path):
     assert cfg.localizer.epochs == C.LocalizerConfig().epochs
 
 
+def test_the_shipped_budget_config_loads_and_changes_only_the_budget():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "budget800.toml"
+    cfg = C.load_config(path)
+    assert cfg.cacla.episodes_per_slot == 800
+    cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
+    assert cfg.to_json() == C.Config().to_json()  # nothing else differs from the defaults
+
+
 def test_json_file_and_seed_override(tmp_path):
     f = tmp_path / "c.json"
     f.write_text(json.dumps({"localizer": {"epochs": 12}, "namer": {"activation": "tanh"}}))
