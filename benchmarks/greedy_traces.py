@@ -5,7 +5,7 @@ slot, scenes and initial postures drawn from ``--seed``) and prints one line
 per episode:
 
 - whether it succeeded, and in how many steps;
-- the first step at which the arm touched the target;
+- the first step at which the arm touched the target (at any physics step of it);
 - how far the target moved (cm) and in which direction (x: away from the
   robot, y: to the robot's left), and how far the other objects moved at most;
 - where the fingertip ended, relative to the target's centre (cm);
@@ -45,7 +45,8 @@ def trace(env: ICubTableEnv, agent: CaclaAgent, action: int, slot: int, scene, s
     while True:
         obs, _, terminated, truncated, info = env.step(agent.act(obs))
         steps += 1
-        if contact is None and env.snapshot().arm_contacts[t]:
+        snap = env.snapshot()
+        if contact is None and (snap.arm_contacts[t] or snap.arm_contacts_step[t]):  # a brush within the step counts
             contact = steps
         if terminated or truncated:
             break
@@ -75,13 +76,16 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=11, help="draws the scenes and initial postures")
     p.add_argument("--json", action="store_true", help="one JSON object per episode instead of a table")
     args = p.parse_args(argv)
+    if args.n < 1:
+        print(f"error: -n must be at least 1, got {args.n}", file=sys.stderr)
+        return 2
     try:
         run = load_run(args.run)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     env = ICubTableEnv(run.config.env)
-    agent = CaclaAgent.load(run.path / "actor_critic.npz")
+    agent = run.model.agent
     scenes = all_scenes()
     rng = np.random.default_rng(args.seed)
     a, s = ACTIONS.index(args.action), SLOTS.index(args.slot)

@@ -158,8 +158,9 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
         else:
             assert r["target_moved_cm"] < 5.05 or r["others_moved_cm"] > 1.95 or r["fell"]
         assert len(r["hand_minus_target_cm"]) == 3 and set(r["pinned"]) <= {"pitch", "roll", "yaw", "elbow"}
-    missing = subprocess.run([sys.executable, str(script), str(quick_run / "nope")], capture_output=True, text=True)
-    assert missing.returncode == 2 and missing.stderr.count("\n") == 1 and missing.stderr.startswith("error:")
+    for bad in ([str(quick_run / "nope")], [str(quick_run), "-n", "0"]):
+        proc = subprocess.run([sys.executable, str(script), *bad], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:"), bad
 
 
 def assert_one_line_error(proc: subprocess.CompletedProcess) -> None:

@@ -34,12 +34,13 @@ def test_toml_sets_nested_sections(tmp_path):
     assert cfg.localizer.epochs == C.LocalizerConfig().epochs
 
 
-def test_the_shipped_budget_config_loads_and_changes_only_the_budget():
+@pytest.mark.parametrize("episodes", [400, 800])
+def test_the_shipped_budget_configs_load_and_change_only_the_budget(episodes):
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "budget800.toml"
+    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / f"budget{episodes}.toml"
     cfg = C.load_config(path)
-    assert cfg.cacla.episodes_per_slot == 800
+    assert cfg.cacla.episodes_per_slot == episodes
     cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
     assert cfg.to_json() == C.Config().to_json()  # nothing else differs from the defaults
 

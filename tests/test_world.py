@@ -241,8 +241,9 @@ def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
     assert new.env.reward.point_cone == 1.0 and new.experiment.train_goal == "attended"
 
 
-def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_limit():
-    env = ICubTableEnv()
+@pytest.mark.parametrize("base", ["position", "target"])
+def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_limit(base):
+    env = ICubTableEnv(EnvConfig(action_base=base))
     w = env.world
     mid = (w.joint_low + w.joint_high) / 2
     env.reset(seed=0, options={"scene": SCENE, "action": "touch", "slot": "middle", "arm": mid})
@@ -256,7 +257,11 @@ def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_lim
     env.reset(seed=0, options={"scene": SCENE, "action": "touch", "slot": "middle", "arm": at_limit})
     for _ in range(3):
         *_, info = env.step(np.array([0.8, 0.0, 0.0, 0.4]))  # press it further
-    assert abs(info["applied_action"][0]) < 0.05  # the arm cannot go there: (almost) nothing of it is carried out
+    # the arm cannot go there: nothing of it is sent (in "position" mode, where the step starts from the measured
+    # angle, only the hair's breadth between that angle and the limit)
+    assert abs(info["applied_action"][0]) < 0.05
+    if base == "target":
+        assert info["applied_action"][0] == 0.0
     assert info["applied_action"][3] == pytest.approx(0.4)  # the elbow, inside its range, moves as asked
 
 

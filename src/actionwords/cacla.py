@@ -205,7 +205,7 @@ def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator 
         a = agent.explore(obs, rng) if learn else agent.act(obs)
         next_obs, r, terminated, truncated, info = env.step(a)
         if learn:
-            learned = info.get("applied_action", a) if agent.config.learn_applied_action else a
+            learned = info["applied_action"] if agent.config.learn_applied_action else a
             agent.update(obs, learned, r, next_obs, terminated)
         if on_step is not None:
             on_step(obs, a, info)

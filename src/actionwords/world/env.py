@@ -21,8 +21,10 @@ episode; success is then judged against the new one.
 
 ``info`` carries every reward term (``reward_<term>``), ``is_success``, the
 hand-to-goal distance and the command; ``step``'s also ``applied_action``, the
-action as the arm carried it out: clipped to [-1, 1] and to the joint ranges
-(a joint at its limit, pressed further, shows 0 there).  With ``terminate_on_success`` (the
+change the arm was sent, in action units: the action clipped to [-1, 1] and
+to the joint ranges.  A joint at its limit, pressed further, shows 0 there;
+one that contact forces pushed slightly past the limit shows the small step
+back to it (``action_base="position"``).  With ``terminate_on_success`` (the
 default) an episode terminates on the first step at which the command
 succeeds, and that step's reward carries ``reward.success_bonus``; otherwise
 it is truncated after ``episode_steps`` steps.  ``allow_termination = False``
