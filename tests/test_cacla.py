@@ -10,7 +10,7 @@ from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, train, train
 
 
 class PointMass1D:
-    """x in [-1, 1] must reach a goal g; a in [-1, 1] moves x by 0.1 a; r = -|x - g| / 0.1."""
+    """x in [-1, 1] must reach a goal g; a in [-1, 1] moves x by 0.1 a (walls at +-1); r = -|x - g| / 0.1."""
 
     def __init__(self, steps: int = 20):
         self.steps = steps
@@ -30,12 +30,14 @@ class PointMass1D:
         return {"is_success": d < 0.05, "hand_to_goal": d}
 
     def step(self, a):
-        last = abs(self.x - self.g)
+        last, x0 = abs(self.x - self.g), self.x
         self.x = float(np.clip(self.x + 0.1 * float(np.asarray(a)[0]), -1, 1))
         self.t += 1
         d = abs(self.x - self.g)
         r = -d / 0.1 + 10 * (last - d) / 0.1 * 0.1
-        return self._obs(), r, False, self.t >= self.steps, self._info()
+        info = self._info()
+        info["applied_action"] = np.array([(self.x - x0) / 0.1])  # the move carried out (the walls at +-1 stop it)
+        return self._obs(), r, False, self.t >= self.steps, info
 
 
 def greedy_success(env, agent, n=50, seed=1000):
@@ -57,6 +59,8 @@ def test_cacla_learns_a_1d_reaching_task():
 
 
 def _agent(**kw):
+    kw.setdefault("variance_scaled", False)  # the plain CACLA rule, one update per positive TD error, unless a test
+    # asks for CACLA+Var (the default since the sixth session; tested on its own below)
     return CaclaAgent(3, 2, CaclaConfig(actor_hidden=5, critic_hidden=4, **kw), np.random.default_rng(1))
 
 

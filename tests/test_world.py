@@ -233,12 +233,15 @@ def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
 
     values = json.loads(Config().to_json())
     del values["env"]["reward"]["point_cone"], values["experiment"]["train_goal"]  # written before they existed
+    del values["cacla"]["learn_applied_action"]
     (tmp_path / "config.json").write_text(json.dumps(values))
     old = load_config_file(tmp_path / "config.json")
     assert old.env.reward.point_cone == 0.0 and old.experiment.train_goal == "word"
+    assert old.cacla.learn_applied_action is False
     (tmp_path / "config.json").write_text(Config().to_json())
     new = load_config_file(tmp_path / "config.json")
     assert new.env.reward.point_cone == 1.0 and new.experiment.train_goal == "attended"
+    assert new.cacla.learn_applied_action is True and new.cacla.variance_scaled is True
 
 
 @pytest.mark.parametrize("base", ["position", "target"])

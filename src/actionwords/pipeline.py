@@ -777,10 +777,12 @@ def check_run_dir(run_dir: str | os.PathLike, require_complete: bool = True) -> 
 
 
 #: keys added after run folders were first written, with the value that reproduces such an older run:
-#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session)
+#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session),
+#: the actor learning the applied action (sixth session; variance_scaled was always written)
 LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    (("env", "reward", "point_cone"), 0.0),
-                   (("experiment", "train_goal"), "word"))
+                   (("experiment", "train_goal"), "word"),
+                   (("cacla", "learn_applied_action"), False))
 
 
 def _with_missing(values: dict, path: tuple[str, ...], old) -> dict:
