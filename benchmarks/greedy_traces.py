@@ -17,6 +17,11 @@ per episode:
 ::
 
     python benchmarks/greedy_traces.py runs/sweep10-s5/seed0 --action push --slot left [-n 12] [--json]
+    python benchmarks/greedy_traces.py runs/sweep10-s5/seed{0..9} --slot left -n 30 --seed 5 --summary
+
+``--summary`` pools all the runs' episodes into the figures docs/cacla.md
+quotes (success, the successes' mean direction, the failures by cause, the
+pinned shares, success by shape and by thirds of the starting position).
 
 Nothing here trains; it only reads ``config.json`` and ``actor_critic.npz``.
 """
@@ -24,6 +29,7 @@ Nothing here trains; it only reads ``config.json`` and ``actor_critic.npz``.
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import sys
 
@@ -67,30 +73,68 @@ def trace(env: ICubTableEnv, agent: CaclaAgent, action: int, slot: int, scene, s
     }
 
 
+def summarise(rows: list[dict]) -> dict:
+    """The figures docs/cacla.md quotes: success, how the successes moved the target, why the failures failed."""
+    ok = [r for r in rows if r["success"]]
+    failed = [r for r in rows if not r["success"]]
+
+    def why(r):  # the first of these that holds
+        return ("something fell" if r["fell"] else "another object moved > 2 cm" if r["others_moved_cm"] > 2.0
+                else "target moved < 5 cm" if r["target_moved_cm"] < 5.0 else "other")
+
+    starts = np.array([r["hand_start_cm"] for r in rows])
+    by_third = {}
+    for j, axis in enumerate("xyz"):  # success by thirds of the starting fingertip's x, y and z
+        edges = np.quantile(starts[:, j], [0, 1 / 3, 2 / 3, 1])
+        third = np.clip(np.searchsorted(edges, starts[:, j], side="right") - 1, 0, 2)
+        by_third[axis] = [round(float(np.mean([r["success"] for r, k in zip(rows, third) if k == b])), 2)
+                          for b in range(3)]
+    share = lambda xs: round(float(np.mean(xs)), 2) if xs else None  # noqa: E731
+    return {
+        "episodes": len(rows), "successes": len(ok), "success_rate": round(len(ok) / len(rows), 3),
+        "success_direction_cm": np.round(np.mean([r["direction_cm"] for r in ok], axis=0), 1).tolist() if ok else None,
+        "successes_towards_robot": share([r["direction_cm"][0] < 0 for r in ok]),
+        "successes_to_robots_left": share([r["direction_cm"][1] > 0 for r in ok]),
+        "success_median_steps": float(np.median([r["steps"] for r in ok])) if ok else None,
+        "failures": dict(collections.Counter(why(r) for r in failed)),
+        "failures_pinned": share([bool(r["pinned"]) for r in failed]),
+        "successes_roll_pinned": share(["roll" in r["pinned"] for r in ok]),
+        "success_by_shape": {sh: share([r["success"] for r in rows if r["target"] == sh]) for sh in SHAPES},
+        "start_y_cm": [float(starts[:, 1].min()), float(starts[:, 1].max())],
+        "success_by_third_of_start": by_third,
+    }
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("run", help="a finished run folder")
+    p.add_argument("runs", nargs="+", metavar="RUN", help="finished run folders (each gets the same episodes)")
     p.add_argument("--action", default="push", choices=ACTIONS)
     p.add_argument("--slot", default="left", choices=SLOTS)
-    p.add_argument("-n", type=int, default=12, help="greedy episodes")
-    p.add_argument("--seed", type=int, default=11, help="draws the scenes and initial postures")
-    p.add_argument("--json", action="store_true", help="one JSON object per episode instead of a table")
+    p.add_argument("-n", type=int, default=12, help="greedy episodes per run")
+    p.add_argument("--seed", type=int, default=11, help="draws the scenes and initial postures (the same for every run)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="one JSON object per episode instead of a table")
+    out.add_argument("--summary", action="store_true", help="only the pooled figures of all the runs, as one JSON object")
     args = p.parse_args(argv)
     if args.n < 1:
         print(f"error: -n must be at least 1, got {args.n}", file=sys.stderr)
         return 2
     try:
-        run = load_run(args.run)
+        runs = [load_run(r) for r in args.runs]
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    env = ICubTableEnv(run.config.env)
-    agent = run.model.agent
     scenes = all_scenes()
-    rng = np.random.default_rng(args.seed)
     a, s = ACTIONS.index(args.action), SLOTS.index(args.slot)
-    rows = [trace(env, agent, a, s, scenes[int(rng.integers(len(scenes)))], int(rng.integers(2**31)))
-            for _ in range(args.n)]
+    rows = []
+    for run in runs:
+        env = ICubTableEnv(run.config.env)
+        rng = np.random.default_rng(args.seed)
+        rows += [trace(env, run.model.agent, a, s, scenes[int(rng.integers(len(scenes)))], int(rng.integers(2**31)))
+                 for _ in range(args.n)]
+    if args.summary:
+        print(json.dumps(summarise(rows)))
+        return 0
     for r in rows:
         if args.json:
             print(json.dumps(r))

@@ -158,6 +158,14 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
         else:
             assert r["target_moved_cm"] < 5.05 or r["others_moved_cm"] > 1.95 or r["fell"]
         assert len(r["hand_minus_target_cm"]) == 3 and set(r["pinned"]) <= {"pitch", "roll", "yaw", "elbow"}
+    # --summary pools the runs (here the same run twice: the same episodes twice) into the quoted figures
+    proc = subprocess.run([sys.executable, str(script), str(quick_run), str(quick_run), "--action", "push",
+                           "--slot", "left", "-n", "2", "--summary"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads(proc.stdout)
+    ok = sum(r["success"] for r in rows)
+    assert summary["episodes"] == 4 and summary["successes"] == 2 * ok
+    assert sum(summary["failures"].values()) == 4 - 2 * ok
     for bad in ([str(quick_run / "nope")], [str(quick_run), "-n", "0"]):
         proc = subprocess.run([sys.executable, str(script), *bad], capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:"), bad

@@ -268,6 +268,17 @@ def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_lim
     assert info["applied_action"][3] == pytest.approx(0.4)  # the elbow, inside its range, moves as asked
 
 
+def test_a_bad_run_config_names_its_file(tmp_path):
+    from actionwords.config import Config
+    from actionwords.pipeline import load_config_file
+
+    values = json.loads(Config().to_json())
+    values["cacla"]["gamma"] = 5
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    with pytest.raises(ValueError, match=r"run config '.*config\.json' is invalid: cacla\.gamma"):
+        load_config_file(tmp_path / "config.json")
+
+
 def test_terminate_actions_limits_which_commands_end_early():
     env = ICubTableEnv(EnvConfig(terminate_actions=("push",)))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})

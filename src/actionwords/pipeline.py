@@ -800,8 +800,8 @@ def load_config_file(path: Path) -> Config:
     values = read_json(path, "run config")
     if not isinstance(values, dict):
         raise ValueError(f"run config {str(path)!r} is corrupt (not an object)")
-    for path, old in LEGACY_DEFAULTS:
-        values = _with_missing(values, path, old)
+    for key, old in LEGACY_DEFAULTS:
+        values = _with_missing(values, key, old)
     try:
         return from_dict(values)
     except ValueError as exc:

@@ -145,9 +145,8 @@ class ICubTableEnv(gym.Env):
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
-        target = np.minimum(np.maximum(base + self._delta * a, self.world.joint_low), self.world.joint_high)
-        self.world.step(target, self.config.frame_skip)
-        applied = (target - base) / self._delta  # the change the arm was sent, joint limits applied
+        sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
+        applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)

@@ -114,8 +114,10 @@ class TableWorld:
         """Take the objects' current positions as the origin of their displacements."""
         self.start_positions = self.object_positions().copy()
 
-    def step(self, joint_targets: np.ndarray, n_substeps: int) -> None:
+    def step(self, joint_targets: np.ndarray, n_substeps: int) -> np.ndarray:
         """Set the position actuators' targets and advance ``n_substeps`` physics steps.
+
+        Returns the targets the actuators were given: ``joint_targets`` clipped to the joint ranges.
 
         The contact list is read after every physics step, so ``step_contacts``
         holds each object any arm geom touched at any moment of the step, not
@@ -124,7 +126,8 @@ class TableWorld:
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
         m, d = self.model, self.data
-        d.ctrl[:] = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
+        sent = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
+        d.ctrl[:] = sent
         touched = np.zeros(len(SHAPES) + 1, dtype=bool)
         for _ in range(n_substeps - 1):
             mujoco.mj_step(m, d)
@@ -134,6 +137,7 @@ class TableWorld:
         arm, hand = self.contacts()  # at the end of the step, kept for contacts() until the next change
         self._contacts_now = (arm, hand)
         self.step_contacts = touched[:-1] | arm
+        return sent
 
     def _mark_contacts(self, arm: np.ndarray, hand: np.ndarray | None = None) -> None:
         """Set ``arm[i]`` (and ``hand[i]``) for each object i an arm (hand) geom touches now.
