@@ -20,8 +20,13 @@ per episode:
     python benchmarks/greedy_traces.py runs/sweep10-s5/seed{0..9} --slot left -n 30 --seed 5 --summary
 
 ``--summary`` pools all the runs' episodes into the figures docs/cacla.md
-quotes (success, the successes' mean direction, the failures by cause, the
-pinned shares, success by shape and by thirds of the starting position).
+quotes (success, the successes' mean direction and speed, the failures by
+cause, where the fingertip ended in the successes and in the failures that
+moved the target too little -- ``beyond``: more than 2 cm past the target's
+centre, away from the robot; ``high``: otherwise, more than 1.5 cm above the
+centre, at the height of the top (2.5-2.8 cm above it); ``elsewhere``: the rest
+-- the pinned
+shares, success by shape and by thirds of the starting position).
 
 Nothing here trains; it only reads ``config.json`` and ``actor_critic.npz``.
 """
@@ -90,13 +95,27 @@ def summarise(rows: list[dict]) -> dict:
         by_third[axis] = [round(float(np.mean([r["success"] for r, k in zip(rows, third) if k == b])), 2)
                           for b in range(3)]
     share = lambda xs: round(float(np.mean(xs)), 2) if xs else None  # noqa: E731
+
+    def hand_end(group):  # where the fingertip ended, relative to the target's centre
+        ends = np.array([r["hand_minus_target_cm"] for r in group]).reshape(-1, 3)
+        if not len(ends):
+            return None
+        beyond = ends[:, 0] > 2.0
+        high = ~beyond & (ends[:, 2] > 1.5)
+        return {"median_cm": np.round(np.median(ends, axis=0), 1).tolist(), "beyond": share(list(beyond)),
+                "high": share(list(high)), "elsewhere": share(list(~beyond & ~high))}
+
+    short = [r for r in failed if why(r) == "target moved < 5 cm"]
     return {
         "episodes": len(rows), "successes": len(ok), "success_rate": round(len(ok) / len(rows), 3),
         "success_direction_cm": np.round(np.mean([r["direction_cm"] for r in ok], axis=0), 1).tolist() if ok else None,
         "successes_towards_robot": share([r["direction_cm"][0] < 0 for r in ok]),
         "successes_to_robots_left": share([r["direction_cm"][1] > 0 for r in ok]),
         "success_median_steps": float(np.median([r["steps"] for r in ok])) if ok else None,
+        "successes_within_20_steps": share([r["steps"] <= 20 for r in ok]),
         "failures": dict(collections.Counter(why(r) for r in failed)),
+        "hand_end_successes": hand_end(ok),
+        "hand_end_short_failures": hand_end(short),
         "failures_pinned": share([bool(r["pinned"]) for r in failed]),
         "successes_roll_pinned": share(["roll" in r["pinned"] for r in ok]),
         "success_by_shape": {sh: share([r["success"] for r in rows if r["target"] == sh]) for sh in SHAPES},

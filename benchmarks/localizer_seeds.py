@@ -1,6 +1,6 @@
 """The localizer over many seeds on the real data set (issue 3's table): mean, sd, range, errors by kind.
 
-    python benchmarks/localizer_seeds.py [--seeds 10] [--normalize max|none]
+    python benchmarks/localizer_seeds.py [--seeds 10] [--first-seed 0] [--normalize max|none] [--learning-rate ETA]
 
 Uses the same random streams as ``actionwords train`` (``localizer.split``,
 ``localizer.init``, ``localizer.train``), so seed N here is seed N of a run.
@@ -22,13 +22,16 @@ from actionwords.vision import VisionConfig
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--normalize", choices=("max", "none"), default="max")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--normalize", choices=("max", "none"), default=VisionConfig().normalize)
+    ap.add_argument("--learning-rate", type=float, default=LocalizerConfig().learning_rate)
     args = ap.parse_args()
     data = dataset.build(VisionConfig(normalize=args.normalize))
     rows = []
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         train, test = data.split(component_rng(seed, "localizer.split"))
-        model = TargetLocalizer(data.X.shape[1], 3, LocalizerConfig(), component_rng(seed, "localizer.init"))
+        config = LocalizerConfig(learning_rate=args.learning_rate)
+        model = TargetLocalizer(data.X.shape[1], 3, config, component_rng(seed, "localizer.init"))
         t = time.perf_counter()
         model.fit(data.X[train], data.Y[train], component_rng(seed, "localizer.train"))
         seconds = time.perf_counter() - t
@@ -40,7 +43,8 @@ def main() -> None:
     r = np.array(rows)
     print(f"test accuracy over {args.seeds} seeds: mean {r[:, 1].mean():.3f}  sd {r[:, 1].std(ddof=1):.3f}  "
           f"range {r[:, 1].min():.3f}-{r[:, 1].max():.3f}  (paper: ~0.95); "
-          f"colour words {r[:, 2].mean():.3f}, shape words {r[:, 3].mean():.3f}; normalize={args.normalize}")
+          f"colour words {r[:, 2].mean():.3f}, shape words {r[:, 3].mean():.3f}; normalize={args.normalize}, "
+          f"learning rate {args.learning_rate}")
 
 
 if __name__ == "__main__":

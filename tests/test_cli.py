@@ -12,6 +12,7 @@ import time
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from actionwords import cli, pipeline
@@ -166,6 +167,16 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
     ok = sum(r["success"] for r in rows)
     assert summary["episodes"] == 4 and summary["successes"] == 2 * ok
     assert sum(summary["failures"].values()) == 4 - 2 * ok
+    for key, group in (("hand_end_successes", [r for r in rows if r["success"]]),
+                       ("hand_end_short_failures", [r for r in rows if not r["success"] and not r["fell"]
+                                                    and r["others_moved_cm"] <= 2.0 and r["target_moved_cm"] < 5.0])):
+        where = summary[key]
+        if not group:
+            assert where is None
+            continue
+        assert abs(where["beyond"] + where["high"] + where["elsewhere"] - 1.0) <= 0.015
+        beyond = np.mean([r["hand_minus_target_cm"][0] > 2.0 for r in group])
+        assert abs(where["beyond"] - beyond) <= 0.005  # the same episodes twice: the same shares
     for bad in ([str(quick_run / "nope")], [str(quick_run), "-n", "0"]):
         proc = subprocess.run([sys.executable, str(script), *bad], capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:"), bad

@@ -45,6 +45,19 @@ def test_the_shipped_budget_configs_load_and_change_only_the_budget(episodes):
     assert cfg.to_json() == C.Config().to_json()  # nothing else differs from the defaults
 
 
+def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "localizer_unstretched.toml"
+    cfg = C.load_config(path)
+    assert cfg.vision.normalize == "none" and cfg.localizer.learning_rate == 2.0
+    default = C.Config()
+    assert (default.vision.normalize, default.localizer.learning_rate) == ("max", 0.5)
+    cfg.vision = default.vision
+    cfg.localizer.learning_rate = default.localizer.learning_rate
+    assert cfg.to_json() == default.to_json()  # nothing else differs from the defaults
+
+
 def test_json_file_and_seed_override(tmp_path):
     f = tmp_path / "c.json"
     f.write_text(json.dumps({"localizer": {"epochs": 12}, "namer": {"activation": "tanh"}}))
