@@ -175,8 +175,11 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
             assert where is None
             continue
         assert abs(where["beyond"] + where["high"] + where["elsewhere"] - 1.0) <= 0.015
-        beyond = np.mean([r["hand_minus_target_cm"][0] > 2.0 for r in group])
-        assert abs(where["beyond"] - beyond) <= 0.005  # the same episodes twice: the same shares
+        ends = np.array([r["hand_minus_target_cm"] for r in group])
+        beyond, high = ends[:, 0] > 2.0, (ends[:, 0] <= 2.0) & (ends[:, 2] > 1.5)
+        # the same episodes twice: the same shares and the same median
+        assert abs(where["beyond"] - beyond.mean()) <= 0.005 and abs(where["high"] - high.mean()) <= 0.005
+        assert np.allclose(where["median_cm"], np.round(np.median(ends, axis=0), 1), atol=0.051)
     for bad in ([str(quick_run / "nope")], [str(quick_run), "-n", "0"]):
         proc = subprocess.run([sys.executable, str(script), *bad], capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:"), bad

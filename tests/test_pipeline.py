@@ -46,6 +46,7 @@ def test_the_shipped_budget_configs_load_and_change_only_the_budget(episodes):
 
 
 def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
+    import dataclasses
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "localizer_unstretched.toml"
@@ -53,7 +54,7 @@ def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
     assert cfg.vision.normalize == "none" and cfg.localizer.learning_rate == 2.0
     default = C.Config()
     assert (default.vision.normalize, default.localizer.learning_rate) == ("max", 0.5)
-    cfg.vision = default.vision
+    cfg.vision = dataclasses.replace(cfg.vision, normalize=default.vision.normalize)
     cfg.localizer.learning_rate = default.localizer.learning_rate
     assert cfg.to_json() == default.to_json()  # nothing else differs from the defaults
 
