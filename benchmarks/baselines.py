@@ -17,6 +17,11 @@ Success is the environment's own ``info["is_success"]`` at the episode's end.
 After training a larger final evaluation (``--final-per-pair``) gives success
 by action, by slot and by pair.
 
+``--task default`` trains and evaluates on today's task instead (``EnvConfig()``:
+episodes end at success, 60 steps at most, the reaching starting box); there
+CACLA runs its default plan (600 episodes, however many steps they take), and
+steps are counted as they are taken.
+
 Run one learner::
 
     nice -n 19 python benchmarks/baselines.py --algo sac --seed 0 --steps 72000 \
@@ -64,10 +69,32 @@ SUCCESS_GOAL = 0.9
 CACLA_BUDGETS = (200 * 3 * EPISODE_STEPS, 600 * 3 * EPISODE_STEPS)
 
 
+#: ``--task``: "fixed40" (the default here) is ``BASELINE_ENV``, the task the stored baselines were measured on;
+#: "default" is ``EnvConfig()``, the task ``actionwords train`` learns today (episodes end at success, 60 steps
+#: at most, the reaching starting box)
+TASKS = {"fixed40": BASELINE_ENV, "default": {}}
+TASK = {"name": "fixed40"}  # set by main() from --task
+
+
 def make_env():
     from actionwords.world.env import EnvConfig
 
-    return gym.make(actionwords.ENV_ID, config=EnvConfig(**BASELINE_ENV))
+    return StepCounter(gym.make(actionwords.ENV_ID, config=EnvConfig(**TASKS[TASK["name"]])))
+
+
+class StepCounter(gym.Wrapper):
+    """Counts the environment steps and finished episodes it has seen (episodes may end early)."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.steps = 0
+        self.episodes = 0
+
+    def step(self, action):
+        out = self.env.step(action)
+        self.steps += 1
+        self.episodes += int(out[2] or out[3])
+        return out
 
 
 # ---------------------------------------------------------------------------
@@ -150,7 +177,9 @@ class Checkpoints:
                  f"train {rec['train_wall_s']:.0f}s", flush=True)
 
     def due(self, steps: int) -> bool:
-        return steps % self.every == 0
+        """Whether ``steps`` has reached the next multiple of ``every`` since the last checkpoint."""
+        last = self.curve[-1]["env_steps"] if self.curve else 0
+        return steps // self.every > last // self.every
 
 
 # ---------------------------------------------------------------------------
@@ -174,13 +203,13 @@ def train_sb3(algo: str, seed: int, steps: int, checkpoints_every: int, episodes
     class Eval(BaseCallback):
         def _on_step(self) -> bool:
             if ck.due(self.num_timesteps):
-                ck(self.num_timesteps, self.num_timesteps // EPISODE_STEPS)
+                ck(self.num_timesteps, env.episodes)
             return True
 
     ck(0, 0)
     model.learn(total_timesteps=steps, callback=Eval())
     if not ck.curve or ck.curve[-1]["env_steps"] != model.num_timesteps:
-        ck(model.num_timesteps, model.num_timesteps // EPISODE_STEPS)
+        ck(model.num_timesteps, env.episodes)
     hyper = {"policy": "MlpPolicy", "defaults": "stable-baselines3 defaults", "net_arch": repr(model.policy_kwargs)}
     for k in ("learning_rate", "gamma", "batch_size", "buffer_size", "n_steps", "n_epochs", "train_freq",
               "gradient_steps", "learning_starts", "ent_coef", "tau"):
@@ -198,7 +227,10 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
 
     config = CaclaConfig()
     default_steps = config.episodes_per_slot * 3 * EPISODE_STEPS
-    if steps != default_steps:
+    if TASK["name"] != "fixed40":  # episodes end early: the plan is the default one, whatever its steps
+        print(f"cacla: --task {TASK['name']} trains the default plan ({config.episodes_per_slot} episodes per slot); "
+              "--steps is not used", file=sys.stderr)
+    elif steps != default_steps:
         config.episodes_per_slot = max(1, math.ceil(steps / (3 * EPISODE_STEPS)))
         print(f"cacla: --steps {steps} resizes the plan to episodes_per_slot={config.episodes_per_slot} "
               f"(default {default_steps} steps)", file=sys.stderr)
@@ -211,13 +243,13 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
 
     def tick(rec: dict) -> None:
         done["episodes"] += 1
-        if ck.due(done["episodes"] * EPISODE_STEPS):
-            ck(done["episodes"] * EPISODE_STEPS, done["episodes"])
+        if ck.due(env.steps):
+            ck(env.steps, done["episodes"])
 
     ck(0, 0)
     # evaluation runs on its own env and never touches the agent: the schedule is train()'s own
     train(env, agent, plan, all_scenes(), component_rng(seed, "baselines.cacla.train"), progress=tick)
-    total = done["episodes"] * EPISODE_STEPS
+    total = env.steps
     if ck.curve[-1]["env_steps"] != total:
         ck(total, done["episodes"])
     return ck, total, asdict(config), agent.act
@@ -233,7 +265,7 @@ def first_reaching(curve: list[dict], goal: float = SUCCESS_GOAL) -> dict | None
 def run(args) -> dict:
     episodes = eval_episodes(args.eval_per_pair, args.eval_seed)
     Checkpoints.partial_path = args.out + ".partial" if args.out else None
-    Checkpoints.meta = {"algo": args.algo, "seed": args.seed, "planned_steps": args.steps}
+    Checkpoints.meta = {"algo": args.algo, "seed": args.seed, "task": args.task, "planned_steps": args.steps}
     t = time.perf_counter()
     if args.algo == "cacla":
         ck, total, hyper, policy = train_cacla(args.seed, args.steps, args.eval_every, episodes)
@@ -250,7 +282,7 @@ def run(args) -> dict:
     if args.algo != "cacla":
         versions.update({p: md.version(p) for p in ("stable-baselines3", "torch")})
     return {
-        "algo": args.algo, "seed": args.seed, "env_steps": total, "episodes": total // EPISODE_STEPS,
+        "algo": args.algo, "seed": args.seed, "task": args.task, "env_steps": total, "episodes": ck.curve[-1]["episodes"],
         "eval_every": args.eval_every, "eval_per_pair": args.eval_per_pair, "final_per_pair": args.final_per_pair,
         "eval_seed": args.eval_seed, "threads": args.threads,
         "wall_s": wall, "train_wall_s": wall - ck.eval_s, "eval_wall_s": ck.eval_s,
@@ -300,6 +332,9 @@ def report(files: list[str], png: str | None) -> str:
     by_algo: dict[str, list[dict]] = {}
     for r in runs:
         name = f"{r['algo']} ({r['env_steps'] // 1000}k steps)"
+        if r.get("task", "fixed40") != "fixed40":  # steps vary with early ends: CACLA's budget is its plan
+            name = (f"{r['algo']} (today's task, default plan)" if r["algo"] == "cacla"
+                    else f"{r['algo']} (today's task, {r['env_steps'] // 1000}k steps)")
         if r.get("stopped_at") is not None:
             name = f"{r['algo']} (stopped at {r['stopped_at'] // 1000}k of {r['env_steps'] // 1000}k steps)"
         by_algo.setdefault(name, []).append(r)
@@ -344,17 +379,20 @@ def report(files: list[str], png: str | None) -> str:
         fig, ax = plt.subplots(figsize=(8, 4.5))
         colours = {"cacla": "tab:red", "sac": "tab:blue", "ppo": "tab:green"}
         seen = set()
+        today = all(r.get("task", "fixed40") != "fixed40" for r in runs)
         for r in sorted(runs, key=lambda r: (r["algo"], r["seed"])):
             x = [c["env_steps"] for c in r["curve"]]
             y = [c["success_rate"] for c in r["curve"]]
             key = r["algo"] if r["algo"] != "cacla" else f"cacla {r['env_steps'] // 1000}k"
             label = r["algo"].upper() if r["algo"] != "cacla" else f"CACLA ({r['env_steps'] // 1000}k-step plan)"
+            if today and r["algo"] == "cacla":
+                key, label = "cacla", "CACLA (default plan, 600 episodes)"
             label = label if key not in seen else None
             seen.add(key)
             colour = "tab:orange" if key == "cacla 24k" else colours.get(r["algo"], "k")
             ls = "--" if r.get("stopped_at") is not None else "-"
             ax.plot(x, y, color=colour, alpha=0.8, lw=1.5, ls=ls, label=label)
-        for b, label in zip(CACLA_BUDGETS, ("CACLA 200/slot", "CACLA 600/slot")):
+        for b, label in zip(() if today else CACLA_BUDGETS, ("CACLA 200/slot", "CACLA 600/slot")):
             ax.axvline(b, color="grey", ls=":", lw=1)
             ax.text(b, 1.02, " " + label, color="grey", fontsize=8, va="bottom")
         ax.axhline(SUCCESS_GOAL, color="grey", ls="--", lw=0.8)
@@ -362,7 +400,7 @@ def report(files: list[str], png: str | None) -> str:
         ax.set_ylabel("greedy success (36 fixed episodes)")
         ax.set_ylim(-0.02, 1.08)
         stopped = any(r.get("stopped_at") is not None for r in runs)
-        ax.set_title("ICubTable-v0: greedy success vs environment steps (one line per seed"
+        ax.set_title("ICubTable-v0" + (", today's task" if today else "") + ": greedy success vs environment steps (one line per seed"
                      + ("; dashed: stopped early)" if stopped else ")"), fontsize=10)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
@@ -382,6 +420,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--final-per-pair", type=int, default=20, help="episodes per pair in the final evaluation")
     p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation episodes (same for all learners)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (SB3 learners)")
+    p.add_argument("--task", choices=tuple(TASKS), default="fixed40",
+                   help="fixed40: 40 steps, judged at the last (the stored baselines); default: today's task")
     p.add_argument("--out", help="result JSON file")
     p.add_argument("--report", nargs="+", metavar="FILE", help="print the table of these result files (and plot)")
     p.add_argument("--png", help="with --report: write the success-vs-steps plot here")
@@ -391,8 +431,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.algo is None or args.out is None:
         p.error("--algo and --out are required (or --report FILE...)")
-    if args.eval_every % EPISODE_STEPS:
+    if args.task == "fixed40" and args.eval_every % EPISODE_STEPS:
         p.error(f"--eval-every must be a multiple of the episode length ({EPISODE_STEPS})")
+    if args.eval_every < 1:
+        p.error("--eval-every must be at least 1")
+    TASK["name"] = args.task
     if args.algo != "cacla":
         try:
             import stable_baselines3  # noqa: F401
