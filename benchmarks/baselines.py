@@ -239,19 +239,17 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
     plan = training_plan(config.episodes_per_slot, component_rng(seed, "baselines.cacla.plan"),
                          shares=config.action_shares)
     ck = Checkpoints(agent.act, checkpoints_every, episodes)
-    done = {"episodes": 0}
 
-    def tick(rec: dict) -> None:
-        done["episodes"] += 1
+    def tick(rec: dict) -> None:  # after each training episode; the env has counted its steps and itself
         if ck.due(env.steps):
-            ck(env.steps, done["episodes"])
+            ck(env.steps, env.episodes)
 
     ck(0, 0)
     # evaluation runs on its own env and never touches the agent: the schedule is train()'s own
     train(env, agent, plan, all_scenes(), component_rng(seed, "baselines.cacla.train"), progress=tick)
     total = env.steps
     if ck.curve[-1]["env_steps"] != total:
-        ck(total, done["episodes"])
+        ck(total, env.episodes)
     return ck, total, asdict(config), agent.act
 
 

@@ -61,8 +61,7 @@ def trace(env: ICubTableEnv, agent: CaclaAgent, action: int, slot: int, scene, s
             contact = steps
         if terminated or truncated:
             break
-    snap = env.snapshot()
-    act = agent.act(obs)
+    act = agent.act(obs)  # snap: the state the last step left
     q = obs[:4]
     pinned = [JOINTS[j] for j in range(4) if abs(q[j]) > 0.98 and np.sign(q[j]) == np.sign(act[j]) and abs(act[j]) > 0.1]
     moved = snap.positions[t] - env.goal.start

@@ -1014,9 +1014,9 @@ def mean_ci(values: list[float]) -> dict:
     return {"n": n, "mean": mean, "std": sd, "ci95": [mean - half, mean + half]}
 
 
-def summarize_runs(metrics_list: list[dict], seeds: list[int]) -> dict:
+def summarize_runs(metrics_list: list[dict], seeds: list[int], keys: tuple[str, ...] = HEADLINE) -> dict:
     table = {}
-    for key in HEADLINE:
+    for key in keys:
         stats = mean_ci([dig(m, key) for m in metrics_list])
         stats["paper"] = PAPER.get(key)
         stats["values"] = [dig(m, key) for m in metrics_list]

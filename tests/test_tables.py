@@ -1,0 +1,69 @@
+"""benchmarks/pool_runs.py and benchmarks/probe_table.py: the commands behind docs' pooled and probe tables."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAIRS = [f"{a} {s}" for a in ("point", "touch", "push") for s in ("left", "middle", "right")]
+
+
+def run(script, *args):
+    return subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def fake_run(folder: Path, seed: int, overall: float, truth: float, push_left: float) -> Path:
+    pairs = {k: 1.0 for k in PAIRS}
+    pairs["push left"] = push_left
+    folder.mkdir(parents=True)
+    metrics = {"seed": seed, "action": {"success_rate": overall, "by_pair": pairs,
+                                        "with_truth": {"success_rate": truth, "by_pair": pairs}}}
+    (folder / "metrics.json").write_text(json.dumps(metrics))
+    return folder
+
+
+def table_row(text: str, first_cell: str) -> list[str]:
+    line = next(ln for ln in text.splitlines() if ln.startswith(f"| {first_cell} |"))
+    return [c.strip() for c in line.strip("|").split("|")]
+
+
+def test_pool_runs_pools_counts_worst_pairs_and_pairs_by_seed(tmp_path):
+    a = [fake_run(tmp_path / f"a{s}", s, o, t, pl) for s, o, t, pl in ((0, 0.8, 0.9, 0.5), (1, 0.9, 0.9, 1.0))]
+    b = [fake_run(tmp_path / f"b{s}", s, o, t, 1.0) for s, o, t in ((1, 0.95, 0.9), (0, 0.7, 1.0))]
+    proc = run("pool_runs.py", *a, "--against", *b)
+    assert proc.returncode == 0, proc.stderr
+    row = table_row(proc.stdout, "action.success_rate")
+    assert row[1:3] == ["0.850", "0.071"]  # mean and sd (ddof 1) of 0.8 and 0.9
+    # seed 0's push left (0.5) is its only lowest pair; seed 1 has all nine pairs tied
+    assert table_row(proc.stdout, "push left")[1:] == ["1", "1"]
+    assert table_row(proc.stdout, "point left")[1:] == ["0", "1"]
+    # matched by seed, not by order: seed 0 -0.1, seed 1 +0.05
+    diff = [ln for ln in proc.stdout.splitlines() if ln.startswith("| action.success_rate | 2 |")][0]
+    assert [c.strip() for c in diff.strip("|").split("|")][2:] == ["-0.025", "0.075", "1", "1"]
+    again = run("pool_runs.py", a[0], a[0])
+    assert again.returncode == 2 and again.stderr.startswith("error:") and again.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("baseline", [None, "base"])
+def test_probe_table_means_and_paired_differences(tmp_path, baseline):
+    def line(name, seed, overall, push_left):
+        pairs = {k: 1.0 for k in PAIRS}
+        pairs["push left"] = push_left
+        return {"name": name, "seed": seed, "overall": overall, "by_pair": pairs,
+                "by_action": {"point": 1.0, "touch": 1.0, "push": (push_left + 2) / 3}}
+
+    f = tmp_path / "probe.jsonl"
+    f.write_text("\n".join(json.dumps(d) for d in (line("base", 0, 0.9, 0.7), line("base", 1, 0.8, 0.5),
+                                                    line("x", 1, 0.9, 1.0), line("x", 0, 0.85, 0.4))) + "\n")
+    proc = run("probe_table.py", f, *(["--baseline", baseline] if baseline else []))
+    assert proc.returncode == 0, proc.stderr
+    row = table_row(proc.stdout, "x")
+    assert row[1:3] == ["2", "0.875 ± 0.025"]  # ddof 0
+    assert row[6] == "0.70 / 1.00 / 1.00"
+    assert row[7] == ("+0.025 (1/1)" if baseline else "")  # seed 1 +0.1, seed 0 -0.05
+    bad = run("probe_table.py", f, "--baseline", "nope")
+    assert bad.returncode == 2 and bad.stderr.startswith("error:") and bad.stderr.count("\n") == 1
