@@ -159,11 +159,28 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
         else:
             assert r["target_moved_cm"] < 5.05 or r["others_moved_cm"] > 1.95 or r["fell"]
         assert len(r["hand_minus_target_cm"]) == 3 and set(r["pinned"]) <= {"pitch", "roll", "yaw", "elbow"}
+        # the last step's reward is the sum of its terms (the success bonus included), and the target's last
+        # move comes no later than the last step
+        assert abs(r["end_reward"] - sum(r["end_terms"].values())) <= 0.01 and "distance" in r["end_terms"]
+        assert 0 <= r["target_last_moved_step"] <= r["steps"]
+        if r["target_moved_cm"] > 0.15:  # it moved on by more than a millimetre at some step
+            assert r["target_last_moved_step"] > 0
+        assert "hand_path_cm" not in r
     # --summary pools the runs (here the same run twice: the same episodes twice) into the quoted figures
+    png = quick_run.parent / "push_left_traces.png"
     proc = subprocess.run([sys.executable, str(script), str(quick_run), str(quick_run), "--action", "push",
-                           "--slot", "left", "-n", "2", "--summary"], capture_output=True, text=True, timeout=120)
+                           "--slot", "left", "-n", "2", "--summary", "--plot", str(png)],
+                          capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and not list(quick_run.parent.glob(".push_left_traces*"))
     summary = json.loads(proc.stdout)
+    short = [r for r in rows if not r["success"] and not r["fell"] and r["others_moved_cm"] <= 2.0
+             and r["target_moved_cm"] < 5.0]
+    if short:  # the same episodes twice: the same medians
+        assert summary["short_failures_moved_cm"]["median"] == float(np.median([r["target_moved_cm"] for r in short]))
+        assert summary["short_failures_end_reward"]["median"] == float(np.median([r["end_reward"] for r in short]))
+    else:
+        assert summary["short_failures_moved_cm"]["median"] is None
     ok = sum(r["success"] for r in rows)
     assert summary["episodes"] == 4 and summary["successes"] == 2 * ok
     assert sum(summary["failures"].values()) == 4 - 2 * ok
