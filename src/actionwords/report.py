@@ -18,6 +18,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 import numpy as np  # noqa: E402
 
 from actionwords.lexicon import ACTIONS, OBJECT_WORDS, SLOTS  # noqa: E402
@@ -179,10 +180,9 @@ def plot_trajectories(traj: dict, path: Path) -> None:
         if len(h) == 0:
             continue
         ls = "-" if bool(traj["success"][i]) else "--"
-        label = name if name not in seen else None
         seen.add(name)
-        top.plot(h[:, 1], h[:, 0], ls, color=ACTION_COLORS[name], lw=1.2, label=label)
-        side.plot(h[:, 0], h[:, 2], ls, color=ACTION_COLORS[name], lw=1.2, label=label)
+        top.plot(h[:, 1], h[:, 0], ls, color=ACTION_COLORS[name], lw=1.2)
+        side.plot(h[:, 0], h[:, 2], ls, color=ACTION_COLORS[name], lw=1.2)
         for ax, (u, v) in ((top, (h[:, 1], h[:, 0])), (side, (h[:, 0], h[:, 2]))):
             ax.plot(u[0], v[0], "o", color=ACTION_COLORS[name], ms=4)
             ax.plot(u[-1], v[-1], "x", color=ACTION_COLORS[name], ms=6)
@@ -195,7 +195,12 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     side.set_ylabel("z: height (m)")
     side.set_title("from the side", fontsize=10)
     side.set_aspect("equal", adjustable="datalim")
-    top.legend(fontsize=8)
+    # one solid entry per action drawn, whatever its first episode did; dashed lines are the failures
+    handles = [Line2D([], [], color=ACTION_COLORS[a], lw=1.2, label=a) for a in ACTIONS if a in seen]
+    if any(not bool(ok) for ok in traj.get("success", [])):
+        handles.append(Line2D([], [], color="#555", lw=1.2, ls="--", label="failed"))
+    if handles:
+        top.legend(handles=handles, fontsize=8)
     _save(fig, path)
 
 
