@@ -1,4 +1,4 @@
-"""probe.py VARIANT SEED [PER_PAIR] [key=value ...]: the eighth session's true-slot CACLA probe.
+"""probe.py VARIANT SEED [PER_PAIR] [key=value ...] (config overrides: a JSON value, or else a string): the eighth session's true-slot CACLA probe.
 
 Trains and evaluates exactly as ``benchmarks/cacla_probe.py --seed SEED --per-pair PER_PAIR`` does (the same
 streams, the same figures for VARIANT ``base``), with the knobs that were not kept patched in:
@@ -7,6 +7,8 @@ streams, the same figures for VARIANT ``base``), with the knobs that were not ke
   of the input, each starting at 1, instead of one for all;
 - env ``LVOFF=x``: push's level term less ``push_progress_weight * x`` (x = 0.05: zero at the threshold);
 - env ``NOLEVEL_STUCK=1``: no level term in a step in which push's stuck penalty is paid;
+- env ``SIGMA_SCHED=exp|quad|sqrt``: the exploration width decays from ``sigma_start`` to ``sigma_end``
+  exponentially / as (1 - t)^2 / as (1 - t)^0.5 over training, instead of linearly;
 - ``SAVE_DIR=D``: also save the actor and critic to ``D/seed<SEED>/``.
 
 Prints one JSON line.
@@ -23,7 +25,11 @@ from actionwords.world.env import OBS_SIZE, ICubTableEnv
 variant = sys.argv[1]; seed = int(sys.argv[2]); per_pair = int(sys.argv[3]) if len(sys.argv) > 3 else 20
 ov = {"seed": seed}
 for kv in sys.argv[4:]:
-    k, _, v = kv.partition("="); ov[k] = json.loads(v)
+    k, _, v = kv.partition("=")
+    try:
+        ov[k] = json.loads(v)
+    except json.JSONDecodeError:
+        ov[k] = v
 config = with_overrides(Config(), ov)
 scenes = all_scenes()
 env = ICubTableEnv(config.env)
@@ -43,6 +49,24 @@ def _rt(snap, goal, cfg, *a, **k):
         terms["progress"] -= cfg.push_progress_weight * LVOFF
     return terms
 _envmod.reward_terms = _rt
+SIGMA_SCHED = os.environ.get("SIGMA_SCHED", "")
+if SIGMA_SCHED:
+    import actionwords.cacla as _cm
+    _orig_run = _cm.run_episode
+    c0 = config.cacla
+    def _run(env_, agent_, options, rng=None, learn=False, seed=None, on_step=None):
+        if learn:
+            frac = (c0.sigma_start - agent_.sigma) / (c0.sigma_start - c0.sigma_end)
+            if SIGMA_SCHED == "exp":
+                agent_.sigma = c0.sigma_start * (c0.sigma_end / c0.sigma_start) ** frac
+            elif SIGMA_SCHED == "quad":
+                agent_.sigma = c0.sigma_end + (c0.sigma_start - c0.sigma_end) * (1 - frac) ** 2
+            elif SIGMA_SCHED == "sqrt":
+                agent_.sigma = c0.sigma_end + (c0.sigma_start - c0.sigma_end) * (1 - frac) ** 0.5
+            else:
+                raise SystemExit("bad SIGMA_SCHED")
+        return _orig_run(env_, agent_, options, rng=rng, learn=learn, seed=seed, on_step=on_step)
+    _cm.run_episode = _run
 orig = agent.update
 if variant in ("PA", "PP"):
     vars_ = {}
