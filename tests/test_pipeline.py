@@ -59,6 +59,18 @@ def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
     assert cfg.to_json() == default.to_json()  # nothing else differs from the defaults
 
 
+def test_the_shipped_action_base_config_changes_only_the_action_base():
+    import dataclasses
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "action_base_target.toml"
+    cfg = C.load_config(path)
+    default = C.Config()
+    assert cfg.env.action_base == "target" and default.env.action_base == "position"
+    cfg.env = dataclasses.replace(cfg.env, action_base=default.env.action_base)
+    assert cfg.to_json() == default.to_json()  # nothing else differs from the defaults
+
+
 def test_json_file_and_seed_override(tmp_path):
     f = tmp_path / "c.json"
     f.write_text(json.dumps({"localizer": {"epochs": 12}, "namer": {"activation": "tanh"}}))
