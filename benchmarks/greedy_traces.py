@@ -14,7 +14,8 @@ per episode:
   above 0.1): a posture no exploration at the final width can leave;
 - the hand's starting position (cm, world frame);
 - with ``--json`` also the last step's reward and its terms, and the last
-  step at which the target moved on by more than a millimetre.
+  step at which the target (its centre, on the table's plane) had moved more
+  than a millimetre from where it was at the previous such step.
 
 ::
 
@@ -60,7 +61,7 @@ def trace(env: ICubTableEnv, agent: CaclaAgent, action: int, slot: int, scene, s
     t = env.goal.target
     contact, steps, info, reward = None, 0, {}, 0.0
     path = [hand_start]
-    moved_max, last_gain = 0.0, 0
+    ref, last_gain = env.goal.start.copy(), 0  # where the target was when it last moved on by a millimetre
     while True:
         obs, reward, terminated, truncated, info = env.step(agent.act(obs))
         steps += 1
@@ -68,9 +69,8 @@ def trace(env: ICubTableEnv, agent: CaclaAgent, action: int, slot: int, scene, s
         path.append(snap.hand.copy())
         if contact is None and (snap.arm_contacts[t] or snap.arm_contacts_step[t]):  # a brush within the step counts
             contact = steps
-        if snap.displacement[t] > moved_max + 0.001:  # the target moved on by more than a millimetre
-            last_gain = steps
-        moved_max = max(moved_max, float(snap.displacement[t]))
+        if np.linalg.norm(snap.positions[t][:2] - ref[:2]) > 0.001:  # it moved on by more than a millimetre
+            ref, last_gain = snap.positions[t].copy(), steps
         if terminated or truncated:
             break
     act = agent.act(obs)  # snap: the state the last step left
@@ -111,8 +111,9 @@ def plot(rows: list[dict], path: str, title: str) -> None:
     from actionwords.fileio import atomic_path
 
     kinds = [("success", "tab:green"), ("target moved < 5 cm", "tab:red"),
-             ("another object moved > 2 cm", "tab:orange"), ("something fell", "tab:purple")]
+             ("another object moved > 2 cm", "tab:orange"), ("something fell", "tab:purple"), ("other", "tab:gray")]
     kind = lambda r: "success" if r["success"] else why(r)  # noqa: E731
+    kinds = [(k, c) for k, c in kinds if any(kind(r) == k for r in rows)]  # only the outcomes that occurred
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     bins = np.arange(0.0, 15.5, 0.5)
     moved = [[min(r["target_moved_cm"], 15.0) for r in rows if kind(r) == k] for k, _ in kinds]

@@ -163,8 +163,10 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
         # move comes no later than the last step
         assert abs(r["end_reward"] - sum(r["end_terms"].values())) <= 0.01 and "distance" in r["end_terms"]
         assert 0 <= r["target_last_moved_step"] <= r["steps"]
-        if r["target_moved_cm"] > 0.15:  # it moved on by more than a millimetre at some step
+        if r["target_moved_cm"] > 0.15:  # it ended more than a millimetre from its start, so it moved at some step
             assert r["target_last_moved_step"] > 0
+        elif r["target_last_moved_step"] == 0:
+            assert r["target_moved_cm"] <= 0.1
         assert "hand_path_cm" not in r
     # --summary pools the runs (here the same run twice: the same episodes twice) into the quoted figures
     png = quick_run.parent / "push_left_traces.png"

@@ -272,4 +272,10 @@ def test_trajectory_legend_is_one_solid_entry_per_action_and_one_for_failures(mo
     legend = saved["fig"].axes[0].get_legend()
     entries = {t.get_text(): h.get_linestyle() for t, h in zip(legend.get_texts(), legend.legend_handles)}
     assert entries == {"point": "-", "push": "-", "failed": "--"}
+    report.plt.close(saved.pop("fig"))
+    # a failed episode with no hand positions draws nothing, so it adds no "failed" entry
+    hand[0] = np.nan
+    report.plot_trajectories(traj, tmp_path / "t.png")
+    legend = saved["fig"].axes[0].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["point", "push"]
     report.plt.close(saved["fig"])

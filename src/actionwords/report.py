@@ -172,7 +172,7 @@ def plot_trajectories(traj: dict, path: Path) -> None:
         top.text(y, x - 0.045, SLOTS[k], ha="center", fontsize=8, color="#555")
         side.add_patch(plt.Rectangle((x - 0.025, table_z), 0.05, 0.05, color="#ddd", zorder=0))
     side.axhline(table_z, color="#8b5a2b", lw=2, label="table")
-    seen = set()
+    seen, failed_drawn = set(), False
     for i in range(len(traj.get("action", []))):
         name = ACTIONS[int(traj["action"][i])]
         h = traj["hand"][i]
@@ -181,6 +181,7 @@ def plot_trajectories(traj: dict, path: Path) -> None:
             continue
         ls = "-" if bool(traj["success"][i]) else "--"
         seen.add(name)
+        failed_drawn = failed_drawn or not bool(traj["success"][i])
         top.plot(h[:, 1], h[:, 0], ls, color=ACTION_COLORS[name], lw=1.2)
         side.plot(h[:, 0], h[:, 2], ls, color=ACTION_COLORS[name], lw=1.2)
         for ax, (u, v) in ((top, (h[:, 1], h[:, 0])), (side, (h[:, 0], h[:, 2]))):
@@ -197,7 +198,7 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     side.set_aspect("equal", adjustable="datalim")
     # one solid entry per action drawn, whatever its first episode did; dashed lines are the failures
     handles = [Line2D([], [], color=ACTION_COLORS[a], lw=1.2, label=a) for a in ACTIONS if a in seen]
-    if any(not bool(ok) for ok in traj.get("success", [])):
+    if failed_drawn:
         handles.append(Line2D([], [], color="#555", lw=1.2, ls="--", label="failed"))
     if handles:
         top.legend(handles=handles, fontsize=8)
