@@ -63,6 +63,31 @@ def failure_reason(env) -> str:
     return f"target moved {int(d * 100)}-{int(d * 100) + 1} cm"
 
 
+def probe_episodes(seed: int, actions, per_pair: int, n_scenes: int) -> list[tuple[int, int, int, int]]:
+    """The probe's greedy evaluation episodes, (action, slot, scene index, episode seed): per_pair of each
+    pair of ``actions`` x slots, drawn from the seed's ``probe.eval`` stream, so the same on every call."""
+    rng = component_rng(seed, "probe.eval")
+    episodes = []
+    for a in actions:
+        for s in range(3):
+            for _ in range(per_pair):
+                episode_seed = int(rng.integers(2**31))
+                episodes.append((a, s, int(rng.integers(n_scenes)), episode_seed))
+    return episodes
+
+
+def greedy(env, agent, episodes, scenes, after=None) -> list[dict]:
+    """Run ``probe_episodes`` greedily; ``after(env, result)`` sees the world each episode left."""
+    results = []
+    for a, s, si, episode_seed in episodes:
+        res = {**run_episode(env, agent, {"action": a, "slot": s, "scene": scenes[si]}, seed=episode_seed),
+               "action": a, "slot": s}
+        results.append(res)
+        if after is not None:
+            after(env, res)
+    return results
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
@@ -95,28 +120,19 @@ def main(argv=None) -> int:
     reasons = {a: Counter() for a in ACTIONS}
     shapes = {a: Counter() for a in ACTIONS}
 
-    def greedy(on_env, explain: bool) -> list[dict]:
-        """args.per_pair greedy episodes of each trained pair; the same episodes on every call."""
-        rng = component_rng(seed, "probe.eval")
-        results = []
-        for a in acts:
-            for s in range(3):
-                for _ in range(args.per_pair):
-                    episode_seed = int(rng.integers(2**31))
-                    options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
-                    res = run_episode(on_env, agent, options, seed=episode_seed)
-                    results.append({**res, "action": a, "slot": s})
-                    if explain and not res["success"]:
-                        reasons[ACTIONS[a]][failure_reason(on_env)] += 1
-                        shapes[ACTIONS[a]][on_env.world.shape_in_slot(s)] += 1
-        return results
+    episodes = probe_episodes(seed, acts, args.per_pair, len(scenes))
 
-    results = greedy(env, explain=True)
+    def explain(on_env, res) -> None:
+        if not res["success"]:
+            reasons[ACTIONS[res["action"]]][failure_reason(on_env)] += 1
+            shapes[ACTIONS[res["action"]]][on_env.world.shape_in_slot(res["slot"])] += 1
+
+    results = greedy(env, agent, episodes, scenes, after=explain)
     summary = summarize(results)
     held = None
     if config.env.terminate_on_success:  # the same episodes again, run to the time limit
         held = summarize(greedy(ICubTableEnv(with_overrides(config, {"env.terminate_on_success": False}).env),
-                                explain=False))
+                                agent, episodes, scenes))
     out = {
         "seed": seed,
         "overrides": {k: v for k, v in overrides.items() if k != "seed"},

@@ -104,19 +104,17 @@ def why(r: dict) -> str:
 def plot(rows: list[dict], path: str, title: str) -> None:
     """How the episodes ended: the target's displacement by outcome, and the fingertip's paths from above and
     from the side (relative to the target's starting centre), successes against each kind of failure."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from actionwords.fileio import atomic_path
+    from actionwords.report import plt, save_figure  # the report's Agg backend and atomic writer
 
     kinds = [("success", "tab:green"), ("target moved < 5 cm", "tab:red"),
              ("another object moved > 2 cm", "tab:orange"), ("something fell", "tab:purple"), ("other", "tab:gray")]
-    kind = lambda r: "success" if r["success"] else why(r)  # noqa: E731
-    kinds = [(k, c) for k, c in kinds if any(kind(r) == k for r in rows)]  # only the outcomes that occurred
+    groups = collections.defaultdict(list)
+    for r in rows:
+        groups["success" if r["success"] else why(r)].append(r)
+    kinds = [(k, c) for k, c in kinds if groups[k]]  # only the outcomes that occurred
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     bins = np.arange(0.0, 15.5, 0.5)
-    moved = [[min(r["target_moved_cm"], 15.0) for r in rows if kind(r) == k] for k, _ in kinds]
+    moved = [[min(r["target_moved_cm"], 15.0) for r in groups[k]] for k, _ in kinds]
     axes[0].hist(moved, bins=bins, stacked=True, color=[c for _, c in kinds],
                  label=[f"{k} ({len(m)})" for (k, _), m in zip(kinds, moved)])
     axes[0].axvline(5.0, color="k", ls="--", lw=1)
@@ -124,9 +122,7 @@ def plot(rows: list[dict], path: str, title: str) -> None:
     axes[0].set_ylabel("episodes")
     axes[0].legend(fontsize=8)
     for k, c in kinds:
-        for r in rows:
-            if kind(r) != k:
-                continue
+        for r in groups[k]:
             rel = np.array(r["hand_path_cm"]) - np.array(r["target_start_cm"])
             lw, alpha = (0.6, 0.35) if k == "success" else (0.9, 0.7)
             axes[1].plot(rel[:, 1], rel[:, 0], color=c, lw=lw, alpha=alpha)
@@ -146,11 +142,7 @@ def plot(rows: list[dict], path: str, title: str) -> None:
     axes[2].set_title("fingertip from the side")
     fig.suptitle(title)
     fig.tight_layout()
-    try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=100, metadata={"Software": None})
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
 
 
 def summarise(rows: list[dict]) -> dict:

@@ -263,7 +263,7 @@ def test_trajectory_legend_is_one_solid_entry_per_action_and_one_for_failures(mo
     from actionwords import report
 
     saved = {}
-    monkeypatch.setattr(report, "_save", lambda fig, path: saved.setdefault("fig", fig))
+    monkeypatch.setattr(report, "save_figure", lambda fig, path: saved.setdefault("fig", fig))
     hand = np.zeros((3, 4, 3))
     hand[:, :, 0] = np.linspace(0.35, 0.25, 4)
     traj = {"hand": hand, "action": np.array([2, 2, 0]), "success": np.array([False, True, True]),

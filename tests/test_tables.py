@@ -67,3 +67,26 @@ def test_probe_table_means_and_paired_differences(tmp_path, baseline):
     assert row[7] == ("+0.025 (1/1)" if baseline else "")  # seed 1 +0.1, seed 0 -0.05
     bad = run("probe_table.py", f, "--baseline", "nope")
     assert bad.returncode == 2 and bad.stderr.startswith("error:") and bad.stderr.count("\n") == 1
+
+
+def test_cacla_probe_draws_the_same_balanced_episodes_and_runs_them_in_order():
+    """benchmarks/cacla_probe.py's evaluation episodes, which the session-8 probe scripts share."""
+    import numpy as np
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        from cacla_probe import greedy, probe_episodes
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    from actionwords.cacla import CaclaAgent, CaclaConfig
+    from actionwords.lexicon import all_scenes
+    from actionwords.world.env import OBS_SIZE, ICubTableEnv
+
+    episodes = probe_episodes(3, [0, 2], 2, 36)
+    assert episodes == probe_episodes(3, [0, 2], 2, 36) != probe_episodes(4, [0, 2], 2, 36)
+    assert [(a, s) for a, s, _, _ in episodes] == [(a, s) for a in (0, 2) for s in range(3) for _ in range(2)]
+    assert all(0 <= si < 36 for _, _, si, _ in episodes)
+    seen = []
+    agent = CaclaAgent(OBS_SIZE, 4, CaclaConfig(), np.random.default_rng(0))
+    results = greedy(ICubTableEnv(), agent, episodes[:2], all_scenes(), after=lambda env, r: seen.append(env.slot))
+    assert [(r["action"], r["slot"]) for r in results] == [(0, 0), (0, 0)] and seen == [0, 0]

@@ -33,7 +33,8 @@ PLOTS = ("localizer.png", "action_success.png", "action_pairs.png", "learning_cu
          "namer_outputs.png", "namer_accuracy.png", "generalisation.png")
 
 
-def _save(fig, path: Path) -> None:
+def save_figure(fig, path: Path) -> None:
+    """Write ``fig`` to ``path`` atomically (a PNG, 90 dpi, cropped) and close it."""
     try:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, dpi=90, bbox_inches="tight", metadata={"Software": None})
@@ -93,7 +94,7 @@ def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
     ax2.set_ylim(0, 1.05)
     ax2.set_title("localizer learning curve")
     ax2.legend(fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_action_success(metrics: dict, path: Path) -> None:
@@ -112,7 +113,7 @@ def plot_action_success(metrics: dict, path: Path) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle(f"action learner: overall {_num(act.get('success_rate')):.2f} "
                  f"({act.get('target_source')} target; paper: \"sufficient for achieving the task\")", fontsize=10)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_action_pairs(metrics: dict, path: Path) -> None:
@@ -131,7 +132,7 @@ def plot_action_pairs(metrics: dict, path: Path) -> None:
         ax.set_yticks(range(len(ACTIONS)), ACTIONS)
         ax.set_title(f"success by pair ({title})", fontsize=10)
     fig.colorbar(im, ax=axes, shrink=0.8)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_learning_curve(curves: dict, path: Path) -> None:
@@ -160,7 +161,7 @@ def plot_learning_curve(curves: dict, path: Path) -> None:
     ax2.set_ylabel("return (moving average)")
     ax2.set_title("learning curve: return")
     ax2.legend(fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_trajectories(traj: dict, path: Path) -> None:
@@ -202,7 +203,7 @@ def plot_trajectories(traj: dict, path: Path) -> None:
         handles.append(Line2D([], [], color="#555", lw=1.2, ls="--", label="failed"))
     if handles:
         top.legend(handles=handles, fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
@@ -225,7 +226,7 @@ def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
     axes[0, -1].legend(fontsize=7, ncol=3, loc="lower right")
     fig.suptitle("namer outputs over one test episode per action (verbs solid, object words dashed; "
                  "the command's words bold)", fontsize=10)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_namer_accuracy(metrics: dict, path: Path) -> None:
@@ -244,7 +245,7 @@ def plot_namer_accuracy(metrics: dict, path: Path) -> None:
     ax.set_title("namer accuracy by step (paper: correct words a few steps after the movement starts)",
                  fontsize=10)
     ax.legend(fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def plot_generalisation(metrics: dict, path: Path) -> None:
@@ -270,7 +271,7 @@ def plot_generalisation(metrics: dict, path: Path) -> None:
     ax.set_ylim(0, 1.1)
     ax.set_ylabel("success rate")
     ax.set_title("generalisation (greedy, novel initial postures)", fontsize=10)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------

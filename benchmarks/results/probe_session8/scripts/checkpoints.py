@@ -1,9 +1,12 @@
 """Greedy success of late checkpoints and of weight averages (true slot)."""
-import copy, json, sys, time
+import copy, json, sys
+from pathlib import Path
+sys.path.insert(0, str(Path(__file__).resolve().parents[3]))  # benchmarks/, for cacla_probe
+from cacla_probe import greedy, probe_episodes  # noqa: E402
 import numpy as np
-from actionwords.cacla import CaclaAgent, run_episode, train, training_plan
+from actionwords.cacla import CaclaAgent, train, training_plan
 from actionwords.config import Config, with_overrides
-from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.lexicon import all_scenes
 from actionwords.pipeline import summarize
 from actionwords.seeding import component_rng
 from actionwords.world.env import OBS_SIZE, ICubTableEnv
@@ -44,15 +47,7 @@ out = {"seed": seed}
 for name, p in variants.items():
     for k, v in p.items():
         getattr(agent.actor, k)[...] = v
-    rng = component_rng(seed, "probe.eval")
-    results = []
-    for a in range(3):
-        for s in range(3):
-            for _ in range(per_pair):
-                es = int(rng.integers(2**31))
-                options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
-                res = run_episode(env, agent, options, seed=es)
-                results.append({**res, "action": a, "slot": s})
+    results = greedy(env, agent, probe_episodes(seed, range(3), per_pair, len(scenes)), scenes)
     sm = summarize(results)
     out[name] = {"overall": sm["success_rate"], "by_action": sm["by_action"], "push_left": sm["by_pair"]["push left"]}
 print(json.dumps(out))

@@ -13,9 +13,13 @@ streams, the same figures for VARIANT ``base``), with the knobs that were not ke
 
 Prints one JSON line.
 """
-import json, sys
+import json
+import sys
+from pathlib import Path
+sys.path.insert(0, str(Path(__file__).resolve().parents[3]))  # benchmarks/, for cacla_probe
+from cacla_probe import greedy, probe_episodes  # noqa: E402
 import numpy as np
-from actionwords.cacla import CaclaAgent, run_episode, train, training_plan
+from actionwords.cacla import CaclaAgent, train, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.pipeline import summarize
@@ -80,19 +84,10 @@ if variant in ("PA", "PP"):
 elif variant != "base":
     raise SystemExit(f"unknown variant {variant}")
 curve = train(env, agent, plan, scenes, component_rng(seed, "actor.train"))
-import os
 if os.environ.get("SAVE_DIR"):
     d = os.path.join(os.environ["SAVE_DIR"], f"seed{seed}"); os.makedirs(d, exist_ok=True)
     agent.save(os.path.join(d, "actor_critic.npz")); open(os.path.join(d, "config.json"), "w").write(config.to_json())
-rng = component_rng(seed, "probe.eval")
-results = []
-for a in range(3):
-    for s in range(3):
-        for _ in range(per_pair):
-            es = int(rng.integers(2**31))
-            options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))]}
-            res = run_episode(env, agent, options, seed=es)
-            results.append({**res, "action": a, "slot": s})
+results = greedy(env, agent, probe_episodes(seed, range(3), per_pair, len(scenes)), scenes)
 sm = summarize(results)
 print(json.dumps({"seed": seed, variant: {"overall": sm["success_rate"], "by_action": sm["by_action"],
                   "push_left": sm["by_pair"]["push left"], "by_pair": sm["by_pair"]}, "overrides": ov}))
