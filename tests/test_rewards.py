@@ -1,4 +1,4 @@
-"""Success criteria (SPEC 3) at their thresholds, and the reward's shape, on hand-made snapshots."""
+"""Success criteria at their thresholds, and the reward's shape, on hand-made snapshots."""
 
 from __future__ import annotations
 
@@ -161,7 +161,7 @@ def test_touch_cone_makes_the_goal_rise_with_horizontal_distance_beyond_its_radi
     assert success(snap(g.point, **on), memory((False, True, False)), g, cfg)
     # each action reads its own funnel
     assert Goal.make("point", TARGET, TOP, CENTRE, RewardConfig(point_cone=0.0)).cone == 0.0
-    assert Goal.make("push", TARGET, TOP, CENTRE, cfg).cone == cfg.push_cone
+    assert Goal.make("push", TARGET, TOP, CENTRE, cfg).cone == 0.0  # push has no funnel
 
 
 def test_push_contact_is_taxed_only_in_steps_where_the_target_does_not_move():
@@ -177,18 +177,6 @@ def test_push_contact_is_taxed_only_in_steps_where_the_target_does_not_move():
     assert reward_terms(moving, Goal.make("push", TARGET, TOP, CENTRE, every), every, last_displacement=before)["stuck"] < 0
 
 
-def test_push_cone_moves_the_goal_towards_the_robot_as_the_hand_rises():
-    cfg = RewardConfig(push_cone=1.0, cone_radius=0.01)
-    g = Goal.make("push", TARGET, TOP, CENTRE, cfg)
-    low = snap(g.point + [0.0, 0.0, 0.005])  # within the radius: the plain distance
-    assert hand_to_goal(low, g) == pytest.approx(0.005)
-    # 5 cm up, the goal has retreated 4 cm towards the robot (-x): a hand there is 4 cm in front of the target
-    high_in_front = snap(g.point + [-0.04, 0.0, 0.05])
-    high_above = snap(g.point + [0.0, 0.0, 0.05])
-    assert hand_to_goal(high_in_front, g) == pytest.approx(0.05)
-    assert hand_to_goal(high_above, g) > hand_to_goal(high_in_front, g)
-
-
 def test_a_brush_within_the_step_is_penalised_like_the_success_test_counts_it():
     brushed = snap(TOP + [0, 0, 0.05])
     brushed.arm_contacts_step = np.array([True, False, False])  # touched the block in mid-step only
@@ -197,24 +185,3 @@ def test_a_brush_within_the_step_is_penalised_like_the_success_test_counts_it():
     m = memory()
     m.update(brushed)
     assert m.ever_touched[0]
-
-
-def test_push_drive_pays_for_the_target_motion_of_the_step_up_to_the_threshold():
-    cfg = RewardConfig(push_drive=40.0)
-    g = Goal.make("push", TARGET, TOP, CENTRE, cfg)
-    before = np.array([0.0, 0.02, 0.0])
-    one_cm = reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), g, cfg, last_displacement=before)["drive"]
-    assert one_cm == pytest.approx(40.0 * 0.01 / cfg.distance_scale)
-    # only the target's motion counts: the others moving (penalised elsewhere) adds nothing here
-    others = reward_terms(snap(g.point, moved=(0.015, 0.03, 0.01)), g, cfg, last_displacement=before)["drive"]
-    assert others == pytest.approx(one_cm)
-    # past the threshold (5 cm) further motion earns nothing more
-    near = np.array([0.0, 0.045, 0.0])
-    capped = reward_terms(snap(g.point, moved=(0.0, 0.08, 0.0)), g, cfg, last_displacement=near)["drive"]
-    assert capped == pytest.approx(40.0 * 0.005 / cfg.distance_scale)
-    off = RewardConfig(push_drive=0.0)
-    assert "drive" not in reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), Goal.make("push", TARGET, TOP, CENTRE, off),
-                                       off, last_displacement=before)
-    # a difference, not a level: a target that stays where it is earns nothing from it
-    held = reward_terms(snap(g.point, moved=(0.0, 0.03, 0.0)), g, cfg, last_displacement=np.array([0.0, 0.03, 0.0]))
-    assert held["drive"] == 0

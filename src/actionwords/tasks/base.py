@@ -1,0 +1,177 @@
+"""What every task (one per action word) shares: the measured world, the goal, the memory, the registry.
+
+A task owns its goal geometry, its distance, its own reward terms, its success
+test (met *now*, which the first-success protocol ends an episode on) and its
+window-end judgement with a failure reason (the command-stream protocol).
+Adding an action is one module that subclasses :class:`Task` and calls
+:func:`register`, plus its word in ``lexicon.ACTIONS``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from actionwords.rewards import RewardConfig
+
+
+@dataclass
+class Snapshot:
+    """What the world measures after a step (objects indexed in SHAPES order)."""
+
+    hand: np.ndarray  # (3,) fingertip position
+    touch: float  # touch sensor, 0/1
+    arm_contacts: np.ndarray  # (n,) bool: objects the arm touches now
+    hand_contacts: np.ndarray  # (n,) bool: objects the hand touches now
+    displacement: np.ndarray  # (n,) planar distance each object moved since the command
+    positions: np.ndarray  # (n, 3) centre of each object now
+    fallen: np.ndarray  # (n,) bool
+    arm_contacts_step: np.ndarray | None = None  # (n,) bool: objects the arm touched at any physics step since the last control step
+
+
+@dataclass
+class Goal:
+    """The geometry of a command, fixed when it is given."""
+
+    action: str
+    target: int  # object index (SHAPES order) of the target
+    point: np.ndarray  # (3,) the goal position of the fingertip (when the command is given)
+    follows: bool = False  # the goal moves with the target (push)
+    start: np.ndarray | None = None  # (3,) the target's centre when the command was given
+    cone: float = 0.0  # the goal rises by cone x the hand's horizontal distance to it beyond cone_radius
+    cone_radius: float = 0.0
+    shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
+
+    def position(self, snap: Snapshot) -> np.ndarray:
+        """Where the fingertip should be now."""
+        if self.follows:
+            return self.point + (snap.positions[self.target] - self.start)
+        return self.point
+
+    @classmethod
+    def make(cls, action: str, target: int, target_top: np.ndarray, target_centre: np.ndarray,
+             config: "RewardConfig", shoulder: np.ndarray | None = None) -> "Goal":
+        goal = get_task(action).goal(int(target), np.asarray(target_top, float), np.asarray(target_centre, float),
+                                     config)
+        goal.shoulder = None if shoulder is None else np.asarray(shoulder, dtype=float)[:2]
+        return goal
+
+
+@dataclass
+class EpisodeMemory:
+    """What must be remembered across the steps of one command."""
+
+    n_objects: int = 3
+    ever_touched: np.ndarray = field(default=None)  # which objects any arm geom ever touched
+    max_displacement: np.ndarray = field(default=None)  # the largest displacement of each object so far
+    last_distance: float | None = None  # hand-to-goal distance before this step
+    last_displacement: np.ndarray | None = None  # each object's displacement before this step
+
+    def __post_init__(self) -> None:
+        if self.ever_touched is None:
+            self.ever_touched = np.zeros(self.n_objects, dtype=bool)
+        if self.max_displacement is None:
+            self.max_displacement = np.zeros(self.n_objects)
+
+    def update(self, snap: Snapshot) -> None:
+        self.ever_touched |= snap.arm_contacts
+        if snap.arm_contacts_step is not None:
+            self.ever_touched |= snap.arm_contacts_step
+        np.maximum(self.max_displacement, snap.displacement, out=self.max_displacement)
+        self.last_displacement = snap.displacement.copy()
+
+
+@dataclass
+class Verdict:
+    """A command judged at the end of its window: met or not, and why not in words."""
+
+    success: bool
+    reason: str  # "" on success
+
+
+def others_mask(n: int, target: int) -> np.ndarray:
+    """The mask of the objects that are not the target."""
+    return np.arange(n) != target
+
+
+def planar_distance(a: np.ndarray, b: np.ndarray) -> float:
+    d = np.asarray(a, float)[:2] - np.asarray(b, float)[:2]
+    return float(np.sqrt(d @ d))
+
+
+def contacts_in_step(snap: Snapshot) -> np.ndarray:
+    """Contacts at the end of the step or at any physics step of it."""
+    return snap.arm_contacts if snap.arm_contacts_step is None else snap.arm_contacts | snap.arm_contacts_step
+
+
+def cm(metres: float) -> str:
+    return f"{100.0 * metres:.1f}"
+
+
+class Task:
+    """One action word: its goal, distance, reward terms, success test and judgement."""
+
+    name: ClassVar[str]
+    manhattan: ClassVar[bool] = False  # the paper: Manhattan distance for point, Euclidean otherwise
+
+    def goal(self, target: int, top: np.ndarray, centre: np.ndarray, config: "RewardConfig") -> Goal:
+        raise NotImplementedError
+
+    def offset(self, diff: np.ndarray, goal: Goal) -> np.ndarray:
+        """The hand-minus-goal vector as the distance sees it (a funnel reshapes it); ``diff`` may be changed."""
+        if goal.cone > 0.0:  # the goal rises with the horizontal distance beyond the funnel's flat centre
+            diff[2] -= goal.cone * max(0.0, float(np.sqrt(diff[0] ** 2 + diff[1] ** 2)) - goal.cone_radius)
+        return diff
+
+    def distance(self, snap: Snapshot, goal: Goal) -> float:
+        diff = self.offset(snap.hand - goal.position(snap), goal)
+        if self.manhattan:
+            return float(np.abs(diff).sum())
+        return float(np.sqrt(diff @ diff))
+
+    def terms(self, terms: dict[str, float], snap: Snapshot, goal: Goal, config: "RewardConfig",
+              last_displacement: np.ndarray | None) -> None:
+        """Add this action's own reward terms to ``terms``."""
+        raise NotImplementedError
+
+    def success(self, snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: "RewardConfig") -> bool:
+        """Whether the command is accomplished in this state (the first-success protocol)."""
+        raise NotImplementedError
+
+    def judge(self, snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: "RewardConfig",
+              names: tuple[str, ...]) -> Verdict:
+        """The command judged at the end of its window; ``names`` are the objects' names (reasons)."""
+        raise NotImplementedError
+
+    @staticmethod
+    def moved_others(snap: Snapshot, memory: EpisodeMemory, goal: Goal, limit: float,
+                     names: tuple[str, ...]) -> str:
+        """A reason if an object other than the target moved more than ``limit`` in the window, else ""."""
+        moved = np.maximum(memory.max_displacement, snap.displacement)
+        for i in np.flatnonzero(others_mask(len(moved), goal.target)):
+            if moved[i] > limit:
+                return f"the {names[i]} moved {cm(moved[i])} cm (at most {cm(limit)} allowed)"
+        return ""
+
+
+_REGISTRY: dict[str, Task] = {}
+
+
+def register(task: Task) -> Task:
+    """Make ``task`` the one behind its action word."""
+    _REGISTRY[task.name] = task
+    return task
+
+
+def get_task(name: str) -> Task:
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown action {name!r}; expected one of {', '.join(_REGISTRY)}") from None
+
+
+def registered() -> tuple[str, ...]:
+    return tuple(_REGISTRY)

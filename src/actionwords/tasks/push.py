@@ -1,0 +1,99 @@
+"""push: slide the target along the table, away from the robot, leaving the rest in place.
+
+Goal: a point ``push_reach`` beyond the target's centre (negative: on the
+robot's side, inside the near face) at ``push_height`` above it, moving with
+the target (``push_goal_follows``), so the hand that reaches it presses the
+target away.  Euclidean distance.  Touching or moving another object is
+penalised.  The target's progress is paid as a level, ``push_progress_weight``
+per metre (capped at twice the threshold): with ``push_outward`` only the
+progress away from the shoulder counts and a pull towards the robot costs as
+much as a push earns.  Reaching the goal with the target pushed pays
+``push_bonus``; touching the target in a step in which it does not move
+(below the threshold) costs ``push_stuck_penalty``.
+
+Met now: the target moved at least ``push_min_displacement`` (outwards, with
+``push_outward``), no other object more than ``push_other_max_displacement``,
+nothing fell.  Judged at the end of a window: the target slid at least
+``push_min_displacement`` and ends farther from the shoulder than it started,
+no other object moved more than ``window_other_max_displacement`` during the
+window, and nothing fell.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from actionwords.tasks.base import (
+    Goal,
+    Task,
+    Verdict,
+    cm,
+    contacts_in_step,
+    others_mask,
+    planar_distance,
+    register,
+)
+
+
+def outward(snap, goal) -> float:
+    """How much farther from the shoulder the target is now than when the command was given (m)."""
+    return planar_distance(snap.positions[goal.target], goal.shoulder) - planar_distance(goal.start, goal.shoulder)
+
+
+class Push(Task):
+    name = "push"
+
+    def goal(self, target, top, centre, config):
+        p = centre + np.array([config.push_reach, 0.0, config.push_height])
+        return Goal("push", target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius))
+
+    def progress(self, snap, goal, config) -> float:
+        """The target's progress as the reward counts it (m)."""
+        if config.push_outward:
+            return outward(snap, goal)
+        return float(snap.displacement[goal.target])
+
+    def terms(self, terms, snap, goal, config, last_displacement):
+        t = goal.target
+        others = others_mask(len(snap.displacement), t)
+        wrong = contacts_in_step(snap)[others].any() or (
+            snap.displacement[others] > config.push_other_max_displacement).any()
+        terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
+        moved = snap.displacement[t]
+        progress = self.progress(snap, goal, config)
+        if config.push_progress_weight > 0:
+            terms["progress"] = config.push_progress_weight * min(progress, 2.0 * config.push_min_displacement)
+        pushed = moved >= config.push_min_displacement and (not config.push_outward or progress > 0.0)
+        diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself
+        reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
+        terms["pushed"] = config.push_bonus * float(reached and pushed)
+        stuck = snap.arm_contacts[t] and not pushed
+        if stuck and config.push_stuck_step > 0 and last_displacement is not None:
+            stuck = moved - float(last_displacement[t]) < config.push_stuck_step
+        terms["stuck"] = -config.push_stuck_penalty * float(stuck)
+
+    def success(self, snap, memory, goal, config):
+        t = goal.target
+        others = others_mask(len(snap.displacement), t)
+        return bool(
+            snap.displacement[t] >= config.push_min_displacement
+            and (not config.push_outward or outward(snap, goal) > 0.0)
+            and (snap.displacement[others] <= config.push_other_max_displacement).all()
+            and not snap.fallen.any()
+        )
+
+    def judge(self, snap, memory, goal, config, names):
+        t = goal.target
+        if snap.fallen.any():
+            return Verdict(False, f"the {names[int(np.flatnonzero(snap.fallen)[0])]} fell off the table")
+        moved = float(snap.displacement[t])
+        if moved < config.push_min_displacement:
+            return Verdict(False, f"the {names[t]} moved {cm(moved)} of {cm(config.push_min_displacement)} cm")
+        out = outward(snap, goal)
+        if out <= 0.0:
+            return Verdict(False, f"the {names[t]} was pulled {cm(-out)} cm towards the robot, not pushed away")
+        other = self.moved_others(snap, memory, goal, config.window_other_max_displacement, names)
+        return Verdict(not other, other)
+
+
+register(Push())

@@ -1,0 +1,62 @@
+"""touch: rest the hand on the target without moving it or anything else.
+
+Goal: the target's top (``touch_clearance`` above it), seen through a funnel
+(``touch_cone``) so the hand comes down onto the top instead of into the
+target's side.  Euclidean distance.  Touching or moving another object is
+penalised, and so is moving the target (graded); resting on it pays.
+
+Met now: the hand touches the target, the target moved less than
+``touch_max_displacement``, no other object was ever touched and none moved
+more than ``touch_other_max_displacement``.  Judged at the end of a window: the
+hand touches the target at the end, the target moved less than
+``touch_max_displacement``, and no other object moved more than
+``window_other_max_displacement`` during the window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from actionwords.tasks.base import Goal, Task, Verdict, cm, contacts_in_step, others_mask, register
+
+
+class Touch(Task):
+    name = "touch"
+
+    def goal(self, target, top, centre, config):
+        return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]), False, centre,
+                    float(config.touch_cone), float(config.cone_radius))
+
+    def terms(self, terms, snap, goal, config, last_displacement):
+        t = goal.target
+        others = others_mask(len(snap.displacement), t)
+        wrong = contacts_in_step(snap)[others].any() or (
+            snap.displacement[others] > config.touch_other_max_displacement).any()
+        terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
+        # graded, so the learner feels the target start to slide long before it fails
+        moved = snap.displacement[t] / config.touch_max_displacement
+        terms["pushed_target"] = -config.touch_push_penalty * min(moved, 2.0)
+        terms["touching"] = config.touch_bonus * float(snap.hand_contacts[t] and moved < 1.0)
+
+    def success(self, snap, memory, goal, config):
+        t = goal.target
+        others = others_mask(len(snap.displacement), t)
+        return bool(
+            snap.hand_contacts[t]
+            and snap.displacement[t] < config.touch_max_displacement
+            and not memory.ever_touched[others].any()
+            and (snap.displacement[others] <= config.touch_other_max_displacement).all()
+        )
+
+    def judge(self, snap, memory, goal, config, names):
+        t = goal.target
+        if not snap.hand_contacts[t]:
+            return Verdict(False, f"the hand does not touch the {names[t]} at the end")
+        if snap.displacement[t] >= config.touch_max_displacement:
+            return Verdict(False, f"the {names[t]} moved {cm(snap.displacement[t])} cm "
+                                  f"(less than {cm(config.touch_max_displacement)} allowed)")
+        other = self.moved_others(snap, memory, goal, config.window_other_max_displacement, names)
+        return Verdict(not other, other)
+
+
+register(Touch())
