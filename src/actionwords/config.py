@@ -11,6 +11,7 @@ config files and error messages::
     [localizer]    localizer.LocalizerConfig   (TL: 1215-50-3, 600 epochs)
     [cacla]        cacla.CaclaConfig           (AL: actor 11-40-4, critic 11-20-1, budget)
     [namer]        namer.NamerConfig           (echo-state namer: 50 linear units)
+    [protocol]     stream.ProtocolConfig       (how commands are given and judged: a stream or first success)
     [experiment]   ExperimentConfig            (below: evaluation budgets, which experiments run)
 
 A config file (TOML or JSON) may set any part; what it leaves out keeps the
@@ -33,6 +34,7 @@ from actionwords.cacla import CaclaConfig
 from actionwords.lexicon import ACTIONS, SLOTS
 from actionwords.localizer import LocalizerConfig
 from actionwords.namer import NamerConfig
+from actionwords.stream import ProtocolConfig
 from actionwords.vision import VisionConfig
 from actionwords.world.env import EnvConfig
 
@@ -111,6 +113,7 @@ class Config:
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     cacla: CaclaConfig = field(default_factory=CaclaConfig)
     namer: NamerConfig = field(default_factory=NamerConfig)
+    protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
 
     def validate(self) -> "Config":
@@ -120,11 +123,17 @@ class Config:
         # env.reward first: env.validate() checks it too, but would name it "reward.<key>"
         for name, section in (("env.reward", self.env.reward), ("env", self.env), ("vision", self.vision),
                               ("localizer", self.localizer), ("cacla", self.cacla), ("namer", self.namer),
-                              ("experiment", self.experiment)):
+                              ("protocol", self.protocol), ("experiment", self.experiment)):
             try:
                 section.validate()
             except ValueError as exc:
                 raise ValueError(_name_key(name, section, str(exc))) from None
+        if self.protocol.name == "stream":
+            if self.env.terminate_on_success:
+                raise ValueError("protocol.name = 'stream' judges each command at the end of its window: "
+                                 "set env.terminate_on_success = false")
+            if self.protocol.switch_last_step >= self.env.episode_steps:
+                raise ValueError("protocol.switch_last_step must be < env.episode_steps (the window)")
         return self
 
     def to_dict(self) -> dict[str, Any]:

@@ -53,6 +53,7 @@ class RewardConfig:
     # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand pressing on it keeps pressing
+    push_follow_max: float = 0.0  # ... but only this far (m), so the hand stops once the push is done; 0: no limit
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
     point_cone: float = 1.0  # point: the spot, as the distance term sees it, rises by this many metres per metre of
@@ -73,7 +74,8 @@ class RewardConfig:
     push_progress_weight: float = 30.0  # push: per metre the target has moved along the table (a level, paid every
     # step, capped at twice push_min_displacement)
     push_outward: bool = False  # push: progress is the target's gain in distance from the shoulder (a pull costs),
-    # and success needs it to end farther away; off: any direction counts
+    # success needs it to end farther away, and the goal sits behind the target on the line from the shoulder
+    # (push_reach along it); off: any direction counts and the goal is push_reach along x
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
     push_stuck_step: float = 0.001  # push: ... counted only in steps where the target's displacement from its start
     # grew less than this (m);
@@ -82,6 +84,8 @@ class RewardConfig:
     fall_penalty: float = 2.0  # any object fell off the table
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     hold_bonus: float = 0.0  # paid at every step at which the command, judged as at the end of a window, is met
+    disturb_penalty: float = 0.0  # per step, per window_other_max_displacement the most-moved object that may not
+    # move has moved so far in the window (capped at 2x): a knocked object costs until the window ends
     # success criteria (met now: the first-success protocol)
     point_tolerance: float = 0.03
     touch_max_displacement: float = 0.02
@@ -126,6 +130,12 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
     task.terms(terms, snap, goal, config, last_displacement)
     terms["fallen"] = -config.fall_penalty * float(snap.fallen.any())
+    if config.disturb_penalty > 0 and memory is not None:
+        moved = np.maximum(memory.max_displacement, snap.displacement)
+        if goal.action != "point":  # point may not move even its target; the others may not move for anyone
+            moved = np.where(np.arange(len(moved)) == goal.target, 0.0, moved)
+        terms["disturbed"] = -config.disturb_penalty * min(float(moved.max()) / config.window_other_max_displacement,
+                                                           2.0)
     if config.hold_bonus > 0 and memory is not None:
         terms["hold"] = config.hold_bonus * float(task.judge(snap, memory, goal, config, _NAMES).success)
     return terms

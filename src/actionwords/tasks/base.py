@@ -44,19 +44,26 @@ class Goal:
     cone: float = 0.0  # the goal rises by cone x the hand's horizontal distance to it beyond cone_radius
     cone_radius: float = 0.0
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
+    follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
 
     def position(self, snap: Snapshot) -> np.ndarray:
         """Where the fingertip should be now."""
         if self.follows:
-            return self.point + (snap.positions[self.target] - self.start)
+            moved = snap.positions[self.target] - self.start
+            if self.follow_max > 0.0:
+                n = float(np.sqrt(moved @ moved))
+                if n > self.follow_max:
+                    moved = moved * (self.follow_max / n)
+            return self.point + moved
         return self.point
 
     @classmethod
     def make(cls, action: str, target: int, target_top: np.ndarray, target_centre: np.ndarray,
              config: "RewardConfig", shoulder: np.ndarray | None = None) -> "Goal":
-        goal = get_task(action).goal(int(target), np.asarray(target_top, float), np.asarray(target_centre, float),
-                                     config)
+        task = get_task(action)
+        goal = task.goal(int(target), np.asarray(target_top, float), np.asarray(target_centre, float), config)
         goal.shoulder = None if shoulder is None else np.asarray(shoulder, dtype=float)[:2]
+        task.aim(goal, config)
         return goal
 
 
@@ -119,6 +126,9 @@ class Task:
 
     def goal(self, target: int, top: np.ndarray, centre: np.ndarray, config: "RewardConfig") -> Goal:
         raise NotImplementedError
+
+    def aim(self, goal: Goal, config: "RewardConfig") -> None:
+        """Adjust the goal once the shoulder is known (push's direction); most tasks need not."""
 
     def offset(self, diff: np.ndarray, goal: Goal) -> np.ndarray:
         """The hand-minus-goal vector as the distance sees it (a funnel reshapes it); ``diff`` may be changed."""

@@ -45,7 +45,16 @@ class Push(Task):
 
     def goal(self, target, top, centre, config):
         p = centre + np.array([config.push_reach, 0.0, config.push_height])
-        return Goal("push", target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius))
+        return Goal("push", target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
+                    follow_max=float(config.push_follow_max))
+
+    def aim(self, goal: Goal, config) -> None:
+        """With ``push_outward``, put the goal ``-push_reach`` behind the centre on the shoulder's side."""
+        if config.push_outward and goal.shoulder is not None:
+            u = goal.start[:2] - goal.shoulder
+            u = u / np.sqrt(u @ u)
+            goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
+                                                config.push_height])
 
     def progress(self, snap, goal, config) -> float:
         """The target's progress as the reward counts it (m)."""

@@ -11,12 +11,15 @@ the previous joint targets (``action_base="target"``, SPEC 3).  The result is
 clipped to the joint ranges and sent to the position actuators, then the
 physics runs ``frame_skip`` steps.
 
-``reset(seed=, options=)`` takes, through ``options``: ``scene`` (a
+``reset(seed=, options=)`` takes, through ``options``: ``arm`` (initial joint
+angles in radians; a posture region "box", "workspace" or "rest" to draw one
+from; or "keep": the arm stays where it is and only the objects go back to
+their slots, as between the commands of a stream), ``scene`` (a
 ``Scene`` or its text), ``action`` (word or index), ``slot`` (the true target
 slot, name or index), ``target_code`` (the 3 values the actor sees as the
 target position, e.g. the localizer's output; defaults to the one-hot of
-``slot``) and ``arm`` (initial joint angles, radians).  Whatever is missing
-is drawn from ``np_random``.  ``set_command`` changes the command during an
+``slot``).  Whatever is missing is drawn from ``np_random`` (the posture from
+``init_region``).  ``set_command`` changes the command during an
 episode; success is then judged against the new one.
 
 ``info`` carries every reward term (``reward_<term>``), ``is_success``, the
@@ -42,10 +45,22 @@ import numpy as np
 from gymnasium import spaces
 
 from actionwords.lexicon import ACTIONS, N_ACTIONS, N_SLOTS, SHAPES, Scene, all_scenes, one_hot, slot_index
-from actionwords.rewards import EpisodeMemory, Goal, RewardConfig, Snapshot, hand_to_goal, reward_terms, success
+from actionwords.rewards import (
+    EpisodeMemory,
+    Goal,
+    RewardConfig,
+    Snapshot,
+    Verdict,
+    hand_to_goal,
+    judge,
+    reward_terms,
+    success,
+)
 from actionwords.world.physics import TableWorld
 
 OBS_SIZE = 4 + 1 + N_ACTIONS + N_SLOTS
+#: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
+INIT_REGIONS = ("box", "workspace", "rest")
 
 
 @dataclass
@@ -54,11 +69,17 @@ class EnvConfig:
     frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
     max_joint_delta_deg: float = 6.0  # largest joint change per step
     action_base: str = "position"  # "position" (paper) or "target" (SPEC)
+    init_region: str = "box"  # where first postures come from: "box" (the joint box below) or "workspace"
     init_low_deg: tuple[float, float, float, float] = (-70.0, 15.0, 0.0, 16.0)
     init_high_deg: tuple[float, float, float, float] = (-30.0, 50.0, 50.0, 60.0)
-    # (fourth session) a reaching arm, elbow 16-60 deg: the hand starts 9-14 cm beyond the objects and 12-28 cm
-    # above the table; the old box (-60, 15, 0, 40)..(-20, 50, 50, 100) started it 2-12 cm beyond them (docs/cacla.md)
-    init_min_hand_height: float = 0.12  # initial fingertip at least this high above the table (m)
+    # the box: a reaching arm, elbow 16-60 deg: the hand starts 9-14 cm beyond the objects, 12-28 cm above the table
+    init_min_hand_height: float = 0.12  # box: initial fingertip at least this high above the table (m)
+    workspace_low: tuple[float, float, float] = (0.05, -0.35, 0.03)  # workspace: the fingertip's x, y and height
+    workspace_high: tuple[float, float, float] = (0.45, 0.15, 0.35)  # above the table (m), any joint angles
+    rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
+    # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
+    settle_substeps: int = 20  # after tidying the objects back around a kept arm: physics steps (5 ms) with the
+    # arm held still before the next command, whose displacements count from where the objects then rest
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = True  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions
@@ -80,6 +101,13 @@ class EnvConfig:
         if not set(self.terminate_actions) <= set(ACTIONS):
             raise ValueError(f"env.terminate_actions must name some of {', '.join(ACTIONS)}, "
                              f"got {list(self.terminate_actions)!r}")
+        if self.init_region not in INIT_REGIONS:
+            raise ValueError(f"env.init_region must be one of {', '.join(INIT_REGIONS)}, got {self.init_region!r}")
+        if len(self.workspace_low) != 3 or len(self.workspace_high) != 3 or any(
+                lo >= hi for lo, hi in zip(self.workspace_low, self.workspace_high)):
+            raise ValueError("env.workspace_low and env.workspace_high need 3 values each, low < high")
+        if not self.workspace_low[0] < self.rest_max_x <= self.workspace_high[0]:
+            raise ValueError("env.rest_max_x must lie in env.workspace_low[0]..env.workspace_high[0]")
         if self.init_min_hand_height < 0 or self.touch_threshold < 0:
             raise ValueError("env.init_min_hand_height and env.touch_threshold must be >= 0")
         self.reward.validate()
@@ -132,10 +160,16 @@ class ICubTableEnv(gym.Env):
         slot = options.get("slot")
         slot = int(rng.integers(N_SLOTS)) if slot is None else slot_index(slot)
         arm = options.get("arm")
-        if arm is None:
+        keep = isinstance(arm, str) and arm == "keep"
+        if keep:  # objects back to their slots, the arm where it is
+            arm = self.world.arm_angles()
+        elif arm is None or isinstance(arm, str):
+            region = self.config.init_region if arm is None else arm
             self.world.reset(scene, self._init_low)  # check postures against this episode's objects
-            arm = self.sample_posture(rng)
+            arm = self.sample_posture(rng, region)
         self.world.reset(scene, np.asarray(arm, dtype=float))
+        if keep and self.config.settle_substeps:
+            self.world.settle(self.config.settle_substeps)
         self.steps = 0
         self.allow_termination = True
         self.set_command(action, slot, options.get("target_code"))
@@ -151,7 +185,7 @@ class ICubTableEnv(gym.Env):
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)
         terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
-                             self.memory.last_displacement)
+                             self.memory.last_displacement, self.memory)
         self.memory.update(snap)
         self.memory.last_distance = d
         ok = self.is_success(snap)
@@ -197,27 +231,48 @@ class ICubTableEnv(gym.Env):
         shape = w.shape_in_slot(self.slot)
         target = SHAPES.index(shape)
         self.goal = Goal.make(ACTIONS[self.action_index], target, w.object_top(shape),
-                              w.start_positions[target], self.config.reward)
-        self.memory = EpisodeMemory()
+                              w.start_positions[target], self.config.reward, w.shoulder)
+        self.memory = EpisodeMemory(len(SHAPES))
         snap = self.snapshot()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
 
-    def sample_posture(self, rng: np.random.Generator, max_tries: int = 200) -> np.ndarray:
-        """A random initial posture in the configured box with the hand clear of the table and objects.
+    def sample_posture(self, rng: np.random.Generator, region: str = "box", max_tries: int = 20000) -> np.ndarray:
+        """A random posture of ``region`` (``INIT_REGIONS``) with the arm clear of the table and the objects.
 
-        Checked against the scene the world holds now; ``ValueError`` if the box has no such posture.
+        "box": joint angles uniform in ``init_low_deg..init_high_deg``, the fingertip at least
+        ``init_min_hand_height`` above the table.  "workspace": joint angles uniform over the joints' whole
+        ranges, kept when the fingertip lies in ``workspace_low..workspace_high`` (x, y, height above the
+        table).  "rest": a workspace posture with the fingertip at most ``rest_max_x`` in front of the body,
+        nearer it than the objects.  Checked against the scene the world holds now;
+        ``ValueError`` if no such posture is found.
         """
-        w = self.world
+        if region not in INIT_REGIONS:
+            raise ValueError(f"unknown posture region {region!r}; expected one of {', '.join(INIT_REGIONS)}")
+        w, c = self.world, self.config
+        low, high = (self._init_low, self._init_high) if region == "box" else (w.joint_low, w.joint_high)
         for _ in range(max_tries):
-            q = rng.uniform(self._init_low, self._init_high)
+            q = rng.uniform(low, high)
             w.pose_arm(q)
-            if w.hand_position()[2] >= w.table_height + self.config.init_min_hand_height and not w.arm_in_collision():
+            if self._in_region(w.hand_position(), region) and not w.arm_in_collision():
                 return q
-        raise ValueError(
-            f"no initial posture in env.init_low_deg..init_high_deg keeps the hand "
-            f"{self.config.init_min_hand_height} m above the table clear of everything ({max_tries} tries)"
-        )
+        raise ValueError(f"no posture of region {region!r} keeps the arm clear of everything ({max_tries} tries); "
+                         f"check env.init_low_deg/init_high_deg, env.workspace_low/high and env.rest_max_x")
+
+    def _in_region(self, hand: np.ndarray, region: str) -> bool:
+        w, c = self.world, self.config
+        height = hand[2] - w.table_height
+        if region == "box":
+            return height >= c.init_min_hand_height
+        lo, hi = c.workspace_low, c.workspace_high
+        if not (lo[0] <= hand[0] <= hi[0] and lo[1] <= hand[1] <= hi[1] and lo[2] <= height <= hi[2]):
+            return False
+        return region == "workspace" or self.in_rest_region(hand)
+
+    def in_rest_region(self, hand: np.ndarray | None = None) -> bool:
+        """Whether the fingertip is at most ``rest_max_x`` in front of the body (nearer it than the objects)."""
+        hand = self.world.hand_position() if hand is None else hand
+        return bool(hand[0] <= self.config.rest_max_x)
 
     # ------------------------------------------------------------------ reading
     def observe(self) -> np.ndarray:
@@ -241,6 +296,16 @@ class ICubTableEnv(gym.Env):
 
     def is_success(self, snap: Snapshot | None = None) -> bool:
         return success(snap or self.snapshot(), self.memory, self.goal, self.config.reward)
+
+    def judge(self, snap: Snapshot | None = None) -> Verdict:
+        """The current command judged as at the end of its window, with the reason when it failed."""
+        return judge(snap or self.snapshot(), self.memory, self.goal, self.config.reward, self.object_names())
+
+    def object_names(self) -> tuple[str, ...]:
+        """Each object (SHAPES order) as the scene names it, e.g. "red ball"."""
+        scene = self.world.scene
+        colour = {shape: col for shape, col in zip(scene.shapes, scene.colors)}
+        return tuple(f"{colour[shape]} {shape}" for shape in SHAPES)
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
         obs = self._obs

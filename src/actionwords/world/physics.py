@@ -77,6 +77,9 @@ class TableWorld:
         self.scene: Scene | None = None
         self.start_positions = np.zeros((len(SHAPES), 3))
         self.step_contacts = np.zeros(len(SHAPES), dtype=bool)  # objects the arm touched during the last step
+        mujoco.mj_forward(m, self.data)
+        #: the shoulder's centre (where the roll and yaw axes meet); no arm joint moves it (the torso is fixed)
+        self.shoulder = self.data.xpos[m.body("r_shoulder_roll_link").id].copy()
 
     def _half_height(self, shape: str) -> float:
         g = self._obj_geom[shape]
@@ -98,6 +101,16 @@ class TableWorld:
         d.qpos[self._arm_qpos] = arm_qpos
         d.ctrl[:] = arm_qpos
         mujoco.mj_forward(m, d)
+        self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
+        self._contacts_now = None
+        self.mark_start()
+
+    def settle(self, n_substeps: int) -> None:
+        """Run ``n_substeps`` physics steps with the arm held where it is, then take the objects' positions as
+        their start: anything the tidying-up left touching the arm is pushed clear before a command begins."""
+        self.data.ctrl[:] = self.arm_angles()
+        for _ in range(n_substeps):
+            mujoco.mj_step(self.model, self.data)
         self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
         self._contacts_now = None
         self.mark_start()
