@@ -20,10 +20,10 @@ from collections import Counter
 
 import numpy as np
 
+from actionwords.analysis.stats import summarize
 from actionwords.cacla import CaclaAgent, run_episode, train, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import ACTIONS, all_scenes
-from actionwords.pipeline import summarize
 from actionwords.seeding import component_rng
 from actionwords.world.env import OBS_SIZE, ICubTableEnv
 

@@ -48,8 +48,8 @@ import sys
 import numpy as np
 
 from actionwords.cacla import CaclaAgent
+from actionwords.experiment.runs import load_run
 from actionwords.lexicon import ACTIONS, SHAPES, SLOTS, all_scenes
-from actionwords.pipeline import load_run
 from actionwords.world.env import ICubTableEnv
 
 JOINTS = ("pitch", "roll", "yaw", "elbow")

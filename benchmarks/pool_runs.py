@@ -19,8 +19,9 @@ import sys
 
 import numpy as np
 
+from actionwords.analysis.stats import HEADLINE, summarize_runs, summary_markdown
+from actionwords.jsonio import dig, read_json
 from actionwords.lexicon import ACTIONS, SLOTS
-from actionwords.pipeline import HEADLINE, dig, read_json, summarize_runs, summary_markdown
 
 EXTRA = tuple(f"action.with_truth.by_action.{a}" for a in ACTIONS) + tuple(
     f"action.by_pair.push {s}" for s in SLOTS) + tuple(f"action.with_truth.by_pair.push {s}" for s in SLOTS)

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from actionwords import cli, pipeline
+from actionwords import cli
+from actionwords.experiment import train
 from actionwords.config import load_config
 
 SPEC_KEYS = {
@@ -77,7 +78,7 @@ def test_train_writes_a_complete_run_folder(quick_run):
 
 
 def test_same_seed_gives_byte_identical_metrics(quick_run, tmp_path):
-    again = pipeline.train_run(load_config(seed=3, quick_budget=True), tmp_path / "again", progress=False)
+    again = train.train_run(load_config(seed=3, quick_budget=True), tmp_path / "again", progress=False)
     assert (again / "metrics.json").read_bytes() == (quick_run / "metrics.json").read_bytes()
 
 
@@ -310,7 +311,7 @@ def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pipeline, "train_actor", interrupt)
+    monkeypatch.setattr(train, "train_actor", interrupt)
     assert cli.main(["train", "--quick", "--no-progress", "--out", str(tmp_path / "run")]) == 130
     assert list(tmp_path.iterdir()) == []
     assert capsys.readouterr().err.strip() == "actionwords: interrupted"

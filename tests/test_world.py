@@ -217,7 +217,7 @@ def test_a_success_on_the_last_step_is_terminated_not_truncated():
 
 def test_an_old_run_config_keeps_the_episodes_it_was_made_with(tmp_path):
     from actionwords.config import Config
-    from actionwords.pipeline import load_config_file
+    from actionwords.experiment.runs import load_config_file
 
     values = json.loads(Config().to_json())
     del values["env"]["terminate_on_success"], values["env"]["terminate_actions"]  # written before they existed
@@ -229,7 +229,7 @@ def test_an_old_run_config_keeps_the_episodes_it_was_made_with(tmp_path):
 
 def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
     from actionwords.config import Config
-    from actionwords.pipeline import load_config_file
+    from actionwords.experiment.runs import load_config_file
 
     values = json.loads(Config().to_json())
     del values["env"]["reward"]["point_cone"], values["experiment"]["train_goal"]  # written before they existed
@@ -270,7 +270,7 @@ def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_lim
 
 def test_a_bad_run_config_names_its_file(tmp_path):
     from actionwords.config import Config
-    from actionwords.pipeline import load_config_file
+    from actionwords.experiment.runs import load_config_file
 
     values = json.loads(Config().to_json())
     values["cacla"]["gamma"] = 5

@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_train(args) -> int:
     from actionwords.config import load_config
-    from actionwords.pipeline import train_run
+    from actionwords.experiment.train import train_run
 
     config = load_config(args.config, seed=args.seed, quick_budget=args.quick)
     restore = _terminate_as_interrupt()
@@ -110,7 +110,7 @@ def cmd_train(args) -> int:
         out = train_run(config, args.out, progress=not args.no_progress)
     finally:
         restore()
-    from actionwords.pipeline import read_json
+    from actionwords.jsonio import read_json
 
     m = read_json(out / "metrics.json", "metrics file")
     print(summary_lines(m))
@@ -170,7 +170,8 @@ def summary_lines(m: dict) -> str:
 
 
 def cmd_evaluate(args) -> int:
-    from actionwords.pipeline import dumps, evaluate_run
+    from actionwords.experiment.evaluate import evaluate_run
+    from actionwords.jsonio import dumps
 
     metrics = evaluate_run(args.run_dir, seed=args.seed, progress=not args.json)
     if args.json:
@@ -183,7 +184,9 @@ def cmd_evaluate(args) -> int:
 
 def cmd_act(args) -> int:
     from actionwords.lexicon import Command, Scene
-    from actionwords.pipeline import act, dumps, load_run
+    from actionwords.experiment.act import act
+    from actionwords.experiment.runs import load_run
+    from actionwords.jsonio import dumps
 
     # check the words before loading anything
     Command.parse(args.sentence)
@@ -219,7 +222,7 @@ def cmd_report(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from actionwords.pipeline import sweep
+    from actionwords.experiment.sweep import sweep
 
     out = sweep(args.seeds, jobs=args.jobs, out_dir=args.out, quick=args.quick, config_file=args.config,
                 first_seed=args.first_seed)
@@ -254,7 +257,7 @@ COMMANDS = {"train": cmd_train, "evaluate": cmd_evaluate, "act": cmd_act, "repor
 
 def main(argv: Sequence[str] | None = None) -> int:
     from actionwords.checks import one_line
-    from actionwords.pipeline import SweepFailed
+    from actionwords.experiment.sweep import SweepFailed
 
     try:
         args = build_parser().parse_args(argv)

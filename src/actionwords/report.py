@@ -23,7 +23,9 @@ import numpy as np  # noqa: E402
 
 from actionwords.lexicon import ACTIONS, OBJECT_WORDS, SLOTS  # noqa: E402
 from actionwords.fileio import atomic_path, write_text  # noqa: E402
-from actionwords.pipeline import PAPER, check_run_dir, dig, read_json  # noqa: E402
+from actionwords.analysis.stats import PAPER  # noqa: E402
+from actionwords.experiment.folder import check_run_dir  # noqa: E402
+from actionwords.jsonio import dig, read_json  # noqa: E402
 
 ACTION_COLORS = {"point": "#1f77b4", "touch": "#2ca02c", "push": "#d62728"}
 #: namer units: verbs solid in neutral colours, colour words dashed in their own colour

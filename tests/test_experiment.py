@@ -4,13 +4,21 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from actionwords import config as C
-from actionwords import pipeline
-from actionwords.lexicon import Scene, all_scenes
+from actionwords.analysis import stats
+from actionwords.experiment import commands, train
+from actionwords.experiment.act import act
+from actionwords.experiment.folder import COMPLETE
+from actionwords.experiment.runs import load_run
+from actionwords.jsonio import dumps
+from actionwords.lexicon import Scene, all_commands, all_scenes
+from actionwords.progress import Progress
 
 
 # ---------------------------------------------------------------------------- config
@@ -127,37 +135,47 @@ def test_bad_files(tmp_path):
 # ---------------------------------------------------------------------------- pieces
 
 
+def test_report_and_statistics_import_neither_the_world_nor_the_learners():
+    """The report reads run folders only; a fresh interpreter, so that other tests' imports do not hide one."""
+    code = ("import sys, actionwords.report, actionwords.analysis.stats; "
+            "loaded = [m for m in ('mujoco', 'actionwords.world.env', 'actionwords.cacla', 'actionwords.config') "
+            "if m in sys.modules]; "
+            "assert not loaded, loaded")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+
+
 def test_jsonable_removes_nan():
-    out = pipeline.dumps({"a": float("nan"), "b": [np.float64(1.5), np.inf], "c": np.int64(3), "d": np.bool_(True)})
+    out = dumps({"a": float("nan"), "b": [np.float64(1.5), np.inf], "c": np.int64(3), "d": np.bool_(True)})
     assert json.loads(out) == {"a": None, "b": [1.5, None], "c": 3, "d": True}
 
 
 def test_mean_ci_uses_the_t_distribution():
-    s = pipeline.mean_ci([1.0, 2.0, 3.0, 4.0, 5.0])
+    s = stats.mean_ci([1.0, 2.0, 3.0, 4.0, 5.0])
     sd = math.sqrt(2.5)
     assert s["mean"] == 3.0 and s["std"] == pytest.approx(sd)
     assert s["ci95"][1] - 3.0 == pytest.approx(2.776 * sd / math.sqrt(5))
-    assert pipeline.mean_ci([0.5])["ci95"] == [None, None]
-    assert pipeline.mean_ci([None, None])["mean"] is None
-    assert pipeline.t_quantile(30) == 2.042 and 1.96 < pipeline.t_quantile(100) < 1.99
+    assert stats.mean_ci([0.5])["ci95"] == [None, None]
+    assert stats.mean_ci([None, None])["mean"] is None
+    assert stats.t_quantile(30) == 2.042 and 1.96 < stats.t_quantile(100) < 1.99
 
 
 def test_summary_table_has_every_headline_metric():
     runs = [{"localizer": {"test_accuracy": v}, "action": {"success_rate": v / 2}} for v in (0.9, 1.0)]
-    summary = pipeline.summarize_runs(runs, [0, 1])
-    assert set(summary["metrics"]) == set(pipeline.HEADLINE)
+    summary = stats.summarize_runs(runs, [0, 1])
+    assert set(summary["metrics"]) == set(stats.HEADLINE)
     assert summary["metrics"]["localizer.test_accuracy"]["mean"] == pytest.approx(0.95)
     assert summary["metrics"]["localizer.test_accuracy"]["paper"] == 0.95
-    md = pipeline.summary_markdown(summary, "actionwords sweep --seeds 2")
+    md = stats.summary_markdown(summary, "actionwords sweep --seeds 2")
     assert "| localizer.test_accuracy | 0.950 |" in md
 
 
 def test_namer_plan_covers_every_command_and_words_match_slots():
     scenes = all_scenes()
-    episodes, words = pipeline.namer_plan(36, np.random.default_rng(0), scenes)
+    episodes, words = commands.namer_plan(36, np.random.default_rng(0), scenes)
     assert len(episodes) == 36
     assert sorted({(a, w) for (a, _, _), w in zip(episodes, words)}) == sorted(
-        {(c.action_index, c.word) for c in pipeline.all_commands()})
+        {(c.action_index, c.word) for c in all_commands()})
     for (a, s, si), w in zip(episodes, words):
         assert scenes[si].slot_of(w) == s
 
@@ -166,11 +184,11 @@ def test_command_words_gives_localizer_code_or_truth():
     scenes = all_scenes()[:2]
     codes = np.zeros((2, 6, 3))
     codes[:, :, 2] = 1.0  # a localizer that always answers "right"
-    table = pipeline.LocalizerTable(scenes, codes, codes, np.zeros((2, 6, 50)))
-    cw = pipeline.CommandWords(table, "localizer", np.random.default_rng(0))
+    table = commands.LocalizerTable(scenes, codes, codes, np.zeros((2, 6, 50)))
+    cw = commands.CommandWords(table, "localizer", np.random.default_rng(0))
     assert list(cw(scenes[0], 0, 0)) == [0, 0, 1]
     assert cw.words[0] in (scenes[0].colors[0], scenes[0].shapes[0]) and cw.correct == [False]
-    truth = pipeline.CommandWords(table, "truth", planned=[scenes[1].shapes[1]])
+    truth = commands.CommandWords(table, "truth", planned=[scenes[1].shapes[1]])
     assert list(truth(scenes[1], 2, 1)) == [0, 1, 0]
 
 
@@ -189,10 +207,10 @@ def test_interrupted_train_leaves_no_run_folder(tmp_path, monkeypatch, stage):
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pipeline, stage, interrupt)
+    monkeypatch.setattr(train, stage, interrupt)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
-        pipeline.train_run(tiny_config(), out, progress=False)
+        train.train_run(tiny_config(), out, progress=False)
     assert list(tmp_path.iterdir()) == []  # neither the run nor its .partial folder
 
 
@@ -200,9 +218,9 @@ def test_unfinished_folder_is_refused(tmp_path):
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "config.json").write_text(C.Config().to_json())
     with pytest.raises(ValueError, match="not a finished run"):
-        pipeline.load_run(tmp_path / "run")
+        load_run(tmp_path / "run")
     with pytest.raises(ValueError, match="does not exist"):
-        pipeline.load_run(tmp_path / "nothing")
+        load_run(tmp_path / "nothing")
 
 
 def test_existing_output_is_not_overwritten(tmp_path):
@@ -210,51 +228,47 @@ def test_existing_output_is_not_overwritten(tmp_path):
     out.mkdir()
     (out / "keep.txt").write_text("mine")
     with pytest.raises(ValueError, match="already exists"):
-        pipeline.train_run(tiny_config(), out, progress=False)
+        train.train_run(tiny_config(), out, progress=False)
     assert (out / "keep.txt").read_text() == "mine" and len(list(tmp_path.iterdir())) == 1
 
 
 def test_tiny_run_and_act(tmp_path):
-    out = pipeline.train_run(tiny_config(seed=2), tmp_path / "run", progress=False)
-    assert (out / pipeline.COMPLETE).is_file()
+    out = train.train_run(tiny_config(seed=2), tmp_path / "run", progress=False)
+    assert (out / COMPLETE).is_file()
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
-    run = pipeline.load_run(out)
+    run = load_run(out)
     scene = "blue cylinder, red ball, green block"
-    res = pipeline.act(run, "push red", scene=scene, seed=4)
+    res = act(run, "push red", scene=scene, seed=4)
     assert res["scene"] == str(Scene.parse(scene)) and res["target_slot"] == "middle"
     assert len(res["trace"]) == res["steps"] <= run.config.env.episode_steps
     assert res["steps"] == run.config.env.episode_steps or res["success"]  # only a success ends it early
-    assert res == pipeline.act(run, "push red", scene=scene, seed=4)  # same seed, same episode
-    video = pipeline.act(run, "touch ball", seed=1, video=tmp_path / "ep.gif", video_size=(160, 120))["video"]
+    assert res == act(run, "push red", scene=scene, seed=4)  # same seed, same episode
+    video = act(run, "touch ball", seed=1, video=tmp_path / "ep.gif", video_size=(160, 120))["video"]
     assert video.endswith("ep.gif") and (tmp_path / "ep.gif").stat().st_size > 1000
     with pytest.raises(ValueError, match="must end in"):
-        pipeline.act(run, "touch ball", video=tmp_path / "ep.avi")
+        act(run, "touch ball", video=tmp_path / "ep.avi")
 
 
 def test_curve_and_summary_record_the_attended_goal():
-    from actionwords.pipeline import curve_columns, training_summary
-
     curve = [{"episode": 0, "action": 0, "slot": 0, "scene": 1, "return": 1.0, "success": True, "final_distance": 0.01,
               "goal_slot": 2},
              {"episode": 1, "action": 1, "slot": 1, "scene": 2, "return": 0.0, "success": False, "final_distance": 0.1}]
-    cols = curve_columns(curve, ["red", "ball"])
+    cols = train.curve_columns(curve, ["red", "ball"])
     assert cols["slot"] == [0, 1] and cols["goal_slot"] == [2, 1]
-    assert training_summary(curve)["episodes_goal_moved_to_attended_slot"] == 1
+    assert stats.training_summary(curve)["episodes_goal_moved_to_attended_slot"] == 1
 
 
 def test_train_goal_reaches_the_trainer(monkeypatch):
-    import actionwords.pipeline as P
-
     seen = {}
 
     def fake_train(env, agent, plan, scenes, rng, target_code=None, progress=None, attend=False):
         seen["attend"] = attend
         return []
 
-    monkeypatch.setattr(P, "train", fake_train)
+    monkeypatch.setattr(train, "train", fake_train)
     for goal, attend in (("attended", True), ("word", False)):
         cfg = C.from_dict({"experiment": {"train_goal": goal}, "cacla": {"episodes_per_slot": 3}})
-        P.train_actor(None, cfg, None, [None] * 36, P.Progress(False), "cacla")
+        train.train_actor(None, cfg, None, [None] * 36, Progress(False), "cacla")
         assert seen["attend"] is attend
 
 

@@ -1,0 +1,252 @@
+"""Evaluation of a trained model: every measurement of ``metrics.json``, shared by ``train`` and ``evaluate``.
+
+``measure`` runs, from unseen initial postures (streams of the evaluation seed),
+the greedy actor told the true and the localizer's target position, the same
+episodes held to the time limit, the held-out-pairs actor, the changed-command
+experiment and the namers on new episodes.  ``evaluate_run`` does it again on a
+run folder; with the run's own seed it reproduces ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import Any
+
+import numpy as np
+
+from actionwords import dataset
+from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate, summarize
+from actionwords.cacla import CaclaAgent, evaluate
+from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
+from actionwords.experiment.runs import Model, load_run
+from actionwords.jsonio import dig, jsonable
+from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS
+from actionwords.localizer import error_breakdown
+from actionwords.namer import ActionNamer, naming_metrics
+from actionwords.progress import Progress
+from actionwords.seeding import component_rng
+from actionwords.world.env import ICubTableEnv
+
+
+def run_greedy(env, agent: CaclaAgent, episodes, scenes, rng, target_code, bar, switch=None,
+               record: bool = False, chunk: int = 9) -> list[dict]:
+    """``cacla.evaluate`` in chunks (so a bar can move); same numbers as one call."""
+    results: list[dict] = []
+    for start in range(0, len(episodes), chunk):
+        part = episodes[start:start + chunk]
+        sw = switch[start:start + chunk] if switch is not None else None
+        results.extend(evaluate(env, agent, part, scenes, rng, target_code=target_code, switch=sw, record=record))
+        bar.update(len(part))
+    return results
+
+
+def localizer_metrics(model: Model, data: dataset.LocalizerData, split) -> dict:
+    tr, te = split
+    tl = model.localizer
+    return {
+        "train_accuracy": tl.accuracy(data.X[tr], data.Y[tr]),
+        "test_accuracy": tl.accuracy(data.X[te], data.Y[te]),
+        "n_train": int(len(tr)),
+        "n_test": int(len(te)),
+        "epochs": model.config.localizer.epochs,
+        "test_errors": error_breakdown(tl, data.X[te], data.Y[te], data.word_index[te], data.slot[te]),
+    }
+
+
+def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, progress: Progress,
+            training: dict | None = None) -> tuple[dict, dict]:
+    """Every evaluation of the three modules; returns (metrics, records for the plots)."""
+    cfg, ex = model.config, model.config.experiment
+    scenes = list(data.scenes)
+    table = LocalizerTable.build(model.localizer, data)
+    env = ICubTableEnv(cfg.env)
+    records: dict[str, Any] = {}
+    try:
+        metrics: dict[str, Any] = {"seed": cfg.seed, "eval_seed": int(eval_seed), "quick": ex.quick,
+                                   "target_source": ex.target_source}
+        metrics["localizer"] = localizer_metrics(model, data, split)
+
+        # -- action learner: the same postures and scenes with the true and with the localizer's target
+        plan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"), len(scenes))
+        conditions = {}
+        for source in ("truth", "localizer"):
+            words = CommandWords(table, source, component_rng(eval_seed, "eval.words"))
+            headline = source == ex.target_source
+            with progress.bar(len(plan), f"evaluate actor ({source} target)") as bar:
+                results = run_greedy(env, model.agent, plan, scenes, component_rng(eval_seed, "eval.postures"),
+                                     words, bar, record=headline)
+            conditions[source] = summarize(results)
+            conditions[source]["localizer_correct_rate"] = _rate(words.correct)
+            if headline:
+                records["trajectories"] = trajectory_records(results, words.words, ex.trajectories_per_action,
+                                                             env, scenes)
+        head = conditions[ex.target_source]
+        held_to_end = None
+        if cfg.env.terminate_on_success and cfg.env.terminate_actions:  # the same episodes run to the time limit
+            hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False))
+            words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
+            with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
+                hres = summarize(run_greedy(hold_env, model.agent, plan, scenes,
+                                            component_rng(eval_seed, "eval.postures"), words, bar))
+            held_to_end = {key: hres[key] for key in ("success_rate", "by_action", "by_position")}
+            hold_env.close()
+        action = {key: head[key] for key in ("success_rate", "by_action", "by_position")}
+        action["episodes_trained"] = (training or {}).get("episodes_trained",
+                                                          cfg.cacla.episodes_per_slot * N_SLOTS)
+        action["eval_episodes"] = head["eval_episodes"]
+        action["target_source"] = ex.target_source
+        action["by_pair"] = head["by_pair"]
+        action["mean_final_distance"] = head["mean_final_distance"]
+        action["with_truth"] = conditions["truth"]
+        action["with_localizer"] = conditions["localizer"]
+        if held_to_end is not None:
+            action["held_to_end"] = held_to_end
+        if training and "training" in training:
+            action["training"] = training["training"]
+        metrics["action"] = action
+
+        # -- generalisation
+        gen: dict[str, Any] = {"novel_postures": {"success_rate": head["success_rate"],
+                                                  "eval_episodes": head["eval_episodes"]}}
+        if ex.heldout and model.agent_heldout is not None:
+            held = ex.heldout_pair_indices()
+            kept = [c for c in ALL_COMBOS if c not in held]
+            hplan = combo_plan(held, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.plan"),
+                               len(scenes))
+            kplan = combo_plan(kept, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.kept"),
+                               len(scenes))
+            with progress.bar(len(hplan) + len(kplan), "evaluate held-out actor") as bar:
+                hres = run_greedy(env, model.agent_heldout, hplan, scenes,
+                                  component_rng(eval_seed, "eval.heldout.postures"),
+                                  CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.words")),
+                                  bar)
+                kres = run_greedy(env, model.agent_heldout, kplan, scenes,
+                                  component_rng(eval_seed, "eval.heldout.kept_postures"),
+                                  CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
+                                  bar)
+            hs = summarize(hres)
+            full = [head["by_pair"].get(f"{ACTIONS[a]} {SLOTS[s]}") for a, s in held]
+            gen["heldout"] = {
+                "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
+                "success_rate": hs["success_rate"],
+                "by_pair": hs["by_pair"],
+                "trained_pairs_success_rate": summarize(kres)["success_rate"],
+                "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
+                    f is not None for f in full) else None,
+                "eval_episodes": hs["eval_episodes"],
+            }
+        if ex.switch:
+            srng = component_rng(eval_seed, "eval.switch.plan")
+            splan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, srng, len(scenes))
+            switch = []
+            for a, s, _ in splan:
+                others = [c for c in ALL_COMBOS if c != (a, s)]
+                switch.append(others[int(srng.integers(len(others)))])
+            with progress.bar(len(splan), "evaluate changed commands") as bar:
+                sres = run_greedy(env, model.agent, splan, scenes, component_rng(eval_seed, "eval.switch.postures"),
+                                  CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.switch.words")),
+                                  bar, switch=switch)
+            kinds = {"action": [], "slot": [], "both": []}
+            for r in sres:
+                same_a, same_s = r["new_action"] == r["action"], r["new_slot"] == r["slot"]
+                kinds["slot" if same_a else "action" if same_s else "both"].append(r["success"])
+            gen["switch"] = {
+                "success_rate": _rate([r["success"] for r in sres]),
+                "by_change": {k: _rate(v) for k, v in kinds.items()},
+                "by_new_action": {name: _rate([r["success"] for r in sres if r["new_action"] == a])
+                                  for a, name in enumerate(ACTIONS)},
+                "eval_episodes": len(sres),
+            }
+        metrics["generalisation"] = gen
+
+        # -- namer, on new episodes
+        nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes)
+        with progress.bar(len(nplan), "evaluate namer") as bar:
+            nres = run_greedy(env, model.agent, nplan, scenes, component_rng(eval_seed, "eval.namer.postures"),
+                              CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
+        inputs, commands = namer_inputs(nres, nwords, table, scenes)
+        naming = naming_metrics(model.namer, inputs, commands)
+        naming["n_train_episodes"] = ex.namer_train_episodes
+        naming["n_test_episodes"] = len(inputs)
+        naming["actor_success_rate"] = _rate([r["success"] for r in nres])
+        naming["activation"] = cfg.namer.activation
+        metrics["naming"] = naming
+        comparison = {}
+        for act, namer in model.namers.items():
+            m = naming if act == cfg.namer.activation else naming_metrics(namer, inputs, commands)
+            comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
+                                                 "indecisive_rate", "verb_onset_step", "object_onset_step")}
+        metrics["naming_comparison"] = comparison
+        records["namer"] = namer_records(model.namers, nres, inputs, commands, scenes)
+        metrics["paper"] = PAPER
+    finally:
+        env.close()
+    return jsonable(metrics), records
+
+
+def trajectory_records(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
+    """A few hand trajectories per action (round-robin over slots) for the plots."""
+    chosen = []
+    for a in range(len(ACTIONS)):
+        by_slot = {s: [i for i, r in enumerate(results) if r["action"] == a and r["slot"] == s]
+                   for s in range(len(SLOTS))}
+        for j in range(per_action):
+            pool = by_slot[j % len(SLOTS)]
+            if j // len(SLOTS) < len(pool):
+                chosen.append(pool[j // len(SLOTS)])
+    T = max((len(results[i]["hand"]) for i in chosen), default=1)
+    hand = np.full((len(chosen), T, 3), np.nan)
+    for k, i in enumerate(chosen):
+        hand[k, :len(results[i]["hand"])] = results[i]["hand"]
+    return {
+        "hand": hand,
+        "action": np.array([results[i]["action"] for i in chosen], dtype=int),
+        "slot": np.array([results[i]["slot"] for i in chosen], dtype=int),
+        "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
+        "word": np.array([words[i] for i in chosen], dtype=str),
+        "scene": np.array([str(scenes[results[i]["scene"]]) for i in chosen], dtype=str),
+        "slot_xy": np.asarray(env.world.slot_xy, dtype=float),
+        "table_height": np.array(float(env.world.table_height)),
+    }
+
+
+def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, scenes) -> dict:
+    """The namer's outputs over one test episode per action (each namer)."""
+    chosen = []
+    for a in range(len(ACTIONS)):
+        idx = [i for i, r in enumerate(results) if r["action"] == a]
+        if idx:
+            chosen.append(idx[0])
+    rec: dict[str, Any] = {
+        "command": np.array([str(commands[i]) for i in chosen], dtype=str),
+        "scene": np.array([str(scenes[results[i]["scene"]]) for i in chosen], dtype=str),
+        "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
+        "units": np.array(ACTIONS + OBJECT_WORDS, dtype=str),
+    }
+    for act, namer in namers.items():  # episodes end at success, so their lengths differ: NaN after the end
+        outs = [namer.outputs(inputs[i]) for i in chosen]
+        arr = np.full((len(outs), max((len(y) for y in outs), default=0), len(ACTIONS) + len(OBJECT_WORDS)), np.nan)
+        for i, y in enumerate(outs):
+            arr[i, : len(y)] = y
+        rec[f"outputs_{act}"] = arr
+    return rec
+
+
+def evaluate_run(run_dir: str | os.PathLike, seed: int | None = None, progress: bool = False) -> dict:
+    """Every evaluation again on a trained run (postures from ``seed``; default the run's, which reproduces
+    ``metrics.json``).  Writes nothing."""
+    run = load_run(run_dir)
+    cfg = run.config
+    eval_seed = cfg.seed if seed is None else int(seed)
+    if not 0 <= eval_seed < 2**32:
+        raise ValueError(f"--seed must be in [0, 2**32), got {eval_seed}")
+    prog = Progress(progress)
+    with prog.bar(36, "render scenes") as bar:
+        data = dataset.build(cfg.vision, progress=lambda: bar.update(1))
+    split = data.split(component_rng(cfg.seed, "localizer.split"), n_train=cfg.experiment.n_train)
+    training = {"episodes_trained": dig(run.metrics, "action.episodes_trained")}
+    if isinstance(dig(run.metrics, "action.training"), dict):
+        training["training"] = run.metrics["action"]["training"]
+    metrics, _ = measure(run.model, data, split, eval_seed, prog, training)
+    return metrics

@@ -1,0 +1,148 @@
+"""A trained run: its networks (``Model``), the folder they were loaded from (``Run``), old configs.
+
+``load_run`` reads a finished run folder's config and weights; a missing or
+corrupt file is a one-line ``ValueError``.  Configs written before a key
+existed load with the value that reproduces that older run
+(``LEGACY_DEFAULTS``).  ``run_info`` is what ``run.json`` keeps: what is not
+deterministic about a run.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from actionwords import dataset
+from actionwords.cacla import CaclaAgent
+from actionwords.config import Config, from_dict
+from actionwords.experiment.folder import check_run_dir
+from actionwords.jsonio import read_json
+from actionwords.lexicon import N_SLOTS
+from actionwords.localizer import TargetLocalizer
+from actionwords.namer import ActionNamer
+from actionwords.world.env import OBS_SIZE
+
+N_JOINT_CHANGES = 4
+
+
+def other_activation(activation: str) -> str:
+    return "tanh" if activation == "linear" else "linear"
+
+
+@dataclass
+class Model:
+    """The trained networks of a run."""
+
+    config: Config
+    localizer: TargetLocalizer
+    agent: CaclaAgent
+    namers: dict[str, ActionNamer]  # activation -> namer; config.namer.activation is the main one
+    agent_heldout: CaclaAgent | None = None
+
+    @property
+    def namer(self) -> ActionNamer:
+        return self.namers[self.config.namer.activation]
+
+
+@dataclass
+class Run:
+    path: Path
+    model: Model
+    metrics: dict
+
+    @property
+    def config(self) -> Config:
+        return self.model.config
+
+
+def run_info(out: Path) -> dict:
+    """What is not deterministic (kept out of metrics.json): when, where, how long, which versions."""
+    import mujoco
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                                cwd=Path(__file__).resolve().parent).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {
+        "run_dir": str(out),
+        "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "platform": platform.platform(),
+        "git_commit": commit,
+        "argv": sys.argv,
+    }
+
+
+#: keys added after run folders were first written, with the value that reproduces such an older run:
+#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session),
+#: the actor learning the applied action (sixth session; variance_scaled was always written)
+LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
+                   (("env", "reward", "point_cone"), 0.0),
+                   (("experiment", "train_goal"), "word"),
+                   (("cacla", "learn_applied_action"), False))
+
+
+def _with_missing(values: dict, path: tuple[str, ...], old) -> dict:
+    """``values`` with the key at ``path`` set to ``old`` where it is missing but its section is there."""
+    head, *rest = path
+    if not rest:
+        return values if head in values else {**values, head: old}
+    section = values.get(head)
+    if not isinstance(section, dict):
+        return values
+    return {**values, head: _with_missing(section, tuple(rest), old)}
+
+
+def load_config_file(path: Path) -> Config:
+    values = read_json(path, "run config")
+    if not isinstance(values, dict):
+        raise ValueError(f"run config {str(path)!r} is corrupt (not an object)")
+    for key, old in LEGACY_DEFAULTS:
+        values = _with_missing(values, key, old)
+    try:
+        return from_dict(values)
+    except ValueError as exc:
+        raise ValueError(f"run config {str(path)!r} is invalid: {exc}") from None
+
+
+def load_run(run_dir: str | os.PathLike) -> Run:
+    """A finished run folder's config and networks; ``ValueError`` (one line) if missing or corrupt."""
+    path = check_run_dir(run_dir)
+    config = load_config_file(path / "config.json")
+    localizer = TargetLocalizer.load(path / "localizer.npz", n_in=dataset.N_INPUT, n_out=N_SLOTS)
+    agent = _load_agent(path / "actor_critic.npz")
+    namers = {config.namer.activation: ActionNamer.load(path / "namer.npz")}
+    other = other_activation(config.namer.activation)
+    if (path / f"namer_{other}.npz").exists():
+        namers[other] = ActionNamer.load(path / f"namer_{other}.npz")
+    n_in = localizer.config.hidden + config.cacla.actor_hidden
+    for act, namer in namers.items():
+        if namer.n_inputs != n_in:
+            raise ValueError(f"{str(path)!r}: the {act} namer takes {namer.n_inputs} inputs, expected {n_in}")
+    heldout = None
+    if config.experiment.heldout:
+        heldout = _load_agent(path / "actor_critic_heldout.npz")
+    metrics = read_json(path / "metrics.json", "metrics file")
+    if not isinstance(metrics, dict):
+        raise ValueError(f"metrics file {str(path / 'metrics.json')!r} is corrupt")
+    return Run(path, Model(config, localizer, agent, namers, heldout), metrics)
+
+
+def _load_agent(path: Path) -> CaclaAgent:
+    if not path.exists():
+        raise ValueError(f"action learner weights {str(path)!r} are missing")
+    agent = CaclaAgent.load(path)
+    if (agent.n_obs, agent.n_act) != (OBS_SIZE, N_JOINT_CHANGES):
+        raise ValueError(f"{str(path)!r}: actor of shape {agent.n_obs}->{agent.n_act}, "
+                         f"expected {OBS_SIZE}->{N_JOINT_CHANGES}")
+    return agent
