@@ -18,6 +18,7 @@ import numpy as np
 from actionwords import dataset
 from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate, summarize
 from actionwords.cacla import CaclaAgent, evaluate
+from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
 from actionwords.experiment.runs import Model, load_run
 from actionwords.jsonio import dig, jsonable
@@ -69,120 +70,163 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
 
         # -- action learner: the same postures and scenes with the true and with the localizer's target
         plan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"), len(scenes))
-        conditions = {}
-        for source in ("truth", "localizer"):
-            words = CommandWords(table, source, component_rng(eval_seed, "eval.words"))
-            headline = source == ex.target_source
-            with progress.bar(len(plan), f"evaluate actor ({source} target)") as bar:
-                results = run_greedy(env, model.agent, plan, scenes, component_rng(eval_seed, "eval.postures"),
-                                     words, bar, record=headline)
-            conditions[source] = summarize(results)
-            conditions[source]["localizer_correct_rate"] = _rate(words.correct)
-            if headline:
-                records["trajectories"] = trajectory_records(results, words.words, ex.trajectories_per_action,
-                                                             env, scenes)
-        head = conditions[ex.target_source]
-        held_to_end = None
-        if cfg.env.terminate_on_success and cfg.env.terminate_actions:  # the same episodes run to the time limit
-            hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False))
-            words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
-            with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
-                hres = summarize(run_greedy(hold_env, model.agent, plan, scenes,
-                                            component_rng(eval_seed, "eval.postures"), words, bar))
-            held_to_end = {key: hres[key] for key in ("success_rate", "by_action", "by_position")}
-            hold_env.close()
-        action = {key: head[key] for key in ("success_rate", "by_action", "by_position")}
-        action["episodes_trained"] = (training or {}).get("episodes_trained",
-                                                          cfg.cacla.episodes_per_slot * N_SLOTS)
-        action["eval_episodes"] = head["eval_episodes"]
-        action["target_source"] = ex.target_source
-        action["by_pair"] = head["by_pair"]
-        action["mean_final_distance"] = head["mean_final_distance"]
-        action["with_truth"] = conditions["truth"]
-        action["with_localizer"] = conditions["localizer"]
-        if held_to_end is not None:
-            action["held_to_end"] = held_to_end
-        if training and "training" in training:
-            action["training"] = training["training"]
-        metrics["action"] = action
+        conditions, records["trajectories"] = measure_conditions(model, env, table, scenes, plan, eval_seed, progress)
+        held_to_end = measure_held_to_end(model, table, scenes, plan, eval_seed, progress)
+        metrics["action"] = action_metrics(cfg, conditions, held_to_end, training)
 
         # -- generalisation
+        head = conditions[ex.target_source]
         gen: dict[str, Any] = {"novel_postures": {"success_rate": head["success_rate"],
                                                   "eval_episodes": head["eval_episodes"]}}
         if ex.heldout and model.agent_heldout is not None:
-            held = ex.heldout_pair_indices()
-            kept = [c for c in ALL_COMBOS if c not in held]
-            hplan = combo_plan(held, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.plan"),
-                               len(scenes))
-            kplan = combo_plan(kept, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.kept"),
-                               len(scenes))
-            with progress.bar(len(hplan) + len(kplan), "evaluate held-out actor") as bar:
-                hres = run_greedy(env, model.agent_heldout, hplan, scenes,
-                                  component_rng(eval_seed, "eval.heldout.postures"),
-                                  CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.words")),
-                                  bar)
-                kres = run_greedy(env, model.agent_heldout, kplan, scenes,
-                                  component_rng(eval_seed, "eval.heldout.kept_postures"),
-                                  CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
-                                  bar)
-            hs = summarize(hres)
-            full = [head["by_pair"].get(f"{ACTIONS[a]} {SLOTS[s]}") for a, s in held]
-            gen["heldout"] = {
-                "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
-                "success_rate": hs["success_rate"],
-                "by_pair": hs["by_pair"],
-                "trained_pairs_success_rate": summarize(kres)["success_rate"],
-                "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
-                    f is not None for f in full) else None,
-                "eval_episodes": hs["eval_episodes"],
-            }
+            gen["heldout"] = measure_heldout(model, env, table, scenes, head, eval_seed, progress)
         if ex.switch:
-            srng = component_rng(eval_seed, "eval.switch.plan")
-            splan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, srng, len(scenes))
-            switch = []
-            for a, s, _ in splan:
-                others = [c for c in ALL_COMBOS if c != (a, s)]
-                switch.append(others[int(srng.integers(len(others)))])
-            with progress.bar(len(splan), "evaluate changed commands") as bar:
-                sres = run_greedy(env, model.agent, splan, scenes, component_rng(eval_seed, "eval.switch.postures"),
-                                  CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.switch.words")),
-                                  bar, switch=switch)
-            kinds = {"action": [], "slot": [], "both": []}
-            for r in sres:
-                same_a, same_s = r["new_action"] == r["action"], r["new_slot"] == r["slot"]
-                kinds["slot" if same_a else "action" if same_s else "both"].append(r["success"])
-            gen["switch"] = {
-                "success_rate": _rate([r["success"] for r in sres]),
-                "by_change": {k: _rate(v) for k, v in kinds.items()},
-                "by_new_action": {name: _rate([r["success"] for r in sres if r["new_action"] == a])
-                                  for a, name in enumerate(ACTIONS)},
-                "eval_episodes": len(sres),
-            }
+            gen["switch"] = measure_switch(model, env, table, scenes, eval_seed, progress)
         metrics["generalisation"] = gen
 
         # -- namer, on new episodes
-        nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes)
-        with progress.bar(len(nplan), "evaluate namer") as bar:
-            nres = run_greedy(env, model.agent, nplan, scenes, component_rng(eval_seed, "eval.namer.postures"),
-                              CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
-        inputs, commands = namer_inputs(nres, nwords, table, scenes)
-        naming = naming_metrics(model.namer, inputs, commands)
-        naming["n_train_episodes"] = ex.namer_train_episodes
-        naming["n_test_episodes"] = len(inputs)
-        naming["actor_success_rate"] = _rate([r["success"] for r in nres])
-        naming["activation"] = cfg.namer.activation
-        metrics["naming"] = naming
-        comparison = {}
-        for act, namer in model.namers.items():
-            m = naming if act == cfg.namer.activation else naming_metrics(namer, inputs, commands)
-            comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
-                                                 "indecisive_rate", "verb_onset_step", "object_onset_step")}
-        metrics["naming_comparison"] = comparison
-        records["namer"] = namer_records(model.namers, nres, inputs, commands, scenes)
+        metrics["naming"], metrics["naming_comparison"], records["namer"] = measure_namer(
+            model, env, table, scenes, eval_seed, progress)
         metrics["paper"] = PAPER
     finally:
         env.close()
     return jsonable(metrics), records
+
+
+def measure_conditions(model: Model, env, table: LocalizerTable, scenes, plan, eval_seed: int,
+                       progress: Progress) -> tuple[dict, dict]:
+    """The actor on ``plan`` told the true and the localizer's target position (the same postures, scenes and
+    words); returns (the summary of each, the trajectories of the headline one for the plots)."""
+    ex = model.config.experiment
+    conditions, trajectories = {}, {}
+    for source in ("truth", "localizer"):
+        words = CommandWords(table, source, component_rng(eval_seed, "eval.words"))
+        headline = source == ex.target_source
+        with progress.bar(len(plan), f"evaluate actor ({source} target)") as bar:
+            results = run_greedy(env, model.agent, plan, scenes, component_rng(eval_seed, "eval.postures"),
+                                 words, bar, record=headline)
+        conditions[source] = summarize(results)
+        conditions[source]["localizer_correct_rate"] = _rate(words.correct)
+        if headline:
+            trajectories = trajectory_records(results, words.words, ex.trajectories_per_action, env, scenes)
+    return conditions, trajectories
+
+
+def measure_held_to_end(model: Model, table: LocalizerTable, scenes, plan, eval_seed: int,
+                        progress: Progress) -> dict | None:
+    """Where episodes end at success, the same episodes run to the time limit (else None)."""
+    cfg, ex = model.config, model.config.experiment
+    if not (cfg.env.terminate_on_success and cfg.env.terminate_actions):
+        return None
+    hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False))
+    words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
+    with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
+        hres = summarize(run_greedy(hold_env, model.agent, plan, scenes,
+                                    component_rng(eval_seed, "eval.postures"), words, bar))
+    hold_env.close()
+    return {key: hres[key] for key in ("success_rate", "by_action", "by_position")}
+
+
+def action_metrics(cfg: Config, conditions: dict, held_to_end: dict | None, training: dict | None) -> dict:
+    """``metrics["action"]``: the headline condition, both conditions, held to the end, the training's tail."""
+    ex = cfg.experiment
+    head = conditions[ex.target_source]
+    action = {key: head[key] for key in ("success_rate", "by_action", "by_position")}
+    action["episodes_trained"] = (training or {}).get("episodes_trained",
+                                                      cfg.cacla.episodes_per_slot * N_SLOTS)
+    action["eval_episodes"] = head["eval_episodes"]
+    action["target_source"] = ex.target_source
+    action["by_pair"] = head["by_pair"]
+    action["mean_final_distance"] = head["mean_final_distance"]
+    action["with_truth"] = conditions["truth"]
+    action["with_localizer"] = conditions["localizer"]
+    if held_to_end is not None:
+        action["held_to_end"] = held_to_end
+    if training and "training" in training:
+        action["training"] = training["training"]
+    return action
+
+
+def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict, eval_seed: int,
+                    progress: Progress) -> dict:
+    """The held-out-pairs actor on the pairs it never trained on and on those it did (``head``: the full
+    actor's summary, for comparison)."""
+    ex = model.config.experiment
+    held = ex.heldout_pair_indices()
+    kept = [c for c in ALL_COMBOS if c not in held]
+    hplan = combo_plan(held, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.plan"),
+                       len(scenes))
+    kplan = combo_plan(kept, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.kept"),
+                       len(scenes))
+    with progress.bar(len(hplan) + len(kplan), "evaluate held-out actor") as bar:
+        hres = run_greedy(env, model.agent_heldout, hplan, scenes,
+                          component_rng(eval_seed, "eval.heldout.postures"),
+                          CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.words")),
+                          bar)
+        kres = run_greedy(env, model.agent_heldout, kplan, scenes,
+                          component_rng(eval_seed, "eval.heldout.kept_postures"),
+                          CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
+                          bar)
+    hs = summarize(hres)
+    full = [head["by_pair"].get(f"{ACTIONS[a]} {SLOTS[s]}") for a, s in held]
+    return {
+        "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
+        "success_rate": hs["success_rate"],
+        "by_pair": hs["by_pair"],
+        "trained_pairs_success_rate": summarize(kres)["success_rate"],
+        "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
+            f is not None for f in full) else None,
+        "eval_episodes": hs["eval_episodes"],
+    }
+
+
+def measure_switch(model: Model, env, table: LocalizerTable, scenes, eval_seed: int, progress: Progress) -> dict:
+    """The changed-command experiment: half way through an episode the command becomes another pair's."""
+    ex = model.config.experiment
+    srng = component_rng(eval_seed, "eval.switch.plan")
+    splan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, srng, len(scenes))
+    switch = []
+    for a, s, _ in splan:
+        others = [c for c in ALL_COMBOS if c != (a, s)]
+        switch.append(others[int(srng.integers(len(others)))])
+    with progress.bar(len(splan), "evaluate changed commands") as bar:
+        sres = run_greedy(env, model.agent, splan, scenes, component_rng(eval_seed, "eval.switch.postures"),
+                          CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.switch.words")),
+                          bar, switch=switch)
+    kinds = {"action": [], "slot": [], "both": []}
+    for r in sres:
+        same_a, same_s = r["new_action"] == r["action"], r["new_slot"] == r["slot"]
+        kinds["slot" if same_a else "action" if same_s else "both"].append(r["success"])
+    return {
+        "success_rate": _rate([r["success"] for r in sres]),
+        "by_change": {k: _rate(v) for k, v in kinds.items()},
+        "by_new_action": {name: _rate([r["success"] for r in sres if r["new_action"] == a])
+                          for a, name in enumerate(ACTIONS)},
+        "eval_episodes": len(sres),
+    }
+
+
+def measure_namer(model: Model, env, table: LocalizerTable, scenes, eval_seed: int,
+                  progress: Progress) -> tuple[dict, dict, dict]:
+    """The namers on new episodes of the trained actor; returns (naming, the comparison of the namers'
+    activations, records for the plots)."""
+    cfg, ex = model.config, model.config.experiment
+    nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes)
+    with progress.bar(len(nplan), "evaluate namer") as bar:
+        nres = run_greedy(env, model.agent, nplan, scenes, component_rng(eval_seed, "eval.namer.postures"),
+                          CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
+    inputs, commands = namer_inputs(nres, nwords, table, scenes)
+    naming = naming_metrics(model.namer, inputs, commands)
+    naming["n_train_episodes"] = ex.namer_train_episodes
+    naming["n_test_episodes"] = len(inputs)
+    naming["actor_success_rate"] = _rate([r["success"] for r in nres])
+    naming["activation"] = cfg.namer.activation
+    comparison = {}
+    for act, namer in model.namers.items():
+        m = naming if act == cfg.namer.activation else naming_metrics(namer, inputs, commands)
+        comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
+                                             "indecisive_rate", "verb_onset_step", "object_onset_step")}
+    return naming, comparison, namer_records(model.namers, nres, inputs, commands, scenes)
 
 
 def trajectory_records(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
