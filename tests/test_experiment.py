@@ -111,11 +111,27 @@ def test_quick_budget_overrides():
     ({"seed": -1}, "seed"),
     ({"colour": 1}, "colour"),
     ({"cacla": 3}, "cacla"),
+    ({"nosuch": {"a": 1}}, "nosuch"),
+    ({"nosuch.key": 1}, "nosuch.key"),
 ])
 def test_bad_values_name_the_dotted_key(values, key):
     with pytest.raises(ValueError) as err:
         C.from_dict(values)
     assert key in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("overrides, key", [
+    ({"nosuch.key": 1}, "nosuch.key"),
+    ({"nosuch": {"a": 1}}, "nosuch"),
+    ({"env.nosuch.x": 1}, "env.nosuch.x"),
+    ({"env.reward.bogus": 1}, "env.reward.bogus"),
+    ({"seed.x": 1}, "seed.x"),
+])
+def test_unknown_override_keys_are_one_line_errors_naming_the_key(overrides, key):
+    with pytest.raises(ValueError) as err:
+        C.with_overrides(C.Config(), overrides)
+    assert str(err.value).startswith(f"unknown config key {key} (")
     assert "\n" not in str(err.value)
 
 

@@ -270,16 +270,21 @@ def read_file(path: str | os.PathLike) -> dict[str, Any]:
 
 
 def with_overrides(config: Config, overrides: Mapping[str, Any]) -> Config:
-    """A copy of ``config`` with dotted keys set (``{"cacla.gamma": 0.95}``), validated."""
+    """A copy of ``config`` with dotted keys set (``{"cacla.gamma": 0.95}``), validated; an unknown key, or a
+    section that does not exist, is a ``ValueError`` naming the dotted key."""
     values = config.to_dict()
     for dotted, v in overrides.items():
-        node = values
-        *parents, last = dotted.split(".")
-        for p in parents:
-            node = node[p]
-        if last not in node:
-            raise ValueError(f"unknown config key {dotted}")
-        node[last] = v
+        parts = dotted.split(".")
+        node, where = values, "the top level"
+        for i, key in enumerate(parts):
+            if not isinstance(node, dict):
+                raise ValueError(f"unknown config key {dotted} ({where} is a setting, not a section)")
+            if key not in node:
+                raise ValueError(f"unknown config key {dotted} (known at {where}: {', '.join(node)})")
+            if i == len(parts) - 1:
+                node[key] = v
+            else:
+                node, where = node[key], ".".join(parts[:i + 1])
     return from_dict(values)
 
 
