@@ -45,3 +45,19 @@ def drive_through(env, waypoints, steps_per_waypoint: int = 15):
             w.step(start + (q - start) * k / steps_per_waypoint, env.config.frame_skip)
             env.memory.update(env.snapshot())
     return env.snapshot()
+
+
+def first_success_config():
+    """The first-success protocol's config (``configs/first_success.toml``): the set-up many tests check."""
+    from pathlib import Path
+
+    from actionwords.config import load_config
+
+    return load_config(Path(__file__).resolve().parents[1] / "configs" / "first_success.toml")
+
+
+def first_success_env(**changes):
+    """The first-success protocol's ``EnvConfig``, with ``changes``."""
+    import dataclasses
+
+    return dataclasses.replace(first_success_config().env, **changes)

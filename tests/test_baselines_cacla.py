@@ -18,9 +18,9 @@ def test_cacla_on_the_default_task_counts_steps_and_episodes_as_taken(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     r = json.loads(out.read_text())
     assert r["task"] == "default" and r["episodes"] == 600  # the default plan: 200 episodes per slot
-    # episodes end at success, so the plan takes fewer than 600 x 60 steps; checkpoints fall where a
+    # at most 600 x 60 steps (fewer where an episode ends at success); checkpoints fall where a
     # multiple of --eval-every was crossed, and the last one at the end
-    assert 600 <= r["env_steps"] < 600 * 60
+    assert 600 <= r["env_steps"] <= 600 * 60
     steps = [c["env_steps"] for c in r["curve"]]
     assert steps[0] == 0 and steps[-1] == r["env_steps"] and steps == sorted(set(steps))
     assert all(b // 5000 > a // 5000 for a, b in zip(steps[:-2], steps[1:-1]))

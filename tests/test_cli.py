@@ -66,12 +66,15 @@ def test_train_writes_a_complete_run_folder(quick_run):
         assert keys <= set(metrics[section]), section
     assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
     assert set(metrics["action"]["by_position"]) == {"left", "middle", "right"}
-    # episodes end at success (the default), so the same episodes are also judged at the time limit
-    assert set(metrics["action"]["held_to_end"]["by_action"]) == {"point", "touch", "push"}
-    assert 0 <= metrics["action"]["held_to_end"]["success_rate"] <= 1
+    # the command stream (the default): judged at the end of each window, chains, starts from rest
+    assert metrics["protocol"] == {"name": "stream", "judged": "window_end", "window_steps": 60, "chain_length": 5,
+                                   "start": "workspace"}
+    assert metrics["chains"]["length"] == 5 and len(metrics["chains"]["by_position"]) == 5
+    assert set(metrics["action"]["from_rest"]) >= {"success_rate", "by_action"}
+    assert "push_toward_robot_rate" in metrics["action"] and "switch_latency_steps" in metrics["naming"]
     assert metrics["localizer"]["n_train"] == 144 and metrics["localizer"]["n_test"] == 72
     assert "NaN" not in (quick_run / "metrics.json").read_text()
-    assert {"heldout", "switch", "novel_postures"} <= set(metrics["generalisation"])
+    assert {"heldout", "switch"} <= set(metrics["generalisation"])
     assert set(metrics["naming_comparison"]) == {"linear", "tanh"}
     config = load_config(quick_run / "config.json")  # the resolved config loads back
     assert config.seed == 3 and config.experiment.quick

@@ -282,6 +282,8 @@ def test_train_goal_reaches_the_trainer(monkeypatch):
         return []
 
     monkeypatch.setattr(train, "train", fake_train)
+    monkeypatch.setattr(train, "train_stream", lambda env, agent, plan, scenes, rng, protocol, **kw: fake_train(
+        env, agent, plan, scenes, rng, **kw))
     for goal, attend in (("attended", True), ("word", False)):
         cfg = C.from_dict({"experiment": {"train_goal": goal}, "cacla": {"episodes_per_slot": 3}})
         train.train_actor(None, cfg, None, [None] * 36, Progress(False), "cacla")

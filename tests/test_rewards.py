@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from helpers import first_success_config
+
 from actionwords.rewards import EpisodeMemory, Goal, RewardConfig, Snapshot, hand_to_goal, reward_terms, success
 
-CFG = RewardConfig()
+CFG = first_success_config().env.reward  # the first-success protocol's rewards and success tests
 EPS = 1e-4
 TOP = np.array([0.25, -0.09, 0.606])
 CENTRE = np.array([0.25, -0.09, 0.578])
@@ -45,12 +49,12 @@ def test_point_success_is_within_3_cm_of_the_spot_and_nothing_ever_touched():
 
 def test_point_distance_is_manhattan_touch_and_push_euclidean():
     s = snap(TOP + [CFG.point_clearance + 0.03, 0.04, 0])
-    plain = Goal.make("point", TARGET, TOP, CENTRE, RewardConfig(point_cone=0.0))  # point without its funnel
+    plain = Goal.make("point", TARGET, TOP, CENTRE, dataclasses.replace(CFG, point_cone=0.0))  # point without its funnel
     d = s.hand - plain.point
     assert hand_to_goal(s, plain) == pytest.approx(np.abs(d).sum())
     d = s.hand - goal("push").point
     assert hand_to_goal(s, goal("push")) == pytest.approx(np.linalg.norm(d))
-    flat = Goal.make("touch", TARGET, TOP, CENTRE, RewardConfig(touch_cone=0.0))  # touch without its funnel
+    flat = Goal.make("touch", TARGET, TOP, CENTRE, dataclasses.replace(CFG, touch_cone=0.0))  # touch without its funnel
     assert hand_to_goal(s, flat) == pytest.approx(np.linalg.norm(s.hand - flat.point))
 
 
@@ -146,7 +150,7 @@ def test_approach_term_rewards_the_step_towards_the_goal():
 
 
 def test_touch_cone_makes_the_goal_rise_with_horizontal_distance_beyond_its_radius():
-    cfg = RewardConfig(touch_cone=1.0, cone_radius=0.02)
+    cfg = dataclasses.replace(CFG, touch_cone=1.0, cone_radius=0.02)
     g = Goal.make("touch", TARGET, TOP, CENTRE, cfg)
     # within the radius the funnel is flat: the distance is the plain Euclidean one
     near = snap(g.point + [0.015, 0.0, 0.01])
@@ -160,7 +164,7 @@ def test_touch_cone_makes_the_goal_rise_with_horizontal_distance_beyond_its_radi
     on = dict(hand_touch=(False, True, False), arm=(False, True, False))
     assert success(snap(g.point, **on), memory((False, True, False)), g, cfg)
     # each action reads its own funnel
-    assert Goal.make("point", TARGET, TOP, CENTRE, RewardConfig(point_cone=0.0)).cone == 0.0
+    assert Goal.make("point", TARGET, TOP, CENTRE, dataclasses.replace(CFG, point_cone=0.0)).cone == 0.0
     assert Goal.make("push", TARGET, TOP, CENTRE, cfg).cone == 0.0  # push has no funnel
 
 
@@ -173,7 +177,7 @@ def test_push_contact_is_taxed_only_in_steps_where_the_target_does_not_move():
     assert reward_terms(moving, g, CFG, last_displacement=before)["stuck"] == 0
     assert reward_terms(still, g, CFG, last_displacement=before)["stuck"] < 0
     # with push_stuck_step = 0 every step of contact below the threshold is taxed
-    every = RewardConfig(push_stuck_step=0.0)
+    every = dataclasses.replace(CFG, push_stuck_step=0.0)
     assert reward_terms(moving, Goal.make("push", TARGET, TOP, CENTRE, every), every, last_displacement=before)["stuck"] < 0
 
 

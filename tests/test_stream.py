@@ -54,7 +54,8 @@ def test_push_must_end_farther_from_the_shoulder():
     short = verdict("push", snap(CENTRE, shift=(0.04, 0.0)))
     assert not short.success and "4.0 of 5.0 cm" in short.reason
     # the same pull is a success of the direction-blind test, and not of push_outward's
-    assert success(snap(CENTRE, shift=(-0.06, 0.0)), EpisodeMemory(), goal("push", RewardConfig()), RewardConfig())
+    blind = RewardConfig(push_outward=False)
+    assert success(snap(CENTRE, shift=(-0.06, 0.0)), EpisodeMemory(), goal("push", blind), blind)
     assert not success(snap(CENTRE, shift=(-0.06, 0.0)), EpisodeMemory(), goal("push"), CFG)
 
 
@@ -106,7 +107,7 @@ def test_hold_bonus_pays_only_while_the_judged_result_holds():
     g = goal("point", cfg)
     assert reward_terms(snap(spot), g, cfg, memory=EpisodeMemory())["hold"] == 2.0
     assert reward_terms(snap(spot + [0.05, 0, 0]), g, cfg, memory=EpisodeMemory())["hold"] == 0.0
-    assert "hold" not in reward_terms(snap(spot), g, RewardConfig(), memory=EpisodeMemory())
+    assert "hold" not in reward_terms(snap(spot), g, RewardConfig(hold_bonus=0.0), memory=EpisodeMemory())
 
 
 # ------------------------------------------------------------------ postures and tidying up

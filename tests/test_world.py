@@ -19,7 +19,7 @@ from actionwords.cacla import evaluate
 from actionwords.world.env import EnvConfig, ICubTableEnv
 from actionwords.world.kinematics import end_effector_pose
 from actionwords.world.physics import TableWorld, scene_xml_path
-from helpers import drive_through, solve_ik
+from helpers import drive_through, first_success_config, first_success_env, solve_ik
 
 SCENE = "red block, green cylinder, blue ball"
 
@@ -87,7 +87,7 @@ def test_hand_reaches_above_onto_and_beside_every_slot(slot):
 # -------------------------------------------------------------------- physics
 @pytest.mark.parametrize("slot", [0, 1, 2])
 def test_pressing_down_on_an_object_turns_touch_on_and_names_it(slot):
-    env = ICubTableEnv()
+    env = ICubTableEnv(first_success_env())
     env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "touch"})
     shape = env.world.shape_in_slot(slot)
     top = env.world.object_top(shape)
@@ -111,7 +111,7 @@ PUSH_PATHS = {
 @pytest.mark.parametrize("slot", [0, 1, 2])
 @pytest.mark.parametrize("direction", sorted(PUSH_PATHS))
 def test_driving_through_an_object_moves_it_and_leaves_the_others(direction, slot):
-    env = ICubTableEnv()
+    env = ICubTableEnv(first_success_env())
     env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "push"})
     target = env.goal.target
     c = env.world.start_positions[target]
@@ -126,7 +126,7 @@ def test_driving_through_an_object_moves_it_and_leaves_the_others(direction, slo
 
 def test_contacts_between_control_steps_are_counted():
     # a fast sweep of the arm across the objects: some step must touch one only in mid-step
-    env = ICubTableEnv(EnvConfig(max_joint_delta_deg=30.0))
+    env = ICubTableEnv(first_success_env(max_joint_delta_deg=30.0))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "point"})
     w = env.world
     caught = False
@@ -141,7 +141,7 @@ def test_contacts_between_control_steps_are_counted():
 
 
 def test_no_contact_when_the_hand_is_in_the_air():
-    env = ICubTableEnv()
+    env = ICubTableEnv(first_success_env())
     env.reset(seed=0, options={"scene": SCENE, "slot": 0, "action": "point"})
     snap = env.snapshot()
     assert snap.touch == 0.0 and not snap.arm_contacts.any()
@@ -159,7 +159,7 @@ def test_env_is_registered_and_passes_check_env():
 
 
 def test_same_seed_gives_identical_rollouts():
-    envs = [ICubTableEnv(), ICubTableEnv()]
+    envs = [ICubTableEnv(first_success_env()), ICubTableEnv(first_success_env())]
     rng = np.random.default_rng(5)
     actions = rng.uniform(-1, 1, (50, 4))
     traces = []
@@ -174,7 +174,7 @@ def test_same_seed_gives_identical_rollouts():
 
 
 def test_observation_layout_and_truncation():
-    env = ICubTableEnv(EnvConfig(episode_steps=5))
+    env = ICubTableEnv(first_success_env(episode_steps=5))
     obs, info = env.reset(seed=1, options={"scene": SCENE, "action": "push", "slot": "right"})
     assert obs.shape == (11,)
     np.testing.assert_array_equal(obs[5:8], [0, 0, 1])
@@ -190,7 +190,7 @@ def test_observation_layout_and_truncation():
 
 @pytest.mark.parametrize("terminate, allow", [(True, True), (True, False), (False, True)])
 def test_an_episode_ends_on_the_step_the_command_succeeds(terminate, allow):
-    env = ICubTableEnv(EnvConfig(terminate_on_success=terminate))
+    env = ICubTableEnv(first_success_env(terminate_on_success=terminate))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
     top = env.world.object_top(env.world.shape_in_slot(1))
     drive_through(env, [top + [0, 0, 0.06]])  # above the target: not yet a success
@@ -208,7 +208,7 @@ def test_an_episode_ends_on_the_step_the_command_succeeds(terminate, allow):
 
 
 def test_a_success_on_the_last_step_is_terminated_not_truncated():
-    env = ICubTableEnv(EnvConfig(episode_steps=1))
+    env = ICubTableEnv(first_success_env(episode_steps=1))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
     drive_through(env, [env.world.object_top(env.world.shape_in_slot(1)) + [0, 0, 0.06], env.goal.point])
     _, _, term, trunc, info = env.step(np.zeros(4))
@@ -219,12 +219,31 @@ def test_an_old_run_config_keeps_the_episodes_it_was_made_with(tmp_path):
     from actionwords.config import Config
     from actionwords.experiment.runs import load_config_file
 
-    values = json.loads(Config().to_json())
+    values = json.loads(first_success_config().to_json())
     del values["env"]["terminate_on_success"], values["env"]["terminate_actions"]  # written before they existed
     (tmp_path / "config.json").write_text(json.dumps(values))
     assert load_config_file(tmp_path / "config.json").env.terminate_on_success is False
-    (tmp_path / "config.json").write_text(Config().to_json())
+    (tmp_path / "config.json").write_text(first_success_config().to_json())
     assert load_config_file(tmp_path / "config.json").env.terminate_on_success is True
+    (tmp_path / "config.json").write_text(Config().to_json())
+    assert load_config_file(tmp_path / "config.json") == Config()
+
+
+def test_a_run_from_before_the_command_stream_loads_with_its_own_protocol(tmp_path):
+    """No [protocol] section, none of the stream's keys, and the retired reward knobs at their inert values."""
+    from actionwords.experiment.runs import load_config_file
+
+    values = json.loads(first_success_config().to_json())
+    del values["protocol"], values["env"]["init_region"], values["experiment"]["heldout_rotation"]
+    for key in ("push_outward", "hold_bonus", "push_follow_max", "touch_clearance", "disturb_penalty"):
+        del values["env"]["reward"][key]
+    values["env"]["reward"].update(push_cone=0.0, push_drive=0.0, touch_goal_follows=False)
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    assert load_config_file(tmp_path / "config.json") == first_success_config()
+    values["env"]["reward"]["push_drive"] = 80.0  # a retired knob that did something cannot be reproduced
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    with pytest.raises(ValueError, match="push_drive = 80.0, which no longer exists"):
+        load_config_file(tmp_path / "config.json")
 
 
 def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
@@ -246,7 +265,7 @@ def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):
 
 @pytest.mark.parametrize("base", ["position", "target"])
 def test_applied_action_is_the_command_inside_the_limits_and_zero_pressing_a_limit(base):
-    env = ICubTableEnv(EnvConfig(action_base=base))
+    env = ICubTableEnv(first_success_env(action_base=base))
     w = env.world
     mid = (w.joint_low + w.joint_high) / 2
     env.reset(seed=0, options={"scene": SCENE, "action": "touch", "slot": "middle", "arm": mid})
@@ -280,17 +299,17 @@ def test_a_bad_run_config_names_its_file(tmp_path):
 
 
 def test_terminate_actions_limits_which_commands_end_early():
-    env = ICubTableEnv(EnvConfig(terminate_actions=("push",)))
+    env = ICubTableEnv(first_success_env(terminate_actions=("push",)))
     env.reset(seed=0, options={"scene": SCENE, "slot": 1, "action": "touch"})
     drive_through(env, [env.world.object_top(env.world.shape_in_slot(1)) + [0, 0, 0.06], env.goal.point])
     _, _, term, _, info = env.step(np.zeros(4))
     assert info["is_success"] and not term
     with pytest.raises(ValueError, match="terminate_actions"):
-        EnvConfig(terminate_actions=("wave",)).validate()
+        first_success_env(terminate_actions=("wave",)).validate()
 
 
 def test_a_changed_command_cannot_end_the_episode_before_the_switch():
-    env = ICubTableEnv(EnvConfig(episode_steps=6))
+    env = ICubTableEnv(first_success_env(episode_steps=6))
     allowed = []
     step = env.step
 
@@ -314,7 +333,7 @@ def test_a_changed_command_cannot_end_the_episode_before_the_switch():
 
 
 def test_target_code_is_what_the_actor_sees_and_success_uses_the_true_slot():
-    env = ICubTableEnv()
+    env = ICubTableEnv(first_success_env())
     obs, _ = env.reset(seed=1, options={"scene": SCENE, "action": "touch", "slot": 0, "target_code": [0.1, 0.8, 0.1]})
     np.testing.assert_allclose(obs[8:11], [0.1, 0.8, 0.1])
     assert env.slot == 0 and env.goal.target == SHAPES.index("block")
@@ -329,7 +348,7 @@ def test_render_rgb_array():
 
 
 def test_initial_postures_are_clear_of_the_table():
-    env = ICubTableEnv()
+    env = ICubTableEnv(first_success_env())
     for seed in range(10):
         env.reset(seed=seed)
         assert env.world.hand_position()[2] > env.world.table_height + env.config.init_min_hand_height - 1e-9
@@ -354,7 +373,7 @@ def test_bad_scene_raises_naming_the_value(text, bad):
 
 
 def test_bad_slot_raises():
-    env = ICubTableEnv()
+    env = ICubTableEnv(first_success_env())
     with pytest.raises(ValueError, match="7"):
         env.reset(seed=0, options={"slot": 7})
     with pytest.raises(ValueError, match="top"):

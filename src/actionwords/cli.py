@@ -161,10 +161,16 @@ def summary_lines(m: dict) -> str:
         extra.append(f"changed command {_f(gen['switch']['success_rate'])}")
     if extra:
         lines.append("            " + "  ".join(extra))
+    if "from_rest" in act:
+        lines.append(f"            from rest {_f(act['from_rest']['success_rate'])}  pushes pulled towards the robot "
+                     f"{_f(act.get('push_toward_robot_rate'))}  chains: {_f(m['chains']['mean_completed'])} of "
+                     f"{m['chains']['length']} in a row  (judged at the end of {m['protocol']['window_steps']}-step "
+                     f"windows)")
+    tail = (f"latency after a change {_f(nm['switch_latency_steps'])} steps" if "switch_latency_steps" in nm
+            else f"onset verb {_f(nm['verb_onset_step'])} object {_f(nm['object_onset_step'])}")
     lines.append(
         f"namer       sentence {_f(nm['sentence_accuracy'])}  verb {_f(nm['verb_accuracy'])}  "
-        f"object {_f(nm['object_accuracy'])}  indecisive {_f(nm['indecisive_rate'])} (paper ~0.15)  "
-        f"onset verb {_f(nm['verb_onset_step'])} object {_f(nm['object_onset_step'])}"
+        f"object {_f(nm['object_accuracy'])}  indecisive {_f(nm['indecisive_rate'])} (paper ~0.15)  " + tail
     )
     return "\n".join(lines)
 

@@ -64,7 +64,11 @@ class ExperimentConfig:
     heldout: bool = True
     """train a second actor without ``heldout_pairs`` and test it on them."""
     heldout_pairs: tuple[str, ...] = ("point left", "touch middle", "push right")
-    """(action slot) pairs left out of the held-out actor's training: one per action, each at another slot."""
+    """(action slot) pairs left out of the held-out actor's training: one per action, each at another slot
+    (used when ``heldout_rotation`` is off)."""
+    heldout_rotation: bool = True
+    """hold out rotation ``seed mod 3`` of the pairs instead: seed s leaves out (point, slot s mod 3),
+    (touch, slot s+1 mod 3), (push, slot s+2 mod 3), so a sweep over seeds holds out every pair."""
     switch: bool = True
     """changed-command experiment: the command changes half way through an episode."""
     trajectories_per_action: int = 4
@@ -151,6 +155,7 @@ QUICK_OVERRIDES: dict[str, Any] = {
     "experiment.namer_train_episodes": 36,
     "experiment.namer_test_episodes": 18,
     "experiment.trajectories_per_action": 2,
+    "protocol.rest_episodes_per_combo": 1,
     "experiment.quick": True,
 }
 

@@ -208,7 +208,34 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
+def plot_namer_chain(rec: dict, activation: str, path: Path) -> None:
+    """The namer's outputs through one chain of commands (the stream protocol), a band per window."""
+    y = rec[f"outputs_{activation}"][0]
+    starts = list(rec["window_start"]) + [len(y)]
+    units = list(ACTIONS) + list(OBJECT_WORDS)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 5.2), sharex=True)
+    for u, name in enumerate(units):
+        ax = top if u < len(ACTIONS) else bottom
+        ax.plot(np.arange(len(y)), y[:, u], color=UNIT_COLORS.get(name), lw=1.3, label=name)
+    for k, cmd in enumerate(rec["command"]):
+        ok = bool(rec["success"][k]) if k < len(rec["success"]) else False
+        for ax in (top, bottom):
+            ax.axvspan(starts[k], starts[k + 1], color="#e8f5e9" if ok else "#fdecea", zorder=0)
+            ax.axvline(starts[k], color="#888", lw=0.8)
+        top.text((starts[k] + starts[k + 1]) / 2, 1.08, f'"{cmd}"', ha="center", fontsize=8)
+    for ax, label in ((top, "verb units"), (bottom, "object-word units")):
+        ax.axhline(0.5, color="#999", lw=0.6, ls=":")
+        ax.set_ylabel(label)
+        ax.set_ylim(-0.3, 1.25)
+        ax.legend(fontsize=7, ncol=6, loc="lower right")
+    bottom.set_xlabel("step of the chain (a new command at each grey line; green: judged a success, red: failed)")
+    fig.suptitle(f"namer outputs ({activation} reservoir) through one chain of commands, without reset", fontsize=10)
+    save_figure(fig, path)
+
+
 def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
+    if "window_start" in rec:
+        return plot_namer_chain(rec, activation, path)
     outputs = rec.get(f"outputs_{activation}")
     commands = rec.get("command", np.array([]))
     n = max(1, len(commands))
@@ -233,6 +260,20 @@ def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
 
 def plot_namer_accuracy(metrics: dict, path: Path) -> None:
     nm = metrics["naming"]
+    if "switch_latency_steps" in nm:  # the stream protocol: judged at each window's end
+        fig, ax = plt.subplots(figsize=(7, 3.6))
+        keys = [("sentence", "sentence_accuracy"), ("verb", "verb_accuracy"), ("object word", "object_accuracy"),
+                ("indecisive", "indecisive_rate")]
+        vals = [_num(nm.get(k)) for _, k in keys]
+        ax.bar([k for k, _ in keys], vals, color=["#333", "#1f77b4", "#ff7f0e", "#999"])
+        for i, v in enumerate(vals):
+            ax.text(i, (0 if np.isnan(v) else v) + 0.02, f"{v:.2f}", ha="center", fontsize=9)
+        ax.set_ylim(0, 1.1)
+        lat = nm.get("switch_latency_steps")
+        ax.set_title("namer at the end of each command's window, in the stream; after a command change it says "
+                     f"the new sentence within {_num(lat):.1f} steps on average", fontsize=9)
+        save_figure(fig, path)
+        return
     fig, ax = plt.subplots(figsize=(7, 3.6))
     for key, label in (("verb_accuracy_by_step", "verb"), ("object_accuracy_by_step", "object word"),
                        ("sentence_accuracy_by_step", "sentence")):
@@ -318,6 +359,11 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
         ("action success, localizer's target", dig(act, "with_localizer.success_rate"), ""),
         *([("action success, the same episodes judged at the time limit", dig(act, "held_to_end.success_rate"), "")]
           if "held_to_end" in act else []),
+        *([("action success from the rest region", dig(act, "from_rest.success_rate"), ""),
+           ("pushes that pulled the target towards the robot", act.get("push_toward_robot_rate"), ""),
+           ("chains of 5: mean commands completed in a row", dig(metrics, "chains.mean_completed"), ""),
+           ("namer: steps to name a new command", nm.get("switch_latency_steps"), "")]
+          if "from_rest" in act else []),
         ("held-out pairs (held-out actor)", dig(gen, "heldout.success_rate"), "journal: generalises"),
         ("changed command (judged on the new one)", dig(gen, "switch.success_rate"), "journal: adapts"),
         ("namer sentence accuracy (end of episode)", nm.get("sentence_accuracy"), "–"),

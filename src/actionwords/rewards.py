@@ -46,14 +46,14 @@ __all__ = ["RewardConfig", "Snapshot", "Goal", "EpisodeMemory", "Verdict", "hand
 class RewardConfig:
     # goals
     point_clearance: float = 0.05  # pointing spot: this far above the target's top (m)
-    touch_clearance: float = 0.005  # touch goal: the fingertip's centre this far above the target's top (m);
-    # the finger is 9 mm thick, so there it rests on the top; a goal any lower could only be
-    # reached by shoving the target away, which the distance term would then reward
+    touch_clearance: float = -0.01  # touch goal: the fingertip's centre this far above the target's top (m); the
+    # finger is 9 mm thick, so a goal 1 cm into the top makes the hand that holds it press down onto the target
+    # (the first-success protocol used 0.005: the hand passing the top ended the episode)
     push_reach: float = -0.02  # push goal: this far beyond the target's centre, away from the robot (m); negative:
     # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand pressing on it keeps pressing
-    push_follow_max: float = 0.0  # ... but only this far (m), so the hand stops once the push is done; 0: no limit
+    push_follow_max: float = 0.08  # ... but only this far (m), so the hand stops once the push is done; 0: no limit
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
     point_cone: float = 1.0  # point: the spot, as the distance term sees it, rises by this many metres per metre of
@@ -73,7 +73,7 @@ class RewardConfig:
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
     push_progress_weight: float = 30.0  # push: per metre the target has moved along the table (a level, paid every
     # step, capped at twice push_min_displacement)
-    push_outward: bool = False  # push: progress is the target's gain in distance from the shoulder (a pull costs),
+    push_outward: bool = True  # push: progress is the target's gain in distance from the shoulder (a pull costs),
     # success needs it to end farther away, and the goal sits behind the target on the line from the shoulder
     # (push_reach along it); off: any direction counts and the goal is push_reach along x
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
@@ -83,7 +83,7 @@ class RewardConfig:
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
-    hold_bonus: float = 0.0  # paid at every step at which the command, judged as at the end of a window, is met
+    hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
     disturb_penalty: float = 0.0  # per step, per window_other_max_displacement the most-moved object that may not
     # move has moved so far in the window (capped at 2x): a knocked object costs until the window ends
     # success criteria (met now: the first-success protocol)

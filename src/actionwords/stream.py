@@ -44,7 +44,7 @@ PROTOCOLS = ("stream", "first_success")
 class ProtocolConfig:
     """How commands are given and judged."""
 
-    name: str = "first_success"
+    name: str = "stream"
     """"stream": commands in a continuing stream, judged at the end of each window; "first_success": one
     command per episode from the posture box, ended at the first step at which it succeeds."""
     train_restart_share: float = 0.2
@@ -156,26 +156,48 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
     return curve
 
 
-def stream_plan(combos: list[tuple[int, int]], per_combo: int, rng: np.random.Generator,
-                n_scenes: int) -> list[tuple[int, int, int]]:
-    """``per_combo`` commands (action, slot, scene index) of each pair, in a shuffled order."""
+def stream_plan(combos: list[tuple[int, int]], per_combo: int, rng: np.random.Generator, n_scenes: int,
+                chain_length: int = 1) -> list[tuple[int, int, int]]:
+    """``per_combo`` commands (action, slot, scene index) of each pair in a shuffled order, one scene for
+    each run of ``chain_length`` commands (a chain keeps its table)."""
     cmds = [(a, s) for a, s in combos for _ in range(per_combo)]
-    order = rng.permutation(len(cmds))
-    return [(cmds[k][0], cmds[k][1], int(rng.integers(n_scenes))) for k in order]
+    plan = []
+    for i, k in enumerate(rng.permutation(len(cmds))):
+        if i % chain_length == 0:
+            si = int(rng.integers(n_scenes))
+        plan.append((cmds[k][0], cmds[k][1], si))
+    return plan
+
+
+def namer_chain_plan(n: int, chain_length: int, rng: np.random.Generator, scenes: list):
+    """``n`` commands cycling through every (verb, object word) in shuffled rounds, cut into chains of
+    ``chain_length`` that each keep one random scene; returns (plan, words)."""
+    from actionwords.lexicon import all_commands
+
+    commands = all_commands()
+    plan, words = [], []
+    while len(plan) < n:
+        for k in rng.permutation(len(commands)):
+            if len(plan) == n:
+                break
+            if len(plan) % chain_length == 0:
+                si = int(rng.integers(len(scenes)))
+            cmd = commands[k]
+            plan.append((cmd.action_index, scenes[si].slot_of(cmd.word), si))
+            words.append(cmd.word)
+    return plan, words
 
 
 def run_chains(env, agent, plan: list[tuple[int, int, int]], chain_length: int, scenes: list,
                rng: np.random.Generator, protocol: ProtocolConfig, target_code: TargetCode | None = None,
                record: bool = False, start: str | None = None, tick: Callable[[int], None] | None = None) -> list[dict]:
     """Greedy streams: the plan cut into chains of ``chain_length`` commands, each chain from a new posture
-    (``start``: a posture region, default the env's ``init_region``), the arm kept between commands."""
+    (``start``: a posture region, default the env's ``init_region``), the arm kept between commands (with
+    the same scene, the objects are tidied back: plan a chain's commands on one scene, ``stream_plan``)."""
     results = []
     for i, (a, s, si) in enumerate(plan):
         position = i % chain_length
         arm = start if position == 0 else "keep"
-        if position == 0:
-            scene_index = si  # a chain keeps its scene: the objects are tidied back into their slots
-        si = scene_index
         options = _options(a, s, scenes[si], target_code, arm)
         env.reset(seed=int(rng.integers(2**31)), options=options)
         from_rest = env.in_rest_region()
@@ -325,13 +347,20 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
     ``sentence_accuracy`` (and verb / object): share of windows whose last step names the window's
     command.  ``switch_latency_steps``: over the windows after the first of a chain (a command change)
     that end named right, the mean number of steps from the change until the sentence is the new one
-    and stays so to the window's end.  ``indecisive_rate``: share of window ends with two or more
-    object units above 0.5.
+    and stays so to the window's end.  ``verb_onset_step`` / ``object_onset_step``: the same for the verb
+    and the object word alone, over every window that ends with it right.  ``indecisive_rate``: share of
+    window ends with two or more object units above 0.5.
     """
     from actionwords.namer import ACTIVE_THRESHOLD, OBJECT_SLICE, VERB_SLICE
 
     outputs = namer.outputs_batch(inputs)
     verb_ok, obj_ok, sent_ok, indecisive, latency, never = [], [], [], [], [], 0
+    onsets: dict[str, list[int]] = {"verb": [], "object": []}
+
+    def onset(flags: np.ndarray) -> int:
+        wrong = np.flatnonzero(~flags)
+        return int(wrong[-1] + 1) if wrong.size else 0
+
     for y, starts in zip(outputs, windows):
         bounds = [t for t, _ in starts] + [len(y)]
         for k, (t0, cmd) in enumerate(starts):
@@ -343,10 +372,12 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
             obj_ok.append(bool(o[-1]))
             sent_ok.append(bool(ok[-1]))
             indecisive.append(bool((seg[-1, OBJECT_SLICE] > ACTIVE_THRESHOLD).sum() >= 2))
+            for key, flags in (("verb", v), ("object", o)):
+                if flags[-1]:
+                    onsets[key].append(onset(flags))
             if k > 0:
                 if ok[-1]:
-                    wrong = np.flatnonzero(~ok)
-                    latency.append(int(wrong[-1] + 1) if wrong.size else 0)
+                    latency.append(onset(ok))
                 else:
                     never += 1
     changes = len(latency) + never
@@ -355,6 +386,8 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
         "verb_accuracy": _rate(verb_ok),
         "object_accuracy": _rate(obj_ok),
         "indecisive_rate": _rate(indecisive),
+        "verb_onset_step": float(np.mean(onsets["verb"])) if onsets["verb"] else None,
+        "object_onset_step": float(np.mean(onsets["object"])) if onsets["object"] else None,
         "switch_latency_steps": float(np.mean(latency)) if latency else None,
         "switch_never_named_rate": never / changes if changes else None,
         "n_windows": len(sent_ok),

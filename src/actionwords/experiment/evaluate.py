@@ -21,6 +21,7 @@ from actionwords.cacla import CaclaAgent, evaluate
 from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
 from actionwords.experiment.runs import Model, load_run
+from actionwords.experiment.stream_eval import heldout_pairs, measure_stream
 from actionwords.jsonio import dig, jsonable
 from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS
 from actionwords.localizer import error_breakdown
@@ -59,6 +60,8 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
             training: dict | None = None) -> tuple[dict, dict]:
     """Every evaluation of the three modules; returns (metrics, records for the plots)."""
     cfg, ex = model.config, model.config.experiment
+    if cfg.protocol.name == "stream":
+        return measure_stream(model, data, split, eval_seed, progress, training, localizer_metrics)
     scenes = list(data.scenes)
     table = LocalizerTable.build(model.localizer, data)
     env = ICubTableEnv(cfg.env)
@@ -152,7 +155,7 @@ def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict
     """The held-out-pairs actor on the pairs it never trained on and on those it did (``head``: the full
     actor's summary, for comparison)."""
     ex = model.config.experiment
-    held = ex.heldout_pair_indices()
+    held = heldout_pairs(model.config)
     kept = [c for c in ALL_COMBOS if c not in held]
     hplan = combo_plan(held, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.plan"),
                        len(scenes))

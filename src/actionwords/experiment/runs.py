@@ -89,7 +89,32 @@ def run_info(out: Path) -> dict:
 LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    (("env", "reward", "point_cone"), 0.0),
                    (("experiment", "train_goal"), "word"),
-                   (("cacla", "learn_applied_action"), False))
+                   (("cacla", "learn_applied_action"), False),
+                   # runs from before the command-stream protocol
+                   (("protocol",), {"name": "first_success"}),
+                   (("env", "init_region"), "box"),
+                   (("env", "reward", "push_outward"), False),
+                   (("env", "reward", "hold_bonus"), 0.0),
+                   (("env", "reward", "disturb_penalty"), 0.0),
+                   (("env", "reward", "push_follow_max"), 0.0),
+                   (("env", "reward", "touch_clearance"), 0.005),
+                   (("experiment", "heldout_rotation"), False))
+
+#: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
+RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,
+           ("env", "reward", "touch_goal_follows"): False}
+
+
+def _without_retired(values: dict) -> dict:
+    for path, inert in RETIRED.items():
+        node = values
+        for key in path[:-1]:
+            node = node.get(key) if isinstance(node, dict) else None
+        if isinstance(node, dict) and path[-1] in node:
+            if node[path[-1]] != inert:
+                raise ValueError(f"this run used {'.'.join(path)} = {node[path[-1]]!r}, which no longer exists")
+            del node[path[-1]]
+    return values
 
 
 def _with_missing(values: dict, path: tuple[str, ...], old) -> dict:
@@ -110,7 +135,7 @@ def load_config_file(path: Path) -> Config:
     for key, old in LEGACY_DEFAULTS:
         values = _with_missing(values, key, old)
     try:
-        return from_dict(values)
+        return from_dict(_without_retired(values))
     except ValueError as exc:
         raise ValueError(f"run config {str(path)!r} is invalid: {exc}") from None
 

@@ -25,6 +25,7 @@ from actionwords.config import Config, from_dict
 from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_inputs, namer_plan
 from actionwords.experiment.evaluate import measure, run_greedy
 from actionwords.experiment.folder import COMPLETE
+from actionwords.experiment.stream_eval import heldout_pairs, namer_chains
 from actionwords.experiment.runs import N_JOINT_CHANGES, Model, other_activation, run_info
 from actionwords.fileio import write_npz, write_text
 from actionwords.jsonio import dumps
@@ -33,6 +34,7 @@ from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
+from actionwords.stream import train_stream
 from actionwords.world.env import OBS_SIZE, ICubTableEnv
 
 
@@ -71,8 +73,12 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
             bar.update(1)
             bar.set_postfix_str(f"success(last 50)={np.mean(window):.2f}")
 
-        curve = train(env, agent, plan, scenes, component_rng(seed, f"{name}.train"), target_code=words,
-                      progress=tick, attend=ex.train_goal == "attended")
+        rng, attend = component_rng(seed, f"{name}.train"), ex.train_goal == "attended"
+        if config.protocol.name == "stream":
+            curve = train_stream(env, agent, plan, scenes, rng, config.protocol, target_code=words, progress=tick,
+                                 attend=attend)
+        else:
+            curve = train(env, agent, plan, scenes, rng, target_code=words, progress=tick, attend=attend)
     return agent, curve, words.words
 
 
@@ -119,7 +125,7 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
             curves: dict[str, Any] = {"localizer": history, "action": curve_columns(curve, words)}
             agent_heldout = None
             if ex.heldout:
-                held = ex.heldout_pair_indices()
+                held = heldout_pairs(config)
                 kept = [c for c in ALL_COMBOS if c not in held]
                 agent_heldout, hcurve, hwords = train_actor(env, config, table, scenes, prog, "heldout", combos=kept,
                                                             desc="train held-out actor")
@@ -128,16 +134,21 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
             write_text(tmp / "learning_curve.json", dumps(curves))
             timings["action_s"] = time.time() - t0
 
-            # 3. namer: greedy episodes of the trained actor over all commands
+            # 3. namer: greedy episodes (or chains) of the trained actor over all commands
             t0 = time.time()
-            nplan, nwords = namer_plan(ex.namer_train_episodes, component_rng(seed, "namer.plan"), scenes)
-            with prog.bar(len(nplan), "namer episodes") as bar:
-                nres = run_greedy(env, agent, nplan, scenes, component_rng(seed, "namer.postures"),
-                                  CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
+            if config.protocol.name == "stream":
+                model = Model(config, localizer, agent, {}, None)
+                _, inputs, targets, _ = namer_chains(model, env, table, scenes, ex.namer_train_episodes, seed,
+                                                     "namer", prog, "namer chains")
+            else:
+                nplan, nwords = namer_plan(ex.namer_train_episodes, component_rng(seed, "namer.plan"), scenes)
+                with prog.bar(len(nplan), "namer episodes") as bar:
+                    nres = run_greedy(env, agent, nplan, scenes, component_rng(seed, "namer.postures"),
+                                      CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
+                inputs, commands = namer_inputs(nres, nwords, table, scenes)
+                targets = [c.sentence_code() for c in commands]
         finally:
             env.close()
-        inputs, commands = namer_inputs(nres, nwords, table, scenes)
-        targets = [c.sentence_code() for c in commands]
         namers = {}
         for act in (config.namer.activation, other_activation(config.namer.activation)):
             ncfg = dataclasses.replace(config.namer, activation=act)

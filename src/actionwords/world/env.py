@@ -13,8 +13,9 @@ physics runs ``frame_skip`` steps.
 
 ``reset(seed=, options=)`` takes, through ``options``: ``arm`` (initial joint
 angles in radians; a posture region "box", "workspace" or "rest" to draw one
-from; or "keep": the arm stays where it is and only the objects go back to
-their slots, as between the commands of a stream), ``scene`` (a
+from; or "keep": the arm stays where it is and, with the same scene, the
+objects go back to their slots where the arm is not in the way, as between
+the commands of a stream: ``TableWorld.tidy``), ``scene`` (a
 ``Scene`` or its text), ``action`` (word or index), ``slot`` (the true target
 slot, name or index), ``target_code`` (the 3 values the actor sees as the
 target position, e.g. the localizer's output; defaults to the one-hot of
@@ -69,7 +70,7 @@ class EnvConfig:
     frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
     max_joint_delta_deg: float = 6.0  # largest joint change per step
     action_base: str = "position"  # "position" (paper) or "target" (SPEC)
-    init_region: str = "box"  # where first postures come from: "box" (the joint box below) or "workspace"
+    init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, float, float, float] = (-70.0, 15.0, 0.0, 16.0)
     init_high_deg: tuple[float, float, float, float] = (-30.0, 50.0, 50.0, 60.0)
     # the box: a reaching arm, elbow 16-60 deg: the hand starts 9-14 cm beyond the objects, 12-28 cm above the table
@@ -78,10 +79,8 @@ class EnvConfig:
     workspace_high: tuple[float, float, float] = (0.45, 0.15, 0.35)  # above the table (m), any joint angles
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
-    settle_substeps: int = 20  # after tidying the objects back around a kept arm: physics steps (5 ms) with the
-    # arm held still before the next command, whose displacements count from where the objects then rest
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
-    terminate_on_success: bool = True  # the episode ends (terminated) at the first step the command succeeds
+    terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -167,9 +166,10 @@ class ICubTableEnv(gym.Env):
             region = self.config.init_region if arm is None else arm
             self.world.reset(scene, self._init_low)  # check postures against this episode's objects
             arm = self.sample_posture(rng, region)
-        self.world.reset(scene, np.asarray(arm, dtype=float))
-        if keep and self.config.settle_substeps:
-            self.world.settle(self.config.settle_substeps)
+        if keep and scene == self.world.scene:
+            self.world.tidy()
+        else:
+            self.world.reset(scene, np.asarray(arm, dtype=float))
         self.steps = 0
         self.allow_termination = True
         self.set_command(action, slot, options.get("target_code"))

@@ -105,15 +105,44 @@ class TableWorld:
         self._contacts_now = None
         self.mark_start()
 
-    def settle(self, n_substeps: int) -> None:
-        """Run ``n_substeps`` physics steps with the arm held where it is, then take the objects' positions as
-        their start: anything the tidying-up left touching the arm is pushed clear before a command begins."""
-        self.data.ctrl[:] = self.arm_angles()
-        for _ in range(n_substeps):
-            mujoco.mj_step(self.model, self.data)
+    def tidy(self, max_offset: float = 0.01) -> list[str]:
+        """Put the objects back in their slots around the arm, as a person tidying the table would.
+
+        An object more than ``max_offset`` from its slot (or fallen) goes back there, upright and at rest,
+        unless the arm is in the way, in which case it stays where it is.  Every object is then at rest,
+        and its position is the start of the next command's displacements.  The arm does not move.
+        Returns the objects left out of their slots.
+        """
+        m, d = self.model, self.data
+        assert self.scene is not None, "reset the world with a scene first"
+        left = []
+        for slot, shape in enumerate(self.scene.shapes):
+            adr, dadr = self._obj_qadr[shape], self._obj_dadr[shape]
+            home = np.array([*self.slot_xy[slot], self.table_height + self._rest_z[shape]])
+            d.qvel[dadr:dadr + 6] = 0.0
+            if np.hypot(*(d.qpos[adr:adr + 2] - home[:2])) <= max_offset and abs(d.qpos[adr + 2] - home[2]) < 0.01:
+                continue
+            before = d.qpos[adr:adr + 7].copy()
+            d.qpos[adr:adr + 3] = home
+            d.qpos[adr + 3:adr + 7] = (1.0, 0.0, 0.0, 0.0)
+            mujoco.mj_forward(m, d)
+            arm, _ = self._contacts_list()
+            if arm[SHAPES.index(shape)]:
+                d.qpos[adr:adr + 7] = before
+                left.append(shape)
+        d.qvel[self._arm_dof] = 0.0
+        d.ctrl[:] = self.arm_angles()
+        mujoco.mj_forward(m, d)
         self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
         self._contacts_now = None
         self.mark_start()
+        return left
+
+    def _contacts_list(self) -> tuple[np.ndarray, np.ndarray]:
+        arm = np.zeros(len(SHAPES) + 1, dtype=bool)
+        hand = np.zeros(len(SHAPES) + 1, dtype=bool)
+        self._mark_contacts(arm, hand)
+        return arm[:-1], hand[:-1]
 
     def pose_arm(self, arm_qpos: np.ndarray) -> None:
         """Put the arm at ``arm_qpos`` (targets too) without stepping; recompute positions and contacts."""
@@ -198,10 +227,7 @@ class TableWorld:
         if self._contacts_now is not None:
             arm, hand = self._contacts_now
             return arm.copy(), hand.copy()
-        arm = np.zeros(len(SHAPES) + 1, dtype=bool)
-        hand = np.zeros(len(SHAPES) + 1, dtype=bool)
-        self._mark_contacts(arm, hand)
-        return arm[:-1], hand[:-1]
+        return self._contacts_list()
 
     def object_positions(self) -> np.ndarray:
         """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""

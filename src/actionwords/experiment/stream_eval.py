@@ -1,0 +1,214 @@
+"""Evaluation under the command-stream protocol: every measurement of ``metrics.json``, judged at window end.
+
+``measure_stream`` runs, from unseen postures (streams of the evaluation seed):
+
+- chains of ``protocol.chain_length`` commands with the localizer's and with the
+  true target position (the same postures, scenes and words): ``action``
+  (every command of every chain) and ``chains``;
+- first commands from the rest region: ``action.from_rest``;
+- the changed command: ``generalisation.switch``;
+- the held-out-pairs actor on its held-out pairs and on the pairs it trained on:
+  ``generalisation.heldout``;
+- the namer through whole chains without reset: ``naming`` (end of each window,
+  latency after each change) and ``naming_comparison`` (both activations).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from actionwords import dataset, stream
+from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate
+from actionwords.experiment.commands import CommandWords, LocalizerTable
+from actionwords.experiment.runs import Model
+from actionwords.jsonio import jsonable
+from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS, Command
+from actionwords.progress import Progress
+from actionwords.seeding import component_rng
+from actionwords.world.env import ICubTableEnv
+
+
+def heldout_pairs(model_config) -> list[tuple[int, int]]:
+    """The pairs the held-out actor never trains on: the seed's rotation, or the configured list."""
+    ex = model_config.experiment
+    return stream.heldout_rotation(model_config.seed) if ex.heldout_rotation else ex.heldout_pair_indices()
+
+
+def tl_hidden_of(table: LocalizerTable, scenes):
+    return lambda si, word: table.hidden[table.index(scenes[si]), OBJECT_WORDS.index(word)]
+
+
+def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: int, progress: Progress,
+                   training: dict | None = None, localizer_metrics=None) -> tuple[dict, dict]:
+    """Every evaluation of the three modules under the stream protocol; returns (metrics, plot records)."""
+    cfg, ex, pr = model.config, model.config.experiment, model.config.protocol
+    scenes = list(data.scenes)
+    table = LocalizerTable.build(model.localizer, data)
+    env = ICubTableEnv(cfg.env)
+    records: dict[str, Any] = {}
+    try:
+        metrics: dict[str, Any] = {
+            "seed": cfg.seed, "eval_seed": int(eval_seed), "quick": ex.quick, "target_source": ex.target_source,
+            "protocol": {"name": pr.name, "judged": "window_end", "window_steps": cfg.env.episode_steps,
+                         "chain_length": pr.chain_length, "start": cfg.env.init_region},
+        }
+        metrics["localizer"] = localizer_metrics(model, data, split)
+        plan = stream.stream_plan(ALL_COMBOS, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"),
+                                  len(scenes), pr.chain_length)
+        conditions, head_results, words = {}, None, None
+        for source in ("truth", "localizer"):
+            cw = CommandWords(table, source, component_rng(eval_seed, "eval.words"))
+            headline = source == ex.target_source
+            with progress.bar(len(plan), f"evaluate chains ({source} target)") as bar:
+                res = stream.run_chains(env, model.agent, plan, pr.chain_length, scenes,
+                                        component_rng(eval_seed, "eval.postures"), pr, cw, record=headline,
+                                        tick=bar.update)
+            conditions[source] = stream.summarize_commands(res)
+            conditions[source]["localizer_correct_rate"] = _rate(cw.correct)
+            if headline:
+                head_results, words = res, cw.words
+        head = conditions[ex.target_source]
+        action = {k: head[k] for k in ("success_rate", "by_action", "by_position", "by_pair",
+                                        "push_toward_robot_rate", "failures_by_reason", "mean_final_distance",
+                                        "eval_episodes")}
+        action["target_source"] = ex.target_source
+        action["episodes_trained"] = (training or {}).get("episodes_trained", cfg.cacla.episodes_per_slot * N_SLOTS)
+        action["with_truth"] = conditions["truth"]
+        action["with_localizer"] = conditions["localizer"]
+        action["from_rest"] = measure_from_rest(model, env, table, scenes, eval_seed, progress)
+        if training and "training" in training:
+            action["training"] = training["training"]
+        metrics["action"] = action
+        metrics["chains"] = stream.chain_summary(head_results, pr.chain_length)
+        records["trajectories"] = stream_trajectories(head_results, words, ex.trajectories_per_action, env, scenes)
+
+        gen: dict[str, Any] = {}
+        if ex.switch:
+            splan = stream.stream_plan(ALL_COMBOS, ex.eval_episodes_per_combo,
+                                       component_rng(eval_seed, "eval.switch.plan"), len(scenes))
+            with progress.bar(len(splan), "evaluate changed commands") as bar:
+                sres = stream.run_switches(env, model.agent, splan, ALL_COMBOS, scenes,
+                                           component_rng(eval_seed, "eval.switch.postures"), pr,
+                                           CommandWords(table, ex.target_source,
+                                                        component_rng(eval_seed, "eval.switch.words")),
+                                           tick=bar.update)
+            gen["switch"] = stream.switch_summary(sres)
+        if ex.heldout and model.agent_heldout is not None:
+            gen["heldout"] = measure_heldout_stream(model, env, table, scenes, head, eval_seed, progress)
+        metrics["generalisation"] = gen
+
+        metrics["naming"], metrics["naming_comparison"], records["namer"] = measure_namer_stream(
+            model, env, table, scenes, eval_seed, progress)
+        metrics["paper"] = PAPER
+    finally:
+        env.close()
+    return jsonable(metrics), records
+
+
+def measure_from_rest(model: Model, env, table, scenes, eval_seed: int, progress: Progress) -> dict:
+    """First commands started with the hand in the rest region, nearer the body than the objects."""
+    ex, pr = model.config.experiment, model.config.protocol
+    plan = stream.stream_plan(ALL_COMBOS, pr.rest_episodes_per_combo, component_rng(eval_seed, "eval.rest.plan"),
+                              len(scenes))
+    with progress.bar(len(plan), "evaluate starts from rest") as bar:
+        res = stream.run_chains(env, model.agent, plan, 1, scenes, component_rng(eval_seed, "eval.rest.postures"),
+                                pr, CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.rest.words")),
+                                start="rest", tick=bar.update)
+    m = stream.summarize_commands(res)
+    return {k: m[k] for k in ("success_rate", "by_action", "eval_episodes")}
+
+
+def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_seed: int, progress: Progress) -> dict:
+    """The held-out-pairs actor from random workspace postures, on the pairs it never trained on and the rest."""
+    ex, pr = model.config.experiment, model.config.protocol
+    held = heldout_pairs(model.config)
+    kept = [c for c in ALL_COMBOS if c not in held]
+    out = {}
+    with progress.bar(len(ALL_COMBOS) * ex.eval_episodes_per_combo, "evaluate held-out actor") as bar:
+        for key, pairs in (("held", held), ("kept", kept)):
+            plan = stream.stream_plan(pairs, ex.eval_episodes_per_combo,
+                                      component_rng(eval_seed, f"eval.heldout.{key}.plan"), len(scenes))
+            words = CommandWords(table, ex.target_source, component_rng(eval_seed, f"eval.heldout.{key}.words"))
+            out[key] = stream.summarize_commands(stream.run_chains(
+                env, model.agent_heldout, plan, 1, scenes, component_rng(eval_seed, f"eval.heldout.{key}.postures"),
+                pr, words, tick=bar.update))
+    full = [head["by_pair"].get(f"{ACTIONS[a]} {SLOTS[s]}") for a, s in held]
+    return {
+        "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
+        "success_rate": out["held"]["success_rate"],
+        "by_pair": out["held"]["by_pair"],
+        "trained_pairs_success_rate": out["kept"]["success_rate"],
+        "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
+            f is not None for f in full) else None,
+        "eval_episodes": out["held"]["eval_episodes"],
+    }
+
+
+def namer_chains(model: Model, env, table, scenes, n: int, rng_seed: int, name: str, progress: Progress, desc: str):
+    """Greedy chains of the trained actor over every command, recorded; returns the namer's sequences."""
+    pr, ex = model.config.protocol, model.config.experiment
+    plan, words = stream.namer_chain_plan(n, pr.chain_length, component_rng(rng_seed, f"{name}.plan"), scenes)
+    with progress.bar(len(plan), desc) as bar:
+        res = stream.run_chains(env, model.agent, plan, pr.chain_length, scenes,
+                                component_rng(rng_seed, f"{name}.postures"), pr,
+                                CommandWords(table, ex.target_source, planned=words), record=True, tick=bar.update)
+    inputs, targets, windows = stream.chain_sequences(res, words, tl_hidden_of(table, scenes))
+    return res, inputs, targets, windows
+
+
+def measure_namer_stream(model: Model, env, table, scenes, eval_seed: int, progress: Progress):
+    cfg, ex = model.config, model.config.experiment
+    res, inputs, _, windows = namer_chains(model, env, table, scenes, ex.namer_test_episodes, eval_seed,
+                                           "eval.namer", progress, "evaluate namer (chains)")
+    naming = stream.stream_naming_metrics(model.namer, inputs, windows)
+    naming["n_train_commands"] = ex.namer_train_episodes
+    naming["actor_success_rate"] = _rate([r["success"] for r in res])
+    naming["activation"] = cfg.namer.activation
+    comparison = {}
+    for act, namer in model.namers.items():
+        m = naming if act == cfg.namer.activation else stream.stream_naming_metrics(namer, inputs, windows)
+        comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
+                                             "indecisive_rate", "switch_latency_steps")}
+    return naming, comparison, stream_namer_records(model.namers, inputs, windows, scenes, res)
+
+
+def stream_trajectories(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
+    """A few hand paths per action (round-robin over slots), one command window each, for the plots."""
+    chosen = []
+    for a in range(len(ACTIONS)):
+        by_slot = {s: [i for i, r in enumerate(results) if r["action"] == a and r["slot"] == s]
+                   for s in range(len(SLOTS))}
+        for j in range(per_action):
+            pool = by_slot[j % len(SLOTS)]
+            if j // len(SLOTS) < len(pool):
+                chosen.append(pool[j // len(SLOTS)])
+    T = max((len(results[i]["hand"]) for i in chosen), default=1)
+    hand = np.full((len(chosen), T, 3), np.nan)
+    for k, i in enumerate(chosen):
+        hand[k, :len(results[i]["hand"])] = results[i]["hand"]
+    return {
+        "hand": hand,
+        "action": np.array([results[i]["action"] for i in chosen], dtype=int),
+        "slot": np.array([results[i]["slot"] for i in chosen], dtype=int),
+        "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
+        "word": np.array([words[i] for i in chosen], dtype=str),
+        "scene": np.array([str(scenes[results[i]["scene"]]) for i in chosen], dtype=str),
+        "slot_xy": np.asarray(env.world.slot_xy, dtype=float),
+        "table_height": np.array(float(env.world.table_height)),
+    }
+
+
+def stream_namer_records(namers, inputs, windows, scenes, results) -> dict:
+    """The namers' outputs through the first chain (every window of it, the commands changing between)."""
+    rec: dict[str, Any] = {
+        "command": np.array([str(cmd) for _, cmd in windows[0]], dtype=str),
+        "window_start": np.array([t for t, _ in windows[0]], dtype=int),
+        "scene": np.array([str(scenes[results[0]["scene"]])], dtype=str),
+        "success": np.array([r["success"] for r in results[:len(windows[0])]], dtype=bool),
+        "units": np.array(ACTIONS + OBJECT_WORDS, dtype=str),
+    }
+    for act, namer in namers.items():
+        rec[f"outputs_{act}"] = namer.outputs(inputs[0])[None]
+    return rec
