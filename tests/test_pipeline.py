@@ -38,7 +38,7 @@ def test_toml_sets_nested_sections(tmp_path):
 def test_the_shipped_budget_configs_load_and_change_only_the_budget(episodes):
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / f"budget{episodes}.toml"
+    path = Path(__file__).resolve().parents[1] / "configs" / f"budget{episodes}.toml"
     cfg = C.load_config(path)
     assert cfg.cacla.episodes_per_slot == episodes
     cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
@@ -49,7 +49,7 @@ def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
     import dataclasses
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "localizer_unstretched.toml"
+    path = Path(__file__).resolve().parents[1] / "configs" / "localizer_unstretched.toml"
     cfg = C.load_config(path)
     assert cfg.vision.normalize == "none" and cfg.localizer.learning_rate == 2.0
     default = C.Config()
@@ -63,7 +63,7 @@ def test_the_shipped_action_base_config_changes_only_the_action_base():
     import dataclasses
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "docs" / "configs" / "action_base_target.toml"
+    path = Path(__file__).resolve().parents[1] / "configs" / "action_base_target.toml"
     cfg = C.load_config(path)
     default = C.Config()
     assert cfg.env.action_base == "target" and default.env.action_base == "position"
