@@ -66,8 +66,9 @@ class RewardConfig:
     w_near: float = 1.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
     near_scale: float = 0.02
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
-    contact_penalty: float = 1.0  # point: any contact with an object, per step
-    wrong_object_penalty: float = 1.0  # touch/push: touching or moving an object that is not the target
+    contact_penalty: float = 5.0  # point: any contact with an object, per step (the first-success protocol: 1)
+    wrong_object_penalty: float = 5.0  # touch/push: touching or moving an object that is not the target (first
+    # success: 1)
     touch_bonus: float = 3.0  # touch: the hand is in contact with the target and it has not moved
     touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
@@ -84,7 +85,7 @@ class RewardConfig:
     fall_penalty: float = 2.0  # any object fell off the table
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
-    disturb_penalty: float = 0.0  # per step, per window_other_max_displacement the most-moved object that may not
+    disturb_penalty: float = 3.0  # per step, per window_other_max_displacement the most-moved object that may not
     # move has moved so far in the window (capped at 2x): a knocked object costs until the window ends
     # success criteria (met now: the first-success protocol)
     point_tolerance: float = 0.03

@@ -41,6 +41,9 @@ HEADLINE = (
     "action.held_to_end.by_action.point",
     "action.held_to_end.by_action.touch",
     "action.held_to_end.by_action.push",
+    "action.from_rest.success_rate",
+    "action.push_toward_robot_rate",
+    "chains.mean_completed",
     "generalisation.heldout.success_rate",
     "generalisation.heldout.trained_pairs_success_rate",
     "generalisation.switch.success_rate",
@@ -50,6 +53,7 @@ HEADLINE = (
     "naming.indecisive_rate",
     "naming.verb_onset_step",
     "naming.object_onset_step",
+    "naming.switch_latency_steps",
     "naming_comparison.linear.sentence_accuracy",
     "naming_comparison.tanh.sentence_accuracy",
 )

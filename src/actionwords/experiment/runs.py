@@ -27,7 +27,7 @@ from actionwords.jsonio import read_json
 from actionwords.lexicon import N_SLOTS
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
-from actionwords.world.env import OBS_SIZE
+from actionwords.world.env import obs_size
 
 N_JOINT_CHANGES = 4
 
@@ -145,7 +145,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     path = check_run_dir(run_dir)
     config = load_config_file(path / "config.json")
     localizer = TargetLocalizer.load(path / "localizer.npz", n_in=dataset.N_INPUT, n_out=N_SLOTS)
-    agent = _load_agent(path / "actor_critic.npz")
+    agent = _load_agent(path / "actor_critic.npz", obs_size(config.env))
     namers = {config.namer.activation: ActionNamer.load(path / "namer.npz")}
     other = other_activation(config.namer.activation)
     if (path / f"namer_{other}.npz").exists():
@@ -156,18 +156,18 @@ def load_run(run_dir: str | os.PathLike) -> Run:
             raise ValueError(f"{str(path)!r}: the {act} namer takes {namer.n_inputs} inputs, expected {n_in}")
     heldout = None
     if config.experiment.heldout:
-        heldout = _load_agent(path / "actor_critic_heldout.npz")
+        heldout = _load_agent(path / "actor_critic_heldout.npz", obs_size(config.env))
     metrics = read_json(path / "metrics.json", "metrics file")
     if not isinstance(metrics, dict):
         raise ValueError(f"metrics file {str(path / 'metrics.json')!r} is corrupt")
     return Run(path, Model(config, localizer, agent, namers, heldout), metrics)
 
 
-def _load_agent(path: Path) -> CaclaAgent:
+def _load_agent(path: Path, n_obs: int) -> CaclaAgent:
     if not path.exists():
         raise ValueError(f"action learner weights {str(path)!r} are missing")
     agent = CaclaAgent.load(path)
-    if (agent.n_obs, agent.n_act) != (OBS_SIZE, N_JOINT_CHANGES):
+    if (agent.n_obs, agent.n_act) != (n_obs, N_JOINT_CHANGES):
         raise ValueError(f"{str(path)!r}: actor of shape {agent.n_obs}->{agent.n_act}, "
-                         f"expected {OBS_SIZE}->{N_JOINT_CHANGES}")
+                         f"expected {n_obs}->{N_JOINT_CHANGES}")
     return agent

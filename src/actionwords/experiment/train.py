@@ -35,7 +35,7 @@ from actionwords.namer import ActionNamer
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.stream import train_stream
-from actionwords.world.env import OBS_SIZE, ICubTableEnv
+from actionwords.world.env import ICubTableEnv, obs_size
 
 
 def curve_columns(curve: list[dict], words: list[str]) -> dict:
@@ -60,7 +60,7 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
                 combos=None, desc: str = "train actor (CACLA)"):
     """One CACLA actor on its plan; returns (agent, curve, words)."""
     seed, ex = config.seed, config.experiment
-    agent = CaclaAgent(OBS_SIZE, N_JOINT_CHANGES, config.cacla, component_rng(seed, f"{name}.init"))
+    agent = CaclaAgent(obs_size(config.env), N_JOINT_CHANGES, config.cacla, component_rng(seed, f"{name}.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, f"{name}.plan"), n_scenes=len(scenes),
                          combos=combos, shares=config.cacla.action_shares)
     words = CommandWords(table, ex.target_source, component_rng(seed, f"{name}.words"))

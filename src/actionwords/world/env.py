@@ -59,7 +59,19 @@ from actionwords.rewards import (
 )
 from actionwords.world.physics import TableWorld
 
-OBS_SIZE = 4 + 1 + N_ACTIONS + N_SLOTS
+#: the observation's named blocks and their sizes, in order (the paper's 11 inputs)
+OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", 4), ("touch", 1), ("action", N_ACTIONS), ("target", N_SLOTS))
+#: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
+HAND_BLOCK = ("hand", 3)
+OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
+
+
+def observation_blocks(config: "EnvConfig") -> tuple[tuple[str, int], ...]:
+    return OBS_BLOCKS + ((HAND_BLOCK,) if config.observe_hand else ())
+
+
+def obs_size(config: "EnvConfig") -> int:
+    return sum(n for _, n in observation_blocks(config))
 #: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
 INIT_REGIONS = ("box", "workspace", "rest")
 
@@ -79,6 +91,7 @@ class EnvConfig:
     workspace_high: tuple[float, float, float] = (0.45, 0.15, 0.35)  # above the table (m), any joint angles
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
+    observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions
@@ -127,7 +140,12 @@ class ICubTableEnv(gym.Env):
         self.render_camera = render_camera
         self.render_size = render_size
         self.world = TableWorld(touch_threshold=self.config.touch_threshold)
-        self.observation_space = spaces.Box(-1.0, 1.0, shape=(OBS_SIZE,), dtype=np.float64)
+        self.blocks = observation_blocks(self.config)
+        self._slices, start = {}, 0
+        for name, n in self.blocks:
+            self._slices[name] = slice(start, start + n)
+            start += n
+        self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
@@ -141,7 +159,7 @@ class ICubTableEnv(gym.Env):
         self.goal: Goal | None = None
         self.memory = EpisodeMemory()
         self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
-        self._obs = np.zeros(OBS_SIZE)
+        self._obs = np.zeros(start)
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -308,12 +326,16 @@ class ICubTableEnv(gym.Env):
         return tuple(f"{colour[shape]} {shape}" for shape in SHAPES)
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
-        obs = self._obs
-        obs[:4] = np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0)
-        obs[4] = snap.touch
-        obs[5:8] = 0.0
-        obs[5 + self.action_index] = 1.0
-        obs[8:11] = self.target_code
+        obs, sl = self._obs, self._slices
+        obs[sl["arm"]] = np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0)
+        obs[sl["touch"]] = snap.touch
+        action = obs[sl["action"]]
+        action[:] = 0.0
+        action[self.action_index] = 1.0
+        obs[sl["target"]] = self.target_code
+        if "hand" in sl:
+            centre = np.array([*self.world.slot_xy.mean(axis=0), self.world.table_height])
+            obs[sl["hand"]] = np.clip((snap.hand - centre) / 0.25, -1.0, 1.0)
         return obs.copy()
 
     def _info(self, snap: Snapshot, terms: dict[str, float], distance: float | None = None,

@@ -1,0 +1,37 @@
+"""Every named config in configs/ loads and trains end to end with the --quick budget."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from actionwords.config import Config, load_config
+from actionwords.experiment.train import train_run
+
+CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"))
+
+
+def test_there_are_named_configs():
+    assert {p.stem for p in CONFIGS} >= {"first_success"}
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_each_config_trains_with_the_quick_budget(path, tmp_path):
+    config = load_config(path, seed=1, quick_budget=True)
+    assert config != load_config(None, seed=1, quick_budget=True), "a named config must change something"
+    out = train_run(config, tmp_path / "run", progress=False)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["quick"] is True and metrics["seed"] == 1
+    expected = "window_end" if config.protocol.name == "stream" else None
+    assert metrics.get("protocol", {}).get("judged") == expected
+    assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
+
+
+def test_the_first_success_config_is_the_earlier_protocol():
+    c = load_config(CONFIGS[0].parent / "first_success.toml")
+    assert c.protocol.name == "first_success" and c.env.terminate_on_success and c.env.init_region == "box"
+    assert not c.env.reward.push_outward and not c.experiment.heldout_rotation
+    d = Config()
+    assert d.protocol.name == "stream" and not d.env.terminate_on_success and d.env.init_region == "workspace"
