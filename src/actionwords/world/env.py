@@ -31,7 +31,9 @@ one that contact forces pushed slightly past the limit shows the small step
 back to it (``action_base="position"``).  With ``terminate_on_success`` (the
 default) an episode terminates on the first step at which the command
 succeeds, and that step's reward carries ``reward.success_bonus``; otherwise
-it is truncated after ``episode_steps`` steps.  ``allow_termination = False``
+it is truncated after ``episode_steps`` steps, and the truncating step's
+``info`` holds ``window_success`` and ``reason``: the command judged at the end
+of its window (``judge``), as the command-stream protocol judges it.  ``allow_termination = False``
 (set after ``reset``) holds termination off, as the changed-command
 experiment does until its switch.
 """
@@ -215,6 +217,9 @@ class ICubTableEnv(gym.Env):
         truncated = self.steps >= self.config.episode_steps and not terminated
         info = self._info(snap, terms, d, ok)
         info["applied_action"] = applied
+        if truncated:  # the end of the window: the command judged as the stream protocol judges it
+            verdict = self.judge(snap)
+            info["window_success"], info["reason"] = verdict.success, verdict.reason
         return self._observe(snap), reward, terminated, truncated, info
 
     def render(self):
