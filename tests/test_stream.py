@@ -237,3 +237,27 @@ def test_protocol_config_is_checked():
         ProtocolConfig(name="oracle").validate()
     with pytest.raises(ValueError, match="switch_first_step"):
         ProtocolConfig(switch_first_step=40, switch_last_step=30).validate()
+
+
+def test_tidying_puts_moved_objects_back_unless_the_arm_is_in_the_way(env):
+    from helpers import solve_ik
+
+    scene = all_scenes()[2]
+    env.reset(seed=4, options={"scene": scene, "action": "point", "slot": "left"})
+    w = env.world
+    index = {s: ("block", "cylinder", "ball").index(s) for s in scene.shapes}
+    adr = {s: w._obj_qadr[s] for s in scene.shapes}
+    w.data.qpos[adr[scene.shapes[0]]] += 0.04  # the left object knocked 4 cm away
+    assert w.tidy() == []
+    np.testing.assert_allclose(w.object_positions()[index[scene.shapes[0]], :2], w.slot_xy[0], atol=1e-9)
+    # the middle object knocked 20 cm away and the hand put where it belongs: it stays where it lies
+    mid = scene.shapes[1]
+    w.data.qpos[adr[mid] + 1] -= 0.2
+    q, err = solve_ik(w, np.array([*w.slot_xy[1], w.table_height + 0.02]))
+    assert err < 0.01
+    w.pose_arm(q)
+    before = w.object_positions()[index[mid]].copy()
+    assert w.tidy() == [mid]
+    np.testing.assert_allclose(w.object_positions()[index[mid]], before)
+    np.testing.assert_allclose(w.arm_angles(), q)  # the arm does not move
+    assert env.snapshot().displacement.max() == 0.0  # displacements count from the tidied table

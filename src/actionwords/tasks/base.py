@@ -29,7 +29,8 @@ class Snapshot:
     displacement: np.ndarray  # (n,) planar distance each object moved since the command
     positions: np.ndarray  # (n, 3) centre of each object now
     fallen: np.ndarray  # (n,) bool
-    arm_contacts_step: np.ndarray | None = None  # (n,) bool: objects the arm touched at any physics step since the last control step
+    arm_contacts_step: np.ndarray | None = None  # (n,) bool: objects the arm touched at any physics step of the
+    # last control step
 
 
 @dataclass
@@ -114,8 +115,12 @@ def contacts_in_step(snap: Snapshot) -> np.ndarray:
     return snap.arm_contacts if snap.arm_contacts_step is None else snap.arm_contacts | snap.arm_contacts_step
 
 
-def cm(metres: float) -> str:
-    return f"{100.0 * metres:.1f}"
+def cm(metres: float, limit: float | None = None) -> str:
+    """Centimetres with one decimal; two where one would read the same as ``limit``."""
+    text = f"{100.0 * metres:.1f}"
+    if limit is not None and text == f"{100.0 * limit:.1f}" and metres != limit:
+        text = f"{100.0 * metres:.2f}"
+    return text
 
 
 class Task:
@@ -163,7 +168,7 @@ class Task:
         moved = np.maximum(memory.max_displacement, snap.displacement)
         for i in np.flatnonzero(others_mask(len(moved), goal.target)):
             if moved[i] > limit:
-                return f"the {names[i]} moved {cm(moved[i])} cm (at most {cm(limit)} allowed)"
+                return f"the {names[i]} moved {cm(moved[i], limit)} cm (at most {cm(limit)} allowed)"
         return ""
 
 

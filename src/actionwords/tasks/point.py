@@ -40,16 +40,16 @@ class Point(Task):
     def judge(self, snap, memory, goal, config, names):
         d = self.miss(snap, goal)
         if d > config.point_tolerance:
-            return Verdict(False, f"fingertip {cm(d)} cm from the spot above the {names[goal.target]} "
-                                  f"(at most {cm(config.point_tolerance)} allowed)")
+            return Verdict(False, f"fingertip {cm(d, config.point_tolerance)} cm from the spot above the "
+                                  f"{names[goal.target]} (at most {cm(config.point_tolerance)} allowed)")
         touching = np.flatnonzero(snap.arm_contacts)
         if touching.size:
             return Verdict(False, f"the arm touches the {names[touching[0]]} at the end")
         moved = np.maximum(memory.max_displacement, snap.displacement)
         worst = int(np.argmax(moved))
         if moved[worst] > config.window_other_max_displacement:
-            return Verdict(False, f"the {names[worst]} moved {cm(moved[worst])} cm "
-                                  f"(at most {cm(config.window_other_max_displacement)} allowed)")
+            limit = config.window_other_max_displacement
+            return Verdict(False, f"the {names[worst]} moved {cm(moved[worst], limit)} cm (at most {cm(limit)} allowed)")
         return Verdict(True, "")
 
 

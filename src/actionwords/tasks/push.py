@@ -97,7 +97,8 @@ class Push(Task):
             return Verdict(False, f"the {names[int(np.flatnonzero(snap.fallen)[0])]} fell off the table")
         moved = float(snap.displacement[t])
         if moved < config.push_min_displacement:
-            return Verdict(False, f"the {names[t]} moved {cm(moved)} of {cm(config.push_min_displacement)} cm")
+            need = config.push_min_displacement
+            return Verdict(False, f"the {names[t]} moved {cm(moved, need)} of {cm(need)} cm")
         out = outward(snap, goal)
         if out <= 0.0:
             return Verdict(False, f"the {names[t]} was pulled {cm(-out)} cm towards the robot, not pushed away")
