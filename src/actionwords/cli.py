@@ -6,6 +6,7 @@
     actionwords report DIR
     actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE]
     actionwords bench [--json]
+    actionwords serve DIR [--host 127.0.0.1] [--port 8000]
 
 Bad input (unknown words, a malformed command or scene, a missing or corrupt
 run folder, a bad config) ends with one line ``actionwords: error: ...`` on
@@ -92,6 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     b.add_argument("--train", action="store_true", help="also time a whole train run (in a child process)")
     b.add_argument("--quick", action="store_true", help="fewer repetitions (and a --quick train)")
+    w = sub.add_parser("serve", help="command the robot from a web page (a local web server)")
+    w.add_argument("run_dir", metavar="DIR")
+    w.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1: this machine only)")
+    w.add_argument("--port", type=int, default=8000, help="port (default 8000; 0 takes a free one)")
     return p
 
 
@@ -248,8 +253,14 @@ def cmd_bench(args) -> int:
     return result if isinstance(result, int) else 0
 
 
+def cmd_serve(args) -> int:
+    from actionwords.serve import serve
+
+    return serve(args.run_dir, host=args.host, port=args.port)
+
+
 COMMANDS = {"train": cmd_train, "evaluate": cmd_evaluate, "act": cmd_act, "report": cmd_report,
-            "sweep": cmd_sweep, "bench": cmd_bench}
+            "sweep": cmd_sweep, "bench": cmd_bench, "serve": cmd_serve}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
