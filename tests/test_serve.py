@@ -318,6 +318,18 @@ def test_static_files_only_from_the_page_folder(server, path):
     assert b"import" not in body and b"root:" not in body
 
 
+def test_another_sites_page_cannot_open_a_tab(server):
+    handshake = {"Connection": "Upgrade", "Upgrade": "websocket", "Sec-WebSocket-Version": "13",
+                 "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ=="}
+    assert server.raw("GET", "/ws", headers={**handshake, "Origin": "http://evil.example"})[0] == 403
+    conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=30)
+    try:  # the page's own origin is let in (101, then the connection is the WebSocket's)
+        conn.request("GET", "/ws", headers={**handshake, "Origin": f"http://127.0.0.1:{server.port}"})
+        assert conn.getresponse().status == 101
+    finally:
+        conn.close()
+
+
 def test_page_files_are_served(server):
     for path, what in (("/", b"<!doctype html>"), ("/static/app.js", b"WebSocket"), ("/static/style.css", b"#view")):
         status, body = server.get(path)

@@ -112,7 +112,7 @@ function onEpisode(msg) {
   $("measures").textContent = "";
   $("sentence").textContent = "…";
   if (!msg.preview) $("log").innerHTML = "";
-  $("reproduce").textContent = "";
+  showReproduce(null);
 }
 
 function onCommand(msg) {
@@ -129,10 +129,23 @@ function onCommand(msg) {
   logItem.querySelector("b").textContent = msg.command;
   $("log").append(logItem);
   $("log").scrollTop = $("log").scrollHeight;
-  $("reproduce").textContent = msg.how === "go"
-    ? `actionwords act RUN "${msg.command}" --scene "${scene.scene}" --seed ${scene.seed} --json gives this command's result`
-    : "";
+  showReproduce(msg.how === "go" ? ["actionwords", "act", "RUN", `"${msg.command}"`, "--scene", `"${scene.scene}"`,
+                                     "--seed", String(scene.seed)] : null);
   setButtons();
+}
+
+// the command line that gives the same episode (each argument kept on one line)
+function showReproduce(args) {
+  const box = $("reproduce");
+  box.innerHTML = "";
+  if (!args) return;
+  box.append("the same episode on the command line: ");
+  const code = document.createElement("code");
+  args.forEach((a, k) => {
+    if (k) code.append(" ");
+    code.append(Object.assign(document.createElement("span"), { textContent: a }));
+  });
+  box.append(code);
 }
 
 function onStep(msg) {
