@@ -26,8 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from actionwords import cli, pipeline, serve
-from actionwords.config import load_config
+from actionwords import cli, serve
 from actionwords.lexicon import Scene, all_commands
 
 CHROMIUM = os.environ.get("ACTIONWORDS_CHROMIUM", "/usr/bin/chromium")
@@ -38,15 +37,19 @@ VERDICT = re.compile(r"^(SUCCESS|FAILED)$")
 # ---------------------------------------------------------------------------- fixtures
 
 
+# (the pipeline is reached through serve's own imports of it, and the command line, only)
+
+
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("serve") / "run"
-    return pipeline.train_run(load_config(seed=1, quick_budget=True), out, progress=False)
+    assert cli.main(["train", "--quick", "--seed", "1", "--out", str(out), "--no-progress"]) == 0
+    return out
 
 
 @pytest.fixture(scope="module")
 def run(quick_run):
-    return pipeline.load_run(quick_run)
+    return serve.load_run(quick_run)
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +57,39 @@ def retina(run):
     cache = serve.RetinaCache(run.config.vision)  # one world renders every scene, as dataset.build does
     yield cache
     cache.close()
+
+
+@pytest.fixture(scope="module")
+def long_jobs(run, retina) -> list[tuple[str, str, str]]:
+    """Four (command, scene, seed) whose episodes last 20 steps or more with this run: time to watch them run.
+
+    The first is "push red" in SCENE. Found by stepping ``LiveEpisode`` (no rendering), so the browser
+    tests that need a running episode do not depend on how soon the quick actor happens to succeed."""
+    scenes = (SCENE, "green cylinder, red ball, blue block")
+    jobs = []
+    for k, command in enumerate(("push red", "push ball", "touch green", "point block")):
+        for seed in range(1, 200):
+            episode = serve.LiveEpisode(run, retina)
+            try:
+                episode.start(serve.parse_command(command), Scene.parse(scenes[k % 2]), seed)
+                for _ in range(20):
+                    episode.step()
+                    if not episode.running:
+                        break
+                else:
+                    jobs.append((command, scenes[k % 2], str(seed)))
+                    break
+            finally:
+                episode.close()
+        else:
+            pytest.fail(f"no seed gives \"{command}\" 20 steps")
+    return jobs
+
+
+def address(server, command: str, scene: str, seed: str, speed: int) -> str:
+    """The page's address with its form filled in."""
+    return server.url + "?" + urllib.parse.urlencode({"command": command, "scene": scene, "seed": seed,
+                                                      "speed": speed})
 
 
 class Server:
@@ -199,7 +235,7 @@ def test_live_episode_left_alone_is_act(run, retina, command, scene, seed):
         live, reason = episode.result(), episode.reason()
     finally:
         episode.close()
-    expected = pipeline.act(run, command, scene=scene, seed=seed)
+    expected = serve.act(run, command, scene=scene, seed=seed)
     trace, expected_trace = live.pop("trace"), expected.pop("trace")
     assert live == expected
     assert [(s["verb"], s["object"]) for s in trace] == [(s["verb"], s["object"]) for s in expected_trace]
@@ -272,7 +308,7 @@ def test_listens_on_loopback_only_by_default(server):
 def test_api_act_answers_as_act_json(server, run):
     status, body = server.post_json("/api/act", {"command": "push red", "scene": SCENE, "seed": 3})
     assert status == 200, body
-    assert body == pipeline.jsonable(pipeline.act(run, "push red", scene=SCENE, seed=3))
+    assert body == serve.jsonable(serve.act(run, "push red", scene=SCENE, seed=3))
 
 
 @pytest.mark.parametrize("payload, words", [
@@ -345,14 +381,15 @@ def test_info_lists_only_valid_commands(server):
 # ---------------------------------------------------------------------------- the page in Chromium
 
 
-def test_page_runs_changes_and_chains_commands(browser, server):
+def test_page_runs_changes_and_chains_commands(browser, server, long_jobs):
+    seed = long_jobs[0][2]
     errors: list[str] = []
     frames: list[bytes] = []
     page = open_page(browser, server, errors, frames)
     try:
         page.select_option("#speed", "25")
         page.select_option("#scene", SCENE)
-        page.fill("#seed", "3")
+        page.fill("#seed", seed)
         # the command box suggests valid commands only, and refuses others
         page.click("#command")
         page.keyboard.type("pu")
@@ -394,7 +431,7 @@ def test_page_runs_changes_and_chains_commands(browser, server):
         reason = text(page, "#reason")
         assert re.search(r"(hand|target|arm|the \w+ \w+) .*\((in|after) \d+ steps\)$", reason), reason
         result = json.loads(page.locator("#result").text_content())
-        assert result["command"] == "touch ball" and result["scene"] == SCENE and result["seed"] == 3
+        assert result["command"] == "touch ball" and result["scene"] == SCENE and result["seed"] == int(seed)
         late = page.locator("#view").screenshot()
         assert late != early  # the view changed
         jpegs = [f for f in frames if f[:2] == b"\xff\xd8"]
@@ -405,18 +442,14 @@ def test_page_runs_changes_and_chains_commands(browser, server):
         page.close()
 
 
-def test_four_tabs_each_get_their_own_episode(browser, server):
-    jobs = [("push red", "red ball, green block, blue cylinder", "1"),
-            ("touch green", "green cylinder, red ball, blue block", "2"),
-            ("point block", "blue block, green ball, red cylinder", "3"),
-            ("push ball", "red cylinder, blue ball, green block", "4")]
+def test_four_tabs_each_get_their_own_episode(browser, server, long_jobs):
+    jobs = long_jobs
     context = browser.new_context(viewport={"width": 1240, "height": 980})
     try:
         pages = []
         for command, scene, seed in jobs:  # the address fills the form
             page = context.new_page()
-            page.goto(server.url + "?" + urllib.parse.urlencode({"scene": scene, "seed": seed, "command": command,
-                                                                  "speed": 2}))
+            page.goto(address(server, command, scene, seed, 2))
             pages.append(page)
         for page in pages:
             page.wait_for_function("Number(document.getElementById('view').dataset.frames) >= 1", timeout=30000)
@@ -424,21 +457,22 @@ def test_four_tabs_each_get_their_own_episode(browser, server):
         for page in pages:
             page.click("#go")
         server.wait_until(lambda: server.status()["running"] == 4, 20, "four episodes at once")
-        for page in pages:
-            page.select_option("#speed", "0")
-        for page, (command, scene, seed) in zip(pages, jobs):
-            assert VERDICT.match(wait_verdict(page))
-            result = json.loads(page.locator("#result").text_content())
-            assert (result["command"], result["scene"], result["seed"]) == (command, scene, int(seed))
+        for page, (command, scene, seed) in zip(pages, jobs):  # each tab shows its own episode, moving
+            page.wait_for_function("/step [1-9]/.test(document.getElementById('step').textContent)", timeout=30000)
+            assert text(page, "#log li b") == command
+            assert [o.strip() for o in page.locator("#slots .obj").all_inner_texts()] == \
+                [o.strip() for o in scene.split(",")]
+            assert f"--seed {seed}" in text(page, "#reproduce")
+        assert server.status()["running"] == 4
     finally:
         context.close()
     server.wait_until(lambda: server.status()["connections"] == 0, 20, "all tabs gone")
 
 
-def test_a_closed_tab_stops_its_episode(browser, server):
-    page = open_page(browser, server)
-    page.select_option("#speed", "2")
-    page.fill("#command", "push green")
+def test_a_closed_tab_stops_its_episode(browser, server, long_jobs):
+    page = browser.new_page()
+    page.goto(address(server, *long_jobs[1], 2))
+    page.wait_for_function("Number(document.getElementById('view').dataset.frames) >= 1", timeout=30000)
     page.click("#go")
     server.wait_until(lambda: server.status()["running"] == 1, 20, "the episode running")
     page.close()
@@ -446,11 +480,11 @@ def test_a_closed_tab_stops_its_episode(browser, server):
                       "the episode stopped")
 
 
-def test_stop_button_stops(browser, server):
-    page = open_page(browser, server)
+def test_stop_button_stops(browser, server, long_jobs):
+    page = browser.new_page()
     try:
-        page.select_option("#speed", "5")
-        page.fill("#command", "touch red")
+        page.goto(address(server, *long_jobs[2], 5))
+        page.wait_for_function("Number(document.getElementById('view').dataset.frames) >= 1", timeout=30000)
         page.click("#go")
         page.wait_for_function("/step [1-9]/.test(document.getElementById('step').textContent)", timeout=30000)
         page.click("#stop")
@@ -461,11 +495,12 @@ def test_stop_button_stops(browser, server):
         page.close()
 
 
-def test_ctrl_c_stops_cleanly_with_a_tab_open(browser, quick_run):
+def test_ctrl_c_stops_cleanly_with_a_tab_open(browser, quick_run, long_jobs):
     s = Server(quick_run)
-    page = open_page(browser, s)
+    page = browser.new_page()
     try:
-        page.fill("#command", "push red")
+        page.goto(address(s, *long_jobs[3], 5))
+        page.wait_for_function("Number(document.getElementById('view').dataset.frames) >= 1", timeout=30000)
         page.click("#go")
         s.wait_until(lambda: s.status()["running"] == 1, 20, "the episode running")
         started = time.monotonic()
