@@ -495,20 +495,35 @@ def test_stop_button_stops(browser, server, long_jobs):
         page.close()
 
 
-def test_ctrl_c_stops_cleanly_with_a_tab_open(browser, quick_run, long_jobs):
-    s = Server(quick_run)
+def test_tabs_that_leave_at_once_leave_no_trace(browser, server):
+    """Tabs closed while the server sets them up, or mid-step, end quietly; the server's stderr stays clean."""
+    for wait in (0, 0.5):
+        page = browser.new_page()
+        page.goto(server.url + "?command=push+red&speed=0")
+        time.sleep(wait)
+        if wait:
+            page.click("#go")
+        page.close()
+    server.wait_until(lambda: server.status()["connections"] == 0, 20, "all tabs gone")
+    assert server.status()["running"] == 0
+    assert server.get("/api/status")[0] == 200
+    log = "".join(server.stderr)
+    assert "Traceback" not in log and "failed" not in log, log
+
+
+def test_ctrl_c_stops_cleanly_with_a_tab_open(browser, server, long_jobs):
+    """Last: stops the module's server."""
     page = browser.new_page()
     try:
-        page.goto(address(s, *long_jobs[3], 5))
+        page.goto(address(server, *long_jobs[3], 5))
         page.wait_for_function("Number(document.getElementById('view').dataset.frames) >= 1", timeout=30000)
         page.click("#go")
-        s.wait_until(lambda: s.status()["running"] == 1, 20, "the episode running")
+        server.wait_until(lambda: server.status()["running"] == 1, 20, "the episode running")
         started = time.monotonic()
-        code = s.stop(signal.SIGINT)
-        assert code in (0, 130), "".join(s.stderr)
+        code = server.stop(signal.SIGINT)
+        assert code in (0, 130), "".join(server.stderr)
         assert time.monotonic() - started < 10
         time.sleep(0.2)
-        assert "Traceback" not in "".join(s.stderr), "".join(s.stderr)
+        assert "Traceback" not in "".join(server.stderr), "".join(server.stderr)
     finally:
         page.close()
-        s.stop()

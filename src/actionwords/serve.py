@@ -493,6 +493,9 @@ class TabSession:
             await self.send({"type": "hello", "info": self.state.info()})
             runner = asyncio.create_task(self.step_loop())
             await self.receive_loop()
+        except Exception as exc:  # the tab went away early (a send to a closed socket), or worse: one line
+            if not _gone(exc):
+                print(f"actionwords serve: a tab failed: {one_line(exc, with_type=True)}", file=sys.stderr, flush=True)
         finally:
             self.closed = True
             if runner is not None:
@@ -533,12 +536,13 @@ class TabSession:
         if kind in ("go", "change", "chain", "preview"):
             msg["scene"] = parse_scene(msg.get("scene"))
             seed = msg.get("seed")
-            if isinstance(seed, str) and seed.strip():
+            if isinstance(seed, str):  # the page's text box: empty for a new seed each time
+                text = seed.strip()
                 try:
-                    seed = int(seed.strip())
+                    seed = int(text) if text else None
                 except ValueError:
                     raise ValueError(f"seed {seed!r} must be an integer in [0, 2**32)") from None
-            msg["seed"] = secrets.randbelow(SEED_LIMIT) if seed is None or seed == "" else check_seed(seed)
+            msg["seed"] = secrets.randbelow(SEED_LIMIT) if seed is None else check_seed(seed)
         if len(self.pending) >= MAX_PENDING:
             raise ValueError(f"more than {MAX_PENDING} messages are waiting; slow down")
         if kind == "settings":
@@ -558,7 +562,7 @@ class TabSession:
             except asyncio.CancelledError:
                 raise
             except Exception as exc:  # a broken socket ends the tab; anything else is reported to it
-                if self.closed:
+                if self.closed or _gone(exc):
                     return
                 print(f"actionwords serve: {one_line(exc, with_type=True)}", file=sys.stderr, flush=True)
                 self._set_running(False)
@@ -670,6 +674,15 @@ class TabSession:
             reason += f" ({'in' if verdict == 'SUCCESS' else 'after'} {result['steps']} steps)"
         await self.send({"type": "end", "verdict": verdict, "success": result["success"], "reason": reason,
                          "result": result})
+
+
+def _gone(exc: BaseException) -> bool:
+    """Whether ``exc`` says the client has gone (Starlette's, uvicorn's and websockets' ways of saying it)."""
+    names = {"WebSocketDisconnect", "ClientDisconnected", "ConnectionClosed", "ConnectionClosedOK",
+             "ConnectionClosedError", "BrokenPipeError", "ConnectionResetError"}
+    if type(exc).__name__ in names:
+        return True
+    return isinstance(exc, RuntimeError) and ("close message" in str(exc) or "not connected" in str(exc).lower())
 
 
 def _read_page_file(name: str) -> tuple[bytes, str] | None:
