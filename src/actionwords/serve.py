@@ -29,7 +29,9 @@ is not reset when the command changes, only when ``go`` resets the arm.
 from __future__ import annotations
 
 # The pipeline, read in this one place.
-from actionwords.pipeline import Run, act, jsonable, load_run
+from actionwords.experiment.act import act
+from actionwords.experiment.runs import Run, load_run
+from actionwords.jsonio import jsonable
 
 import asyncio
 import concurrent.futures
@@ -171,55 +173,12 @@ class NamerStream:
         return (nm.features(u[None, :], self.x[None, :]) @ nm.Wout.T)[0]
 
 
-def _cm(metres: float) -> str:
-    return f"{100.0 * metres:.1f}"
 
-
-def _cm_limit(metres: float) -> str:
-    return f"{100.0 * metres:g}"
-
-
-def judge(env: ICubTableEnv, scene: Scene, success: bool) -> str:
-    """Why the current command succeeded or failed, from the world as ``rewards.success`` reads it."""
-    rc, goal, memory, snap = env.config.reward, env.goal, env.memory, env.snapshot()
-    t = goal.target
-    others = [i for i in range(len(SHAPES)) if i != t]
-
-    def name(i: int) -> str:
-        slot = scene.shapes.index(SHAPES[i])
-        return f"{scene.colors[slot]} {SHAPES[i]}"
-
-    d = float(np.linalg.norm(snap.hand - goal.position(snap)))
-    moved = float(snap.displacement[t])
-    if goal.action == "point":
-        if memory.ever_touched.any():
-            touched = ", ".join(name(i) for i in np.flatnonzero(memory.ever_touched))
-            return f"the arm touched the {touched} (pointing must not touch); hand {_cm(d)} cm from the spot"
-        where = f"hand {_cm(d)} cm from the spot above the target"
-        return f"{where}, nothing touched" if success else f"{where} (needs {_cm_limit(rc.point_tolerance)} cm)"
-    if goal.action == "touch":
-        if success:
-            return f"hand on the target, which moved {_cm(moved)} cm (less than {_cm_limit(rc.touch_max_displacement)})"
-        if moved >= rc.touch_max_displacement:
-            return f"target moved {_cm(moved)} cm (a touch moves it less than {_cm_limit(rc.touch_max_displacement)})"
-        touched = [i for i in others if memory.ever_touched[i]]
-        if touched:
-            return f"the arm touched the {', '.join(name(i) for i in touched)} too"
-        pushed = [i for i in others if snap.displacement[i] > rc.touch_other_max_displacement]
-        if pushed:
-            i = max(pushed, key=lambda k: snap.displacement[k])
-            return f"the {name(i)} moved {_cm(snap.displacement[i])} cm"
-        return f"hand not on the target ({_cm(d)} cm from its top)"
-    # push
-    fallen = [i for i in range(len(SHAPES)) if snap.fallen[i]]
-    if fallen:
-        return f"the {name(fallen[0])} fell off the table"
-    pushed = [i for i in others if snap.displacement[i] > rc.push_other_max_displacement]
-    if pushed and not success:
-        i = max(pushed, key=lambda k: snap.displacement[k])
-        return (f"the {name(i)} moved {_cm(snap.displacement[i])} cm (at most {_cm_limit(rc.push_other_max_displacement)}); "
-                f"target moved {_cm(moved)} of {_cm_limit(rc.push_min_displacement)} cm")
-    return f"target moved {_cm(moved)} of {_cm_limit(rc.push_min_displacement)} cm"
+def judge(env: ICubTableEnv, success: bool) -> str:
+    """Why the current command succeeded or failed, in the words of its task's judgement (``env.judge``)."""
+    if success:
+        return f"{env.goal.action} done and held"
+    return env.judge().reason or "not done"
 
 
 class FrameRenderer:
@@ -361,7 +320,7 @@ class LiveEpisode:
     def result(self) -> dict:
         """The current (or last) command so far, as ``act --json`` writes an episode, and why it ends so."""
         loc, info = self.loc, self.info
-        success = bool(info.get("is_success", False)) and bool(self.trace)
+        success = self.succeeded()
         result = {
             "command": str(self.command),
             "scene": str(self.scene),
@@ -379,8 +338,16 @@ class LiveEpisode:
         }
         return jsonable(result)
 
+    def succeeded(self) -> bool:
+        """Met now: judged as at the end of a window (the stream), or the first-success test."""
+        if not self.trace:
+            return False
+        if self.cfg.protocol.name == "stream":
+            return bool(self.env.judge().success)
+        return bool(self.info.get("is_success", False))
+
     def reason(self) -> str:
-        return judge(self.env, self.scene, bool(self.info.get("is_success", False)) and bool(self.trace))
+        return judge(self.env, self.succeeded())
 
     def describe(self) -> dict:
         return {"scene": str(self.scene), "seed": self.seed, "slots": list(SLOTS),
