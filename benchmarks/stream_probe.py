@@ -1,0 +1,81 @@
+"""A quick probe of the action learner alone under the command-stream protocol (the true target position).
+
+Trains one CACLA actor on the default plan as a stream (``stream.train_stream``)
+and measures it greedily as ``actionwords train`` does, without the localizer
+and the namer: 36 chains of 5 commands, 45 first commands from the rest
+region, 90 changed commands.  It answers "does this change help?" in about a
+minute a seed, before a whole-model sweep decides; ``benchmarks/results/
+stream-probes.jsonl`` holds the probes behind docs/action.md's table.
+
+    python benchmarks/stream_probe.py --seed 0 env.reward.hold_bonus=2.0 cacla.gamma=0.9
+
+Each ``KEY=VALUE`` (VALUE in JSON) overrides the default config.  Prints one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from actionwords import stream as S
+from actionwords.analysis.stats import ALL_COMBOS
+from actionwords.cacla import CaclaAgent, training_plan
+from actionwords.config import Config, with_overrides
+from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.seeding import component_rng
+from actionwords.world.env import ICubTableEnv
+
+
+def probe(seed: int, overrides: dict) -> dict:
+    cfg = with_overrides(Config(), {"seed": seed, **overrides})
+    env = ICubTableEnv(cfg.env)
+    scenes, pr = all_scenes(), cfg.protocol
+    t0 = time.time()
+    agent = CaclaAgent(env.observation_space.shape[0], 4, cfg.cacla, component_rng(seed, "cacla.init"))
+    plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
+    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
+    train_s = time.time() - t0
+    chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 20, component_rng(seed, "e1"), 36, pr.chain_length),
+                          pr.chain_length, scenes, component_rng(seed, "e2"), pr)
+    rest = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 5, component_rng(seed, "e3"), 36), 1, scenes,
+                        component_rng(seed, "e4"), pr, start="rest")
+    switches = S.run_switches(env, agent, S.stream_plan(ALL_COMBOS, 10, component_rng(seed, "e5"), 36), ALL_COMBOS,
+                              scenes, component_rng(seed, "e6"), pr)
+    env.close()
+    m = S.summarize_commands(chains)
+    return {"seed": seed, "train_s": round(train_s, 1), "overall": m["success_rate"],
+            **{a: m["by_action"][a] for a in ACTIONS}, "rest": S.summarize_commands(rest)["success_rate"],
+            "switch": S.switch_summary(switches)["success_rate"],
+            "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
+            "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
+            "over": overrides}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    args = p.parse_args(argv)
+    overrides = {}
+    for kv in args.overrides:
+        key, sep, value = kv.partition("=")
+        if not sep:
+            p.error(f"{kv!r} is not KEY=VALUE")
+        try:
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            p.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
+    try:
+        print(json.dumps(probe(args.seed, overrides)))
+    except ValueError as exc:
+        print(f"stream_probe: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
