@@ -142,6 +142,13 @@ class CaclaAgent:
         return float(self.critic.forward(obs)[0])
 
     # ---------------------------------------------------------------- learning
+    def schedule(self, frac: float) -> None:
+        """Set exploration and learning rates for the point ``frac`` (0..1) of the training plan: both
+        decay linearly, sigma from ``sigma_start`` to ``sigma_end``, the rates to ``lr_end_fraction``."""
+        c = self.config
+        self.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
+        self.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+
     def update(self, obs, action, reward: float, next_obs, terminated: bool) -> tuple[float, int]:
         """One CACLA step; returns (TD error, number of actor updates made)."""
         c = self.config
@@ -274,14 +281,11 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
     Exploration width decays linearly from ``sigma_start`` to ``sigma_end``, and
     the learning rates from their values to ``lr_end_fraction`` of them.
     """
-    c = agent.config
     curve = []
     n = len(plan)
     pairs = {(a, s) for a, s, _ in plan}
     for ep, (a, s, si) in enumerate(plan):
-        frac = ep / max(1, n - 1)
-        agent.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
-        agent.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+        agent.schedule(ep / max(1, n - 1))
         options = {"action": a, "slot": s, "scene": scenes[si]}
         if target_code is not None:
             options["target_code"] = target_code(scenes[si], a, s)
@@ -301,8 +305,7 @@ def train(env, agent: CaclaAgent, plan: list[tuple[int, int, int]], scenes: list
         curve.append(rec)
         if progress is not None:
             progress(rec)
-    agent.sigma = c.sigma_end
-    agent.lr_scale = c.lr_end_fraction
+    agent.sigma, agent.lr_scale = agent.config.sigma_end, agent.config.lr_end_fraction
     return curve
 
 

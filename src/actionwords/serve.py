@@ -54,7 +54,6 @@ from actionwords.lexicon import (
     N_SLOTS,
     OBJECT_WORDS,
     SENTENCE_UNITS,
-    SHAPES,
     SLOTS,
     Command,
     Scene,

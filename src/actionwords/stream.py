@@ -111,14 +111,11 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
     Exploration and learning rates decay linearly over the plan as in ``cacla.train``.  With ``attend``
     (the localizer's target code), a command's reward is about the object at the slot the code points at.
     """
-    c = agent.config
     n = len(plan)
     combos = sorted({(a, s) for a, s, _ in plan})
     curve = []
     for i, (a, s, si) in enumerate(plan):
-        frac = i / max(1, n - 1)
-        agent.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
-        agent.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+        agent.schedule(i / max(1, n - 1))
         restart = i == 0 or rng.random() < protocol.train_restart_share
         if restart:
             scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
@@ -151,8 +148,7 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
         curve.append(rec)
         if progress is not None:
             progress(rec)
-    agent.sigma = c.sigma_end
-    agent.lr_scale = c.lr_end_fraction
+    agent.sigma, agent.lr_scale = agent.config.sigma_end, agent.config.lr_end_fraction
     return curve
 
 
@@ -167,25 +163,6 @@ def stream_plan(combos: list[tuple[int, int]], per_combo: int, rng: np.random.Ge
             si = int(rng.integers(n_scenes))
         plan.append((cmds[k][0], cmds[k][1], si))
     return plan
-
-
-def namer_chain_plan(n: int, chain_length: int, rng: np.random.Generator, scenes: list):
-    """``n`` commands cycling through every (verb, object word) in shuffled rounds, cut into chains of
-    ``chain_length`` that each keep one random scene; returns (plan, words)."""
-    from actionwords.lexicon import all_commands
-
-    commands = all_commands()
-    plan, words = [], []
-    while len(plan) < n:
-        for k in rng.permutation(len(commands)):
-            if len(plan) == n:
-                break
-            if len(plan) % chain_length == 0:
-                si = int(rng.integers(len(scenes)))
-            cmd = commands[k]
-            plan.append((cmd.action_index, scenes[si].slot_of(cmd.word), si))
-            words.append(cmd.word)
-    return plan, words
 
 
 def run_chains(env, agent, plan: list[tuple[int, int, int]], chain_length: int, scenes: list,

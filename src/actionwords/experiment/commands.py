@@ -96,17 +96,19 @@ def namer_inputs(results: list[dict], words: list[str], table: LocalizerTable, s
     return inputs, commands
 
 
-def namer_plan(n: int, rng: np.random.Generator, scenes: list[Scene]) -> tuple[list[tuple[int, int, int]], list[str]]:
-    """``n`` episodes cycling through the 18 commands in shuffled rounds, random scenes."""
+def namer_plan(n: int, rng: np.random.Generator, scenes: list[Scene],
+               chain_length: int = 1) -> tuple[list[tuple[int, int, int]], list[str]]:
+    """``n`` commands (action, slot, scene index) cycling through the 18 commands in shuffled rounds, and
+    their words; each run of ``chain_length`` commands keeps one random scene (1: a scene per command)."""
     commands = all_commands()
     episodes, words = [], []
     while len(episodes) < n:
         for k in rng.permutation(len(commands)):
             if len(episodes) == n:
                 break
+            if len(episodes) % chain_length == 0:
+                si = int(rng.integers(len(scenes)))
             cmd = commands[k]
-            si = int(rng.integers(len(scenes)))
             episodes.append((cmd.action_index, scenes[si].slot_of(cmd.word), si))
             words.append(cmd.word)
     return episodes, words
-

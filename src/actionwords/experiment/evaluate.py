@@ -20,6 +20,7 @@ from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate, summarize
 from actionwords.cacla import CaclaAgent, evaluate
 from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
+from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model, load_run
 from actionwords.experiment.stream_eval import heldout_pairs, measure_stream
 from actionwords.jsonio import dig, jsonable
@@ -230,32 +231,6 @@ def measure_namer(model: Model, env, table: LocalizerTable, scenes, eval_seed: i
         comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
                                              "indecisive_rate", "verb_onset_step", "object_onset_step")}
     return naming, comparison, namer_records(model.namers, nres, inputs, commands, scenes)
-
-
-def trajectory_records(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
-    """A few hand trajectories per action (round-robin over slots) for the plots."""
-    chosen = []
-    for a in range(len(ACTIONS)):
-        by_slot = {s: [i for i, r in enumerate(results) if r["action"] == a and r["slot"] == s]
-                   for s in range(len(SLOTS))}
-        for j in range(per_action):
-            pool = by_slot[j % len(SLOTS)]
-            if j // len(SLOTS) < len(pool):
-                chosen.append(pool[j // len(SLOTS)])
-    T = max((len(results[i]["hand"]) for i in chosen), default=1)
-    hand = np.full((len(chosen), T, 3), np.nan)
-    for k, i in enumerate(chosen):
-        hand[k, :len(results[i]["hand"])] = results[i]["hand"]
-    return {
-        "hand": hand,
-        "action": np.array([results[i]["action"] for i in chosen], dtype=int),
-        "slot": np.array([results[i]["slot"] for i in chosen], dtype=int),
-        "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
-        "word": np.array([words[i] for i in chosen], dtype=str),
-        "scene": np.array([str(scenes[results[i]["scene"]]) for i in chosen], dtype=str),
-        "slot_xy": np.asarray(env.world.slot_xy, dtype=float),
-        "table_height": np.array(float(env.world.table_height)),
-    }
 
 
 def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, scenes) -> dict:

@@ -21,10 +21,11 @@ import numpy as np
 
 from actionwords import dataset, stream
 from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate
-from actionwords.experiment.commands import CommandWords, LocalizerTable
+from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_plan
+from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model
 from actionwords.jsonio import jsonable
-from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS, Command
+from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
@@ -82,7 +83,7 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
             action["training"] = training["training"]
         metrics["action"] = action
         metrics["chains"] = stream.chain_summary(head_results, pr.chain_length)
-        records["trajectories"] = stream_trajectories(head_results, words, ex.trajectories_per_action, env, scenes)
+        records["trajectories"] = trajectory_records(head_results, words, ex.trajectories_per_action, env, scenes)
 
         gen: dict[str, Any] = {}
         if ex.switch:
@@ -149,7 +150,7 @@ def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_se
 def namer_chains(model: Model, env, table, scenes, n: int, rng_seed: int, name: str, progress: Progress, desc: str):
     """Greedy chains of the trained actor over every command, recorded; returns the namer's sequences."""
     pr, ex = model.config.protocol, model.config.experiment
-    plan, words = stream.namer_chain_plan(n, pr.chain_length, component_rng(rng_seed, f"{name}.plan"), scenes)
+    plan, words = namer_plan(n, component_rng(rng_seed, f"{name}.plan"), scenes, pr.chain_length)
     with progress.bar(len(plan), desc) as bar:
         res = stream.run_chains(env, model.agent, plan, pr.chain_length, scenes,
                                 component_rng(rng_seed, f"{name}.postures"), pr,
@@ -172,32 +173,6 @@ def measure_namer_stream(model: Model, env, table, scenes, eval_seed: int, progr
         comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
                                              "indecisive_rate", "switch_latency_steps")}
     return naming, comparison, stream_namer_records(model.namers, inputs, windows, scenes, res)
-
-
-def stream_trajectories(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
-    """A few hand paths per action (round-robin over slots), one command window each, for the plots."""
-    chosen = []
-    for a in range(len(ACTIONS)):
-        by_slot = {s: [i for i, r in enumerate(results) if r["action"] == a and r["slot"] == s]
-                   for s in range(len(SLOTS))}
-        for j in range(per_action):
-            pool = by_slot[j % len(SLOTS)]
-            if j // len(SLOTS) < len(pool):
-                chosen.append(pool[j // len(SLOTS)])
-    T = max((len(results[i]["hand"]) for i in chosen), default=1)
-    hand = np.full((len(chosen), T, 3), np.nan)
-    for k, i in enumerate(chosen):
-        hand[k, :len(results[i]["hand"])] = results[i]["hand"]
-    return {
-        "hand": hand,
-        "action": np.array([results[i]["action"] for i in chosen], dtype=int),
-        "slot": np.array([results[i]["slot"] for i in chosen], dtype=int),
-        "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
-        "word": np.array([words[i] for i in chosen], dtype=str),
-        "scene": np.array([str(scenes[results[i]["scene"]]) for i in chosen], dtype=str),
-        "slot_xy": np.asarray(env.world.slot_xy, dtype=float),
-        "table_height": np.array(float(env.world.table_height)),
-    }
 
 
 def stream_namer_records(namers, inputs, windows, scenes, results) -> dict:

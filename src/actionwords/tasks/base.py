@@ -115,6 +115,12 @@ def contacts_in_step(snap: Snapshot) -> np.ndarray:
     return snap.arm_contacts if snap.arm_contacts_step is None else snap.arm_contacts | snap.arm_contacts_step
 
 
+def wrong_object(snap: Snapshot, goal: Goal, limit: float) -> bool:
+    """Another object than the target is touched in this step, or has moved more than ``limit``."""
+    others = others_mask(len(snap.displacement), goal.target)
+    return bool(contacts_in_step(snap)[others].any() or (snap.displacement[others] > limit).any())
+
+
 def cm(metres: float, limit: float | None = None) -> str:
     """Centimetres with one decimal; two where one would read the same as ``limit``."""
     text = f"{100.0 * metres:.1f}"

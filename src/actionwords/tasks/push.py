@@ -28,10 +28,10 @@ from actionwords.tasks.base import (
     Task,
     Verdict,
     cm,
-    contacts_in_step,
     others_mask,
     planar_distance,
     register,
+    wrong_object,
 )
 
 
@@ -64,9 +64,7 @@ class Push(Task):
 
     def terms(self, terms, snap, goal, config, last_displacement):
         t = goal.target
-        others = others_mask(len(snap.displacement), t)
-        wrong = contacts_in_step(snap)[others].any() or (
-            snap.displacement[others] > config.push_other_max_displacement).any()
+        wrong = wrong_object(snap, goal, config.push_other_max_displacement)
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
         moved = snap.displacement[t]
         progress = self.progress(snap, goal, config)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from actionwords.tasks.base import Goal, Task, Verdict, cm, contacts_in_step, others_mask, register
+from actionwords.tasks.base import Goal, Task, Verdict, cm, others_mask, register, wrong_object
 
 
 class Touch(Task):
@@ -29,9 +29,7 @@ class Touch(Task):
 
     def terms(self, terms, snap, goal, config, last_displacement):
         t = goal.target
-        others = others_mask(len(snap.displacement), t)
-        wrong = contacts_in_step(snap)[others].any() or (
-            snap.displacement[others] > config.touch_other_max_displacement).any()
+        wrong = wrong_object(snap, goal, config.touch_other_max_displacement)
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
         # graded, so the learner feels the target start to slide long before it fails
         moved = snap.displacement[t] / config.touch_max_displacement

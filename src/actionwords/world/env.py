@@ -272,7 +272,7 @@ class ICubTableEnv(gym.Env):
         """
         if region not in INIT_REGIONS:
             raise ValueError(f"unknown posture region {region!r}; expected one of {', '.join(INIT_REGIONS)}")
-        w, c = self.world, self.config
+        w = self.world
         low, high = (self._init_low, self._init_high) if region == "box" else (w.joint_low, w.joint_high)
         for _ in range(max_tries):
             q = rng.uniform(low, high)
