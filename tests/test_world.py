@@ -237,7 +237,7 @@ def test_a_run_from_before_the_command_stream_loads_with_its_own_protocol(tmp_pa
     del values["protocol"], values["env"]["init_region"], values["experiment"]["heldout_rotation"]
     for key in ("push_outward", "hold_bonus", "push_follow_max", "touch_clearance", "disturb_penalty"):
         del values["env"]["reward"][key]
-    values["env"]["reward"].update(push_cone=0.0, push_drive=0.0, touch_goal_follows=False)
+    values["env"]["reward"].update(push_cone=0.0, push_drive=0.0)
     (tmp_path / "config.json").write_text(json.dumps(values))
     assert load_config_file(tmp_path / "config.json") == first_success_config()
     values["env"]["reward"]["push_drive"] = 80.0  # a retired knob that did something cannot be reproduced

@@ -53,6 +53,8 @@ class RewardConfig:
     # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand pressing on it keeps pressing
+    touch_goal_follows: bool = False  # the touch goal moves with the target, so a hand holding a target that slid
+    # follows it instead of holding the spot it left
     push_follow_max: float = 0.08  # ... but only this far (m), so the hand stops once the push is done; 0: no limit
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side

@@ -24,8 +24,8 @@ class Touch(Task):
     name = "touch"
 
     def goal(self, target, top, centre, config):
-        return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]), False, centre,
-                    float(config.touch_cone), float(config.cone_radius))
+        return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]),
+                    bool(config.touch_goal_follows), centre, float(config.touch_cone), float(config.cone_radius))
 
     def terms(self, terms, snap, goal, config, last_displacement):
         t = goal.target
