@@ -17,21 +17,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from actionwords.tasks.base import Goal, Task, Verdict, cm, contacts_in_step, others_mask, register
+from actionwords.tasks.base import Goal, Task, Verdict, cm, others_mask, register, wrong_object
 
 
 class Touch(Task):
     name = "touch"
 
     def goal(self, target, top, centre, config):
-        return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]), False, centre,
-                    float(config.touch_cone), float(config.cone_radius))
+        return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]),
+                    bool(config.touch_goal_follows), centre, float(config.touch_cone), float(config.cone_radius))
 
     def terms(self, terms, snap, goal, config, last_displacement):
         t = goal.target
-        others = others_mask(len(snap.displacement), t)
-        wrong = contacts_in_step(snap)[others].any() or (
-            snap.displacement[others] > config.touch_other_max_displacement).any()
+        wrong = wrong_object(snap, goal, config.touch_other_max_displacement)
         terms["wrong_object"] = -config.wrong_object_penalty * float(wrong)
         # graded, so the learner feels the target start to slide long before it fails
         moved = snap.displacement[t] / config.touch_max_displacement
