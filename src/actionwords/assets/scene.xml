@@ -15,7 +15,7 @@
   <option timestep="0.005" integrator="implicitfast" cone="elliptic" impratio="2"/>
 
   <visual>
-    <global offwidth="640" offheight="480"/>
+    <global offwidth="1280" offheight="960"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0 0 0"/>
     <quality shadowsize="2048"/>
   </visual>
@@ -63,6 +63,8 @@
     <!-- viewpoints for videos and figures -->
     <camera name="side" pos="0.25 -0.85 0.85" xyaxes="1 0 0 0 0.35 0.94" fovy="45"/>
     <camera name="overview" pos="0.85 -0.55 1.05" xyaxes="0.55 0.83 0 -0.45 0.3 0.84" fovy="45"/>
+    <!-- over the robot's right shoulder, looking down at the table: the robot's left is the viewer's left (act videos) -->
+    <camera name="shoulder" pos="-0.04 -0.26 1.32" xyaxes="0.4258 -0.9048 0.0000 0.8132 0.3827 0.4386" fovy="34"/>
     <camera name="top" pos="0.2 -0.09 1.5" xyaxes="0 -1 0 1 0 0" fovy="35"/>
   </worldbody>
 
