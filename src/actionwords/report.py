@@ -4,6 +4,12 @@ Reads ``config.json``, ``metrics.json``, ``learning_curve.json``,
 ``trajectories.npz`` and ``namer_outputs.npz``; writes ``plots/*.png`` and
 ``report.html`` (which references the plots by relative path).  Each file is
 written atomically.  The paper's values stand next to ours where it gives one.
+
+The page opens with a short reading: where this seed lies in the reference
+band of its protocol (``assets/reference_band.json``: the mean, its 95%
+interval and the range over the seeds of a documented sweep, written by
+``benchmarks/reference_band.py``; a protocol without one is said to have
+none), the worst action-slot pair and the localizer's worst word.
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ from __future__ import annotations
 import html
 import json
 import os
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +83,7 @@ def smooth(values, window: int) -> np.ndarray:
 
 def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
     loc = metrics["localizer"]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [1, 2]})
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.8), gridspec_kw={"width_ratios": [1, 2]}, layout="constrained")
     vals = [_num(loc.get("train_accuracy")), _num(loc.get("test_accuracy"))]
     ax1.bar(["train", "test"], vals, color=["#888", "#1f77b4"])
     ax1.axhline(PAPER["localizer.test_accuracy"], color="k", ls="--", lw=1, label="paper (test) ~0.95")
@@ -85,17 +92,17 @@ def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
     ax1.set_ylim(0, 1.1)
     ax1.set_ylabel("accuracy")
     ax1.set_title(f"localizer (n = {loc.get('n_train')}/{loc.get('n_test')})")
-    ax1.legend(loc="lower right", fontsize=8)
+    ax1.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize=8, frameon=False)
     hist = curves.get("localizer", {})
     for key, label in (("train_accuracy", "train"), ("test_accuracy", "test")):
         if hist.get(key):
-            ax2.plot(np.arange(1, len(hist[key]) + 1), hist[key], label=label)
+            ax2.plot(np.arange(1, len(hist[key]) + 1), hist[key], label=_label(label, hist[key]))
     ax2.axhline(PAPER["localizer.test_accuracy"], color="k", ls="--", lw=1, label="paper ~0.95")
     ax2.set_xlabel("epoch")
     ax2.set_ylabel("accuracy")
     ax2.set_ylim(0, 1.05)
     ax2.set_title("localizer learning curve")
-    ax2.legend(fontsize=8)
+    _legend_outside(ax2)
     save_figure(fig, path)
 
 
@@ -120,7 +127,7 @@ def plot_action_success(metrics: dict, path: Path) -> None:
 
 def plot_action_pairs(metrics: dict, path: Path) -> None:
     act = metrics["action"]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.4), layout="constrained")
     for ax, cond, title in ((axes[0], "with_localizer", "localizer's target"), (axes[1], "with_truth", "true target")):
         grid = np.array([[_num(dig(act, f"{cond}.by_pair").get(f"{a} {s}") if dig(act, f"{cond}.by_pair") else None)
                           for s in SLOTS] for a in ACTIONS])
@@ -131,17 +138,42 @@ def plot_action_pairs(metrics: dict, path: Path) -> None:
                 ax.text(j, i, "–" if not np.isfinite(v) else f"{v:.2f}", ha="center", va="center",
                         color="w" if (not np.isfinite(v) or v < 0.6) else "k")
         ax.set_xticks(range(len(SLOTS)), SLOTS)
-        ax.set_yticks(range(len(ACTIONS)), ACTIONS)
+        ax.set_yticks(range(len(ACTIONS)), ACTIONS if ax is axes[0] else [])  # one set of row labels
         ax.set_title(f"success by pair ({title})", fontsize=10)
-    fig.colorbar(im, ax=axes, shrink=0.8)
+    fig.colorbar(im, ax=axes, shrink=0.8, label="success rate")
     save_figure(fig, path)
+
+
+def learning_curve_windows(n: int) -> tuple[int, int]:
+    """The moving-average windows of the learning curve: over all episodes, and over one action's."""
+    window = max(5, n // 15)
+    return window, max(3, window // 3)
+
+
+def _legend_outside(ax, **kw) -> None:
+    """The legend right of the axes, where it covers no line."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8, **kw)
+
+
+def _flat(values) -> float | None:
+    """The value of a series that never changes (None if it changes or is empty)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if len(v) and np.ptp(v) < 1e-9:
+        return float(v[0])
+    return None
+
+
+def _label(name: str, values) -> str:
+    flat = _flat(values)
+    return name if flat is None else f"{name} (flat at {flat:.2f})"
 
 
 def plot_learning_curve(curves: dict, path: Path) -> None:
     cur = curves.get("action", {})
     n = len(cur.get("episode", []))
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
-    window = max(5, n // 15)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 3.8), layout="constrained")
+    window, w = learning_curve_windows(n)
     if n:
         ep = np.asarray(cur["episode"])
         acts = np.asarray(cur["action"])
@@ -150,19 +182,22 @@ def plot_learning_curve(curves: dict, path: Path) -> None:
         for a, name in enumerate(ACTIONS):
             m = acts == a
             if m.any():
-                w = max(3, window // 3)
-                ax1.plot(ep[m], smooth(succ[m], w), color=ACTION_COLORS[name], label=name)
-                ax2.plot(ep[m], smooth(ret[m], w), color=ACTION_COLORS[name], label=name)
-        ax1.plot(ep, smooth(succ, window), color="k", lw=1.5, label="all")
-    ax1.set_ylim(-0.02, 1.02)
+                ys, yr = smooth(succ[m], w), smooth(ret[m], w)
+                ax1.plot(ep[m], ys, color=ACTION_COLORS[name], label=_label(name, ys))
+                ax2.plot(ep[m], yr, color=ACTION_COLORS[name], label=_label(name, yr))
+        ya = smooth(succ, window)
+        ax1.plot(ep, ya, color="k", lw=1.5, label=_label("all", ya))
+    ax1.set_ylim(-0.04, 1.04)
     ax1.set_xlabel("training episode")
     ax1.set_ylabel("success (moving average)")
-    ax1.set_title("learning curve: success (exploring)")
-    ax1.legend(fontsize=8)
+    ax1.set_title(f"success while exploring: moving average over {window} episodes\n"
+                  f"(over {w} of the action's own episodes per action)", fontsize=10)
     ax2.set_xlabel("training episode")
     ax2.set_ylabel("return (moving average)")
-    ax2.set_title("learning curve: return")
-    ax2.legend(fontsize=8)
+    ax2.set_title(f"return: moving average over {w} of the action's own episodes", fontsize=10)
+    if n:
+        _legend_outside(ax1)
+        _legend_outside(ax2)
     save_figure(fig, path)
 
 
@@ -213,21 +248,22 @@ def plot_namer_chain(rec: dict, activation: str, path: Path) -> None:
     y = rec[f"outputs_{activation}"][0]
     starts = list(rec["window_start"]) + [len(y)]
     units = list(ACTIONS) + list(OBJECT_WORDS)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 5.2), sharex=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 5.4), sharex=True, layout="constrained")
     for u, name in enumerate(units):
         ax = top if u < len(ACTIONS) else bottom
-        ax.plot(np.arange(len(y)), y[:, u], color=UNIT_COLORS.get(name), lw=1.3, label=name)
+        ax.plot(np.arange(len(y)), y[:, u], color=UNIT_COLORS.get(name), lw=1.3, label=_label(name, y[:, u]))
     for k, cmd in enumerate(rec["command"]):
         ok = bool(rec["success"][k]) if k < len(rec["success"]) else False
         for ax in (top, bottom):
             ax.axvspan(starts[k], starts[k + 1], color="#e8f5e9" if ok else "#fdecea", zorder=0)
             ax.axvline(starts[k], color="#888", lw=0.8)
-        top.text((starts[k] + starts[k + 1]) / 2, 1.08, f'"{cmd}"', ha="center", fontsize=8)
+        top.text((starts[k] + starts[k + 1]) / 2, 1.02, f'"{cmd}"', ha="center", va="bottom", fontsize=8,
+                 transform=top.get_xaxis_transform())  # above the axes, clear of the lines
     for ax, label in ((top, "verb units"), (bottom, "object-word units")):
         ax.axhline(0.5, color="#999", lw=0.6, ls=":")
         ax.set_ylabel(label)
         ax.set_ylim(-0.3, 1.25)
-        ax.legend(fontsize=7, ncol=6, loc="lower right")
+        _legend_outside(ax)
     bottom.set_xlabel("step of the chain (a new command at each grey line; green: judged a success, red: failed)")
     fig.suptitle(f"namer outputs ({activation} reservoir) through one chain of commands, without reset", fontsize=10)
     save_figure(fig, path)
@@ -239,7 +275,7 @@ def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
     outputs = rec.get(f"outputs_{activation}")
     commands = rec.get("command", np.array([]))
     n = max(1, len(commands))
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1.2, 3.6), sharey=True, squeeze=False, layout="constrained")
     units = list(ACTIONS) + list(OBJECT_WORDS)
     for i in range(len(commands)):
         ax = axes[0, i]
@@ -252,7 +288,7 @@ def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
         ax.axhline(0.5, color="#999", lw=0.6, ls=":")
         ax.set_xlabel("step")
     axes[0, 0].set_ylabel(f"namer output ({activation})")
-    axes[0, -1].legend(fontsize=7, ncol=3, loc="lower right")
+    _legend_outside(axes[0, -1])
     fig.suptitle("namer outputs over one test episode per action (verbs solid, object words dashed; "
                  "the command's words bold)", fontsize=10)
     save_figure(fig, path)
@@ -278,7 +314,7 @@ def plot_namer_accuracy(metrics: dict, path: Path) -> None:
     for key, label in (("verb_accuracy_by_step", "verb"), ("object_accuracy_by_step", "object word"),
                        ("sentence_accuracy_by_step", "sentence")):
         vals = [_num(v) for v in nm.get(key, [])]
-        ax.plot(np.arange(len(vals)), vals, label=label)
+        ax.plot(np.arange(len(vals)), vals, label=_label(label, vals))
     for key, ls in (("verb_onset_step", ":"), ("object_onset_step", "-.")):
         if nm.get(key) is not None:
             ax.axvline(nm[key], color="#555", ls=ls, lw=1, label=f"mean {key.replace('_', ' ')} {nm[key]:.1f}")
@@ -287,7 +323,7 @@ def plot_namer_accuracy(metrics: dict, path: Path) -> None:
     ax.set_ylabel("accuracy on test episodes")
     ax.set_title("namer accuracy by step (paper: correct words a few steps after the movement starts)",
                  fontsize=10)
-    ax.legend(fontsize=8)
+    _legend_outside(ax)
     save_figure(fig, path)
 
 
@@ -343,6 +379,123 @@ def _table(rows: list[tuple], header: tuple) -> str:
 def _figure(name: str, caption: str) -> str:
     return (f'<figure><img src="plots/{name}" alt="{html.escape(caption)}">'
             f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+#: the metrics the reading places in the reference band, in its order
+BAND_METRICS = (("action.success_rate", "action success"), ("action.by_action.point", "point"),
+                ("action.by_action.touch", "touch"), ("action.by_action.push", "push"),
+                ("localizer.test_accuracy", "localizer test accuracy"),
+                ("generalisation.heldout.success_rate", "held-out pairs"),
+                ("naming.sentence_accuracy", "namer sentence accuracy"))
+
+
+def reference_bands(path: str | os.PathLike | None = None) -> dict:
+    """The reference bands by protocol (``assets/reference_band.json``); ``{}`` if the file is missing."""
+    try:
+        if path is None:
+            text = (resources.files("actionwords") / "assets" / "reference_band.json").read_text(encoding="utf-8")
+        else:
+            text = Path(path).read_text(encoding="utf-8")
+        doc = json.loads(text)
+    except (OSError, ValueError):
+        return {}
+    bands = doc.get("protocols") if isinstance(doc, dict) else None
+    return bands if isinstance(bands, dict) else {}
+
+
+def run_protocol(metrics: dict, config: dict) -> str:
+    """The protocol a run was trained and judged under (runs from before protocols: first success)."""
+    return str(dig(metrics, "protocol.name") or dig(config, "protocol.name") or "first_success")
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def config_differences(config: dict, band_config: dict) -> list[str]:
+    """Dotted keys whose value differs between a run's config and the band's (keys only one has are skipped)."""
+    a, b = _flatten(config), _flatten(band_config)
+    return sorted(k for k in b if k in a and k != "seed" and a[k] != b[k])
+
+
+def _place(v: float, band: dict) -> str:
+    lo, hi = band["ci95"]
+    if lo is not None and hi is not None and lo <= v <= hi:
+        return "within the 95% interval of the mean"
+    side = "below" if v < band["mean"] else "above"
+    if band["seed_min"] <= v <= band["seed_max"]:
+        return f"{side} the mean's 95% interval, within the seeds' range"
+    return f"{side} every documented seed"
+
+
+def _worst(items: dict[str, float | None]) -> tuple[float | None, list[str]]:
+    vals = {k: v for k, v in items.items() if v is not None}
+    if not vals:
+        return None, []
+    low = min(vals.values())
+    return low, [k for k, v in vals.items() if v == low]
+
+
+def reading(metrics: dict, config: dict, bands: dict | None = None) -> str:
+    """The short reading at the top of the report (HTML): this seed in its band, the weakest pair and word."""
+    bands = reference_bands() if bands is None else bands
+    protocol = run_protocol(metrics, config)
+    band = bands.get(protocol)
+    out = ["<h2>Reading</h2>"]
+    if metrics.get("quick"):
+        out.append("<p>A quick-budget run is not compared with the reference band.</p>")
+    elif not isinstance(band, dict):
+        out.append(f"<p>No reference band for this protocol (<code>{html.escape(protocol)}</code>): no documented "
+                   "sweep of it, so this seed is not placed among others.</p>")
+    else:
+        n = len(band.get("seeds") or [])
+        differs = config_differences(config, band.get("config") or {})
+        made = (f"{n} seeds of <code>{html.escape(str(band.get('command')))}</code> "
+                f"(<code>{html.escape(str(band.get('source')))}</code>)"
+                + (f", trained with the configuration <code>{html.escape(str(band['config_file']))}</code> gives"
+                   if band.get("config_file") else ""))
+        if differs:
+            shown = ", ".join(f"<code>{html.escape(k)}</code>" for k in differs[:6])
+            more = f" and {len(differs) - 6} more" if len(differs) > 6 else ""
+            out.append(f"<p>The reference band of this protocol comes from {made}; this run was configured "
+                       f"otherwise ({shown}{more}), so it is not compared.</p>")
+        else:
+            rows = []
+            for key, label in BAND_METRICS:
+                b = (band.get("metrics") or {}).get(key)
+                v = dig(metrics, key)
+                if not isinstance(b, dict) or v is None:
+                    continue
+                lo, hi = b["ci95"]
+                rows.append((label, float(v), f"{b['mean']:.3f} ({_fmt(lo)}–{_fmt(hi)})",
+                             f"{b['seed_min']:.3f}–{b['seed_max']:.3f}", _place(float(v), b)))
+            out.append(f"<p>This seed against the reference band of its protocol: {made}. One seed is one draw; "
+                       "the seeds' range says where single seeds have landed.</p>")
+            out.append(_table(rows, ("measure", "this seed", "band: mean (95% interval of the mean)",
+                                     "band: lowest–highest seed", "where this seed lies")))
+    low, pairs = _worst(dig(metrics, "action.by_pair") or {})
+    if pairs:
+        out.append(f"<p>Worst action-slot pair: <b>{html.escape(', '.join(pairs))}</b>, success {low:.2f}"
+                   + (" each" if len(pairs) > 1 else "") + f" ({html.escape(str(dig(metrics, 'action.target_source')))} "
+                   "target).</p>")
+    by_word = dig(metrics, "localizer.test_errors.by_word") or {}
+    low, words = _worst({w: d.get("accuracy") for w, d in by_word.items() if isinstance(d, dict)})
+    if words and low is not None and low < 1.0:
+        parts = []
+        for w in words:
+            n_w = by_word[w].get("n") or 0
+            parts.append(f"<b>{html.escape(w)}</b> ({round(low * n_w)} of {n_w} test inputs right)")
+        out.append(f"<p>The localizer's worst word: {', '.join(parts)}, accuracy {low:.2f}.</p>")
+    elif words:
+        out.append("<p>The localizer makes no error on its test inputs.</p>")
+    return "\n".join(out)
 
 
 def render_html(metrics: dict, config: dict, name: str) -> str:
@@ -401,6 +554,7 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
     ]
     if metrics.get("quick"):
         parts.append("<p class=\"warn\">Quick budget: a smoke test, not an experiment. The numbers mean nothing.</p>")
+    parts.append(reading(metrics, config))
     parts += [
         "<h2>Headline: ours vs the paper</h2>",
         _table(headline, ("measure", "ours", "paper")),
@@ -414,8 +568,8 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
         _figure("action_success.png", "Greedy success from novel initial postures, by action and by slot, with the "
                                       "localizer's target position and with the true one."),
         _figure("action_pairs.png", "Success by (action, slot) pair."),
-        _figure("learning_curve.png", "Learning curves (exploring episodes): success and return, moving averages, "
-                                      "per action."),
+        _figure("learning_curve.png", "Learning curves (exploring episodes): success and return, trailing moving "
+                                      "averages (their windows in the titles), per action."),
         f"<p>Last fifth of training: success {_fmt(training.get('final_fifth_success_rate'))}, "
         f"mean return {_fmt(training.get('final_fifth_mean_return'))}.</p>",
         _figure("trajectories.png", "Hand (fingertip) trajectories of greedy episodes, from above and from the side."),
