@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import mujoco
 import numpy as np
 
@@ -61,3 +66,16 @@ def first_success_env(**changes):
     import dataclasses
 
     return dataclasses.replace(first_success_config().env, **changes)
+
+
+def console() -> list[str]:
+    """The installed ``actionwords`` script beside this Python, else ``python -m actionwords``."""
+    script = Path(sys.executable).with_name("actionwords")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "actionwords"]
+
+
+def aw(*args, cwd=None, timeout=180) -> subprocess.CompletedProcess:
+    """``actionwords ARGS`` through the console script, one BLAS thread."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    return subprocess.run(console() + [str(a) for a in args], capture_output=True, text=True, timeout=timeout,
+                          cwd=cwd, env=env)

@@ -18,6 +18,7 @@ import pytest
 from actionwords import cli
 from actionwords.experiment import train
 from actionwords.config import load_config
+from helpers import aw, console
 
 SPEC_KEYS = {
     "localizer": {"train_accuracy", "test_accuracy", "n_train", "n_test"},
@@ -27,26 +28,12 @@ SPEC_KEYS = {
 }
 
 
-def console() -> list[str]:
-    """The installed ``actionwords`` script beside this Python, else ``python -m actionwords``."""
-    script = Path(sys.executable).with_name("actionwords")
-    return [str(script)] if script.exists() else [sys.executable, "-m", "actionwords"]
-
-
-def aw(*args, cwd=None, timeout=180) -> subprocess.CompletedProcess:
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    return subprocess.run(console() + [str(a) for a in args], capture_output=True, text=True, timeout=timeout,
-                          cwd=cwd, env=env)
-
-
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory) -> Path:
-    """One ``train --quick --seed 3`` through the console script, shared by the tests below."""
-    root = tmp_path_factory.mktemp("cli")
-    out = root / "run"
-    proc = aw("train", "--quick", "--seed", 3, "--out", out)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+def quick_run(quick_run_output) -> Path:
+    """The shared ``train --quick --seed 3`` (conftest), and what its console script printed."""
+    out, proc = quick_run_output
     assert f"run folder: {out}" in proc.stdout
+    assert proc.stdout.splitlines()[0] == cli.QUICK_NOTE  # a quick run says first that its numbers mean nothing
     assert "Traceback" not in proc.stderr
     return out
 
@@ -316,8 +303,11 @@ def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch
 
     monkeypatch.setattr(train, "train_actor", interrupt)
     assert cli.main(["train", "--quick", "--no-progress", "--out", str(tmp_path / "run")]) == 130
-    assert list(tmp_path.iterdir()) == []
-    assert capsys.readouterr().err.strip() == "actionwords: interrupted"
+    assert list(tmp_path.iterdir()) == []  # the claim on --out is given back too
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == "actionwords: interrupted"
+    # --no-progress: one line per stage that finished before the interruption, none for the one it cut
+    assert [line.split(":")[0] for line in err[:-1]] == ["render scenes", "train localizer"]
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
@@ -352,3 +342,86 @@ def test_sweep_reuses_a_finished_seed_only_with_the_same_configuration(tmp_path,
     proc = aw("sweep", "--seeds", 1, "--first-seed", 3, "--quick", "--out", sweep, "--config", other)
     assert_one_line_error(proc)
     assert "another configuration" in proc.stderr
+
+
+# ---------------------------------------------------------------------------- --out, wording, progress
+
+
+def test_a_second_train_into_the_same_out_fails_at_once(tmp_path):
+    """Two trains started together into one --out: one claims it before training, the other fails at once."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    out = tmp_path / "run"
+    procs = [subprocess.Popen(console() + ["train", "--quick", "--no-progress", "--out", str(out)], cwd=tmp_path,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+             for _ in range(2)]
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and all(p.poll() is None for p in procs):
+            time.sleep(0.05)
+        done = [p for p in procs if p.poll() is not None]
+        assert len(done) == 1, "neither train ended"
+        loser, winner = done[0], next(p for p in procs if p is not done[0])
+        _, err = loser.communicate()
+        assert winner.poll() is None  # the other is still training: the loser did not wait for it
+        assert loser.returncode == 2, err
+        assert err.count("\n") == 1 and err.startswith("actionwords: error: ")
+        assert "is being written by another train (process " in err and str(out) in err
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)  # a train cleans up its partial folder and its claim
+            p.communicate(timeout=60)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_train_out_that_is_a_file_or_claimed_by_a_dead_process(tmp_path, main, monkeypatch):
+    target = tmp_path / "notes.txt"
+    target.write_text("mine")
+    proc = main("train", "--quick", "--out", target)
+    assert_one_line_error(proc)
+    assert "is an existing file, not a folder" in proc.stderr and "folder that" not in proc.stderr
+    assert target.read_text() == "mine"
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "x").write_text("")
+    assert "already exists and is not empty" in main("train", "--quick", "--out", full).stderr
+    # a claim left by a process that no longer runs is taken over
+    from actionwords.fileio import claim_path, release_claim
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (tmp_path / ".run.lock").write_text(dead.stdout)
+    marker = claim_path(tmp_path / "run")
+    assert marker == tmp_path / ".run.lock" and marker.read_text().strip() == str(os.getpid())
+    with pytest.raises(FileExistsError, match=f"process {os.getpid()}"):
+        claim_path(tmp_path / "run")
+    release_claim(marker)
+    assert not marker.exists()
+
+
+def test_bad_option_values_read_alike(main, tmp_path, monkeypatch):
+    """One wording for one kind of error: a bad value of any option."""
+    monkeypatch.chdir(tmp_path)
+    messages = {}
+    for args in (["train", "--seed", "abc"], ["train", "--seed", "-1"], ["train", "--seed", str(2**32)],
+                 ["evaluate", "x", "--seed", "1.5"], ["sweep", "--seeds", "0"], ["sweep", "--seeds", "1", "--jobs", "z"]):
+        proc = main(*args)
+        assert_one_line_error(proc)
+        messages[tuple(args)] = proc.stderr.strip()
+    for (*_, option, value), msg in messages.items():
+        assert msg.startswith(f"actionwords: error: argument {option}: invalid value '{value}': "), msg
+        assert " is needed (see 'actionwords " in msg, msg
+    # --seed abc, --seed -1 and --seed 2**32: the same message but for the value
+    assert len({messages[("train", "--seed", v)].replace(f"'{v}'", "'V'") for v in ("abc", "-1", str(2**32))}) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_evaluate_no_progress_prints_one_line_per_stage(quick_run, main):
+    proc = main("evaluate", quick_run, "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines and all(" of " in line and " s" in line for line in lines)
+    assert lines[0].startswith("render scenes: 36 of 36 in ")
+    assert "\r" not in proc.stderr  # no bar
+    out = proc.stdout.splitlines()
+    assert out[0].startswith("evaluation of ") and out[1] == cli.QUICK_NOTE

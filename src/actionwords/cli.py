@@ -1,15 +1,18 @@
-"""The ``actionwords`` command (SPEC section 5).
+"""The ``actionwords`` command.
 
     actionwords train [--config FILE] [--seed N] [--out DIR] [--quick]
     actionwords evaluate DIR [--seed N] [--json]
     actionwords act DIR "COMMAND" [--scene SCENE] [--seed N] [--video FILE] [--json]
     actionwords report DIR
-    actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE]
+    actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE] [--no-progress]
     actionwords bench [--json]
 
 Bad input (unknown words, a malformed command or scene, a missing or corrupt
-run folder, a bad config) ends with one line ``actionwords: error: ...`` on
-stderr and exit status 2; Ctrl-C with status 130, leaving no half-written run.
+run folder, a bad config, an ``--out`` that is taken) ends with one line
+``actionwords: error: ...`` on stderr and exit status 2; Ctrl-C with status
+130, leaving no half-written run.  A bad option value always reads
+``argument --OPTION: invalid value 'VALUE': ... is needed``.  ``--no-progress``
+prints one line per finished stage instead of bars.
 """
 
 from __future__ import annotations
@@ -30,24 +33,23 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid seed {text!r}: an integer >= 0 is needed") from None
-    if not 0 <= v < 2**32:
-        raise argparse.ArgumentTypeError(f"invalid seed {text!r}: an integer in [0, 2**32) is needed")
-    return v
+def _integer(low: int, high: int | None, needed: str):
+    """An argparse type: an integer in [low, high) (no upper bound if ``high`` is None), one message for all."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or v < low or (high is not None and v >= high):
+            raise argparse.ArgumentTypeError(f"invalid value {text!r}: {needed} is needed")
+        return v
+
+    return parse
 
 
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid count {text!r}: an integer >= 1 is needed") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"invalid count {text!r}: an integer >= 1 is needed")
-    return v
+_seed = _integer(0, 2**32, "an integer in [0, 2**32)")
+_positive = _integer(1, None, "an integer >= 1")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,13 +62,14 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=_seed, help="root seed (overrides the config's)")
     t.add_argument("--out", metavar="DIR", help="run folder to create (default: runs/seed<N>-<time>)")
     t.add_argument("--quick", action="store_true", help="tiny budget for smoke tests (well under a minute)")
-    t.add_argument("--no-progress", action="store_true", help="no progress bars")
+    t.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
 
     e = sub.add_parser("evaluate", help="re-run every evaluation of a trained run")
     e.add_argument("run_dir", metavar="DIR")
     e.add_argument("--seed", type=_seed, help="evaluation seed (default: the run's seed, which reproduces "
                                               "metrics.json)")
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    e.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
 
     a = sub.add_parser("act", help="run one command in one scene and name it step by step")
     a.add_argument("run_dir", metavar="DIR")
@@ -87,6 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="sweep folder (default: runs/sweep-<time>)")
     s.add_argument("--quick", action="store_true", help="tiny budget per seed")
     s.add_argument("--config", metavar="FILE", help="config file for every seed")
+    s.add_argument("--no-progress", action="store_true", help="one line when the sweep ends instead of a bar")
 
     b = sub.add_parser("bench", help="run the performance benchmark")
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
@@ -100,22 +104,55 @@ def build_parser() -> argparse.ArgumentParser:
 # ---------------------------------------------------------------------------
 
 
+def _progress(args, default=True):
+    """What a command shows while it runs: bars, or with ``--no-progress`` one line per finished stage."""
+    return "lines" if getattr(args, "no_progress", False) else default
+
+
 def cmd_train(args) -> int:
+    from pathlib import Path
+
     from actionwords.config import load_config
-    from actionwords.experiment.train import train_run
+    from actionwords.experiment.train import default_run_dir, train_run
+    from actionwords.fileio import claim_path, release_claim
 
     config = load_config(args.config, seed=args.seed, quick_budget=args.quick)
+    out = Path(args.out) if args.out is not None else default_run_dir(config.seed)
+    marker = _claim_out(out, claim_path)
     restore = _terminate_as_interrupt()
     try:
-        out = train_run(config, args.out, progress=not args.no_progress)
+        out = train_run(config, out, progress=_progress(args))
     finally:
         restore()
+        release_claim(marker)
     from actionwords.jsonio import read_json
 
     m = read_json(out / "metrics.json", "metrics file")
     print(summary_lines(m))
     print(f"run folder: {out}")
     return 0
+
+
+def _claim_out(out, claim_path):
+    """Refuse an ``--out`` that is a file, a folder with files in it, or one another train is writing; claim it.
+
+    The claim (a marker beside the folder) is taken before anything is trained, so a second train into the
+    same folder fails at once."""
+    def refuse(why: str):
+        raise ValueError(f"--out {str(out)!r} {why}; choose another --out")
+
+    if out.exists() and not out.is_dir():
+        refuse("is an existing file, not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        refuse("is a folder that already exists and is not empty")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        refuse(f"cannot be made ({exc.strerror or type(exc).__name__})")
+    try:
+        return claim_path(out)
+    except FileExistsError as exc:
+        refuse(f"is being written by another train ({exc})")
 
 
 def _terminate_as_interrupt():
@@ -134,6 +171,10 @@ def _terminate_as_interrupt():
     return lambda: signal.signal(signal.SIGTERM, previous)
 
 
+#: the first line of the summary of a ``--quick`` run
+QUICK_NOTE = "quick budget (--quick): a smoke test of the program; its numbers mean nothing about the model"
+
+
 def _f(v) -> str:
     return "n/a" if v is None else f"{v:.2f}"
 
@@ -141,7 +182,8 @@ def _f(v) -> str:
 def summary_lines(m: dict) -> str:
     loc, act, nm = m["localizer"], m["action"], m["naming"]
     gen = m.get("generalisation", {})
-    lines = [
+    lines = [QUICK_NOTE] if m.get("quick") else []
+    lines += [
         f"localizer   train {_f(loc['train_accuracy'])}  test {_f(loc['test_accuracy'])}  (paper: test ~0.95)",
         f"actor       success {_f(act['success_rate'])}  "
         + "  ".join(f"{k} {_f(v)}" for k, v in act["by_action"].items())
@@ -179,7 +221,7 @@ def cmd_evaluate(args) -> int:
     from actionwords.experiment.evaluate import evaluate_run
     from actionwords.jsonio import dumps
 
-    metrics = evaluate_run(args.run_dir, seed=args.seed, progress=not args.json)
+    metrics = evaluate_run(args.run_dir, seed=args.seed, progress=_progress(args, default=not args.json))
     if args.json:
         sys.stdout.write(dumps(metrics))
     else:
@@ -231,7 +273,7 @@ def cmd_sweep(args) -> int:
     from actionwords.experiment.sweep import sweep
 
     out = sweep(args.seeds, jobs=args.jobs, out_dir=args.out, quick=args.quick, config_file=args.config,
-                first_seed=args.first_seed)
+                first_seed=args.first_seed, progress=_progress(args))
     print((out / "summary.md").read_text(encoding="utf-8"))
     print(f"sweep folder: {out}")
     return 0

@@ -1,4 +1,4 @@
-"""Atomic file writing: a file is either its old self or complete, never half-written.
+"""Atomic file writing: a file is either its old self or complete, never half-written; claiming a path.
 
 Every file the project writes (weights, metrics, plots, videos, reports) goes
 through ``atomic_path``: the content is written to a temporary file in the
@@ -53,3 +53,55 @@ def write_npz(path: str | os.PathLike, **arrays) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
+
+
+def claim_path(path: str | os.PathLike) -> Path:
+    """Claim ``path`` for this process at once: create the marker ``.<name>.lock`` beside it, exclusively.
+
+    The marker holds this process's id.  Returns the marker's path (remove it with ``release_claim``);
+    ``FileExistsError`` naming the other process if a live one holds the claim.  A marker left by a process
+    that no longer runs (killed with SIGKILL) is taken over.
+    """
+    path = Path(path)
+    marker = path.parent / f".{path.name}.lock"
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.lock-")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+        for _ in range(2):
+            try:
+                os.link(tmp, marker)  # atomic, and the marker never exists without its process id
+                return marker
+            except FileExistsError:
+                holder = _holder(marker)
+                if holder is not None and _alive(holder):
+                    raise FileExistsError(f"process {holder}") from None
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(marker)  # left by a process that is gone
+        raise FileExistsError("another process")
+    finally:
+        os.unlink(tmp)
+
+
+def release_claim(marker: str | os.PathLike) -> None:
+    """Remove a marker made by ``claim_path`` (if it is still this process's)."""
+    if _holder(Path(marker)) == os.getpid():
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(marker)
+
+
+def _holder(marker: Path) -> int | None:
+    try:
+        return int(marker.read_text(encoding="utf-8").strip())
+    except (OSError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
