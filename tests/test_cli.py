@@ -85,15 +85,73 @@ def test_act_json(quick_run):
 
 
 def test_act_text_says_the_words_and_the_verdict(quick_run):
-    proc = aw("act", quick_run, "touch ball", "--seed", 5)
+    proc = aw("act", quick_run, "touch ball", "--seed", 5, "--verbose")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert lines[-1].startswith(("SUCCESS", "FAILED"))
     assert any(line.startswith("sentence: ") for line in lines)
-    steps = sum(1 for line in lines if line.strip()[:1].isdigit())
+    steps = [line for line in lines if line.strip()[:1].isdigit()]
     limit = load_config(quick_run / "config.json").env.episode_steps
-    assert 1 <= steps <= limit
-    assert steps == limit or lines[-1].startswith("SUCCESS")  # only a success ends an episode early
+    assert len(steps) == limit  # the stream: every command gets its whole window, judged at its end
+    assert all(" cm " in line for line in steps)  # the hand's distance to the goal at every step
+    if lines[-1].startswith("FAILED"):  # the reason, after the command
+        assert lines[-1].startswith('FAILED: "touch ball": ') and len(lines[-1]) > len('FAILED: "touch ball": ')
+    quiet = aw("act", quick_run, "touch ball", "--seed", 5)
+    assert quiet.returncode == 0 and not [line for line in quiet.stdout.splitlines() if line.strip()[:1].isdigit()]
+    assert quiet.stdout.splitlines()[-1] == lines[-1]
+
+
+def test_act_chain_json_keeps_the_first_command_at_the_top(quick_run, main):
+    proc = main("act", quick_run, "push red", "--then", "touch ball", "--then", "point green", "--scene",
+                "red ball, green block, blue cylinder", "--json")
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(proc.stdout)
+    cmds = res["commands"]
+    assert [c["command"] for c in cmds] == ["push red", "touch ball", "point green"]
+    for c in cmds:
+        assert {"command", "success", "reason", "steps", "sentence", "trace"} <= set(c)
+        assert isinstance(c["success"], bool) and c["steps"] == len(c["trace"]) == 60
+        assert (c["reason"] == "") == c["success"]
+        assert c["sentence"] == f"{c['trace'][-1]['verb']} {c['trace'][-1]['object']}"
+        assert {"hand_to_goal", "contacts", "touch"} <= set(c["trace"][0])
+    # the namer runs through the whole chain: one time line over the three windows
+    assert [s["t"] for c in cmds for s in c["trace"]] == list(range(180))
+    assert [c["start_step"] for c in cmds] == [0, 60, 120]
+    for key in ("command", "success", "reason", "steps", "sentence", "trace"):
+        assert res[key] == cmds[0][key], key
+    assert res["scene"] == "red ball, green block, blue cylinder"
+    assert cmds[1]["target_slot"] == "left" and cmds[2]["target_slot"] == "middle"
+
+
+def test_act_switch_at_changes_the_command_in_mid_window(quick_run, main):
+    proc = main("act", quick_run, "push red", "--then", "touch ball", "--switch-at", 12, "--seed", 2, "--json")
+    assert proc.returncode == 0, proc.stderr
+    first, second = json.loads(proc.stdout)["commands"]
+    assert first["success"] is None and first["steps"] == 12 and first["replaced_at"] == 12
+    assert "changed to \"touch ball\" at step 12" in first["reason"]
+    assert isinstance(second["success"], bool) and second["steps"] == 60 and second["start_step"] == 12
+    assert [s["t"] for s in first["trace"] + second["trace"]] == list(range(72))
+    text = main("act", quick_run, "push red", "--then", "touch ball", "--switch-at", 12, "--seed", 2)
+    lines = text.stdout.splitlines()
+    assert 'CHANGED: "push red" was replaced by "touch ball" at step 12 (not judged)' in lines
+    assert lines[-1].startswith(("SUCCESS: \"touch ball\"", "FAILED: \"touch ball\": "))
+
+
+def test_act_refuses_a_switch_it_cannot_make(quick_run, tmp_path, main):
+    assert "needs a --then" in main("act", quick_run, "push red", "--switch-at", 5).stderr
+    for bad in (0, 60, "x"):
+        proc = main("act", quick_run, "push red", "--then", "touch ball", "--switch-at", bad)
+        assert_one_line_error(proc)
+        assert f"argument --switch-at: invalid value '{bad}': " in proc.stderr
+    assert_one_line_error(main("act", quick_run, "push red", "--then", "jump ball"))
+    first_success = tmp_path / "fs"
+    shutil.copytree(quick_run, first_success)
+    config = json.loads((first_success / "config.json").read_text())
+    config["protocol"]["name"] = "first_success"
+    (first_success / "config.json").write_text(json.dumps(config))
+    proc = main("act", first_success, "push red", "--then", "touch ball")
+    assert_one_line_error(proc)
+    assert "first-success protocol" in proc.stderr
 
 
 def test_evaluate_json_reproduces_metrics(quick_run):

@@ -261,7 +261,7 @@ def test_tiny_run_and_act(tmp_path):
     assert res == act(run, "push red", scene=scene, seed=4)  # same seed, same episode
     video = act(run, "touch ball", seed=1, video=tmp_path / "ep.gif", video_size=(160, 120))["video"]
     assert video.endswith("ep.gif") and (tmp_path / "ep.gif").stat().st_size > 1000
-    with pytest.raises(ValueError, match="must end in"):
+    with pytest.raises(ValueError, match="ending in .mp4 or .gif"):
         act(run, "touch ball", video=tmp_path / "ep.avi")
 
 

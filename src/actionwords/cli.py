@@ -1,8 +1,9 @@
 """The ``actionwords`` command.
 
-    actionwords train [--config FILE] [--seed N] [--out DIR] [--quick]
-    actionwords evaluate DIR [--seed N] [--json]
-    actionwords act DIR "COMMAND" [--scene SCENE] [--seed N] [--video FILE] [--json]
+    actionwords train [--config FILE] [--seed N] [--out DIR] [--quick] [--no-progress]
+    actionwords evaluate DIR [--seed N] [--json] [--no-progress]
+    actionwords act DIR "COMMAND" [--then COMMAND ...] [--switch-at K] [--scene SCENE] [--seed N]
+                    [--video FILE] [--json] [--verbose] [--no-progress]
     actionwords report DIR
     actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE] [--no-progress]
     actionwords bench [--json]
@@ -71,14 +72,21 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     e.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
 
-    a = sub.add_parser("act", help="run one command in one scene and name it step by step")
+    a = sub.add_parser("act", help="give the robot commands in one scene; the namer names them step by step")
     a.add_argument("run_dir", metavar="DIR")
     a.add_argument("sentence", metavar="COMMAND", help='two words, e.g. "push red"')
+    a.add_argument("--then", metavar="COMMAND", action="append", default=[],
+                   help="a command that follows in the stream, the arm kept and the objects tidied (repeatable)")
+    a.add_argument("--switch-at", metavar="K", type=_integer(1, None, "a step >= 1"),
+                   help="the first --then replaces COMMAND at step K of its window (a changed command)")
     a.add_argument("--scene", help='left to right, e.g. "red ball, green block, blue cylinder" (default: a seeded '
                                    'random scene)')
     a.add_argument("--seed", type=_seed, help="seed of the scene and initial posture (default: the run's seed)")
-    a.add_argument("--video", metavar="FILE", help="write an MP4 (or GIF) of the episode")
+    a.add_argument("--video", metavar="FILE", help="write an MP4 (or GIF) over the robot's shoulder")
     a.add_argument("--json", action="store_true", help="print one JSON object")
+    a.add_argument("--verbose", action="store_true", help="one line per step: the namer's words, the hand's "
+                                                           "distance to the goal, the contacts")
+    a.add_argument("--no-progress", action="store_true", help="one line instead of a bar while the video renders")
 
     r = sub.add_parser("report", help="rebuild the plots and report.html of a run folder")
     r.add_argument("run_dir", metavar="DIR")
@@ -235,30 +243,62 @@ def cmd_act(args) -> int:
     from actionwords.experiment.act import act
     from actionwords.experiment.runs import load_run
     from actionwords.jsonio import dumps
+    from actionwords.progress import Progress
 
     # check the words before loading anything
-    Command.parse(args.sentence)
+    for sentence in [args.sentence, *args.then]:
+        Command.parse(sentence)
     if args.scene is not None:
         Scene.parse(args.scene)
+    if args.switch_at is not None and not args.then:
+        raise UsageError("argument --switch-at: needs a --then command to change to")
     run = load_run(args.run_dir)
-    result = act(run, args.sentence, scene=args.scene, seed=args.seed, video=args.video)
+    result = act(run, args.sentence, scene=args.scene, seed=args.seed, video=args.video, then=args.then,
+                 switch_at=args.switch_at, progress=Progress(_progress(args, default=not args.json)))
     if args.json:
         sys.stdout.write(dumps(result))
         return 0
-    print(f"command: {result['command']}")
-    print(f"scene:   {result['scene']}  (left to right)")
-    print(f"localizer: the target is in the {result['localizer_slot']} slot "
-          f"(truly: {result['target_slot']}); the actor sees the {result['target_source']}'s position")
-    print("step  verb             object")
-    for s in result["trace"]:
-        print(f"{s['step']:4d}  {s['verb']:<6} ({s['verb_value']:+.2f})  {s['object']:<8} ({s['object_value']:+.2f})")
-    print(f"sentence: {result['sentence']}")
-    if "video" in result:
-        print(f"video: {result['video']}")
-    verdict = "SUCCESS" if result["success"] else "FAILED"
-    print(f"{verdict}: \"{result['command']}\" {'succeeded' if result['success'] else 'did not succeed'} "
-          f"in {result['steps']} steps")
+    print(act_text(result, verbose=args.verbose))
     return 0
+
+
+def act_text(result: dict, verbose: bool = False) -> str:
+    """What ``act`` prints: per command the localizer's answer, the namer's sentence and the verdict."""
+    commands = result["commands"]
+    n = len(commands)
+    lines = [f"scene:   {result['scene']}  (left to right)"]
+    for i, c in enumerate(commands):
+        lines.append(f"command: {c['command']}" if n == 1 else f"command {i + 1} of {n}: {c['command']}")
+        lines.append(f"localizer: the target is in the {c['localizer_slot']} slot (truly: {c['target_slot']}); "
+                     f"the actor sees the {result['target_source']}'s position")
+        if verbose:
+            lines.append("step  verb             object            hand-goal  contacts")
+            for s in c["trace"]:
+                contacts = ", ".join(s["contacts"]) or "-"
+                if s["touch"]:
+                    contacts += " (fingertip sensor on)"
+                lines.append(f"{s['step']:4d}  {s['verb']:<6} ({s['verb_value']:+.2f})  {s['object']:<8} "
+                             f"({s['object_value']:+.2f})  {100 * s['hand_to_goal']:6.1f} cm  {contacts}")
+        lines.append(f"sentence: {c['sentence']}")
+        lines.append(_verdict(result, c, commands[i + 1]["command"] if i + 1 < n else None))
+    if "video" in result:
+        lines.append(f"video: {result['video']}")
+    judged = [c for c in commands if c["success"] is not None]
+    if len(judged) > 1:
+        ok = sum(c["success"] for c in judged)
+        lines.append(f"{ok} of {len(judged)} judged commands succeeded")
+    return "\n".join(lines)
+
+
+def _verdict(result: dict, c: dict, following: str | None) -> str:
+    if c["success"] is None:
+        return f"CHANGED: \"{c['command']}\" was replaced by \"{following}\" at step {c['replaced_at']} (not judged)"
+    if result.get("protocol") == "first_success":
+        return (f"SUCCESS: \"{c['command']}\" succeeded in {c['steps']} steps" if c["success"]
+                else f"FAILED: \"{c['command']}\": {c['reason']} (after {c['steps']} steps)")
+    if c["success"]:
+        return f"SUCCESS: \"{c['command']}\" at the end of its {c['steps']}-step window"
+    return f"FAILED: \"{c['command']}\": {c['reason']}"
 
 
 def cmd_report(args) -> int:

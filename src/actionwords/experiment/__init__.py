@@ -39,7 +39,8 @@ The stages, one module each:
   each episode, the plans of evaluation and namer episodes;
 - ``train``: ``train_run`` (steps 1, 2 and 4 above, then the evaluation) and ``train_actor``;
 - ``evaluate``: ``measure`` (step 3 and the namer's test) and ``evaluate_run``;
-- ``act``: one command in one scene, named step by step, and its video;
+- ``act``: commands in one scene (a chain on the command stream, or a changed
+  command), named step by step; ``video``: its video over the robot's shoulder;
 - ``runs``: the trained networks of a run folder (``load_run``), old run configs;
 - ``folder``: what a finished run folder is (read by ``report`` too, without the world);
 - ``sweep``: many seeds in parallel processes, and their summary.

@@ -1,136 +1,295 @@
-"""One episode of one command: the trained robot acts in a scene, the namer names it step by step.
+"""Commands given to the trained robot in one scene; the namer names what it does step by step.
 
-``act`` is what ``actionwords act`` runs; ``write_video`` makes its MP4 (or GIF)
-from the overview camera with the namer's current words on the frames.
+``act`` is what ``actionwords act`` runs.  Under the command-stream protocol
+(the default) the commands form one stream: the first starts from a posture
+drawn by the seed, each gets a window of ``env.episode_steps`` control steps
+and is judged at the window's end (``env.judge``: success and, on a failure,
+the reason); between commands the arm stays where it is and the objects are
+tidied back into their slots (same scene).  With ``switch_at`` the second
+command replaces the first at that step of the first window, and gets a full
+window of its own (``rollout.Switch``).  The namer runs through the whole
+sequence without reset; its input at each step is the actor's hidden layer
+(AL-HID) and the localizer's hidden layer (TL-HID) for (scene, the word of the
+command in force).
+
+Under the first-success protocol (``configs/first_success.toml``) ``act``
+runs one command, ended at the step at which it succeeds, as it always has.
+
+``video``: an MP4 (or GIF) over the robot's shoulder with the command, the
+namer's output units and each window's verdict drawn on the frames
+(``experiment.video``).
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from actionwords import dataset
 from actionwords.experiment.runs import Run
-from actionwords.fileio import atomic_path
+from actionwords.experiment.video import HOLD_FRAMES, AMBER, GREEN, RED, Marker, Script, render_frames, write_video
 from actionwords.jsonio import jsonable
 from actionwords.lexicon import N_SLOTS, SLOTS, Command, Scene, all_scenes, one_hot
-from actionwords.namer import NamingTrace
+from actionwords.progress import Progress
+from actionwords.rollout import Switch, rollout
 from actionwords.seeding import component_rng, component_seed
 from actionwords.world.env import ICubTableEnv
 
+__all__ = ["act", "write_video"]
+
+#: the default size of ``--video`` (at least 640 x 480)
+VIDEO_SIZE = (800, 600)
+
+
+@dataclass
+class _Given:
+    """One command as the robot is given it: the word's slot, the localizer's answer, what the actor sees."""
+
+    command: Command
+    slot: int  # the true slot of the word's object
+    seen_slot: int  # the localizer's answer
+    code: np.ndarray  # TGT-POSITION the actor sees
+    tl_out: np.ndarray
+    tl_hid: np.ndarray
+
+
+class _Recorder:
+    """Per step of the sequence: the hand's distance to the goal and the contacts; the states for a video."""
+
+    def __init__(self, env, video: bool):
+        self.env, self.video = env, video
+        self.steps: list[dict] = []
+        self.markers: list[Marker] = []
+
+    def start(self, window: int, row: int) -> None:
+        if self.video:
+            self.markers.append(Marker(self.env.world.data.qpos.copy(), window, 0, row,
+                                       float(self.env.memory.last_distance)))
+
+    def step(self, window: int, step_in_window: int, info: dict) -> None:
+        snap = self.env.snapshot()
+        names = self.env.object_names()
+        self.steps.append({
+            "hand_to_goal": float(info["hand_to_goal"]),
+            "contacts": [names[i] for i in np.flatnonzero(snap.arm_contacts)],
+            "touch": bool(snap.touch),
+        })
+        if self.video:
+            self.markers.append(Marker(self.env.world.data.qpos.copy(), window, step_in_window,
+                                       len(self.steps) - 1, float(info["hand_to_goal"])))
+
+
+def _check_video(video) -> Path | None:
+    if video is None:
+        return None
+    video = Path(video)
+    if video.suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"argument --video: invalid value {str(video)!r}: a file name ending in .mp4 or .gif "
+                         "is needed")
+    if not video.parent.is_dir():
+        raise ValueError(f"argument --video: invalid value {str(video)!r}: its folder {str(video.parent)!r} "
+                         "does not exist")
+    return video
+
 
 def act(run: Run, command: str, scene: str | None = None, seed: int | None = None,
-        video: str | os.PathLike | None = None, video_size: tuple[int, int] = (384, 288)) -> dict:
-    """Run the trained robot on one command in one scene; what the namer says at each step.
+        video: str | os.PathLike | None = None, video_size: tuple[int, int] = VIDEO_SIZE,
+        then: list[str] | tuple[str, ...] = (), switch_at: int | None = None,
+        progress: Progress | None = None) -> dict:
+    """Give the trained robot ``command`` (then each of ``then``) in one scene; what the namer says at each step.
 
-    The localizer reads the rendered scene and the command's object word; the
-    actor runs one greedy episode from a posture drawn by ``seed``; the namer
-    names it.  ``video``: an MP4 (or GIF) of the episode from the overview
-    camera with the namer's current words on the frames.
+    The localizer reads the rendered scene and each command's object word; the actor acts greedily from a
+    posture drawn by ``seed``.  ``then``: commands that follow, each with a full window, the arm kept
+    (a chain); with ``switch_at`` = K the first of them replaces ``command`` at step K of its window.
+    Returns, for the first command, ``command``, ``success``, ``reason``, ``steps``, ``sentence`` and the
+    per-step ``trace`` (plus the localizer's answer and the final distance), and the same per command
+    under ``commands``.  ``progress``: shows the video's rendering.
     """
     cfg = run.config
-    cmd = Command.parse(command)
+    stream = cfg.protocol.name == "stream"
+    commands = [Command.parse(command)] + [Command.parse(c) for c in then]
     seed = cfg.seed if seed is None else int(seed)
     if not 0 <= seed < 2**32:
-        raise ValueError(f"--seed must be in [0, 2**32), got {seed}")
+        raise ValueError(f"argument --seed: invalid value {str(seed)!r}: an integer in [0, 2**32) is needed")
+    window = cfg.env.episode_steps
+    if not stream and len(commands) > 1:
+        raise ValueError("argument --then: this run uses the first-success protocol (one command per episode); "
+                         "--then and --switch-at need a run of the command-stream protocol")
+    if switch_at is not None:
+        if len(commands) < 2:
+            raise ValueError("argument --switch-at: needs a --then command to change to")
+        if not 1 <= int(switch_at) < window:
+            raise ValueError(f"argument --switch-at: invalid value {str(switch_at)!r}: a step in [1, {window - 1}] "
+                             "is needed")
+        switch_at = int(switch_at)
     if scene is None:
         scenes = all_scenes()
         the_scene = scenes[int(component_rng(seed, "act.scene").integers(len(scenes)))]
     else:
         the_scene = Scene.parse(scene)
-    if video is not None:
-        video = Path(video)
-        if video.suffix.lower() not in (".mp4", ".gif"):
-            raise ValueError(f"--video {str(video)!r} must end in .mp4 or .gif")
-        if not video.parent.is_dir():
-            raise ValueError(f"--video: folder {str(video.parent)!r} does not exist")
+    video = _check_video(video)
+
     data = dataset.build(cfg.vision, scenes=[the_scene])
-    x = dataset.localizer_input(data.images[0], the_scene, cmd.word)
-    tl_out = run.model.localizer.forward(x)
-    tl_hid = run.model.localizer.hidden(x)
-    true_slot = the_scene.slot_of(cmd.word)
-    seen_slot = int(np.argmax(tl_out))
-    code = one_hot(true_slot if cfg.experiment.target_source == "truth" else seen_slot, N_SLOTS)
+    given = []
+    for cmd in commands:
+        x = dataset.localizer_input(data.images[0], the_scene, cmd.word)
+        tl_out = run.model.localizer.forward(x)
+        true_slot = the_scene.slot_of(cmd.word)
+        seen_slot = int(np.argmax(tl_out))
+        code = one_hot(true_slot if cfg.experiment.target_source == "truth" else seen_slot, N_SLOTS)
+        given.append(_Given(cmd, true_slot, seen_slot, code, tl_out, run.model.localizer.hidden(x)))
 
     env = ICubTableEnv(cfg.env)
-    frames: list[np.ndarray] = []
+    rec = _Recorder(env, video is not None)
+    agent = run.model.agent
     try:
+        g = given[0]
         obs, info = env.reset(seed=component_seed(seed, "act.posture"),
-                              options={"scene": the_scene, "action": cmd.action_index, "slot": true_slot,
-                                       "target_code": code})
+                              options={"scene": the_scene, "action": g.command.action_index, "slot": g.slot,
+                                       "target_code": g.code})
+        rec.start(0, -1)
+        if stream:
+            windows = _stream(env, agent, given, window, switch_at, the_scene, rec)
+        else:
+            windows = [_first_success(env, agent, window, obs, rec)]
+        object_names = [f"{c} {s}" for c, s in zip(the_scene.colors, the_scene.shapes)]
+        inputs = np.vstack([np.hstack([w["al_hid"], np.tile(given[w["index"]].tl_hid, (len(w["al_hid"]), 1))])
+                            for w in windows])
+        trace = run.model.namer.name(inputs)
+        steps = trace.to_json()
+        for k, s in enumerate(steps):
+            s.update(rec.steps[k])
+        per_command = []
+        t0 = 0
+        for w in windows:
+            g = given[w["index"]]
+            n = len(w["al_hid"])
+            part = [dict(s, step=s["step"] - t0, t=s["step"]) for s in steps[t0:t0 + n]]
+            entry = {
+                "command": str(g.command),
+                "success": w["success"],
+                "reason": w["reason"],
+                "steps": n,
+                "sentence": f"{part[-1]['verb']} {part[-1]['object']}",
+                "start_step": t0,
+                "target_slot": SLOTS[g.slot],
+                "localizer_slot": SLOTS[g.seen_slot],
+                "localizer_output": [float(v) for v in g.tl_out],
+                "final_distance": w["final_distance"],
+                "target_displacement": w["target_displacement"],
+                "trace": part,
+            }
+            if "replaced_at" in w:
+                entry["replaced_at"] = w["replaced_at"]
+            per_command.append(entry)
+            t0 += n
         if video is not None:
-            frames.append(env.render_view("overview", *video_size))
-        al_hid = []
-        for _ in range(cfg.env.episode_steps):
-            al_hid.append(run.model.agent.hidden(obs))
-            obs, _, terminated, truncated, info = env.step(run.model.agent.act(obs))
-            if video is not None:
-                frames.append(env.render_view("overview", *video_size))
-            if terminated or truncated:
-                break
-        success = bool(info["is_success"])
-        final_distance = float(info["hand_to_goal"])
-        target_moved = float(info.get("target_displacement", float("nan")))
+            script = Script([str(g.command) for g in given], [_target_name(the_scene, g.slot) for g in given],
+                            [window] * len(given), rec.markers, trace.outputs)
+            _mark_verdicts(script, per_command)
+            with (progress or Progress(False)).bar(len(script.markers), "render video") as bar:
+                frames = render_frames(env.world, script, object_names, video_size, tick=bar.update)
     finally:
         env.close()
-    inputs = np.hstack([np.array(al_hid), np.tile(tl_hid, (len(al_hid), 1))])
-    trace = run.model.namer.name(inputs)
+    first = per_command[0]
     result = {
-        "command": str(cmd),
+        "command": first["command"],
         "scene": str(the_scene),
         "seed": seed,
-        "success": success,
-        "steps": len(al_hid),
-        "sentence": trace.sentence,
-        "trace": trace.to_json(),
-        "target_slot": SLOTS[true_slot],
-        "localizer_slot": SLOTS[seen_slot],
-        "localizer_output": [float(v) for v in tl_out],
+        "protocol": cfg.protocol.name,
+        "success": first["success"],
+        "reason": first["reason"],
+        "steps": first["steps"],
+        "sentence": first["sentence"],
+        "trace": first["trace"],
+        "target_slot": first["target_slot"],
+        "localizer_slot": first["localizer_slot"],
+        "localizer_output": first["localizer_output"],
         "target_source": cfg.experiment.target_source,
-        "final_distance": final_distance,
-        "target_displacement": target_moved,
+        "final_distance": first["final_distance"],
+        "target_displacement": first["target_displacement"],
+        "switch_at": switch_at,
+        "commands": per_command,
     }
     if video is not None:
-        result["video"] = str(write_video(video, frames, trace, str(cmd), success))
+        result["video"] = str(write_video(video, frames))
     return jsonable(result)
 
 
-def write_video(path: Path, frames: list[np.ndarray], trace: NamingTrace, command: str, success: bool,
-                fps: int = 10) -> Path:
-    """Frames with the command and the namer's current words; MP4 (imageio-ffmpeg) or GIF. Atomic."""
-    import cv2
-    import imageio.v2 as imageio
+def _target_name(scene: Scene, slot: int) -> str:
+    return f"{scene.colors[slot]} {scene.shapes[slot]}"
 
-    annotated = []
-    for t, frame in enumerate(frames):
-        img = np.ascontiguousarray(frame.copy())
-        lines = [f"command: {command}"]
-        if t == 0:
-            lines.append("namer: ...")
+
+def _stream(env, agent, given: list[_Given], window: int, switch_at: int | None, scene: Scene,
+            rec: _Recorder) -> list[dict]:
+    """The commands as one stream: windows judged at their end, the arm kept, the objects tidied between."""
+    out: list[dict] = []
+    k = 0
+    if switch_at is not None:
+        new = given[1]
+
+        def on_step(t, obs, action, info):
+            rec.step(0 if t < switch_at else 1, t + 1 if t < switch_at else t + 1 - switch_at, info)
+
+        res = rollout(env, agent, window, switch=Switch(switch_at, new.command.action_index, new.slot, new.code),
+                      record=True, on_step=on_step)
+        before = res["command"] == 0
+        out.append({"index": 0, "al_hid": res["al_hid"][before], "success": None,
+                    "reason": f'changed to "{new.command}" at step {switch_at} (not judged)',
+                    "replaced_at": switch_at, "final_distance": None, "target_displacement": None})
+        out.append(_window(1, res, res["al_hid"][~before]))
+        k = 2
+    for i in range(k, len(given)):
+        if i > 0:
+            g = given[i]
+            env.reset(options={"arm": "keep", "scene": scene, "action": g.command.action_index, "slot": g.slot,
+                               "target_code": g.code})
+            rec.start(i, len(rec.steps) - 1)
+        res = rollout(env, agent, window, record=True,
+                      on_step=lambda t, obs, action, info, i=i: rec.step(i, t + 1, info))
+        out.append(_window(i, res, res["al_hid"]))
+    return out
+
+
+def _window(index: int, res: dict, al_hid: np.ndarray) -> dict:
+    return {"index": index, "al_hid": al_hid, "success": bool(res["success"]),
+            "reason": res["reason"], "final_distance": float(res["final_distance"]),
+            "target_displacement": float(res["target_moved"])}
+
+
+def _first_success(env, agent, window: int, obs, rec: _Recorder) -> dict:
+    """One episode ended at the first step at which the command succeeds (the first-success protocol)."""
+    al_hid = []
+    info: dict = {}
+    for t in range(window):
+        al_hid.append(agent.hidden(obs))
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        rec.step(0, t + 1, info)
+        if terminated or truncated:
+            break
+    success = bool(info["is_success"])
+    return {"index": 0, "al_hid": np.array(al_hid), "success": success,
+            "reason": "" if success else env.judge().reason,
+            "final_distance": float(info["hand_to_goal"]),
+            "target_displacement": float(info.get("target_displacement", float("nan")))}
+
+
+def _mark_verdicts(script: Script, per_command: list[dict]) -> None:
+    """Each window's last frame held with its verdict; a changed command's frame held with the change."""
+    last: dict[int, int] = {}
+    for k, m in enumerate(script.markers):
+        last[m.window] = k
+    for i, entry in enumerate(per_command):
+        if i not in last:
+            continue
+        m = script.markers[last[i]]
+        if entry["success"] is None:
+            m.banner = (entry["reason"].replace(" (not judged)", ""), AMBER)
+        elif entry["success"]:
+            m.banner = (f'SUCCESS: "{entry["command"]}"', GREEN)
         else:
-            k = min(t - 1, len(trace.verbs) - 1)
-            lines.append(f"namer: {trace.verbs[k]} ({trace.verb_values[k]:.2f}) "
-                         f"{trace.objects[k]} ({trace.object_values[k]:.2f})")
-        lines.append(f"step {t}/{len(frames) - 1}")
-        if t == len(frames) - 1:
-            lines.append("SUCCESS" if success else "FAILED")
-        for i, text in enumerate(lines):
-            y = 22 + 22 * i
-            cv2.putText(img, text, (10, y), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 3, cv2.LINE_AA)
-            cv2.putText(img, text, (10, y), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (255, 255, 255), 1, cv2.LINE_AA)
-        annotated.append(img)
-    if path.suffix.lower() == ".mp4":
-        try:
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError:
-            path = path.with_suffix(".gif")  # no ffmpeg: a GIF instead, said in the result
-    with atomic_path(path) as tmp:
-        if path.suffix.lower() == ".mp4":
-            with imageio.get_writer(tmp, format="FFMPEG", fps=fps, macro_block_size=8) as writer:
-                for img in annotated:
-                    writer.append_data(img)
-        else:
-            imageio.mimsave(tmp, annotated, format="GIF", duration=1.0 / fps, loop=0)
-    return path
+            m.banner = (f'FAILED: {entry["reason"]}', RED)
+        m.hold = HOLD_FRAMES
