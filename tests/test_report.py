@@ -40,6 +40,9 @@ def test_reading_places_the_seed_in_the_band_of_its_protocol():
         assert where in text and f"{value:.3f}" in text
     assert "push left, touch right</b>, success 0.40 each" in report.reading(metrics(), config, bands)
     assert "<b>red</b> (4 of 13 test inputs right), accuracy 0.31" in report.reading(metrics(), config, bands)
+    same = metrics()
+    same["action"]["by_pair"] = {k: 0.0 for k in same["action"]["by_pair"]}
+    assert "Every action-slot pair has the same success, 0.00" in report.reading(same, config, bands)
 
 
 def test_reading_says_when_there_is_no_band_or_the_run_was_trained_otherwise():

@@ -108,18 +108,21 @@ def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
 
 def plot_action_success(metrics: dict, path: Path) -> None:
     act = metrics["action"]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True, layout="constrained")
     for ax, group, names in ((axes[0], "by_action", ACTIONS), (axes[1], "by_position", SLOTS)):
         x = np.arange(len(names))
         for k, (cond, label, color) in enumerate((("with_localizer", "localizer's target", "#1f77b4"),
                                                   ("with_truth", "true target", "#ff7f0e"))):
             vals = [_num(dig(act, f"{cond}.{group}.{n}")) for n in names]
             ax.bar(x + (k - 0.5) * 0.38, vals, 0.38, label=label, color=color)
+            for xi, v in zip(x + (k - 0.5) * 0.38, vals):  # the value over each bar: a bar at 0 still reads
+                ax.text(xi, (v if np.isfinite(v) else 0) + 0.015, f"{v:.2f}" if np.isfinite(v) else "n/a",
+                        ha="center", va="bottom", fontsize=7)
         ax.set_xticks(x, names)
-        ax.set_ylim(0, 1.05)
+        ax.set_ylim(0, 1.12)
         ax.set_title(f"success {group.replace('_', ' ')}")
     axes[0].set_ylabel("success rate (greedy, novel postures)")
-    axes[0].legend(fontsize=8)
+    _legend_outside(axes[1])
     fig.suptitle(f"action learner: overall {_num(act.get('success_rate')):.2f} "
                  f"({act.get('target_source')} target; paper: \"sufficient for achieving the task\")", fontsize=10)
     save_figure(fig, path)
@@ -239,7 +242,8 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     if failed_drawn:
         handles.append(Line2D([], [], color="#555", lw=1.2, ls="--", label="failed"))
     if handles:
-        top.legend(handles=handles, fontsize=8)
+        top.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.16), ncol=len(handles),
+                   frameon=False)  # below the axes, clear of the paths and the slots
     save_figure(fig, path)
 
 
@@ -345,7 +349,7 @@ def plot_generalisation(metrics: dict, path: Path) -> None:
     vals = [_num(v) for _, v in bars]
     ax.bar(range(len(bars)), vals, color=["#1f77b4"] * 3 + ["#9467bd"] * (len(bars) - 3))
     for i, v in enumerate(vals):
-        ax.text(i, (v if np.isfinite(v) else 0) + 0.02, "–" if not np.isfinite(v) else f"{v:.2f}", ha="center")
+        ax.text(i, (v if np.isfinite(v) else 0) + 0.02, "n/a" if not np.isfinite(v) else f"{v:.2f}", ha="center")
     ax.set_xticks(range(len(bars)), [b for b, _ in bars], fontsize=8)
     ax.set_ylim(0, 1.1)
     ax.set_ylabel("success rate")
@@ -480,11 +484,17 @@ def reading(metrics: dict, config: dict, bands: dict | None = None) -> str:
                        "the seeds' range says where single seeds have landed.</p>")
             out.append(_table(rows, ("measure", "this seed", "band: mean (95% interval of the mean)",
                                      "band: lowest–highest seed", "where this seed lies")))
-    low, pairs = _worst(dig(metrics, "action.by_pair") or {})
-    if pairs:
+    by_pair = dig(metrics, "action.by_pair") or {}
+    low, pairs = _worst(by_pair)
+    source = html.escape(str(dig(metrics, "action.target_source")))
+    if pairs and len(pairs) == len(by_pair) > 1:
+        out.append(f"<p>Every action-slot pair has the same success, {low:.2f} ({source} target).</p>")
+    elif pairs and len(pairs) > 3:
+        out.append(f"<p>Worst action-slot pairs: {len(pairs)} of {len(by_pair)} at success {low:.2f} "
+                   f"({source} target).</p>")
+    elif pairs:
         out.append(f"<p>Worst action-slot pair: <b>{html.escape(', '.join(pairs))}</b>, success {low:.2f}"
-                   + (" each" if len(pairs) > 1 else "") + f" ({html.escape(str(dig(metrics, 'action.target_source')))} "
-                   "target).</p>")
+                   + (" each" if len(pairs) > 1 else "") + f" ({source} target).</p>")
     by_word = dig(metrics, "localizer.test_errors.by_word") or {}
     low, words = _worst({w: d.get("accuracy") for w, d in by_word.items() if isinstance(d, dict)})
     if words and low is not None and low < 1.0:
