@@ -1,16 +1,20 @@
-"""The ``actionwords`` command (SPEC section 5).
+"""The ``actionwords`` command.
 
-    actionwords train [--config FILE] [--seed N] [--out DIR] [--quick]
-    actionwords evaluate DIR [--seed N] [--json]
-    actionwords act DIR "COMMAND" [--scene SCENE] [--seed N] [--video FILE] [--json]
+    actionwords train [--config FILE] [--seed N] [--out DIR] [--quick] [--no-progress]
+    actionwords evaluate DIR [--seed N] [--json] [--no-progress]
+    actionwords act DIR "COMMAND" [--then COMMAND ...] [--switch-at K] [--scene SCENE] [--seed N]
+                    [--video FILE] [--json] [--verbose] [--no-progress]
     actionwords report DIR
-    actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE]
+    actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE] [--no-progress]
     actionwords bench [--json]
     actionwords serve DIR [--host 127.0.0.1] [--port 8000]
 
 Bad input (unknown words, a malformed command or scene, a missing or corrupt
-run folder, a bad config) ends with one line ``actionwords: error: ...`` on
-stderr and exit status 2; Ctrl-C with status 130, leaving no half-written run.
+run folder, a bad config, an ``--out`` that is taken) ends with one line
+``actionwords: error: ...`` on stderr and exit status 2; Ctrl-C with status
+130, leaving no half-written run.  A bad option value always reads
+``argument --OPTION: invalid value 'VALUE': ... is needed``.  ``--no-progress``
+prints one line per finished stage instead of bars.
 """
 
 from __future__ import annotations
@@ -31,24 +35,23 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid seed {text!r}: an integer >= 0 is needed") from None
-    if not 0 <= v < 2**32:
-        raise argparse.ArgumentTypeError(f"invalid seed {text!r}: an integer in [0, 2**32) is needed")
-    return v
+def _integer(low: int, high: int | None, needed: str):
+    """An argparse type: an integer in [low, high) (no upper bound if ``high`` is None), one message for all."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or v < low or (high is not None and v >= high):
+            raise argparse.ArgumentTypeError(f"invalid value {text!r}: {needed} is needed")
+        return v
+
+    return parse
 
 
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid count {text!r}: an integer >= 1 is needed") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"invalid count {text!r}: an integer >= 1 is needed")
-    return v
+_seed = _integer(0, 2**32, "an integer in [0, 2**32)")
+_positive = _integer(1, None, "an integer >= 1")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,22 +64,30 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=_seed, help="root seed (overrides the config's)")
     t.add_argument("--out", metavar="DIR", help="run folder to create (default: runs/seed<N>-<time>)")
     t.add_argument("--quick", action="store_true", help="tiny budget for smoke tests (well under a minute)")
-    t.add_argument("--no-progress", action="store_true", help="no progress bars")
+    t.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
 
     e = sub.add_parser("evaluate", help="re-run every evaluation of a trained run")
     e.add_argument("run_dir", metavar="DIR")
     e.add_argument("--seed", type=_seed, help="evaluation seed (default: the run's seed, which reproduces "
                                               "metrics.json)")
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    e.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
 
-    a = sub.add_parser("act", help="run one command in one scene and name it step by step")
+    a = sub.add_parser("act", help="give the robot commands in one scene; the namer names them step by step")
     a.add_argument("run_dir", metavar="DIR")
     a.add_argument("sentence", metavar="COMMAND", help='two words, e.g. "push red"')
+    a.add_argument("--then", metavar="COMMAND", action="append", default=[],
+                   help="a command that follows in the stream, the arm kept and the objects tidied (repeatable)")
+    a.add_argument("--switch-at", metavar="K", type=_integer(1, None, "a step >= 1"),
+                   help="the first --then replaces COMMAND at step K of its window (a changed command)")
     a.add_argument("--scene", help='left to right, e.g. "red ball, green block, blue cylinder" (default: a seeded '
                                    'random scene)')
     a.add_argument("--seed", type=_seed, help="seed of the scene and initial posture (default: the run's seed)")
-    a.add_argument("--video", metavar="FILE", help="write an MP4 (or GIF) of the episode")
+    a.add_argument("--video", metavar="FILE", help="write an MP4 (or GIF) over the robot's shoulder")
     a.add_argument("--json", action="store_true", help="print one JSON object")
+    a.add_argument("--verbose", action="store_true", help="one line per step: the namer's words, the hand's "
+                                                           "distance to the goal, the contacts")
+    a.add_argument("--no-progress", action="store_true", help="one line instead of a bar while the video renders")
 
     r = sub.add_parser("report", help="rebuild the plots and report.html of a run folder")
     r.add_argument("run_dir", metavar="DIR")
@@ -88,6 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="sweep folder (default: runs/sweep-<time>)")
     s.add_argument("--quick", action="store_true", help="tiny budget per seed")
     s.add_argument("--config", metavar="FILE", help="config file for every seed")
+    s.add_argument("--no-progress", action="store_true", help="one line when the sweep ends instead of a bar")
 
     b = sub.add_parser("bench", help="run the performance benchmark")
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
@@ -105,22 +117,55 @@ def build_parser() -> argparse.ArgumentParser:
 # ---------------------------------------------------------------------------
 
 
+def _progress(args, default=True):
+    """What a command shows while it runs: bars, or with ``--no-progress`` one line per finished stage."""
+    return "lines" if getattr(args, "no_progress", False) else default
+
+
 def cmd_train(args) -> int:
+    from pathlib import Path
+
     from actionwords.config import load_config
-    from actionwords.experiment.train import train_run
+    from actionwords.experiment.train import default_run_dir, train_run
+    from actionwords.fileio import claim_path, release_claim
 
     config = load_config(args.config, seed=args.seed, quick_budget=args.quick)
+    out = Path(args.out) if args.out is not None else default_run_dir(config.seed)
+    marker = _claim_out(out, claim_path)
     restore = _terminate_as_interrupt()
     try:
-        out = train_run(config, args.out, progress=not args.no_progress)
+        out = train_run(config, out, progress=_progress(args))
     finally:
         restore()
+        release_claim(marker)
     from actionwords.jsonio import read_json
 
     m = read_json(out / "metrics.json", "metrics file")
     print(summary_lines(m))
     print(f"run folder: {out}")
     return 0
+
+
+def _claim_out(out, claim_path):
+    """Refuse an ``--out`` that is a file, a folder with files in it, or one another train is writing; claim it.
+
+    The claim (a marker beside the folder) is taken before anything is trained, so a second train into the
+    same folder fails at once."""
+    def refuse(why: str):
+        raise ValueError(f"--out {str(out)!r} {why}; choose another --out")
+
+    if out.exists() and not out.is_dir():
+        refuse("is an existing file, not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        refuse("is a folder that already exists and is not empty")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        refuse(f"cannot be made ({exc.strerror or type(exc).__name__})")
+    try:
+        return claim_path(out)
+    except FileExistsError as exc:
+        refuse(f"is being written by another train ({exc})")
 
 
 def _terminate_as_interrupt():
@@ -139,6 +184,10 @@ def _terminate_as_interrupt():
     return lambda: signal.signal(signal.SIGTERM, previous)
 
 
+#: the first line of the summary of a ``--quick`` run
+QUICK_NOTE = "quick budget (--quick): a smoke test of the program; its numbers mean nothing about the model"
+
+
 def _f(v) -> str:
     return "n/a" if v is None else f"{v:.2f}"
 
@@ -146,7 +195,8 @@ def _f(v) -> str:
 def summary_lines(m: dict) -> str:
     loc, act, nm = m["localizer"], m["action"], m["naming"]
     gen = m.get("generalisation", {})
-    lines = [
+    lines = [QUICK_NOTE] if m.get("quick") else []
+    lines += [
         f"localizer   train {_f(loc['train_accuracy'])}  test {_f(loc['test_accuracy'])}  (paper: test ~0.95)",
         f"actor       success {_f(act['success_rate'])}  "
         + "  ".join(f"{k} {_f(v)}" for k, v in act["by_action"].items())
@@ -184,7 +234,7 @@ def cmd_evaluate(args) -> int:
     from actionwords.experiment.evaluate import evaluate_run
     from actionwords.jsonio import dumps
 
-    metrics = evaluate_run(args.run_dir, seed=args.seed, progress=not args.json)
+    metrics = evaluate_run(args.run_dir, seed=args.seed, progress=_progress(args, default=not args.json))
     if args.json:
         sys.stdout.write(dumps(metrics))
     else:
@@ -198,30 +248,62 @@ def cmd_act(args) -> int:
     from actionwords.experiment.act import act
     from actionwords.experiment.runs import load_run
     from actionwords.jsonio import dumps
+    from actionwords.progress import Progress
 
     # check the words before loading anything
-    Command.parse(args.sentence)
+    for sentence in [args.sentence, *args.then]:
+        Command.parse(sentence)
     if args.scene is not None:
         Scene.parse(args.scene)
+    if args.switch_at is not None and not args.then:
+        raise UsageError("argument --switch-at: needs a --then command to change to")
     run = load_run(args.run_dir)
-    result = act(run, args.sentence, scene=args.scene, seed=args.seed, video=args.video)
+    result = act(run, args.sentence, scene=args.scene, seed=args.seed, video=args.video, then=args.then,
+                 switch_at=args.switch_at, progress=Progress(_progress(args, default=not args.json)))
     if args.json:
         sys.stdout.write(dumps(result))
         return 0
-    print(f"command: {result['command']}")
-    print(f"scene:   {result['scene']}  (left to right)")
-    print(f"localizer: the target is in the {result['localizer_slot']} slot "
-          f"(truly: {result['target_slot']}); the actor sees the {result['target_source']}'s position")
-    print("step  verb             object")
-    for s in result["trace"]:
-        print(f"{s['step']:4d}  {s['verb']:<6} ({s['verb_value']:+.2f})  {s['object']:<8} ({s['object_value']:+.2f})")
-    print(f"sentence: {result['sentence']}")
-    if "video" in result:
-        print(f"video: {result['video']}")
-    verdict = "SUCCESS" if result["success"] else "FAILED"
-    print(f"{verdict}: \"{result['command']}\" {'succeeded' if result['success'] else 'did not succeed'} "
-          f"in {result['steps']} steps")
+    print(act_text(result, verbose=args.verbose))
     return 0
+
+
+def act_text(result: dict, verbose: bool = False) -> str:
+    """What ``act`` prints: per command the localizer's answer, the namer's sentence and the verdict."""
+    commands = result["commands"]
+    n = len(commands)
+    lines = [f"scene:   {result['scene']}  (left to right)"]
+    for i, c in enumerate(commands):
+        lines.append(f"command: {c['command']}" if n == 1 else f"command {i + 1} of {n}: {c['command']}")
+        lines.append(f"localizer: the target is in the {c['localizer_slot']} slot (truly: {c['target_slot']}); "
+                     f"the actor sees the {result['target_source']}'s position")
+        if verbose:
+            lines.append("step  verb             object            hand-goal  contacts")
+            for s in c["trace"]:
+                contacts = ", ".join(s["contacts"]) or "-"
+                if s["touch"]:
+                    contacts += " (fingertip sensor on)"
+                lines.append(f"{s['step']:4d}  {s['verb']:<6} ({s['verb_value']:+.2f})  {s['object']:<8} "
+                             f"({s['object_value']:+.2f})  {100 * s['hand_to_goal']:6.1f} cm  {contacts}")
+        lines.append(f"sentence: {c['sentence']}")
+        lines.append(_verdict(result, c, commands[i + 1]["command"] if i + 1 < n else None))
+    if "video" in result:
+        lines.append(f"video: {result['video']}")
+    judged = [c for c in commands if c["success"] is not None]
+    if len(judged) > 1:
+        ok = sum(c["success"] for c in judged)
+        lines.append(f"{ok} of {len(judged)} judged commands succeeded")
+    return "\n".join(lines)
+
+
+def _verdict(result: dict, c: dict, following: str | None) -> str:
+    if c["success"] is None:
+        return f"CHANGED: \"{c['command']}\" was replaced by \"{following}\" at step {c['replaced_at']} (not judged)"
+    if result.get("protocol") == "first_success":
+        return (f"SUCCESS: \"{c['command']}\" succeeded in {c['steps']} steps" if c["success"]
+                else f"FAILED: \"{c['command']}\": {c['reason']} (after {c['steps']} steps)")
+    if c["success"]:
+        return f"SUCCESS: \"{c['command']}\" at the end of its {c['steps']}-step window"
+    return f"FAILED: \"{c['command']}\": {c['reason']}"
 
 
 def cmd_report(args) -> int:
@@ -236,7 +318,7 @@ def cmd_sweep(args) -> int:
     from actionwords.experiment.sweep import sweep
 
     out = sweep(args.seeds, jobs=args.jobs, out_dir=args.out, quick=args.quick, config_file=args.config,
-                first_seed=args.first_seed)
+                first_seed=args.first_seed, progress=_progress(args))
     print((out / "summary.md").read_text(encoding="utf-8"))
     print(f"sweep folder: {out}")
     return 0
