@@ -39,7 +39,8 @@ def plot(metrics: list[dict], out: Path, title: str) -> dict:
     pairs = np.array([[np.mean([m["action"]["by_pair"][f"{a} {s}"] for m in metrics]) for s in SLOTS]
                       for a in ACTIONS])
     pos = np.array([m["chains"]["by_position"] for m in metrics], dtype=float)
-    fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.6, 1, 1]})
+    fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(16, 4.2), gridspec_kw={"width_ratios": [1.6, 1, 1]})
+    fig.subplots_adjust(wspace=0.55)
     items = sorted(reasons.items(), key=lambda kv: kv[1])
     ax1.barh([k for k, _ in items], [v / n_cmds for _, v in items], color="#c0392b")
     ax1.set_xlabel(f"share of all {n_cmds} commands")

@@ -19,8 +19,8 @@ def test_there_are_named_configs():
 
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
 def test_each_config_trains_with_the_quick_budget(path, tmp_path):
+    assert load_config(path, seed=1) != load_config(None, seed=1), "a named config must change something"
     config = load_config(path, seed=1, quick_budget=True)
-    assert config != load_config(None, seed=1, quick_budget=True), "a named config must change something"
     out = train_run(config, tmp_path / "run", progress=False)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["quick"] is True and metrics["seed"] == 1
