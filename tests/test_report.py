@@ -64,11 +64,11 @@ def test_the_shipped_band_is_computed_from_the_documented_sweep(tmp_path):
     assert proc.returncode == 0, proc.stderr
     shipped = report.reference_bands()
     assert shipped == json.loads(out.read_text())["protocols"]
-    sweep = json.loads((ROOT / shipped["first_success"]["source"]).read_text())
-    for key, b in shipped["first_success"]["metrics"].items():
-        values = sweep["metrics"][key]["values"]
-        assert b["mean"] == pytest.approx(np.mean(values)) and b["seed_min"] == min(values), key
-    assert "stream" not in shipped  # no documented sweep of the stream protocol yet
+    for protocol in ("first_success", "stream"):
+        sweep = json.loads((ROOT / shipped[protocol]["source"]).read_text())
+        for key, b in shipped[protocol]["metrics"].items():
+            values = [v for v in sweep["metrics"][key]["values"] if v is not None]
+            assert b["mean"] == pytest.approx(np.mean(values)) and b["seed_min"] == min(values), (protocol, key)
 
 
 def test_heat_map_labels_rows_once_and_learning_curve_titles_state_the_window(monkeypatch, tmp_path):

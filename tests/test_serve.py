@@ -236,6 +236,8 @@ def test_live_episode_left_alone_is_act(run, retina, command, scene, seed):
     finally:
         episode.close()
     expected = serve.act(run, command, scene=scene, seed=seed)
+    for key in ("commands", "protocol", "reason", "switch_at"):  # act's account of a whole sequence
+        expected.pop(key, None)
     trace, expected_trace = live.pop("trace"), expected.pop("trace")
     assert live == expected
     assert [(s["verb"], s["object"]) for s in trace] == [(s["verb"], s["object"]) for s in expected_trace]
