@@ -9,7 +9,7 @@ the episode and one at its end::
     python benchmarks/serve_screenshots.py RUN [--command "push red"] \\
         [--scene "red ball, green block, blue cylinder"] [--seed 0] [--out docs/img]
 
-The committed pictures were taken with a default ``actionwords train --seed 0`` run.
+The committed pictures were taken with a default ``actionwords train --seed 0`` run and ``--command "point red"``.
 """
 
 from __future__ import annotations
