@@ -261,3 +261,23 @@ def test_tidying_puts_moved_objects_back_unless_the_arm_is_in_the_way(env):
     np.testing.assert_allclose(w.object_positions()[index[mid]], before)
     np.testing.assert_allclose(w.arm_angles(), q)  # the arm does not move
     assert env.snapshot().displacement.max() == 0.0  # displacements count from the tidied table
+
+
+def test_failure_reasons_are_sorted_into_kinds_from_the_judgements_own_words():
+    on = dict(hand_touch=(False, True, False), arm=(False, True, False))
+    spot = TOP + [0, 0, CFG.point_clearance]
+    cases = [("point", snap(spot + [0.05, 0, 0]), "point: fingertip off the spot"),
+             ("point", snap(spot, arm=(True, False, False)), "point: arm touching an object at the end"),
+             ("touch", snap(TOP), "touch: no contact with the target at the end"),
+             ("touch", snap(TOP, shift=(0.025, 0.0), **on), "touch: target moved"),
+             ("touch", snap(TOP, moved_others=0.02, **on), "another object moved"),
+             ("push", snap(CENTRE, shift=(-0.06, 0.0)), "push: target pulled towards the robot"),
+             ("push", snap(CENTRE, shift=(0.03, 0.0)), "push: target moved too little"),
+             ("push", snap(CENTRE, shift=(0.06, 0.0), fallen=(True, False, False)), "an object fell")]
+    results = []
+    for action, s, kind in cases:
+        v = verdict(action, s)
+        assert not v.success
+        results.append({"action": ACTIONS.index(action), "slot": 1, "success": False, "reason": v.reason,
+                        "target_outward": 0.0, "final_distance": 0.0})
+        assert summarize_commands(results[-1:])["failures_by_reason"] == {kind: 1}, (action, v.reason)

@@ -240,7 +240,7 @@ def _reason_kind(reason: str) -> str:
     for key, kind in (("from the spot", "point: fingertip off the spot"),
                       ("touches the", "point: arm touching an object at the end"),
                       ("does not touch", "touch: no contact with the target at the end"),
-                      ("less than", "touch: target moved"),
+                      ("a touch must move it", "touch: target moved"),
                       ("pulled", "push: target pulled towards the robot"),
                       (" of ", "push: target moved too little"),
                       ("fell", "an object fell"),
