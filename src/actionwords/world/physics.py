@@ -6,6 +6,13 @@ by joint targets, and reads the world by name: hand position, touch sensor,
 which objects the arm touches, how far each object has moved, whether
 anything fell off the table.  It knows nothing of rewards or learning
 (dm_control's Physics/Task split).
+
+Which objects the arm touches is measured by MuJoCo: the model gets one contact
+sensor (``data="found"``) per pair of an arm geom and an object, added to the
+scene file's model when it is compiled (``build_model``).  A control step runs
+its physics steps in one call to ``mujoco.rollout``, which records every
+sensor after every physics step, so a contact at any physics step of a control
+step is seen without a Python loop over the steps.
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ from __future__ import annotations
 from importlib import resources
 
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 from actionwords.lexicon import SHAPES, SLOTS, RGBA, Scene, slot_index
@@ -27,16 +35,46 @@ ARM_GEOMS: tuple[str, ...] = ("r_upper_arm", "r_forearm") + HAND_GEOMS
 REST_POSTURE = np.radians([0.0, 10.0, 0.0, 20.0])
 
 
+#: prefix of the contact sensors ``build_model`` adds, one per (arm geom, object)
+CONTACT_SENSOR_PREFIX = "aw_contact"
+
+_FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
+
+
 def scene_xml_path() -> str:
     """Path of the packaged scene file (robot included)."""
     return str(resources.files("actionwords") / "assets" / "scene.xml")
+
+
+def contact_sensor_name(arm_geom: str, shape: str) -> str:
+    return f"{CONTACT_SENSOR_PREFIX}_{arm_geom}_{shape}"
+
+
+def build_model() -> mujoco.MjModel:
+    """The scene file's model plus one contact sensor per (arm geom, object), ``ARM_GEOMS`` x ``SHAPES`` in order.
+
+    Each sensor reports ``found``: how many contacts in ``mjData.contact`` involve both geoms (either order,
+    excluded gap-zone contacts included), i.e. what a scan of the contact list finds.  Sensors do not act on
+    the physics: the model steps bit for bit as the scene file alone does.
+    """
+    spec = mujoco.MjSpec.from_file(scene_xml_path())
+    for geom in ARM_GEOMS:
+        for shape in SHAPES:
+            sensor = spec.add_sensor(name=contact_sensor_name(geom, shape), type=mujoco.mjtSensor.mjSENS_CONTACT,
+                                     objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom,
+                                     reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=shape)
+            sensor.intprm[0] = 1  # data="found" (bit 0 of the data fields)
+            sensor.intprm[1] = 0  # reduce="none"
+            sensor.intprm[2] = 1  # num="1"
+    return spec.compile()
 
 
 class TableWorld:
     """The simulated iCub at its table, read and driven by name."""
 
     def __init__(self, touch_threshold: float = 0.05, table_margin: float = 0.05):
-        self.model = mujoco.MjModel.from_xml_path(scene_xml_path())
+        self.model = build_model()
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.touch_threshold = float(touch_threshold)
@@ -54,24 +92,21 @@ class TableWorld:
         self.slot_xy = np.array([m.site(f"slot_{s}").pos[:2] for s in SLOTS])
         self.table_height = float(m.site("slot_left").pos[2])
         self.table_margin = float(table_margin)
-        # geom id -> object index (0..2 in SHAPES order) or -1; arm geom mask
-        self._geom_object = np.full(m.ngeom, -1, dtype=int)
-        for i, s in enumerate(SHAPES):
-            self._geom_object[self._obj_geom[s]] = i
         self._geom_is_arm = np.zeros(m.ngeom, dtype=bool)
         self._geom_is_arm[[m.geom(g).id for g in ARM_GEOMS]] = True
-        self._geom_is_hand = np.zeros(m.ngeom, dtype=bool)
-        self._geom_is_hand[[m.geom(g).id for g in HAND_GEOMS]] = True
-        # (geom, geom) -> the object index when one is an arm geom and the other an object, else -1
-        arm_obj = np.full((m.ngeom, m.ngeom), -1, dtype=np.intp)
-        for a in np.flatnonzero(self._geom_is_arm):
-            for g in np.flatnonzero(self._geom_object >= 0):
-                arm_obj[a, g] = arm_obj[g, a] = self._geom_object[g]
-        hand_obj = np.where(self._geom_is_hand[:, None] | self._geom_is_hand[None, :], arm_obj, -1)
-        self._arm_object_pair = arm_obj.ravel()  # indexed by geom1 * ngeom + geom2
-        self._hand_object_pair = hand_obj.ravel()
-        self._pair_index = np.array([m.ngeom, 1])
-        self._contacts_now: tuple[np.ndarray, np.ndarray] | None = None  # set by step(), cleared by anything else
+        # the contact sensors: one block of len(ARM_GEOMS) x len(SHAPES) sensordata values, hand geoms last
+        adr = [m.sensor_adr[m.sensor(contact_sensor_name(g, s)).id] for g in ARM_GEOMS for s in SHAPES]
+        if adr != list(range(adr[0], adr[0] + len(adr))) or ARM_GEOMS[-len(HAND_GEOMS):] != HAND_GEOMS:
+            raise RuntimeError("the contact sensors must be one block, the hand's last")  # pragma: no cover
+        self._contact = slice(adr[0], adr[0] + len(adr))
+        self._n_hand = len(HAND_GEOMS)
+        # mujoco.rollout's buffers (one rollout of n physics steps), made by _rollout_buffers
+        self._rollout = mujoco.rollout.Rollout(nthread=0)
+        self._roll_models, self._roll_datas = [m], [self.data]
+        self._state0 = np.empty((1, mujoco.mj_stateSize(m, _FULLPHYSICS)))
+        self._warmstart0 = np.empty((1, m.nv))
+        self._control: np.ndarray | None = None
+        self._sensordata: np.ndarray | None = None
         # resting height of each shape's centre above the table
         self._rest_z = {s: self._half_height(s) for s in SHAPES}
         self.scene: Scene | None = None
@@ -102,7 +137,6 @@ class TableWorld:
         d.ctrl[:] = arm_qpos
         mujoco.mj_forward(m, d)
         self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
-        self._contacts_now = None
         self.mark_start()
 
     def tidy(self, max_offset: float = 0.01) -> list[str]:
@@ -126,7 +160,7 @@ class TableWorld:
             d.qpos[adr:adr + 3] = home
             d.qpos[adr + 3:adr + 7] = (1.0, 0.0, 0.0, 0.0)
             mujoco.mj_forward(m, d)
-            arm, _ = self._contacts_list()
+            arm, _ = self.contacts()
             if arm[SHAPES.index(shape)]:
                 d.qpos[adr:adr + 7] = before
                 left.append(shape)
@@ -134,15 +168,8 @@ class TableWorld:
         d.ctrl[:] = self.arm_angles()
         mujoco.mj_forward(m, d)
         self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
-        self._contacts_now = None
         self.mark_start()
         return left
-
-    def _contacts_list(self) -> tuple[np.ndarray, np.ndarray]:
-        arm = np.zeros(len(SHAPES) + 1, dtype=bool)
-        hand = np.zeros(len(SHAPES) + 1, dtype=bool)
-        self._mark_contacts(arm, hand)
-        return arm[:-1], hand[:-1]
 
     def pose_arm(self, arm_qpos: np.ndarray) -> None:
         """Put the arm at ``arm_qpos`` (targets too) without stepping; recompute positions and contacts."""
@@ -150,7 +177,6 @@ class TableWorld:
         self.data.qvel[self._arm_dof] = 0.0
         self.data.ctrl[:] = arm_qpos
         mujoco.mj_forward(self.model, self.data)
-        self._contacts_now = None
 
     def mark_start(self) -> None:
         """Take the objects' current positions as the origin of their displacements."""
@@ -161,38 +187,51 @@ class TableWorld:
 
         Returns the targets the actuators were given: ``joint_targets`` clipped to the joint ranges.
 
-        The contact list is read after every physics step, so ``step_contacts``
-        holds each object any arm geom touched at any moment of the step, not
-        only at its end (a brush between two control steps counts).
+        ``step_contacts`` holds each object any arm geom touched at any moment of
+        the step, not only at its end (a brush between two control steps counts):
+        the physics steps run in one ``mujoco.rollout`` call, which records the
+        contact sensors after each of them.  The rollout starts from the data's
+        own state and warm start, so the trajectory is the one ``n_substeps`` calls
+        of ``mj_step`` give, bit for bit (``tests/test_physics_step.py``).  The
+        rollout also zeroes ``qfrc_applied`` and ``xfrc_applied`` and puts mocap
+        bodies and equality constraints back to the model's values; this world
+        uses none of them.
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
         m, d = self.model, self.data
         sent = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
         d.ctrl[:] = sent
-        touched = np.zeros(len(SHAPES) + 1, dtype=bool)
-        for _ in range(n_substeps - 1):
-            mujoco.mj_step(m, d)
-            self._mark_contacts(touched)
-        mujoco.mj_step(m, d)
-        self._contacts_now = None
-        arm, hand = self.contacts()  # at the end of the step, kept for contacts() until the next change
-        self._contacts_now = (arm, hand)
-        self.step_contacts = touched[:-1] | arm
+        control, sensordata = self._rollout_buffers(n_substeps)
+        control[0] = sent
+        state0, warmstart0 = self._state0, self._warmstart0
+        mujoco.mj_getState(m, d, state0[0], _FULLPHYSICS)
+        warmstart0[0] = d.qacc_warmstart
+        self._rollout.rollout(self._roll_models, self._roll_datas, state0, control, control_spec=_CTRL,
+                              skip_checks=True, nstep=n_substeps, initial_warmstart=warmstart0,
+                              sensordata=sensordata)
+        if d.warning.number.any():
+            # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
+            self._step_one_by_one(sent, n_substeps, sensordata)
+        found = sensordata[0, :, self._contact] > 0.0  # (n_substeps, arm geoms x objects)
+        self.step_contacts = found.reshape(-1, len(SHAPES)).any(axis=0)
         return sent
 
-    def _mark_contacts(self, arm: np.ndarray, hand: np.ndarray | None = None) -> None:
-        """Set ``arm[i]`` (and ``hand[i]``) for each object i an arm (hand) geom touches now.
+    def _rollout_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        if self._control is None or self._control.shape[1] != n:
+            self._control = np.empty((1, n, self.model.nu))
+            self._sensordata = np.empty((1, n, self.model.nsensordata))
+        return self._control, self._sensordata
 
-        Both arrays have one entry more than there are objects: pairs that are not
-        arm-object contacts look up -1 and land there.
-        """
-        d = self.data
-        if d.ncon:
-            pairs = d.contact.geom @ self._pair_index
-            arm[self._arm_object_pair[pairs]] = True
-            if hand is not None:
-                hand[self._hand_object_pair[pairs]] = True
+    def _step_one_by_one(self, sent: np.ndarray, n: int, sensordata: np.ndarray) -> None:
+        """Back to the state before ``step``'s rollout, then ``n`` calls of ``mj_step``, recording the sensors."""
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, self._state0[0], _FULLPHYSICS)
+        d.qacc_warmstart[:] = self._warmstart0[0]
+        d.ctrl[:] = sent
+        for i in range(n):
+            mujoco.mj_step(m, d)
+            sensordata[0, i] = d.sensordata
 
     # ------------------------------------------------------------ measurements
     def arm_angles(self) -> np.ndarray:
@@ -221,13 +260,11 @@ class TableWorld:
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """Boolean (3,) arrays by SHAPES: objects touched now by any arm geom, and by the hand.
 
-        One pass over MuJoCo's contact list serves both (the env reads both every step);
-        right after ``step`` they are the ones ``step`` read after its last physics step.
+        Read from the contact sensors, i.e. from the contact list of the last
+        ``mj_forward`` or (after ``step``) of its last physics step.
         """
-        if self._contacts_now is not None:
-            arm, hand = self._contacts_now
-            return arm.copy(), hand.copy()
-        return self._contacts_list()
+        found = self.data.sensordata[self._contact].reshape(len(ARM_GEOMS), len(SHAPES)) > 0.0
+        return found.any(axis=0), found[-self._n_hand:].any(axis=0)
 
     def object_positions(self) -> np.ndarray:
         """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""

@@ -1,0 +1,104 @@
+"""TableWorld.step against its definition: n calls of mj_step, the contact list scanned after each.
+
+The world runs its physics steps in one ``mujoco.rollout`` call and reads contact
+sensors; these tests hold it to the plain loop bit for bit, brushes between
+control steps included.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from actionwords.lexicon import SHAPES, Scene
+from actionwords.world.physics import ARM_GEOMS, HAND_GEOMS, TableWorld
+
+SCENE = "red block, green cylinder, blue ball"
+#: a fast sweep of the arm across the objects (radians per control step far beyond the env's 6 degrees)
+SWEEP_DEG = ([-20, 30, 60, 80], [-5, 20, 60, 60], [-5, 20, 10, 60], [-5, 20, 60, 60], [-5, 20, 10, 60])
+
+
+def scanned_contacts(world: TableWorld, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+    """Objects touched by an arm geom / a hand geom, from a scan of ``data.contact``."""
+    m = world.model
+    arm_ids = {m.geom(g).id for g in ARM_GEOMS}
+    hand_ids = {m.geom(g).id for g in HAND_GEOMS}
+    obj = {m.geom(s).id: i for i, s in enumerate(SHAPES)}
+    arm = np.zeros(len(SHAPES), dtype=bool)
+    hand = np.zeros(len(SHAPES), dtype=bool)
+    for g1, g2 in data.contact.geom[: data.ncon]:
+        for a, o in ((g1, g2), (g2, g1)):
+            if a in arm_ids and o in obj:
+                arm[obj[o]] = True
+                hand[obj[o]] |= a in hand_ids
+    return arm, hand
+
+
+def plain_step(world: TableWorld, data: mujoco.MjData, targets: np.ndarray, n: int) -> np.ndarray:
+    """The definition: ``n`` calls of mj_step, the contact list read after each; returns the step's contacts."""
+    data.ctrl[:] = np.clip(targets, world.joint_low, world.joint_high)
+    touched = np.zeros(len(SHAPES), dtype=bool)
+    for _ in range(n):
+        mujoco.mj_step(world.model, data)
+        touched |= scanned_contacts(world, data)[0]
+    return touched
+
+
+def same_state(a: mujoco.MjData, b: mujoco.MjData) -> bool:
+    return (a.time == b.time and np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel)
+            and np.array_equal(a.qacc_warmstart, b.qacc_warmstart) and np.array_equal(a.xpos, b.xpos)
+            and np.array_equal(a.sensordata, b.sensordata))
+
+
+@pytest.mark.parametrize("n_substeps", [1, 8])
+def test_step_is_the_mj_step_loop_bit_for_bit_and_sees_brushes(n_substeps):
+    world = TableWorld()
+    world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    twin = mujoco.MjData(world.model)
+    mujoco.mj_copyData(twin, world.model, world.data)
+    brushes = 0
+    rng = np.random.default_rng(0)
+    targets = [np.radians(q) for q in SWEEP_DEG] + [world.arm_angles() + rng.uniform(-0.3, 0.3, 4) for _ in range(20)]
+    for q in targets:
+        world.step(q, n_substeps)
+        touched = plain_step(world, twin, q, n_substeps)
+        assert same_state(world.data, twin)
+        arm, hand = world.contacts()
+        arm_now, hand_now = scanned_contacts(world, twin)
+        np.testing.assert_array_equal(arm, arm_now)
+        np.testing.assert_array_equal(hand, hand_now)
+        np.testing.assert_array_equal(world.step_contacts, touched)
+        brushes += bool((touched & ~arm_now).any())
+    if n_substeps == 8:
+        assert brushes > 0  # the sweep touches an object only between two control steps at least once
+
+
+def test_contacts_after_forward_are_the_contact_lists():
+    world = TableWorld()
+    world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    rng = np.random.default_rng(2)
+    seen = 0
+    for _ in range(300):
+        world.pose_arm(rng.uniform(world.joint_low, world.joint_high))
+        arm, hand = world.contacts()
+        want_arm, want_hand = scanned_contacts(world, world.data)
+        np.testing.assert_array_equal(arm, want_arm)
+        np.testing.assert_array_equal(hand, want_hand)
+        seen += int(arm.any())
+    assert seen > 0
+
+
+def test_a_warning_mid_step_steps_on_as_mj_step_does():
+    """rollout stops at a warning; the world then redoes the step with mj_step, which carries on."""
+    world = TableWorld()
+    world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    world.data.qvel[-1] = 1e11  # the ball's spin beyond mjMAXVAL: mj_step warns and resets the data
+    twin = mujoco.MjData(world.model)
+    mujoco.mj_copyData(twin, world.model, world.data)
+    q = np.radians([-20, 30, 40, 60])
+    world.step(q, 8)
+    touched = plain_step(world, twin, q, 8)
+    assert world.data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0
+    assert same_state(world.data, twin)
+    np.testing.assert_array_equal(world.step_contacts, touched)
