@@ -70,6 +70,14 @@ def build_model() -> mujoco.MjModel:
     return spec.compile()
 
 
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice if its entries run on one by one, else itself."""
+    start = int(index[0])
+    if np.array_equal(index, np.arange(start, start + len(index))):
+        return slice(start, start + len(index))
+    return index
+
+
 class TableWorld:
     """The simulated iCub at its table, read and driven by name."""
 
@@ -82,10 +90,13 @@ class TableWorld:
         self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in ARM_JOINTS])
         self.joint_low = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS], 0].copy()
         self.joint_high = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS], 1].copy()
+        self._joint_span = self.joint_high - self.joint_low
+        self._arm_q = _as_slice(self._arm_qpos)  # a slice where the addresses run on (cheaper than an index array)
         self._fingertip = m.site("r_fingertip").id
         self._touch_adr = m.sensor_adr[m.sensor("r_touch").id]
         self._obj_body = {s: m.body(s).id for s in SHAPES}
         self._obj_body_ids = np.array([self._obj_body[s] for s in SHAPES])
+        self._obj_bodies = _as_slice(self._obj_body_ids)
         self._obj_geom = {s: m.geom(s).id for s in SHAPES}
         self._obj_qadr = {s: m.jnt_qposadr[m.joint(s).id] for s in SHAPES}
         self._obj_dadr = {s: m.jnt_dofadr[m.joint(s).id] for s in SHAPES}
@@ -105,6 +116,8 @@ class TableWorld:
         self._roll_models, self._roll_datas = [m], [self.data]
         self._state0 = np.empty((1, mujoco.mj_stateSize(m, _FULLPHYSICS)))
         self._warmstart0 = np.empty((1, m.nv))
+        self._state0_row, self._warmstart0_row = self._state0[0], self._warmstart0[0]
+        self._warnings = self.data.warning.number  # a view of the warning counters (rollout clears them first)
         self._control: np.ndarray | None = None
         self._sensordata: np.ndarray | None = None
         # resting height of each shape's centre above the table
@@ -199,22 +212,25 @@ class TableWorld:
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
-        m, d = self.model, self.data
+        d = self.data
         sent = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
-        d.ctrl[:] = sent
-        control, sensordata = self._rollout_buffers(n_substeps)
-        control[0] = sent
-        state0, warmstart0 = self._state0, self._warmstart0
-        mujoco.mj_getState(m, d, state0[0], _FULLPHYSICS)
-        warmstart0[0] = d.qacc_warmstart
-        self._rollout.rollout(self._roll_models, self._roll_datas, state0, control, control_spec=_CTRL,
-                              skip_checks=True, nstep=n_substeps, initial_warmstart=warmstart0,
+        control, sensordata = self._control, self._sensordata
+        if control is None or control.shape[1] != n_substeps:
+            control, sensordata = self._rollout_buffers(n_substeps)
+        control[0] = sent  # the same targets at every physics step
+        mujoco.mj_getState(self.model, d, self._state0_row, _FULLPHYSICS)
+        self._warmstart0_row[:] = d.qacc_warmstart
+        self._rollout.rollout(self._roll_models, self._roll_datas, self._state0, control, control_spec=_CTRL,
+                              skip_checks=True, nstep=n_substeps, initial_warmstart=self._warmstart0,
                               sensordata=sensordata)
-        if d.warning.number.any():
+        if self._warnings.any():
             # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
             self._step_one_by_one(sent, n_substeps, sensordata)
-        found = sensordata[0, :, self._contact] > 0.0  # (n_substeps, arm geoms x objects)
-        self.step_contacts = found.reshape(-1, len(SHAPES)).any(axis=0)
+        found = sensordata[0, :, self._contact]  # (n_substeps, arm geoms x objects): contacts found
+        if found.any():
+            self.step_contacts = np.logical_or.reduce(found.reshape(-1, len(SHAPES)) > 0.0, axis=0)
+        else:  # most steps touch nothing
+            self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
         return sent
 
     def _rollout_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -226,8 +242,8 @@ class TableWorld:
     def _step_one_by_one(self, sent: np.ndarray, n: int, sensordata: np.ndarray) -> None:
         """Back to the state before ``step``'s rollout, then ``n`` calls of ``mj_step``, recording the sensors."""
         m, d = self.model, self.data
-        mujoco.mj_setState(m, d, self._state0[0], _FULLPHYSICS)
-        d.qacc_warmstart[:] = self._warmstart0[0]
+        mujoco.mj_setState(m, d, self._state0_row, _FULLPHYSICS)
+        d.qacc_warmstart[:] = self._warmstart0_row
         d.ctrl[:] = sent
         for i in range(n):
             mujoco.mj_step(m, d)
@@ -236,15 +252,14 @@ class TableWorld:
     # ------------------------------------------------------------ measurements
     def arm_angles(self) -> np.ndarray:
         """The four arm joint angles (radians)."""
-        return self.data.qpos[self._arm_qpos].copy()
+        return self.data.qpos[self._arm_q].copy()
 
     def joint_targets(self) -> np.ndarray:
         return self.data.ctrl.copy()
 
     def scaled_arm_angles(self) -> np.ndarray:
         """Arm angles mapped linearly from the joint ranges onto [-1, 1]."""
-        q = self.data.qpos[self._arm_qpos]
-        return 2.0 * (q - self.joint_low) / (self.joint_high - self.joint_low) - 1.0
+        return 2.0 * (self.data.qpos[self._arm_q] - self.joint_low) / self._joint_span - 1.0
 
     def hand_position(self) -> np.ndarray:
         """World position of the index fingertip (the effector)."""
@@ -263,18 +278,21 @@ class TableWorld:
         Read from the contact sensors, i.e. from the contact list of the last
         ``mj_forward`` or (after ``step``) of its last physics step.
         """
-        found = self.data.sensordata[self._contact].reshape(len(ARM_GEOMS), len(SHAPES)) > 0.0
-        return found.any(axis=0), found[-self._n_hand:].any(axis=0)
+        found = self.data.sensordata[self._contact]
+        if not found.any():
+            return np.zeros(len(SHAPES), dtype=bool), np.zeros(len(SHAPES), dtype=bool)
+        found = found.reshape(len(ARM_GEOMS), len(SHAPES)) > 0.0
+        return np.logical_or.reduce(found, axis=0), np.logical_or.reduce(found[-self._n_hand:], axis=0)
 
     def object_positions(self) -> np.ndarray:
         """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""
-        return self.data.xpos[self._obj_body_ids]
+        return self.data.xpos[self._obj_bodies].copy()
 
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(3,) distance each object moved along the table (x, y) since ``mark_start``."""
         p = self.object_positions() if positions is None else positions
         d = p[:, :2] - self.start_positions[:, :2]
-        return np.sqrt((d * d).sum(axis=1))
+        return np.sqrt(np.add.reduce(d * d, axis=1))
 
     def fallen(self, positions: np.ndarray | None = None) -> np.ndarray:
         """Boolean (3,): objects whose centre is below the table top by more than the margin."""
