@@ -2,17 +2,20 @@
 
 Figures (keys carry their units):
 
-- ``env_steps_per_s``: Gymnasium steps of ``ICubTableEnv`` per second (zero actions, no rendering);
-- ``mujoco_steps_per_env_step_s``: seconds of the bare ``mj_step`` calls one environment step makes
-  (``frame_skip`` physics steps), timed on the same model from the same start, with targets from
-  the same random actions (added to the start posture, so the arm visits similar states);
-- ``env_overhead_ratio``: env step time / bare MuJoCo time (1.0 = no overhead);
+- ``env_steps_per_s`` / ``env_step_us``: Gymnasium steps of ``ICubTableEnv`` (random actions, no rendering);
+- ``mujoco_steps_per_env_step_s`` / ``mujoco_us_per_env_step``: the bare ``mj_step`` calls of the same
+  substeps: the targets the env sent, replayed on the scene file's model from the same state
+  (``bench_env``);
+- ``env_overhead_ratio``: env step time / bare MuJoCo time (1.0 = no overhead); these env figures are
+  the medians of 3 runs, ``env_overhead_ratio_runs`` each run's ratio;
 - ``cacla_update_us`` / ``cacla_act_us``: one CACLA update / one greedy actor call, microseconds;
 - ``train_steps_per_s``: environment steps per second while CACLA explores and learns;
 - ``render_dataset_s``, ``localizer_train_s``, ``namer_fit_s``: the data set, 600 localizer epochs,
   one namer readout fit on 1000 episodes x 40 steps;
-- with ``--train``: ``train_seconds`` and each stage's seconds of a default ``actionwords train``
-  run in a child process, and ``peak_rss_mb`` of that process.
+- with ``--train``: ``train_seconds``, ``train_cpu_s`` (user + system) and each stage's seconds of a
+  default ``actionwords train`` run in a child process, and ``peak_rss_mb`` of that process;
+- ``loadavg_1min_start`` / ``loadavg_1min_end``: the machine's load when the benchmark began and ended
+  (on a shared machine wall-clock figures move with it).
 """
 
 from __future__ import annotations
@@ -36,38 +39,70 @@ def _timeit(fn, n: int) -> float:
     return (time.perf_counter() - t) / n
 
 
-def bench_env(n_steps: int = 2000) -> dict:
+def bench_env(n_steps: int = 2000, block: int = 50) -> dict:
+    """One timing of the environment step against the bare physics of the same substeps.
+
+    The env takes ``n_steps`` steps of random actions (an episode's step count is reset instead of the
+    episode, so the arm wanders on); the targets it sent are replayed with ``mj_step(nstep=frame_skip)`` on a
+    second ``MjData`` of the scene file's own model (without the world's contact sensors), from the same
+    state and warm start, so the bare physics computes the very same substeps (checked: the final positions
+    are bit-identical).  The two alternate in blocks of ``block`` steps, so that a load change on a shared
+    machine falls on both.
+    """
     import mujoco
 
     from actionwords.world.env import ICubTableEnv
+    from actionwords.world.physics import scene_xml_path
 
     env = ICubTableEnv()
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (n_steps, 4))
     env.reset(seed=0)
-    state0 = env.world.data.qpos.copy(), env.world.data.ctrl.copy()
-
-    t = time.perf_counter()
-    for i in range(n_steps):
-        _, _, terminated, truncated, _ = env.step(actions[i])
-        if terminated or truncated:
-            env.steps = 0  # keep stepping the same episode: reset cost is not a step
-    env_s = (time.perf_counter() - t) / n_steps
-
-    # the same number of bare physics steps, on the same model, from the same state
-    m, d = env.world.model, env.world.data
-    d.qpos[:], d.ctrl[:] = state0
-    d.qvel[:] = 0
-    mujoco.mj_forward(m, d)
-    targets = env.world.arm_angles() + np.radians(env.config.max_joint_delta_deg) * actions
-    t = time.perf_counter()
-    for i in range(n_steps):
-        d.ctrl[:] = targets[i]
-        mujoco.mj_step(m, d, nstep=env.config.frame_skip)
-    bare_s = (time.perf_counter() - t) / n_steps
+    w = env.world
+    full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state = np.empty(mujoco.mj_stateSize(w.model, full))
+    mujoco.mj_getState(w.model, w.data, state, full)
+    bare_m = mujoco.MjModel.from_xml_path(scene_xml_path())
+    bare_d = mujoco.MjData(bare_m)
+    mujoco.mj_setState(bare_m, bare_d, state, full)
+    bare_d.qacc_warmstart[:] = w.data.qacc_warmstart
+    bare_d.ctrl[:] = w.data.ctrl
+    frame_skip = env.config.frame_skip
+    sent = np.empty((n_steps, w.model.nu))
+    ctrl = w.data.ctrl
+    env_s = bare_s = 0.0
+    for start in range(0, n_steps, block):
+        stop = min(start + block, n_steps)
+        t = time.perf_counter()
+        for i in range(start, stop):
+            _, _, terminated, truncated, _ = env.step(actions[i])
+            sent[i] = ctrl
+            if terminated or truncated:
+                env.steps = 0  # keep stepping the same episode: reset cost is not a step
+        env_s += time.perf_counter() - t
+        t = time.perf_counter()
+        for i in range(start, stop):
+            bare_d.ctrl[:] = sent[i]
+            mujoco.mj_step(bare_m, bare_d, nstep=frame_skip)
+        bare_s += time.perf_counter() - t
+    if not np.array_equal(bare_d.qpos, w.data.qpos):  # pragma: no cover
+        raise RuntimeError("the bare replay left the environment's trajectory")
+    env_s /= n_steps
+    bare_s /= n_steps
     return {"env_steps_per_s": 1.0 / env_s, "env_step_us": env_s * 1e6,
             "mujoco_steps_per_env_step_s": bare_s, "mujoco_us_per_env_step": bare_s * 1e6,
-            "env_overhead_ratio": env_s / bare_s, "frame_skip": env.config.frame_skip}
+            "env_overhead_ratio": env_s / bare_s, "frame_skip": frame_skip}
+
+
+def bench_env_repeated(n_steps: int = 2000, repeats: int = 3) -> dict:
+    """``bench_env`` ``repeats`` times: each figure is the median of the runs; ``env_overhead_ratio_runs`` lists
+    every run's ratio."""
+    runs = [bench_env(n_steps) for _ in range(repeats)]
+    figures = {k: float(np.median([r[k] for r in runs])) for k in runs[0] if k != "frame_skip"}
+    figures["frame_skip"] = runs[0]["frame_skip"]
+    figures["env_overhead_ratio_runs"] = [r["env_overhead_ratio"] for r in runs]
+    figures["env_bench_repeats"] = repeats
+    return figures
 
 
 def bench_cacla(n: int = 5000, episodes: int = 20) -> dict:
@@ -115,15 +150,20 @@ def bench_modules() -> dict:
 
 
 def bench_train(extra_args: list[str] | None = None) -> dict:
-    """A default ``actionwords train`` in a child process: wall time, stage times, peak memory."""
+    """A default ``actionwords train`` in a child process: wall time, CPU time, stage times, peak memory."""
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "run")
-        cmd = [sys.executable, "-m", "actionwords", "train", "--out", out, "--seed", "0"] + list(extra_args or [])
+        cmd = [sys.executable, "-m", "actionwords", "train", "--out", out, "--seed", "0",
+               "--no-progress"] + list(extra_args or [])
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         wall = time.perf_counter() - t
-        peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        result = {"train_seconds": wall, "peak_rss_mb": peak_kb / 1024.0}
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        result = {"train_seconds": wall,
+                  "train_cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
+                  # the largest resident set of any child so far: this train's, as bench starts no other
+                  "peak_rss_mb": after.ru_maxrss / 1024.0}
         timings = os.path.join(out, "timings.json")
         if os.path.exists(timings):
             with open(timings) as f:
@@ -132,18 +172,27 @@ def bench_train(extra_args: list[str] | None = None) -> dict:
     return result
 
 
+def loadavg() -> float | None:
+    """The 1-minute load average (how busy a shared machine was), where the system tells it."""
+    try:
+        return os.getloadavg()[0]
+    except (AttributeError, OSError):  # pragma: no cover
+        return None
+
+
 def machine() -> dict:
     return {"machine": platform.machine(), "processor": platform.processor() or platform.machine(),
             "cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 
 
 def run(train: bool = False, quick: bool = False) -> dict:
-    figures = {}
-    figures.update(bench_env(500 if quick else 2000))
+    figures = {"loadavg_1min_start": loadavg()}
+    figures.update(bench_env_repeated(500 if quick else 2000, 3))
     figures.update(bench_cacla(1000 if quick else 5000, 3 if quick else 20))
     figures.update(bench_modules())
     if train:
         figures.update(bench_train(["--quick"] if quick else None))
+    figures["loadavg_1min_end"] = loadavg()
     figures["machine"] = machine()
     return figures
 
@@ -156,6 +205,8 @@ def main(json_output: bool = False, train: bool = False, quick: bool = False) ->
         for k, v in figures.items():
             if k == "machine":
                 continue
+            if isinstance(v, list):
+                v = " ".join(f"{x:.3g}" for x in v)
             print(f"{k:32s} {v:12.4g}" if isinstance(v, float) else f"{k:32s} {v}")
         m = figures["machine"]
         print(f"machine: {m['cpus']} CPUs, {m['processor']}, Python {m['python']}")
