@@ -4,8 +4,8 @@
     actionwords evaluate DIR [--seed N] [--json]
     actionwords act DIR "COMMAND" [--scene SCENE] [--seed N] [--video FILE] [--json]
     actionwords report DIR
-    actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE]
-    actionwords bench [--json]
+    actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE] [--backend local|ray] [--address ADDR]
+    actionwords bench [--json] [--train] [--quick]
 
 Bad input (unknown words, a malformed command or scene, a missing or corrupt
 run folder, a bad config) ends with one line ``actionwords: error: ...`` on
@@ -83,10 +83,16 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("sweep", help="train many seeds in parallel and summarise them")
     s.add_argument("--seeds", type=_positive, required=True, help="number of seeds (0 .. N-1)")
     s.add_argument("--first-seed", type=_seed, default=0, help="first seed (default 0)")
-    s.add_argument("--jobs", type=_positive, default=1, help="processes at a time (default 1)")
+    s.add_argument("--jobs", type=_positive, help="seeds at a time (default 1; with --backend ray --address: as many "
+                                                 "as the cluster's CPUs take)")
     s.add_argument("--out", metavar="DIR", help="sweep folder (default: runs/sweep-<time>)")
     s.add_argument("--quick", action="store_true", help="tiny budget per seed")
     s.add_argument("--config", metavar="FILE", help="config file for every seed")
+    s.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local: a pool of processes here (default); ray: one Ray task per seed "
+                        "(pip install 'actionwords[ray]')")
+    s.add_argument("--address", metavar="ADDR", help="with --backend ray: a running Ray cluster (e.g. HOST:6379 or "
+                                                     "'auto'); without it a local Ray with --jobs CPUs is started")
 
     b = sub.add_parser("bench", help="run the performance benchmark")
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
@@ -231,7 +237,7 @@ def cmd_sweep(args) -> int:
     from actionwords.experiment.sweep import sweep
 
     out = sweep(args.seeds, jobs=args.jobs, out_dir=args.out, quick=args.quick, config_file=args.config,
-                first_seed=args.first_seed)
+                first_seed=args.first_seed, backend=args.backend, address=args.address)
     print((out / "summary.md").read_text(encoding="utf-8"))
     print(f"sweep folder: {out}")
     return 0
