@@ -89,8 +89,9 @@ def test_contacts_after_forward_are_the_contact_lists():
     assert seen > 0
 
 
-def test_a_warning_mid_step_steps_on_as_mj_step_does():
+def test_a_warning_mid_step_steps_on_as_mj_step_does(tmp_path, monkeypatch):
     """rollout stops at a warning; the world then redoes the step with mj_step, which carries on."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT here
     world = TableWorld()
     world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
     world.data.qvel[-1] = 1e11  # the ball's spin beyond mjMAXVAL: mj_step warns and resets the data
