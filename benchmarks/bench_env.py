@@ -3,16 +3,15 @@
     nice -n 19 python benchmarks/bench_env.py --json          # env, CACLA, data set, localizer, namer
     nice -n 19 python benchmarks/bench_env.py --json --train  # + a whole default train: wall time, stages, peak RSS
 
-With ``--train`` it adds ``train_cpu_s``: the CPU seconds (user + system) of the
-child ``train`` process.  The code is single-threaded, so on a machine that
-other jobs share this is closer to the unshared wall time than ``train_seconds``.
+``train_cpu_s`` (with ``--train``: the CPU seconds, user + system, of the child
+``train`` process) is closer to the unshared wall time than ``train_seconds`` on
+a machine that other jobs share, as the code is single-threaded.
 ``--cpu-clock`` times the in-process figures with the process's CPU clock for
 the same reason.
 """
 
 import argparse
 import json
-import resource
 import sys
 import time
 import types
@@ -32,24 +31,22 @@ def main(argv=None) -> int:
     if args.cpu_clock:
         # every figure of actionwords.bench is a time.perf_counter() difference: read the CPU clock instead
         bench.time = types.SimpleNamespace(perf_counter=time.process_time)
-        figures = {}
-        figures.update(bench.bench_env(500 if args.quick else 2000))
+        figures = {"loadavg_1min_start": bench.loadavg()}
+        figures.update(bench.bench_env_repeated(500 if args.quick else 2000, 3))
         figures.update(bench.bench_cacla(1000 if args.quick else 5000, 3 if args.quick else 20))
         figures.update(bench.bench_modules())
+        figures["loadavg_1min_end"] = bench.loadavg()
         figures["machine"] = bench.machine()
         figures["clock"] = "process_time"
     else:
         figures = bench.run(train=args.train, quick=args.quick)
-    if args.train:
-        child = resource.getrusage(resource.RUSAGE_CHILDREN)
-        figures["train_cpu_s"] = child.ru_utime + child.ru_stime
-    with open("/proc/loadavg") as f:
-        figures["loadavg_1min"] = float(f.read().split()[0])
     if args.json:
         print(json.dumps(figures, indent=2, sort_keys=True))
     else:
         for k, v in figures.items():
             if k != "machine":
+                if isinstance(v, list):
+                    v = " ".join(f"{x:.3g}" for x in v)
                 print(f"{k:32s} {v:12.4g}" if isinstance(v, float) else f"{k:32s} {v}")
     return 0
 
