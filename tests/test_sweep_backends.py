@@ -76,6 +76,28 @@ def test_ray_sweep_gives_each_seed_the_pools_metrics_and_resumes(tmp_path, pool_
     assert not list(out.glob("*.partial-*"))
 
 
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_stops_a_ray_sweep_and_its_trains_leaving_nothing_half_written(tmp_path):
+    need_ray()
+    out = tmp_path / "ray"
+    script = Path(sys.executable).with_name("actionwords")
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "actionwords"]
+    proc = subprocess.Popen(cmd + ["sweep", "--seeds", "2", "--quick", "--jobs", "2", "--backend", "ray", "--out",
+                                   str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=dict(os.environ, OPENBLAS_NUM_THREADS="1"),
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(out.glob("seed*.partial-*"))) < 2:
+        time.sleep(0.1)
+    time.sleep(1.0)  # well inside training
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert sorted(p.name for p in out.iterdir()) == ["seed0.log", "seed1.log"]
+    for s in (0, 1):
+        assert "actionwords: interrupted" in (out / f"seed{s}.log").read_text()
+
+
 def test_sweep_refuses_an_address_without_ray_and_an_unknown_backend(tmp_path):
     proc = aw("sweep", "--seeds", 1, "--quick", "--address", "auto", "--out", tmp_path / "s")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--backend ray" in proc.stderr

@@ -217,7 +217,8 @@ def _run_ray(ray, out: Path, seeds: list[int], jobs: int | None, quick: bool, co
             while pending and len(running) < limit:
                 s = pending.pop(0)
                 running[task.remote(s, str(out), token, quick, config, env)] = s
-            ready, _ = ray.wait(list(running), num_returns=1)
+            # a short timeout: a blocked ray.wait would hold Ctrl-C back until a seed finished
+            ready, _ = ray.wait(list(running), num_returns=1, timeout=0.5)
             for ref in ready:
                 s = running.pop(ref)
                 try:
@@ -274,7 +275,11 @@ def run_seed(seed: int, out: str, token: str, quick: bool, config: tuple[str, by
             proc = subprocess.Popen(_dying_with_parent(train_command(seed, run_dir, quick, config_file)),
                                     stdout=log, stderr=subprocess.STDOUT, env=child_env)
             try:
-                returncode = proc.wait()
+                # poll rather than block in wait(): Ray's cancel raises KeyboardInterrupt here only
+                # between Python instructions
+                while proc.poll() is None:
+                    time.sleep(0.2)
+                returncode = proc.returncode
             except BaseException:  # cancelled: the child removes its partial folder on SIGINT
                 proc.send_signal(signal.SIGINT)
                 try:
@@ -300,15 +305,17 @@ def sees_sweep_folder(out: str | os.PathLike, token: str) -> bool:
 
 
 def _dying_with_parent(cmd: list[str]) -> list[str]:
-    """``cmd`` started so that it gets SIGTERM (a train's Ctrl-C) if its parent dies first (Linux).
+    """``cmd`` started so that Ctrl-C reaches it, and so that it gets SIGTERM (a train's Ctrl-C) if its
+    parent dies first (Linux).
 
-    A Ray worker can be killed without stopping its children; the train then stops and removes its
-    partial folder instead of running on.  The child's own Python sets this and then becomes ``cmd``.
+    A Ray worker blocks SIGINT, and a child would inherit that; and a worker can be killed without
+    stopping its children.  The child's own Python unblocks SIGINT and SIGTERM and puts them back to
+    their defaults, asks for SIGTERM on its parent's death, and then becomes ``cmd``.
     """
-    if not sys.platform.startswith("linux"):
-        return cmd
-    boot = ("import ctypes, os, signal, sys; parent = int(sys.argv[1]); "
-            "ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0); "
+    boot = ("import os, signal, sys; parent = int(sys.argv[1]); "
+            "signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM}); "
+            "signal.signal(signal.SIGINT, signal.SIG_DFL); signal.signal(signal.SIGTERM, signal.SIG_DFL); "
+            "sys.platform.startswith('linux') and __import__('ctypes').CDLL(None).prctl(1, int(signal.SIGTERM), 0, 0, 0); "
             "os.getppid() == parent or sys.exit(1); os.execv(sys.argv[2], sys.argv[2:])")
     return [cmd[0], "-c", boot, str(os.getpid())] + cmd
 
