@@ -181,3 +181,12 @@ def test_the_dying_with_parent_start_runs_the_command_as_given():
     proc = subprocess.run(sweep_mod._dying_with_parent([sys.executable, "-c", "import sys; print(sys.argv[1:])",
                                                         "a", "b c"]), capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == "['a', 'b c']"
+
+
+def test_a_sweep_summary_names_its_commit_and_resolved_config(pool_sweep):
+    summary = json.loads((pool_sweep / "summary.json").read_text())
+    config = json.loads((pool_sweep / "seed0" / "config.json").read_text())
+    assert summary["config"] == {k: v for k, v in config.items() if k != "seed"}
+    assert summary["config"]["experiment"]["quick"] is True and "seed" not in summary["config"]
+    assert summary["commit"] == json.loads((pool_sweep / "seed0" / "run.json").read_text())["git_commit"]
+    assert "(the resolved config is in summary.json)" in (pool_sweep / "summary.md").read_text()

@@ -138,7 +138,8 @@ def summary_markdown(summary: dict, command: str) -> str:
         return "–" if v is None else f"{v:.3f}"
 
     lines = [f"# actionwords: {summary['n_runs']} seeds ({', '.join(map(str, summary['seeds']))})", "",
-             f"Made by `{command}`.", "",
+             f"Made by `{command}`" + (f" at commit {summary['commit'][:10]}" if summary.get("commit") else "")
+             + " (the resolved config is in summary.json).", "",
              "| metric | mean | std | 95% CI | paper |", "|---|---|---|---|---|"]
     for key, s in summary["metrics"].items():
         lo, hi = s["ci95"]

@@ -116,6 +116,11 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
         " --quick" if quick else "", f" --config {config_file}" if config_file else "",
         " --backend ray" if backend == "ray" else "")
     summary["command"] = command
+    if done:  # what the seeds were trained with: the commit and the resolved config (the same for all, less the seed)
+        run = read_json(out / f"seed{done[0]}" / "run.json", "run info")
+        config = read_json(out / f"seed{done[0]}" / "config.json", "run config")
+        summary["commit"] = run.get("git_commit") if isinstance(run, dict) else None
+        summary["config"] = {k: v for k, v in config.items() if k != "seed"} if isinstance(config, dict) else None
     write_text(out / "summary.json", dumps(summary))
     write_text(out / "summary.md", summary_markdown(summary, command))
     if failed:
