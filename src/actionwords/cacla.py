@@ -44,12 +44,11 @@ class CaclaConfig:
     sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
     sigma_end: float = 0.05  # ... decayed linearly to this at the last training episode
     lr_end_fraction: float = 0.1  # learning rates decay linearly to this fraction of their start value
-    learn_applied_action: bool = True  # (sixth session) the actor moves towards the change the arm was sent (env
-    # info "applied_action": joint limits applied), not the explored action, so an actor pressing a joint against
-    # its limit is pulled back to what the arm can do. With variance_scaled (below), over 20 pipeline seeds:
-    # 0.911 against 0.894, push 0.818 against 0.767 (docs/cacla.md, sixth session)
-    variance_scaled: bool = True  # CACLA+Var (sixth session: the default together with learn_applied_action; alone,
-    # either was a tie)
+    learn_applied_action: bool = True  # the actor moves towards the change the arm was sent (env info
+    # "applied_action": joint limits applied), not the explored action, so an actor pressing a joint against its
+    # limit is pulled back to what the arm can do; with variance_scaled, over 20 first-success seeds 0.911 against
+    # 0.894 for the plain rule, push 0.818 against 0.767 (docs/action.md)
+    variance_scaled: bool = True  # CACLA+Var (with learn_applied_action; alone, either was a tie)
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)

@@ -84,8 +84,8 @@ def run_info(out: Path) -> dict:
 
 
 #: keys added after run folders were first written, with the value that reproduces such an older run:
-#: episodes that end at success (third session), the pointing funnel and the attended goal (fifth session),
-#: the actor learning the applied action (sixth session; variance_scaled was always written)
+#: episodes that end at success, the pointing funnel and the attended goal, the actor learning the applied
+#: action (variance_scaled was always written), and everything of the command-stream protocol
 LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    (("env", "reward", "point_cone"), 0.0),
                    (("experiment", "train_goal"), "word"),
