@@ -19,7 +19,6 @@ import json
 import sys
 import time
 
-import numpy as np
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
