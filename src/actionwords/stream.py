@@ -55,8 +55,8 @@ class ProtocolConfig:
     switch_last_step: int = 30
     """the changed-command step is drawn uniformly in first..last (training and evaluation)."""
     chain_length: int = 5
-    eval_chains: int = 36
-    """evaluation: chains of chain_length commands (36 x 5 = 20 commands per action-slot pair)."""
+    """evaluation and the namer's data: chains of this many commands, each chain from a new posture
+    (experiment.eval_episodes_per_combo commands per pair in all: 20 x 9 = 36 chains)."""
     rest_episodes_per_combo: int = 5
     """evaluation: first commands started in the rest region, per action-slot pair."""
 
@@ -69,7 +69,7 @@ class ProtocolConfig:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
         if not 0 <= self.switch_first_step <= self.switch_last_step:
             raise ValueError("protocol.switch_first_step <= protocol.switch_last_step needed, both >= 0")
-        for key in ("chain_length", "eval_chains", "rest_episodes_per_combo"):
+        for key in ("chain_length", "rest_episodes_per_combo"):
             if getattr(self, key) < 1:
                 raise ValueError(f"protocol.{key} must be >= 1, got {getattr(self, key)!r}")
 

@@ -101,7 +101,8 @@ LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    (("experiment", "heldout_rotation"), False))
 
 #: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
-RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0}
+RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,
+           ("protocol", "eval_chains"): 36}  # the chains' count follows experiment.eval_episodes_per_combo
 
 
 def _without_retired(values: dict) -> dict:
