@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from actionwords.config import Config, load_config
+from actionwords.config import Config, load_config, read_file
 from actionwords.experiment.train import train_run
 
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"))
@@ -27,6 +27,20 @@ def test_each_config_trains_with_the_quick_budget(path, tmp_path):
     expected = "window_end" if config.protocol.name == "stream" else None
     assert metrics.get("protocol", {}).get("judged") == expected
     assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        out.update(_flat(v, key + ".") if isinstance(v, dict) else {key: v})
+    return out
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_each_config_changes_only_what_it_sets(path):
+    changed = {k for k, v in _flat(load_config(path).to_dict()).items() if v != _flat(Config().to_dict())[k]}
+    assert changed and changed <= set(_flat(read_file(path)))
 
 
 def test_the_first_success_config_is_the_earlier_protocol():

@@ -138,10 +138,10 @@ def test_keep_leaves_the_arm_and_tidies_the_objects(env):
         env.step(np.array([0.5, 0.5, 0.0, -0.5]))
     q = env.world.arm_angles()
     env.world.data.qpos[env.world._obj_qadr["ball"]] += 0.03  # disturb an object
-    env.reset(seed=1, options={"scene": scenes[5], "action": "point", "slot": "left", "arm": "keep"})
-    np.testing.assert_allclose(env.world.arm_angles(), q, atol=0.01)  # held still while the objects settle
+    env.reset(seed=1, options={"scene": scenes[0], "action": "point", "slot": "left", "arm": "keep"})
+    np.testing.assert_allclose(env.world.arm_angles(), q)  # the arm does not move
     np.testing.assert_allclose(env.world.object_positions()[:, :2],
-                               env.world.slot_xy[[scenes[5].shapes.index(s) for s in ("block", "cylinder", "ball")]],
+                               env.world.slot_xy[[scenes[0].shapes.index(s) for s in ("block", "cylinder", "ball")]],
                                atol=0.002)
     np.testing.assert_allclose(env.snapshot().displacement, 0.0)  # counted from where they settled
 
@@ -281,3 +281,26 @@ def test_failure_reasons_are_sorted_into_kinds_from_the_judgements_own_words():
         results.append({"action": ACTIONS.index(action), "slot": 1, "success": False, "reason": v.reason,
                         "target_outward": 0.0, "final_distance": 0.0})
         assert summarize_commands(results[-1:])["failures_by_reason"] == {kind: 1}, (action, v.reason)
+
+
+def test_an_object_that_fell_before_the_window_does_not_fail_the_next_push():
+    m = EpisodeMemory()
+    m.fallen_at_start[0] = True  # left on the floor by an earlier command
+    assert verdict("push", snap(CENTRE, shift=(0.06, 0.0), fallen=(True, False, False)), m).success
+    assert not verdict("push", snap(CENTRE, shift=(0.06, 0.0), fallen=(True, False, True)), m).success
+
+
+def test_a_short_last_chain_is_left_out_of_the_chain_figures():
+    results = [_res(0, p, True) for p in range(5)] + [_res(1, p, True) for p in range(2)]
+    m = chain_summary(results, 5)
+    assert m["n_chains"] == 1 and m["mean_completed"] == 5.0
+
+
+def test_onsets_count_only_windows_whose_word_changed():
+    a, b = Command("point", "red"), Command("point", "ball")
+    y = np.zeros((20, 9))
+    y[:] = a.sentence_code()
+    y[13:, 3:] = b.sentence_code()[3:]  # the object word follows the change 3 steps late; the verb stays
+    m = stream_naming_metrics(_Readout(), [y], [[(0, a), (10, b)]])
+    assert m["object_onset_step"] == pytest.approx((0 + 3) / 2) and m["verb_onset_step"] == 0.0
+    assert m["switch_latency_steps"] == 3.0

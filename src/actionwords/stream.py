@@ -51,6 +51,9 @@ class ProtocolConfig:
     """training: share of commands that start a new stream from a random workspace posture."""
     train_switch_share: float = 0.25
     """training: share of commands that change to another command in mid-window."""
+    train_box_fraction: float = 0.0
+    """training: over this first fraction of the plan, new streams start from the posture box (env.init_low_deg..
+    init_high_deg, the hand beyond the objects) instead of the workspace: a curriculum; 0: none."""
     switch_first_step: int = 5
     switch_last_step: int = 30
     """the changed-command step is drawn uniformly in first..last (training and evaluation)."""
@@ -63,7 +66,7 @@ class ProtocolConfig:
     def validate(self) -> None:
         if self.name not in PROTOCOLS:
             raise ValueError(f"protocol.name must be one of {', '.join(PROTOCOLS)}, got {self.name!r}")
-        for key in ("train_restart_share", "train_switch_share"):
+        for key in ("train_restart_share", "train_switch_share", "train_box_fraction"):
             v = getattr(self, key)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
@@ -120,7 +123,8 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
         if restart:
             scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
         si = scene_index
-        options = _options(a, s, scenes[si], target_code, None if restart else "keep")
+        start = "box" if i < protocol.train_box_fraction * n else None
+        options = _options(a, s, scenes[si], target_code, start if restart else "keep")
         goal_slot = s
         if attend and target_code is not None:
             goal_slot = int(np.argmax(options["target_code"]))
@@ -255,6 +259,9 @@ def chain_summary(results: list[dict], chain_length: int) -> dict:
     chains: dict[int, list[bool]] = {}
     for r in results:
         chains.setdefault(r["chain"], []).append(bool(r["success"]))
+    whole = {c for c, flags in chains.items() if len(flags) == chain_length}  # a short last chain is left out
+    chains = {c: chains[c] for c in whole}
+    results = [r for r in results if r["chain"] in whole]
     runs = []
     for flags in chains.values():
         n = 0
@@ -325,7 +332,8 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
     command.  ``switch_latency_steps``: over the windows after the first of a chain (a command change)
     that end named right, the mean number of steps from the change until the sentence is the new one
     and stays so to the window's end.  ``verb_onset_step`` / ``object_onset_step``: the same for the verb
-    and the object word alone, over every window that ends with it right.  ``indecisive_rate``: share of
+    and the object word alone, over the windows that end with it right and whose word differs from the
+    last window's (or start a chain).  ``indecisive_rate``: share of
     window ends with two or more object units above 0.5.
     """
     from actionwords.namer import ACTIVE_THRESHOLD, OBJECT_SLICE, VERB_SLICE
@@ -349,8 +357,10 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
             obj_ok.append(bool(o[-1]))
             sent_ok.append(bool(ok[-1]))
             indecisive.append(bool((seg[-1, OBJECT_SLICE] > ACTIVE_THRESHOLD).sum() >= 2))
-            for key, flags in (("verb", v), ("object", o)):
-                if flags[-1]:
+            prev = starts[k - 1][1] if k > 0 else None
+            for key, flags, changed in (("verb", v, prev is None or prev.action_index != cmd.action_index),
+                                        ("object", o, prev is None or prev.word_index != cmd.word_index)):
+                if flags[-1] and changed:  # a word that stays from the last window has no onset to measure
                     onsets[key].append(onset(flags))
             if k > 0:
                 if ok[-1]:

@@ -122,27 +122,28 @@ def measure_from_rest(model: Model, env, table, scenes, eval_seed: int, progress
 
 
 def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_seed: int, progress: Progress) -> dict:
-    """The held-out-pairs actor from random workspace postures, on the pairs it never trained on and the rest."""
+    """The held-out-pairs actor from random workspace postures, on the pairs it never trained on and the rest;
+    the full actor on the same held-out commands (the same postures, scenes and words) for comparison."""
     ex, pr = model.config.experiment, model.config.protocol
     held = heldout_pairs(model.config)
     kept = [c for c in ALL_COMBOS if c not in held]
     out = {}
-    with progress.bar(len(ALL_COMBOS) * ex.eval_episodes_per_combo, "evaluate held-out actor") as bar:
-        for key, pairs in (("held", held), ("kept", kept)):
+    runs = (("held", held, model.agent_heldout), ("kept", kept, model.agent_heldout), ("full", held, model.agent))
+    with progress.bar((len(ALL_COMBOS) + len(held)) * ex.eval_episodes_per_combo, "evaluate held-out actor") as bar:
+        for key, pairs, agent in runs:
+            name = "held" if key == "full" else key  # the full actor meets the held-out actor's very commands
             plan = stream.stream_plan(pairs, ex.eval_episodes_per_combo,
-                                      component_rng(eval_seed, f"eval.heldout.{key}.plan"), len(scenes))
-            words = CommandWords(table, ex.target_source, component_rng(eval_seed, f"eval.heldout.{key}.words"))
+                                      component_rng(eval_seed, f"eval.heldout.{name}.plan"), len(scenes))
+            words = CommandWords(table, ex.target_source, component_rng(eval_seed, f"eval.heldout.{name}.words"))
             out[key] = stream.summarize_commands(stream.run_chains(
-                env, model.agent_heldout, plan, 1, scenes, component_rng(eval_seed, f"eval.heldout.{key}.postures"),
+                env, agent, plan, 1, scenes, component_rng(eval_seed, f"eval.heldout.{name}.postures"),
                 pr, words, tick=bar.update))
-    full = [head["by_pair"].get(f"{ACTIONS[a]} {SLOTS[s]}") for a, s in held]
     return {
         "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
         "success_rate": out["held"]["success_rate"],
         "by_pair": out["held"]["by_pair"],
         "trained_pairs_success_rate": out["kept"]["success_rate"],
-        "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
-            f is not None for f in full) else None,
+        "full_actor_success_rate": out["full"]["success_rate"],
         "eval_episodes": out["held"]["eval_episodes"],
     }
 

@@ -75,6 +75,7 @@ class EpisodeMemory:
     n_objects: int = 3
     ever_touched: np.ndarray = field(default=None)  # which objects any arm geom ever touched
     max_displacement: np.ndarray = field(default=None)  # the largest displacement of each object so far
+    fallen_at_start: np.ndarray = field(default=None)  # objects already off the table when the command was given
     last_distance: float | None = None  # hand-to-goal distance before this step
     last_displacement: np.ndarray | None = None  # each object's displacement before this step
 
@@ -83,6 +84,8 @@ class EpisodeMemory:
             self.ever_touched = np.zeros(self.n_objects, dtype=bool)
         if self.max_displacement is None:
             self.max_displacement = np.zeros(self.n_objects)
+        if self.fallen_at_start is None:
+            self.fallen_at_start = np.zeros(self.n_objects, dtype=bool)
 
     def update(self, snap: Snapshot) -> None:
         self.ever_touched |= snap.arm_contacts

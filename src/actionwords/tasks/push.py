@@ -91,8 +91,9 @@ class Push(Task):
 
     def judge(self, snap, memory, goal, config, names):
         t = goal.target
-        if snap.fallen.any():
-            return Verdict(False, f"the {names[int(np.flatnonzero(snap.fallen)[0])]} fell off the table")
+        fell = snap.fallen & ~memory.fallen_at_start  # an object left on the floor by an earlier command does not count
+        if fell.any():
+            return Verdict(False, f"the {names[int(np.flatnonzero(fell)[0])]} fell off the table")
         moved = float(snap.displacement[t])
         if moved < config.push_min_displacement:
             need = config.push_min_displacement

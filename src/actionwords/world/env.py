@@ -257,6 +257,7 @@ class ICubTableEnv(gym.Env):
                               w.start_positions[target], self.config.reward, w.shoulder)
         self.memory = EpisodeMemory(len(SHAPES))
         snap = self.snapshot()
+        self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
 
