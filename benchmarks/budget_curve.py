@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from actionwords.lexicon import ACTIONS  # noqa: E402
-from actionwords.report import ACTION_COLORS, save_figure  # noqa: E402
+from actionwords.plots import ACTION_COLORS, save_figure  # noqa: E402
 
 
 def seeds(folder: Path) -> list[dict]:

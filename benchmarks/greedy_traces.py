@@ -104,7 +104,7 @@ def why(r: dict) -> str:
 def plot(rows: list[dict], path: str, title: str) -> None:
     """How the episodes ended: the target's displacement by outcome, and the fingertip's paths from above and
     from the side (relative to the target's starting centre), successes against each kind of failure."""
-    from actionwords.report import plt, save_figure  # the report's Agg backend and atomic writer
+    from actionwords.plots import plt, save_figure  # the plots' Agg backend and atomic writer
 
     kinds = [("success", "tab:green"), ("target moved < 5 cm", "tab:red"),
              ("another object moved > 2 cm", "tab:orange"), ("something fell", "tab:purple"), ("other", "tab:gray")]

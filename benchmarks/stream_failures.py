@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from actionwords.lexicon import ACTIONS, SLOTS  # noqa: E402
-from actionwords.report import save_figure  # noqa: E402
+from actionwords.plots import save_figure  # noqa: E402
 
 
 def load(sweep: Path) -> list[dict]:

@@ -292,22 +292,22 @@ def test_train_goal_reaches_the_trainer(monkeypatch):
 
 def test_trajectory_legend_is_one_solid_entry_per_action_and_one_for_failures(monkeypatch, tmp_path):
     """The legend does not take its style from whichever episode of an action came first."""
-    from actionwords import report
+    from actionwords import plots
 
     saved = {}
-    monkeypatch.setattr(report, "save_figure", lambda fig, path: saved.setdefault("fig", fig))
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: saved.setdefault("fig", fig))
     hand = np.zeros((3, 4, 3))
     hand[:, :, 0] = np.linspace(0.35, 0.25, 4)
     traj = {"hand": hand, "action": np.array([2, 2, 0]), "success": np.array([False, True, True]),
             "slot_xy": np.zeros((0, 2)), "table_height": np.array(0.55)}
-    report.plot_trajectories(traj, tmp_path / "t.png")
+    plots.plot_trajectories(traj, tmp_path / "t.png")
     legend = saved["fig"].axes[0].get_legend()
     entries = {t.get_text(): h.get_linestyle() for t, h in zip(legend.get_texts(), legend.legend_handles)}
     assert entries == {"point": "-", "push": "-", "failed": "--"}
-    report.plt.close(saved.pop("fig"))
+    plots.plt.close(saved.pop("fig"))
     # a failed episode with no hand positions draws nothing, so it adds no "failed" entry
     hand[0] = np.nan
-    report.plot_trajectories(traj, tmp_path / "t.png")
+    plots.plot_trajectories(traj, tmp_path / "t.png")
     legend = saved["fig"].axes[0].get_legend()
     assert [t.get_text() for t in legend.get_texts()] == ["point", "push"]
-    report.plt.close(saved["fig"])
+    plots.plt.close(saved["fig"])

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from actionwords import report
+from actionwords import plots, report
 
 ROOT = Path(__file__).resolve().parents[1]
 BAND = {"source": "docs/results/x.json", "command": "actionwords sweep --seeds 3", "config_file": None,
@@ -73,9 +73,9 @@ def test_the_shipped_band_is_computed_from_the_documented_sweep(tmp_path):
 
 def test_heat_map_labels_rows_once_and_learning_curve_titles_state_the_window(monkeypatch, tmp_path):
     figs = []
-    monkeypatch.setattr(report, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plots, "save_figure", lambda fig, path: figs.append(fig))
     pairs = {f"{a} {s}": 0.5 for a in ("point", "touch", "push") for s in ("left", "middle", "right")}
-    report.plot_action_pairs({"action": {"with_localizer": {"by_pair": pairs}, "with_truth": {"by_pair": pairs}}},
+    plots.plot_action_pairs({"action": {"with_localizer": {"by_pair": pairs}, "with_truth": {"by_pair": pairs}}},
                              tmp_path / "p.png")
     left, right = figs[-1].axes[:2]
     assert [t.get_text() for t in left.get_yticklabels()] == ["point", "touch", "push"]
@@ -83,8 +83,8 @@ def test_heat_map_labels_rows_once_and_learning_curve_titles_state_the_window(mo
     n = 600
     curve = {"action": {"episode": list(range(n)), "action": [i % 3 for i in range(n)], "success": [0] * n,
                         "return": list(np.linspace(-1, 1, n))}}
-    report.plot_learning_curve(curve, tmp_path / "c.png")
-    window, per_action = report.learning_curve_windows(n)
+    plots.plot_learning_curve(curve, tmp_path / "c.png")
+    window, per_action = plots.learning_curve_windows(n)
     titles = [ax.get_title() for ax in figs[-1].axes]
     assert f"moving average over {window} episodes" in titles[0] and f"over {per_action} of" in titles[1]
     # a series that never changes says so in the legend, which stands outside the axes

@@ -34,6 +34,7 @@ from typing import Callable
 
 import numpy as np
 
+from actionwords.analysis.stats import _rate
 from actionwords.lexicon import ACTIONS, SLOTS, one_hot
 from actionwords.rollout import Switch, rollout
 
@@ -207,11 +208,6 @@ def run_switches(env, agent, plan: list[tuple[int, int, int]], combos, scenes: l
         if tick is not None:
             tick(1)
     return results
-
-
-def _rate(flags) -> float | None:
-    flags = list(flags)
-    return float(np.mean(flags)) if flags else None
 
 
 def summarize_commands(results: list[dict]) -> dict:

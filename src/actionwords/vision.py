@@ -1,6 +1,6 @@
 """Vision: the eye camera's RGB image -> edge map -> 60 x 20 grey values in [0, 1].
 
-A pure function of the image (SPEC 2).  The steps follow the paper: the
+A pure function of the image.  The steps follow the paper: the
 OpenCV edge filter extracts the objects' outlines ("hence providing the shape
 information"), then the bitmap is zoomed out to 60 x 20 and rescaled to [0, 1].
 

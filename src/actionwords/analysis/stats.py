@@ -62,7 +62,9 @@ HEADLINE = (
 ALL_COMBOS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
 
 
-def _rate(flags: list[bool]) -> float | None:
+def _rate(flags) -> float | None:
+    """The share of true flags (any iterable), or None for none."""
+    flags = list(flags)
     return float(np.mean(flags)) if flags else None
 
 

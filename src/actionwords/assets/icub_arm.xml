@@ -12,7 +12,7 @@
   iKin's q_i.  tests/test_world.py checks MuJoCo's forward kinematics against
   the DH chain in actionwords.world.kinematics.
 
-  Joint limits are the iCub simulator's (SPEC 1), in degrees.
+  Joint limits are the iCub simulator's, in degrees.
   Collision: arm geoms (contype 2, conaffinity 1) collide with the table and
   the objects (contype 1) but not with each other or the torso.
 -->

@@ -1,13 +1,13 @@
 """The Gymnasium environment ``actionwords/ICubTable-v0``.
 
-Observation (11, the actor's input of SPEC 3)::
+Observation (11 values, the paper's actor input)::
 
     [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (3) | target slot one-hot (3) ]
 
 Action: ``Box(-1, 1, (4,))``, scaled by ``max_joint_delta_deg`` and added to
 the arm's current joint angles (``action_base="position"``, the paper: "the
 arm position change that is added to the input in the next time step") or to
-the previous joint targets (``action_base="target"``, SPEC 3).  The result is
+the previous joint targets (``action_base="target"``).  The result is
 clipped to the joint ranges and sent to the position actuators, then the
 physics runs ``frame_skip`` steps.
 
@@ -83,7 +83,7 @@ class EnvConfig:
     episode_steps: int = 60
     frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
     max_joint_delta_deg: float = 6.0  # largest joint change per step
-    action_base: str = "position"  # "position" (paper) or "target" (SPEC)
+    action_base: str = "position"  # "position" (the paper) or "target" (the previous joint targets)
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, float, float, float] = (-70.0, 15.0, 0.0, 16.0)
     init_high_deg: tuple[float, float, float, float] = (-30.0, 50.0, 50.0, 60.0)
