@@ -217,7 +217,7 @@ class ICubTableEnv(gym.Env):
         truncated = self.steps >= self.config.episode_steps and not terminated
         info = self._info(snap, terms, d, ok)
         info["applied_action"] = applied
-        if truncated:  # the end of the window: the command judged as the stream protocol judges it
+        if truncated and self.steps == self.config.episode_steps:  # the end of the window (once, not after it)
             verdict = self.judge(snap)
             info["window_success"], info["reason"] = verdict.success, verdict.reason
         return self._observe(snap), reward, terminated, truncated, info
