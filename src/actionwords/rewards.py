@@ -79,12 +79,24 @@ class RewardConfig:
     push_outward: bool = True  # push: progress is the target's gain in distance from the shoulder (a pull costs),
     # success needs it to end farther away, and the goal sits behind the target on the line from the shoulder
     # (push_reach along it); off: any direction counts and the goal is push_reach along x
+    push_path: bool = False  # push: the goal is a path (tasks.base.SlidePath): first to a start point behind the
+    # target on the shoulder's side, coming down to it from above, then straight through the target to an end
+    # point that stays put; off: the push goal is the point inside the near face that follows the target
+    push_approach_back: float = 0.045  # push path: the start point this far behind the target's centre (m)
+    push_slide: float = 0.08  # push path: the end point this far beyond the start point (m)
+    push_approach_radius: float = 0.02  # push path: the slide begins with the fingertip this near the start (m)
+    push_corridor: float = 0.04  # push path: back to the approach when the hand strays this far off the line (m)
+    push_approach_cone: float = 2.0  # push path: the start point, as the approach sees it, rises by this many
+    # metres per metre of horizontal distance, so the hand comes down behind the target from above
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
     push_stuck_step: float = 0.001  # push: ... counted only in steps where the target's displacement from its start
     # grew less than this (m);
     # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
+    history_as_changes: bool = False  # the terms that measure the world's history, which the learner's inputs do
+    # not show (HISTORY_TERMS: the target's progress, an object knocked, the touched target moved, a fall), are paid
+    # as their change since the last step, on the step that caused it, instead of as a level at every later step
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
     disturb_penalty: float = 3.0  # per step, per window_other_max_displacement the most-moved object that may not
@@ -105,8 +117,28 @@ class RewardConfig:
             v = getattr(self, f.name)
             if not np.isfinite(v) or (v < 0 and f.name not in signed):
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
+        if self.push_path and not self.push_outward:
+            raise ValueError("reward.push_path needs reward.push_outward (the path runs away from the shoulder)")
         if self.distance_scale <= 0 or self.near_scale <= 0:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
+
+
+#: reward terms that are levels of what happened to the objects since the command was given
+HISTORY_TERMS = ("progress", "disturbed", "pushed_target", "fallen")
+
+
+def as_changes(terms: dict[str, float], memory: EpisodeMemory) -> dict[str, float]:
+    """``terms`` with each of ``HISTORY_TERMS`` replaced by its change since the last step.
+
+    ``memory.last_levels`` holds the levels before the step (missing: 0, as at a command's start);
+    it is updated to this step's levels.
+    """
+    out = dict(terms)
+    for k in HISTORY_TERMS:
+        if k in terms:
+            out[k] = terms[k] - memory.last_levels.get(k, 0.0)
+            memory.last_levels[k] = terms[k]
+    return out
 
 
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:

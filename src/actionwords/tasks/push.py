@@ -11,6 +11,15 @@ much as a push earns.  Reaching the goal with the target pushed pays
 ``push_bonus``; touching the target in a step in which it does not move
 (below the threshold) costs ``push_stuck_penalty``.
 
+With ``push_path`` the goal is a path instead (``base.SlidePath``): first a
+start point ``push_approach_back`` behind the target's centre on the line from
+the shoulder, approached through a funnel (``push_approach_cone``) so the hand
+comes down behind the target from above; once the fingertip is within
+``push_approach_radius`` of it, an end point ``push_slide`` further out, which
+stays put, so the hand that holds it has slid the target and stops there.
+
+The slide itself (``Slide``) is shared with pull, which runs the other way.
+
 Met now: the target moved at least ``push_min_displacement`` (outwards, with
 ``push_outward``), no other object more than ``push_other_max_displacement``,
 nothing fell.  Judged at the end of a window: the target slid at least
@@ -25,6 +34,7 @@ import numpy as np
 
 from actionwords.tasks.base import (
     Goal,
+    SlidePath,
     Task,
     Verdict,
     cm,
@@ -40,26 +50,38 @@ def outward(snap, goal) -> float:
     return planar_distance(snap.positions[goal.target], goal.shoulder) - planar_distance(goal.start, goal.shoulder)
 
 
-class Push(Task):
-    name = "push"
+class Slide(Task):
+    """Slide the target along the table, away from the shoulder (``sign`` +1, push) or towards it (-1, pull)."""
+
+    sign = 1.0
 
     def goal(self, target, top, centre, config):
-        p = centre + np.array([config.push_reach, 0.0, config.push_height])
-        return Goal("push", target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
+        p = centre + np.array([self.sign * config.push_reach, 0.0, config.push_height])
+        return Goal(self.name, target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
                     follow_max=float(config.push_follow_max))
 
     def aim(self, goal: Goal, config) -> None:
-        """With ``push_outward``, put the goal ``-push_reach`` behind the centre on the shoulder's side."""
+        """With ``push_outward``, put the goal ``-push_reach`` behind the centre on the side the slide comes from."""
         if config.push_outward and goal.shoulder is not None:
             u = goal.start[:2] - goal.shoulder
-            u = u / np.sqrt(u @ u)
+            u = self.sign * u / np.sqrt(u @ u)  # the direction of the slide
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])
+            if config.push_path:
+                direction = np.array([u[0], u[1], 0.0])
+                start = goal.start - config.push_approach_back * direction + np.array([0.0, 0.0, config.push_height])
+                goal.path = SlidePath(start, direction, float(config.push_slide), float(config.push_approach_radius),
+                                      float(config.push_corridor), float(config.push_approach_cone))
+                goal.follows = False
+
+    def gain(self, snap, goal) -> float:
+        """How far the target went the right way: away from the shoulder for push, towards it for pull (m)."""
+        return self.sign * outward(snap, goal)
 
     def progress(self, snap, goal, config) -> float:
         """The target's progress as the reward counts it (m)."""
         if config.push_outward:
-            return outward(snap, goal)
+            return self.gain(snap, goal)
         return float(snap.displacement[goal.target])
 
     def terms(self, terms, snap, goal, config, last_displacement):
@@ -73,6 +95,8 @@ class Push(Task):
         pushed = moved >= config.push_min_displacement and (not config.push_outward or progress > 0.0)
         diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself
         reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
+        if goal.path is not None:
+            reached = reached and goal.path.stage == "slide"
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         stuck = snap.arm_contacts[t] and not pushed
         if stuck and config.push_stuck_step > 0 and last_displacement is not None:
@@ -84,7 +108,7 @@ class Push(Task):
         others = others_mask(len(snap.displacement), t)
         return bool(
             snap.displacement[t] >= config.push_min_displacement
-            and (not config.push_outward or outward(snap, goal) > 0.0)
+            and (not config.push_outward or self.gain(snap, goal) > 0.0)
             and (snap.displacement[others] <= config.push_other_max_displacement).all()
             and not snap.fallen.any()
         )
@@ -98,11 +122,25 @@ class Push(Task):
         if moved < config.push_min_displacement:
             need = config.push_min_displacement
             return Verdict(False, f"the {names[t]} moved {cm(moved, need)} of {cm(need)} cm")
-        out = outward(snap, goal)
+        out = self.gain(snap, goal)
         if out <= 0.0:
-            return Verdict(False, f"the {names[t]} was pulled {cm(-out)} cm towards the robot, not pushed away")
+            return Verdict(False, self.wrong_way(names[t], -out))
         other = self.moved_others(snap, memory, goal, config.window_other_max_displacement, names)
         return Verdict(not other, other)
+
+
+    @staticmethod
+    def wrong_way(name: str, metres: float) -> str:
+        """The failure reason of a slide that went ``metres`` the wrong way."""
+        raise NotImplementedError
+
+
+class Push(Slide):
+    name = "push"
+
+    @staticmethod
+    def wrong_way(name: str, metres: float) -> str:
+        return f"the {name} was pulled {cm(metres)} cm towards the robot, not pushed away"
 
 
 register(Push())

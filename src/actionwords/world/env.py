@@ -54,6 +54,7 @@ from actionwords.rewards import (
     RewardConfig,
     Snapshot,
     Verdict,
+    as_changes,
     hand_to_goal,
     judge,
     reward_terms,
@@ -206,6 +207,8 @@ class ICubTableEnv(gym.Env):
         d = hand_to_goal(snap, self.goal)
         terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
                              self.memory.last_displacement, self.memory)
+        if self.config.reward.history_as_changes:
+            terms = as_changes(terms, self.memory)
         self.memory.update(snap)
         self.memory.last_distance = d
         ok = self.is_success(snap)
@@ -258,6 +261,7 @@ class ICubTableEnv(gym.Env):
         self.memory = EpisodeMemory(len(SHAPES))
         snap = self.snapshot()
         self.memory.fallen_at_start = snap.fallen.copy()
+        self.memory.last_levels["fallen"] = -self.config.reward.fall_penalty * float(snap.fallen.any())
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
 

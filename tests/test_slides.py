@@ -1,0 +1,130 @@
+"""Slides along the table: push and pull share one task with opposite directions; the two-stage push path;
+the history terms paid as changes."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from actionwords.rewards import HISTORY_TERMS, EpisodeMemory, Goal, RewardConfig, Snapshot, as_changes, judge
+from actionwords.tasks import get_task
+from actionwords.tasks.base import SlidePath
+
+SHOULDER = np.array([0.0, -0.09])
+CENTRE = np.array([0.25, -0.09, 0.578])  # straight ahead of the shoulder: the slide runs along +x
+TOP = CENTRE + np.array([0.0, 0.0, 0.028])
+TARGET = 1
+NAMES = ("red block", "green cylinder", "blue ball")
+
+
+def snap(hand, target_dx=0.0, other_moved=0.0):
+    positions = np.tile(CENTRE, (3, 1))
+    positions[TARGET, 0] += target_dx
+    disp = np.array([other_moved, abs(target_dx), 0.0])
+    return Snapshot(hand=np.asarray(hand, float), touch=0.0, arm_contacts=np.zeros(3, bool),
+                    hand_contacts=np.zeros(3, bool), displacement=disp, positions=positions,
+                    fallen=np.zeros(3, bool))
+
+
+def goal(action, **changes):
+    cfg = dataclasses.replace(RewardConfig(), **changes)
+    return Goal.make(action, TARGET, TOP, CENTRE, cfg, np.array([*SHOULDER, 0.8])), cfg
+
+
+@pytest.mark.parametrize("action,sign", [("push", 1.0), ("pull", -1.0)])
+def test_push_and_pull_are_judged_by_the_direction_of_the_slide(action, sign):
+    g, cfg = goal(action)
+    far = cfg.push_min_displacement + 0.001
+    assert judge(snap(CENTRE, sign * far), EpisodeMemory(), g, cfg, NAMES).success
+    wrong = judge(snap(CENTRE, -sign * far), EpisodeMemory(), g, cfg, NAMES)
+    assert not wrong.success
+    assert ("not pushed away" if action == "push" else "not pulled") in wrong.reason
+    short = judge(snap(CENTRE, sign * (cfg.push_min_displacement - 0.001)), EpisodeMemory(), g, cfg, NAMES)
+    assert not short.success and "of 5.0 cm" in short.reason
+    moved_other = judge(snap(CENTRE, sign * far, other_moved=0.011), EpisodeMemory(), g, cfg, NAMES)
+    assert not moved_other.success and "red block" in moved_other.reason
+
+
+@pytest.mark.parametrize("action,sign", [("push", 1.0), ("pull", -1.0)])
+def test_the_slide_goal_sits_on_the_side_the_slide_comes_from(action, sign):
+    g, cfg = goal(action)
+    assert g.point[0] == pytest.approx(CENTRE[0] + sign * cfg.push_reach)  # push_reach < 0: behind the centre
+    terms = {}
+    get_task(action).terms(terms, snap(CENTRE, sign * 0.03), g, cfg, None)
+    assert terms["progress"] == pytest.approx(cfg.push_progress_weight * 0.03)
+    terms = {}
+    get_task(action).terms(terms, snap(CENTRE, -sign * 0.03), g, cfg, None)
+    assert terms["progress"] == pytest.approx(-cfg.push_progress_weight * 0.03)
+
+
+def test_the_push_path_comes_down_behind_the_target_then_slides_through_it():
+    g, cfg = goal("push", push_path=True)
+    p = g.path
+    assert isinstance(p, SlidePath) and not g.follows
+    assert p.start[0] == pytest.approx(CENTRE[0] - cfg.push_approach_back)
+    assert p.end[0] == pytest.approx(p.start[0] + cfg.push_slide)
+    task = get_task("push")
+    # above the target: the approach, the funnel raises the start point, the slide's length is added
+    above = CENTRE + np.array([0.0, 0.0, 0.1])
+    d_above = task.distance(snap(above), g)
+    rel = above - p.start
+    horizontal = np.hypot(rel[0], rel[1])
+    rel[2] -= cfg.push_approach_cone * (horizontal - cfg.push_approach_radius)
+    assert p.stage == "approach" and d_above == pytest.approx(np.linalg.norm(rel) + cfg.push_slide)
+    # at the start point the slide begins, and the distance is the straight one to the end point
+    at_start = p.start + np.array([0.0, 0.0, 0.01])
+    assert task.distance(snap(at_start), g) == pytest.approx(np.linalg.norm(at_start - p.end))
+    assert p.stage == "slide"
+    assert task.distance(snap(at_start), g) == pytest.approx(np.linalg.norm(at_start - p.end))  # read twice: same
+    # on the line the slide goes on; off it, the approach comes back
+    assert task.distance(snap(p.start + np.array([0.05, 0.0, 0.0])), g) == pytest.approx(p.length - 0.05)
+    task.distance(snap(p.start + np.array([0.03, cfg.push_corridor + 0.005, 0.0])), g)
+    assert p.stage == "approach"
+    # "reached" pays only in the slide stage at the end point
+    terms = {}
+    task.terms(terms, snap(p.end, 0.06), g, cfg, None)
+    assert p.stage == "approach" and terms["pushed"] == 0.0  # the last update left it in the approach
+    task.distance(snap(p.start), g)
+    task.distance(snap(p.end), g)
+    terms = {}
+    task.terms(terms, snap(p.end, 0.06), g, cfg, None)
+    assert p.stage == "slide" and terms["pushed"] == cfg.push_bonus
+
+
+def test_a_pull_path_comes_down_beyond_the_target():
+    g, cfg = goal("pull", push_path=True)
+    assert g.path.start[0] == pytest.approx(CENTRE[0] + cfg.push_approach_back)
+    assert g.path.end[0] < g.path.start[0]
+
+
+def test_the_push_path_needs_the_outward_push():
+    with pytest.raises(ValueError, match="push_path"):
+        dataclasses.replace(RewardConfig(), push_path=True, push_outward=False).validate()
+
+
+def test_history_terms_as_changes_pay_each_change_once():
+    memory = EpisodeMemory()
+    levels = [{"distance": -1.0, "disturbed": 0.0, "progress": 0.0},
+              {"distance": -0.9, "disturbed": -1.5, "progress": 0.3},
+              {"distance": -0.8, "disturbed": -1.5, "progress": 0.3},
+              {"distance": -0.8, "disturbed": -2.0, "progress": 0.1}]
+    paid = [as_changes(t, memory) for t in levels]
+    assert [p["disturbed"] for p in paid] == pytest.approx([0.0, -1.5, 0.0, -0.5])
+    assert [p["progress"] for p in paid] == pytest.approx([0.0, 0.3, 0.0, -0.2])
+    assert [p["distance"] for p in paid] == [t["distance"] for t in levels]  # not a history term: unchanged
+    assert sum(p["disturbed"] for p in paid) == pytest.approx(levels[-1]["disturbed"])  # the changes add up
+    assert set(HISTORY_TERMS) >= {"progress", "disturbed", "pushed_target", "fallen"}
+
+
+def test_the_env_pays_history_as_changes_from_the_command_start():
+    from actionwords.world.env import EnvConfig, ICubTableEnv
+
+    cfg = EnvConfig()
+    cfg.reward = dataclasses.replace(cfg.reward, history_as_changes=True)
+    env = ICubTableEnv(cfg)
+    env.reset(seed=3, options={"action": "touch", "slot": 0, "arm": "box"})
+    _, _, _, _, info = env.step(np.zeros(4))
+    assert info["reward_disturbed"] == pytest.approx(env.memory.last_levels["disturbed"])  # the first change
+    env.close()
