@@ -49,6 +49,11 @@ class CaclaConfig:
     # limit is pulled back to what the arm can do; with variance_scaled, over 20 first-success seeds 0.911 against
     # 0.894 for the plain rule, push 0.818 against 0.767 (docs/action.md)
     variance_scaled: bool = True  # CACLA+Var (with learn_applied_action; alone, either was a tie)
+    actor_error: str = "output"  # where the actor's step towards the explored action is measured: "output" (the
+    # squared error of tanh(z), whose gradient vanishes where the output saturates at +-1, so a saturated joint can
+    # never be slowed again) or "preactivation" (the squared error of z against atanh of the action, clipped to
+    # +-preactivation_limit: the same fixed point, a gradient that does not vanish)
+    preactivation_limit: float = 0.99  # actor_error "preactivation": actions clipped to this before atanh
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
@@ -68,6 +73,10 @@ class CaclaConfig:
         shares = tuple(self.action_shares)
         if len(shares) != 3 or not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0:
             raise ValueError(f"cacla.action_shares must be 3 finite weights >= 0 with a positive sum, got {shares!r}")
+        if not 0.0 < self.preactivation_limit < 1.0:
+            raise ValueError(f"cacla.preactivation_limit must be in (0, 1), got {self.preactivation_limit!r}")
+        if self.actor_error not in ("output", "preactivation"):
+            raise ValueError(f"cacla.actor_error must be 'output' or 'preactivation', got {self.actor_error!r}")
         if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
             raise ValueError("cacla.var_beta must be in (0, 1]")
 
@@ -101,6 +110,17 @@ class MLP:
         h = np.tanh(self.W1 @ x + self.b1)
         z = self.W2 @ h + self.b2
         dz = err * (1.0 - np.tanh(z) ** 2) if self.bounded else err
+        dh = (self.W2.T @ dz) * (1.0 - h * h)
+        self.W2 += lr * np.outer(dz, h)
+        self.b2 += lr * dz
+        self.W1 += lr * np.outer(dh, x)
+        self.b1 += lr * dh
+
+    def step_preactivation(self, x: np.ndarray, target: np.ndarray, lr: float, limit: float) -> None:
+        """One online gradient step of 0.5 |atanh(target) - z|^2 (bounded nets), the target clipped to +-limit."""
+        h = np.tanh(self.W1 @ x + self.b1)
+        z = self.W2 @ h + self.b2
+        dz = np.arctanh(np.clip(target, -limit, limit)) - z
         dh = (self.W2.T @ dz) * (1.0 - h * h)
         self.W2 += lr * np.outer(dz, h)
         self.b2 += lr * dz
@@ -162,7 +182,10 @@ class CaclaAgent:
             else:
                 n_updates = 1
             for _ in range(n_updates):
-                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
+                if c.actor_error == "preactivation":
+                    self.actor.step_preactivation(obs, action, c.actor_lr * self.lr_scale, c.preactivation_limit)
+                else:
+                    self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
         if c.variance_scaled:
             self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
         return delta, n_updates
