@@ -1,0 +1,133 @@
+"""How a command in a stream fares by what came before it: knocks in its first steps, success.
+
+For each trained run folder, greedy chains of 5 commands (as ``actionwords train``'s evaluation gives
+them: random commands on one scene, the arm kept, the objects tidied) are run again, and each command
+is filed under the action before it ("start" for a chain's first).  A command has an *early knock*
+when some object has moved more than 1 cm (planar) within the first 10 steps of its window.
+
+    python benchmarks/stream_starts.py runs/sweep10-stream-today/seed{0,1,2,3,4} \
+        --json docs/results/stream-starts.json --png docs/img/stream_starts.png
+
+Prints one table (markdown).  Evaluation episodes are seeded by ``--seed`` only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+
+import numpy as np
+
+from actionwords.experiment.runs import load_run
+from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.rollout import rollout
+from actionwords.world.env import ICubTableEnv
+
+EARLY_STEPS = 10
+MOVED = 0.01
+
+
+def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
+    counts: Counter = Counter()
+    end_height: dict[str, list[float]] = {a: [] for a in ACTIONS}
+    for run_dir in run_dirs:
+        run = load_run(run_dir)
+        env = ICubTableEnv(run.model.config.env)
+        agent, scenes = run.model.agent, all_scenes()
+        rng = np.random.default_rng(seed)
+        for _ in range(chains):
+            scene = scenes[int(rng.integers(len(scenes)))]
+            before = "start"
+            for position in range(5):
+                a, s = int(rng.integers(len(ACTIONS))), int(rng.integers(3))
+                env.reset(seed=int(rng.integers(2**31)), options={"action": a, "slot": s, "scene": scene,
+                                                                   "arm": None if position == 0 else "keep"})
+                start_contact = bool(env.snapshot().arm_contacts.any())
+                early = [False]
+
+                def on_step(t, obs, action, info, early=early):
+                    if t < EARLY_STEPS and env.snapshot().displacement.max() > MOVED:
+                        early[0] = True
+
+                res = rollout(env, agent, env.config.episode_steps, on_step=on_step)
+                end_height[ACTIONS[a]].append(float(env.world.hand_position()[2] - env.world.table_height))
+                counts[(before, "n")] += 1
+                counts[(before, "early")] += early[0]
+                counts[(before, "start_contact")] += start_contact
+                counts[(before, "success")] += res["success"]
+                counts[(before, "success_early")] += res["success"] and early[0]
+                before = ACTIONS[a]
+        env.close()
+    rows = {}
+    for before in ("start", *ACTIONS):
+        n = counts[(before, "n")]
+        if not n:
+            continue
+        early = counts[(before, "early")]
+        rows[before] = {"commands": n, "early_knock": early / n, "start_contact": counts[(before, "start_contact")] / n,
+                        "success": counts[(before, "success")] / n,
+                        "success_given_early_knock": counts[(before, "success_early")] / early if early else None}
+    return {"runs": run_dirs, "chains_per_run": chains, "seed": seed, "by_previous": rows,
+            "end_height_cm_median": {a: 100 * float(np.median(h)) for a, h in end_height.items() if h}}
+
+
+def table(result: dict) -> str:
+    lines = ["| before the command | commands | early knock | arm in contact at the start | success | success after an early knock |",
+             "|---|---|---|---|---|---|"]
+    for before, r in result["by_previous"].items():
+        after = "–" if r["success_given_early_knock"] is None else f"{r['success_given_early_knock']:.2f}"
+        lines.append(f"| {'a chain start' if before == 'start' else before} | {r['commands']} | {r['early_knock']:.2f} | "
+                     f"{r['start_contact']:.2f} | {r['success']:.2f} | {after} |")
+    heights = ", ".join(f"{a} {h:.1f} cm" for a, h in result["end_height_cm_median"].items())
+    return "\n".join(lines) + f"\n\nMedian fingertip height above the table at a window's end: {heights}."
+
+
+def plot(result: dict, png: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(result["by_previous"])
+    rows = [result["by_previous"][k] for k in names]
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(6.4, 3.4))
+    ax.bar(x - 0.2, [r["early_knock"] for r in rows], 0.4, label=f"an object moved > 1 cm in the first {EARLY_STEPS} steps",
+           color="#c0504d")
+    ax.bar(x + 0.2, [r["success"] for r in rows], 0.4, label="success at the window's end", color="#4f81bd")
+    ax.set_xticks(x, ["chain start" if k == "start" else f"after {k}" for k in names])
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("share of commands")
+    ax.set_title("Commands in a stream, by the command before", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", nargs="+", help="trained run folders")
+    p.add_argument("--chains", type=int, default=36, help="chains of 5 commands per run")
+    p.add_argument("--seed", type=int, default=5)
+    p.add_argument("--json", help="write the result here")
+    p.add_argument("--png", help="write the bar plot here")
+    args = p.parse_args(argv)
+    try:
+        result = measure(args.runs, args.chains, args.seed)
+    except ValueError as exc:
+        print(f"stream_starts: error: {exc}", file=sys.stderr)
+        return 2
+    print(table(result))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
+    if args.png:
+        plot(result, args.png)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
