@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from actionwords.lexicon import ACTIONS, SLOTS, Command, all_scenes
+from actionwords.lexicon import ACTIONS, SLOTS, Command, Vocabulary, all_scenes
 from actionwords.rewards import EpisodeMemory, Goal, RewardConfig, Snapshot, judge, reward_terms, success
 from actionwords.rollout import Switch, rollout
 from actionwords.stream import (
@@ -212,6 +212,8 @@ def test_heldout_rotation_holds_out_one_pair_per_action_at_distinct_slots_and_co
 
 class _Readout:
     """A namer stand-in that outputs its input unchanged."""
+
+    vocab = Vocabulary()
 
     def outputs_batch(self, seqs):
         return seqs

@@ -305,7 +305,7 @@ def test_terminate_actions_limits_which_commands_end_early():
     _, _, term, _, info = env.step(np.zeros(4))
     assert info["is_success"] and not term
     with pytest.raises(ValueError, match="terminate_actions"):
-        first_success_env(terminate_actions=("wave",)).validate()
+        first_success_env(terminate_actions=("juggle",)).validate()
 
 
 def test_a_changed_command_cannot_end_the_episode_before_the_switch():

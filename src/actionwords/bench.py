@@ -56,7 +56,7 @@ def bench_env(n_steps: int = 2000, block: int = 50) -> dict:
 
     env = ICubTableEnv()
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, (n_steps, 4))
+    actions = rng.uniform(-1, 1, (n_steps, env.action_space.shape[0]))
     env.reset(seed=0)
     w = env.world
     full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -107,12 +107,12 @@ def bench_env_repeated(n_steps: int = 2000, repeats: int = 3) -> dict:
 
 def bench_cacla(n: int = 5000, episodes: int = 20) -> dict:
     from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode
-    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env import N_JOINTS, OBS_SIZE, ICubTableEnv
 
     rng = np.random.default_rng(0)
-    agent = CaclaAgent(11, 4, CaclaConfig(), rng)
-    obs = rng.uniform(-1, 1, (n, 11))
-    act = rng.uniform(-1, 1, (n, 4))
+    agent = CaclaAgent(OBS_SIZE, N_JOINTS, CaclaConfig(), rng)
+    obs = rng.uniform(-1, 1, (n, OBS_SIZE))
+    act = rng.uniform(-1, 1, (n, N_JOINTS))
     i = iter(range(n))
     update_s = _timeit(lambda: (lambda k: agent.update(obs[k], act[k], -0.5, obs[(k + 1) % n], False))(next(i)), n - 1)
     act_s = _timeit(lambda: agent.act(obs[0]), n)
@@ -127,7 +127,7 @@ def bench_cacla(n: int = 5000, episodes: int = 20) -> dict:
 
 def bench_modules() -> dict:
     from actionwords import dataset
-    from actionwords.lexicon import N_SENTENCE_UNITS
+    from actionwords.lexicon import N_SENTENCE_UNITS, N_SLOTS
     from actionwords.localizer import LocalizerConfig, TargetLocalizer
     from actionwords.namer import ActionNamer, NamerConfig
 
@@ -136,7 +136,7 @@ def bench_modules() -> dict:
     render_s = time.perf_counter() - t
     rng = np.random.default_rng(0)
     train, _ = data.split(rng)
-    model = TargetLocalizer(data.X.shape[1], 3, LocalizerConfig(), rng)
+    model = TargetLocalizer(data.X.shape[1], N_SLOTS, LocalizerConfig(), rng)
     t = time.perf_counter()
     model.fit(data.X[train], data.Y[train], rng)
     loc_s = time.perf_counter() - t

@@ -1,10 +1,12 @@
 """CACLA: the Continuous Actor Critic Learning Automaton (van Hasselt & Wiering 2007).
 
-Two small MLPs with tanh hidden units read the same 11 inputs
-s = [4 arm angles in [-1,1], touch, action one-hot (3), target slot one-hot (3)]:
+Two small MLPs with tanh hidden units read the same inputs, the paper's 11
+s = [4 arm angles in [-1,1], touch, action one-hot (3 verbs), target slot one-hot (3)]:
 
 - the actor  A(s) = tanh(W2 tanh(W1 s + b1) + b2)   (11-40-4), the joint change in [-1, 1]^4
 - the critic V(s) = w2 . tanh(U1 s + c1) + c2       (11-20-1), the value of the state
+
+(The action one-hot has one unit per verb of the run, ``world.actions``.)
 
 At each step the robot executes a Gaussian exploration around the actor,
 a = clip(A(s) + N(0, sigma^2 I), -1, 1), and observes r and s'.  Then::
@@ -16,7 +18,7 @@ a = clip(A(s) + N(0, sigma^2 I), -1, 1), and observes r and s'.  Then::
 CACLA+Var ("variance_scaled"): keep var <- (1 - beta_var) var + beta_var delta^2 and
 make the actor update ceil(delta / sqrt(var)) times when delta > 0.
 
-Nothing here knows the arm: the learner sees only its 11 inputs and the reward.
+Nothing here knows the arm: the learner sees only its inputs and the reward.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ import numpy as np
 
 from actionwords.checks import is_real
 from actionwords.fileio import write_npz
-from actionwords.lexicon import one_hot
+from actionwords.lexicon import N_ACTIONS, N_SCENES, N_SLOTS, one_hot
 
 
 @dataclass
@@ -52,8 +54,8 @@ class CaclaConfig:
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
-    action_shares: tuple[float, float, float] = (1.0, 1.0, 1.0)  # how a slot's episodes are split among
-    # point, touch and push (relative weights)
+    action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
+    # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
     def validate(self) -> None:
         for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
@@ -66,8 +68,8 @@ class CaclaConfig:
         if not 0.0 <= self.gamma < 1.0:
             raise ValueError("cacla.gamma must be in [0, 1)")
         shares = tuple(self.action_shares)
-        if len(shares) != 3 or not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0:
-            raise ValueError(f"cacla.action_shares must be 3 finite weights >= 0 with a positive sum, got {shares!r}")
+        if shares and (not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0):
+            raise ValueError(f"cacla.action_shares must be finite weights >= 0 with a positive sum, got {shares!r}")
         if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
             raise ValueError("cacla.var_beta must be in (0, 1]")
 
@@ -112,7 +114,7 @@ class MLP:
 
 
 class CaclaAgent:
-    """Actor 11-40-4 and critic 11-20-1 learning by CACLA."""
+    """Actor and critic (the paper's 11-40-4 and 11-20-1) learning by CACLA."""
 
     def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator):
         config.validate()
@@ -229,16 +231,18 @@ def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator 
 # Training protocol and evaluation
 # ---------------------------------------------------------------------------
 
-#: a target-code function: (scene, action index, true slot) -> the 3 values the actor sees
+#: a target-code function: (scene, action index, true slot) -> the values (one per slot) the actor sees
 TargetCode = Callable[[object, int, int], np.ndarray]
 
 
-def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: int = 36,
+def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: int = N_SCENES,
                   combos: list[tuple[int, int]] | None = None,
-                  shares: tuple[float, float, float] | None = None) -> list[tuple[int, int, int]]:
-    """Episodes as (action, slot, scene index): ``episodes_per_slot / 3`` per (action, slot) pair.
+                  shares: tuple[float, ...] | None = None, n_actions: int | None = None,
+                  n_slots: int = N_SLOTS) -> list[tuple[int, int, int]]:
+    """Episodes as (action, slot, scene index): ``episodes_per_slot / n_actions`` per (action, slot) pair.
 
-    With all 9 pairs that is ``episodes_per_slot`` x 3 slots in all; ``combos``
+    ``n_actions``: the number of verbs (default: one per share, else the paper's three).  With all
+    ``n_actions x n_slots`` pairs that is ``episodes_per_slot`` x ``n_slots`` in all; ``combos``
     restricts the pairs (held-out experiments) and keeps the budget per pair, so
     an actor trained on fewer pairs is not trained longer on each.  The pairs are
     visited in shuffled rounds so every pair gets an equal share; scenes are
@@ -249,8 +253,12 @@ def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: in
     episodes (rounded by largest remainder, so a slot keeps ``episodes_per_slot``),
     spread evenly (jittered) over the whole plan.
     """
-    combos = list(combos) if combos is not None else [(a, s) for a in range(3) for s in range(3)]
-    if shares is not None and len(set(float(w) for w in shares)) > 1:
+    if n_actions is None:
+        n_actions = len(shares) if shares else N_ACTIONS
+    if shares and len(shares) != n_actions:
+        raise ValueError(f"training_plan: {len(shares)} shares for {n_actions} actions")
+    combos = list(combos) if combos is not None else [(a, s) for a in range(n_actions) for s in range(n_slots)]
+    if shares and len(set(float(w) for w in shares)) > 1:
         exact = int(episodes_per_slot) * np.asarray(shares, dtype=float) / float(np.sum(shares))
         counts = np.floor(exact).astype(int)  # per action, within each slot; largest remainders get the rest
         for a in np.argsort(-(exact - counts), kind="stable")[: int(episodes_per_slot) - int(counts.sum())]:
@@ -261,7 +269,7 @@ def training_plan(episodes_per_slot: int, rng: np.random.Generator, n_scenes: in
             keyed.extend(((i + rng.random()) / n, a, s) for i in range(n))
         keyed.sort()
         return [(a, s, int(rng.integers(n_scenes))) for _, a, s in keyed]
-    total = int(episodes_per_slot) * len(combos) // 3
+    total = int(episodes_per_slot) * len(combos) // n_actions
     plan: list[tuple[int, int, int]] = []
     while len(plan) < total:
         for k in rng.permutation(len(combos)):

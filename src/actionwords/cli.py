@@ -251,15 +251,16 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_act(args) -> int:
-    from actionwords.lexicon import Command, Scene
+    from actionwords.lexicon import Scene
     from actionwords.experiment.act import act
-    from actionwords.experiment.runs import load_run
+    from actionwords.experiment.runs import load_run, run_vocabulary
     from actionwords.jsonio import dumps
     from actionwords.progress import Progress
 
-    # check the words before loading anything
+    # check the words (the run's verbs) before loading the networks
+    vocab = run_vocabulary(args.run_dir)
     for sentence in [args.sentence, *args.then]:
-        Command.parse(sentence)
+        vocab.parse(sentence)
     if args.scene is not None:
         Scene.parse(args.scene)
     if args.switch_at is not None and not args.then:

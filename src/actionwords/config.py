@@ -5,6 +5,7 @@ module and checked by its ``validate()``) under the section names used in
 config files and error messages::
 
     seed = 0
+    [world]        WorldConfig                 (below: the verbs of the run and the modules that register their tasks)
     [env]          world.env.EnvConfig         (episode length, action scaling, initial postures)
     [env.reward]   rewards.RewardConfig        (reward constants and success criteria)
     [vision]       vision.VisionConfig         (edge filter)
@@ -17,11 +18,17 @@ config files and error messages::
 A config file (TOML or JSON) may set any part; what it leaves out keeps the
 default.  Unknown keys, values of the wrong type and out-of-range values are
 refused with a ``ValueError`` that names the dotted key (``cacla.gamma``).
+
+``world.actions`` decides the run's verbs (``Config.vocabulary``); every size
+that counts actions follows from it: the actor's and the critic's inputs, the
+training plan and ``cacla.action_shares``, the namer's verb units, the tables
+of the metrics and the report.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import math
 import os
@@ -31,7 +38,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from actionwords.cacla import CaclaConfig
-from actionwords.lexicon import ACTIONS, SLOTS
+from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Vocabulary
 from actionwords.localizer import LocalizerConfig
 from actionwords.namer import NamerConfig
 from actionwords.stream import ProtocolConfig
@@ -39,6 +46,43 @@ from actionwords.vision import VisionConfig
 from actionwords.world.env import EnvConfig
 
 TARGET_SOURCES = ("localizer", "truth")
+
+
+@dataclass
+class WorldConfig:
+    """The words of a run: which verbs it learns and names, and where their tasks come from."""
+
+    actions: tuple[str, ...] = ACTIONS
+    """the run's verbs, in the order of the actor's ACTION input and the namer's verb units; each needs a task
+    registered under its name (``tasks.register``): point, touch and push are built in."""
+    task_modules: tuple[str, ...] = ()
+    """Python modules imported before the verbs are checked, each registering one or more tasks (e.g.
+    ``"my_pkg.wave"``; importable from the Python path)."""
+
+    def validate(self) -> None:
+        from actionwords import tasks
+
+        for name in self.task_modules:
+            if not isinstance(name, str) or not name:
+                raise ValueError(f"world.task_modules must name Python modules, got {name!r}")
+            try:
+                importlib.import_module(name)
+            except Exception as exc:  # noqa: BLE001 - any failure to import is this key's error
+                first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+                raise ValueError(f"world.task_modules: cannot import {name!r} ({type(exc).__name__}: {first})") \
+                    from None
+        try:
+            vocab = Vocabulary(self.actions)
+        except ValueError as exc:
+            raise ValueError(f"world.actions: {exc}") from None
+        known = tasks.registered()
+        for verb in vocab.actions:
+            if verb not in known:
+                raise ValueError(f"world.actions: no task is registered for the verb {verb!r} (registered: "
+                                 f"{', '.join(known)}); name the module that registers it in world.task_modules")
+
+    def vocabulary(self) -> Vocabulary:
+        return Vocabulary(self.actions)
 
 
 @dataclass
@@ -67,8 +111,9 @@ class ExperimentConfig:
     """(action slot) pairs left out of the held-out actor's training: one per action, each at another slot
     (used when ``heldout_rotation`` is off)."""
     heldout_rotation: bool = True
-    """hold out rotation ``seed mod 3`` of the pairs instead: seed s leaves out (point, slot s mod 3),
-    (touch, slot s+1 mod 3), (push, slot s+2 mod 3), so a sweep over seeds holds out every pair."""
+    """hold out rotation ``seed mod n`` (n slots) of the pairs instead: seed s leaves out, for the a-th verb,
+    its pair at slot (s + a) mod n (point left, touch middle, push right for seed 0 of the paper's verbs), so a
+    sweep over seeds holds out every pair."""
     switch: bool = True
     """changed-command experiment: the command changes half way through an episode."""
     trajectories_per_action: int = 4
@@ -89,29 +134,38 @@ class ExperimentConfig:
                 raise ValueError(f"experiment.{key} must be >= 1, got {getattr(self, key)!r}")
         if self.trajectories_per_action < 0:
             raise ValueError(f"experiment.trajectories_per_action must be >= 0, got {self.trajectories_per_action!r}")
-        pairs = self.heldout_pair_indices()
+
+    def check_heldout_pairs(self, vocab: Vocabulary, known: tuple[str, ...]) -> None:
+        """``heldout_pairs`` name known verbs (``known``: the registered tasks) at slots; the run's own verbs
+        (``vocab``) where they are used (``heldout_rotation`` off)."""
+        actions = vocab.actions if not self.heldout_rotation else tuple(dict.fromkeys(vocab.actions + known))
+        pairs = self._pair_indices(actions)
         if len(set(pairs)) != len(pairs):
             raise ValueError("experiment.heldout_pairs must not repeat a pair")
-        if len(pairs) >= len(ACTIONS) * len(SLOTS):
+        if len(pairs) >= vocab.n_actions * vocab.n_slots:
             raise ValueError("experiment.heldout_pairs must leave at least one pair to train on")
         if self.heldout and not pairs:
             raise ValueError("experiment.heldout_pairs must name at least one pair when experiment.heldout is true")
 
-    def heldout_pair_indices(self) -> list[tuple[int, int]]:
-        """``heldout_pairs`` as (action index, slot index)."""
+    def heldout_pair_indices(self, vocab: Vocabulary = DEFAULT_VOCABULARY) -> list[tuple[int, int]]:
+        """``heldout_pairs`` as (action index, slot index) of ``vocab``."""
+        return self._pair_indices(vocab.actions)
+
+    def _pair_indices(self, actions: tuple[str, ...]) -> list[tuple[int, int]]:
         out = []
         for text in self.heldout_pairs:
             words = str(text).lower().split()
-            if len(words) != 2 or words[0] not in ACTIONS or words[1] not in SLOTS:
+            if len(words) != 2 or words[0] not in actions or words[1] not in SLOTS:
                 raise ValueError(f"experiment.heldout_pairs: {text!r} must be 'ACTION SLOT', e.g. 'push right' "
-                                 f"(actions {'/'.join(ACTIONS)}, slots {'/'.join(SLOTS)})")
-            out.append((ACTIONS.index(words[0]), SLOTS.index(words[1])))
+                                 f"(actions {'/'.join(actions)}, slots {'/'.join(SLOTS)})")
+            out.append((actions.index(words[0]), SLOTS.index(words[1])))
         return out
 
 
 @dataclass
 class Config:
     seed: int = 0
+    world: WorldConfig = field(default_factory=WorldConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
     vision: VisionConfig = field(default_factory=VisionConfig)
     localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
@@ -120,18 +174,39 @@ class Config:
     protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
 
+    def __post_init__(self) -> None:
+        # no action_shares: one equal weight per verb, written out so the run's config says what it trained with
+        if not tuple(self.cacla.action_shares) and isinstance(self.world.actions, (list, tuple)):
+            self.cacla = dataclasses.replace(self.cacla, action_shares=(1.0,) * len(self.world.actions))
+
+    @property
+    def vocabulary(self) -> Vocabulary:
+        """The run's words (``world.actions`` and the table's object words)."""
+        return self.world.vocabulary()
+
     def validate(self) -> "Config":
         """Check every section; ``ValueError`` naming the dotted key of the first bad value."""
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**32:
             raise ValueError(f"config key seed must be an integer in [0, 2**32), got {self.seed!r}")
-        # env.reward first: env.validate() checks it too, but would name it "reward.<key>"
-        for name, section in (("env.reward", self.env.reward), ("env", self.env), ("vision", self.vision),
-                              ("localizer", self.localizer), ("cacla", self.cacla), ("namer", self.namer),
-                              ("protocol", self.protocol), ("experiment", self.experiment)):
+        # world first: it imports the modules that register the tasks the other sections name
+        # env.reward before env: env.validate() checks it too, but would name it "reward.<key>"
+        for name, section in (("world", self.world), ("env.reward", self.env.reward), ("env", self.env),
+                              ("vision", self.vision), ("localizer", self.localizer), ("cacla", self.cacla),
+                              ("namer", self.namer), ("protocol", self.protocol), ("experiment", self.experiment)):
             try:
                 section.validate()
             except ValueError as exc:
                 raise ValueError(_name_key(name, section, str(exc))) from None
+        vocab = self.vocabulary
+        if len(self.cacla.action_shares) != vocab.n_actions:
+            raise ValueError(f"cacla.action_shares must have one weight per verb of world.actions "
+                             f"({vocab.n_actions}: {', '.join(vocab.actions)}), got {list(self.cacla.action_shares)!r}")
+        from actionwords.tasks import registered
+
+        try:
+            self.experiment.check_heldout_pairs(vocab, registered())
+        except ValueError as exc:
+            raise ValueError(_name_key("experiment", self.experiment, str(exc))) from None
         if self.protocol.name == "stream":
             if self.env.terminate_on_success:
                 raise ValueError("protocol.name = 'stream' judges each command at the end of its window: "
@@ -236,10 +311,9 @@ def _build(cls: type, values: Any, prefix: str) -> Any:
     for k, v in values.items():
         dotted = f"{prefix}.{k}" if prefix else k
         kwargs[k] = _coerce(dotted, v, hints[k])
-    default = cls()
-    for name in names:  # start from the defaults, nested sections included
-        if name not in kwargs:
-            kwargs[name] = getattr(default, name)
+    for f in dataclasses.fields(cls):  # start from the defaults, nested sections included (each section's own,
+        if f.name not in kwargs:         # not as a whole Config fills them in for its verbs)
+            kwargs[f.name] = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
     return cls(**kwargs)
 
 
@@ -285,8 +359,12 @@ def read_file(path: str | os.PathLike) -> dict[str, Any]:
 
 def with_overrides(config: Config, overrides: Mapping[str, Any]) -> Config:
     """A copy of ``config`` with dotted keys set (``{"cacla.gamma": 0.95}``), validated; an unknown key, or a
-    section that does not exist, is a ``ValueError`` naming the dotted key."""
+    section that does not exist, is a ``ValueError`` naming the dotted key.  Equal ``cacla.action_shares``
+    follow a change of ``world.actions`` (one weight per verb) unless the overrides set them too."""
     values = config.to_dict()
+    shares = values["cacla"]["action_shares"]
+    if "world.actions" in overrides and "cacla.action_shares" not in overrides and len(set(shares)) <= 1:
+        values["cacla"]["action_shares"] = []
     for dotted, v in overrides.items():
         parts = dotted.split(".")
         node, where = values, "the top level"

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from actionwords.lexicon import (
+    COLORS,
     N_OBJECT_WORDS,
     N_SLOTS,
     OBJECT_WORDS,
@@ -30,7 +31,7 @@ from actionwords.vision import VisionConfig, retina_image
 from actionwords.world.physics import REST_POSTURE, TableWorld
 
 N_IMAGE = 1200
-N_INPUT = N_IMAGE + 3 * N_SLOTS + N_OBJECT_WORDS  # 1215
+N_INPUT = N_IMAGE + len(COLORS) * N_SLOTS + N_OBJECT_WORDS  # 1215: image, a colour one-hot per slot, the word
 
 
 @dataclass

@@ -1,12 +1,18 @@
 """The vocabulary of the task, in one place: words, commands, scenes, encodings.
 
-Orders fixed here are the orders of every one-hot vector in the project:
+A run's words are a :class:`Vocabulary`: its verbs come from the run's config
+(``world.actions``; the paper's ``ACTIONS`` by default), the object words and
+the slots are those of the table (the scene file has three shapes in three
+slots).  Its orders are the orders of every one-hot vector in the project:
 
-- ``ACTIONS``      -> the ACTION input of the actor and the verb units of the namer
-- ``OBJECT_WORDS`` -> the TARGET input of the localizer (3 colour words, then
-  3 shape words) and the object units of the namer
-- ``SLOTS``        -> the POSITION output of the localizer and TGT-POSITION of the actor
-- ``COLORS``       -> the COLOR input of the localizer (3 units per slot)
+- ``actions``      -> the ACTION input of the actor and the verb units of the namer
+- ``object_words`` -> the TARGET input of the localizer (the colour words, then
+  the shape words) and the object units of the namer
+- ``slots``        -> the POSITION output of the localizer and TGT-POSITION of the actor
+- ``colors``       -> the COLOR input of the localizer (one unit per colour, per slot)
+
+The module constants (``ACTIONS``, ``N_ACTIONS``, ``SENTENCE_UNITS``, ...) are
+the paper's vocabulary, ``DEFAULT_VOCABULARY``.
 
 A scene is written left to right from the robot's point of view:
 ``"red ball, green block, blue cylinder"``.
@@ -15,7 +21,8 @@ A scene is written left to right from the robot's point of view:
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +37,7 @@ N_ACTIONS = len(ACTIONS)
 N_SLOTS = len(SLOTS)
 N_OBJECT_WORDS = len(OBJECT_WORDS)
 N_SENTENCE_UNITS = len(SENTENCE_UNITS)
+N_SCENES = math.factorial(len(SHAPES)) * math.factorial(len(COLORS))  # every order of the shapes and the colours
 
 RGBA: dict[str, tuple[float, float, float, float]] = {
     "red": (0.85, 0.1, 0.1, 1.0),
@@ -128,48 +136,140 @@ def all_scenes() -> list[Scene]:
 
 
 @dataclass(frozen=True)
+class Vocabulary:
+    """The words of a run: its verbs (``world.actions``) and the table's object words and slots.
+
+    Immutable; built from the config (``Config.vocabulary``) and handed to the environment, the namer, the
+    evaluation and the report, which size their one-hot blocks and their tables by it.  A verb is one
+    lower-case word that is neither an object word nor a slot name.  ``Vocabulary()`` is the paper's.
+    """
+
+    actions: tuple[str, ...] = ACTIONS
+
+    def __post_init__(self) -> None:
+        actions = tuple(self.actions) if isinstance(self.actions, (list, tuple)) else None
+        if not actions:
+            raise ValueError(f"a vocabulary needs a list of one or more verbs, got {self.actions!r}")
+        for verb in actions:
+            if not isinstance(verb, str) or not verb.isidentifier() or verb != verb.lower():
+                raise ValueError(f"verb {verb!r} must be one lower-case word (letters, digits, _)")
+            if verb in OBJECT_WORDS or verb in SLOTS:
+                raise ValueError(f"verb {verb!r} is already an object word or a slot name")
+        if len(set(actions)) != len(actions):
+            dup = next(a for a in actions if actions.count(a) > 1)
+            raise ValueError(f"verb {dup!r} appears twice")
+        object.__setattr__(self, "actions", actions)
+
+    # the table's words: fixed by the scene file
+    colors = property(lambda self: COLORS)
+    shapes = property(lambda self: SHAPES)
+    slots = property(lambda self: SLOTS)
+    object_words = property(lambda self: OBJECT_WORDS)
+
+    @property
+    def sentence_units(self) -> tuple[str, ...]:
+        """The namer's output units: the verbs, then the object words."""
+        return self.actions + OBJECT_WORDS
+
+    @property
+    def n_actions(self) -> int:
+        return len(self.actions)
+
+    @property
+    def n_slots(self) -> int:
+        return len(SLOTS)
+
+    @property
+    def n_sentence_units(self) -> int:
+        return len(self.actions) + len(OBJECT_WORDS)
+
+    @property
+    def verb_slice(self) -> slice:
+        """The verb units of a sentence code."""
+        return slice(0, len(self.actions))
+
+    @property
+    def object_slice(self) -> slice:
+        """The object-word units of a sentence code."""
+        return slice(len(self.actions), len(self.actions) + len(OBJECT_WORDS))
+
+    @property
+    def pairs(self) -> list[tuple[int, int]]:
+        """Every (action index, slot index) pair, in table order."""
+        return [(a, s) for a in range(len(self.actions)) for s in range(len(SLOTS))]
+
+    def action_index(self, action: int | str) -> int:
+        """A verb or its index -> its index; ``ValueError`` naming a bad value."""
+        if isinstance(action, str):
+            if action not in self.actions:
+                raise ValueError(f"unknown action {action!r}; expected one of {', '.join(self.actions)}")
+            return self.actions.index(action)
+        if isinstance(action, (int, np.integer)) and not isinstance(action, bool) \
+                and 0 <= int(action) < len(self.actions):
+            return int(action)
+        raise ValueError(f"action index {action!r} out of range 0..{len(self.actions) - 1}")
+
+    def command(self, action: str, word: str) -> "Command":
+        return Command(action, word, self)
+
+    def parse(self, text: str) -> "Command":
+        """``"push red"`` -> the command, its verb one of this vocabulary's."""
+        return Command.parse(text, self)
+
+    def commands(self) -> list["Command"]:
+        """Every verb x every object word, verbs first."""
+        return [Command(a, w, self) for a in self.actions for w in OBJECT_WORDS]
+
+
+#: the paper's vocabulary: point, touch, push
+DEFAULT_VOCABULARY = Vocabulary()
+
+
+@dataclass(frozen=True)
 class Command:
-    """A two-word command "VERB OBJECT-WORD", e.g. ``Command("push", "red")``."""
+    """A two-word command "VERB OBJECT-WORD", e.g. ``Command("push", "red")``, its verb one of ``vocab``'s."""
 
     action: str
     word: str
+    vocab: Vocabulary = field(default=DEFAULT_VOCABULARY, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.action not in ACTIONS:
-            raise ValueError(f"unknown action word {self.action!r}; expected one of {', '.join(ACTIONS)}")
+        actions = self.vocab.actions
+        if self.action not in actions:
+            raise ValueError(f"unknown action word {self.action!r}; expected one of {', '.join(actions)}")
         if self.word not in OBJECT_WORDS:
             raise ValueError(f"unknown object word {self.word!r}; expected one of {', '.join(OBJECT_WORDS)}")
 
     @classmethod
-    def parse(cls, text: str) -> "Command":
+    def parse(cls, text: str, vocab: Vocabulary = DEFAULT_VOCABULARY) -> "Command":
         words = str(text).lower().split()
         if len(words) != 2:
             raise ValueError(
-                f"command {text!r} must be two words, a verb ({'/'.join(ACTIONS)}) and an object word, "
+                f"command {text!r} must be two words, a verb ({'/'.join(vocab.actions)}) and an object word, "
                 "e.g. 'push red'"
             )
-        return cls(words[0], words[1])
+        return cls(words[0], words[1], vocab)
 
     def __str__(self) -> str:
         return f"{self.action} {self.word}"
 
     @property
     def action_index(self) -> int:
-        return ACTIONS.index(self.action)
+        return self.vocab.actions.index(self.action)
 
     @property
     def word_index(self) -> int:
         return OBJECT_WORDS.index(self.word)
 
     def target_code(self) -> np.ndarray:
-        """TARGET input of the localizer: one-hot over the 6 object words."""
+        """TARGET input of the localizer: one-hot over the object words."""
         return one_hot(self.word_index, N_OBJECT_WORDS)
 
     def sentence_code(self) -> np.ndarray:
-        """SENTENCE target of the namer: verb one-hot (3) then object-word one-hot (6)."""
-        return np.concatenate([one_hot(self.action_index, N_ACTIONS), self.target_code()])
+        """SENTENCE target of the namer: verb one-hot, then object-word one-hot (``Vocabulary.sentence_units``)."""
+        return np.concatenate([one_hot(self.action_index, self.vocab.n_actions), self.target_code()])
 
 
-def all_commands() -> list[Command]:
-    """3 verbs x 6 object words = 18 commands."""
-    return [Command(a, w) for a in ACTIONS for w in OBJECT_WORDS]
+def all_commands(vocab: Vocabulary = DEFAULT_VOCABULARY) -> list[Command]:
+    """Every verb x every object word: 3 x 6 = 18 commands for the paper's vocabulary."""
+    return vocab.commands()

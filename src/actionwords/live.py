@@ -30,13 +30,12 @@ import numpy as np
 from actionwords import dataset
 from actionwords.checks import is_int
 from actionwords.lexicon import (
-    ACTIONS,
-    N_ACTIONS,
+    DEFAULT_VOCABULARY,
     N_SLOTS,
-    OBJECT_WORDS,
     SLOTS,
     Command,
     Scene,
+    Vocabulary,
     all_scenes,
     one_hot,
 )
@@ -72,10 +71,11 @@ def parse_scene(text: Any) -> Scene | None:
     return Scene.parse(text)
 
 
-def parse_command(text: Any) -> Command:
+def parse_command(text: Any, vocab: Vocabulary = DEFAULT_VOCABULARY) -> Command:
+    """A command of ``vocab``'s verbs (the run's)."""
     if not isinstance(text, str):
         raise ValueError(f"command {text!r} must be text like 'push red'")
-    return Command.parse(text)
+    return vocab.parse(text)
 
 
 class RetinaCache:
@@ -124,7 +124,7 @@ class NamerStream:
         self._f = np.tanh if namer.config.activation == "tanh" else None
 
     def push(self, u: np.ndarray) -> np.ndarray:
-        """x(t) = (1 - lr) x(t-1) + lr f(W x(t-1) + Win u(t) + b); returns y(t) (9 values)."""
+        """x(t) = (1 - lr) x(t-1) + lr f(W x(t-1) + Win u(t) + b); returns y(t) (one value per sentence unit)."""
         nm, lr = self.namer, self.namer.config.leak_rate
         u = np.asarray(u, dtype=np.float64)
         pre = self.x @ nm.W.T + (u @ nm.Win.T + nm.bias)
@@ -180,7 +180,7 @@ class LiveEpisode:
 
     def __init__(self, run: Run, retina: RetinaCache):
         self.run, self.cfg, self.retina = run, run.config, retina
-        self.env = ICubTableEnv(self.cfg.env)
+        self.env = ICubTableEnv(self.cfg.env, vocab=run.model.vocab)
         self.renderer: FrameRenderer | None = None
         self.scene: Scene | None = None
         self.seed: int | None = None
@@ -258,9 +258,11 @@ class LiveEpisode:
         self.obs, _, terminated, _, self.info = self.env.step(agent.act(self.obs))
         y = self.stream.push(np.concatenate([al_hid, self.loc["tl_hid"]]))
         self.stream_steps += 1
-        v, o = int(np.argmax(y[:N_ACTIONS])), int(np.argmax(y[N_ACTIONS:]))
-        entry = {"step": len(self.trace), "verb": ACTIONS[v], "verb_value": float(y[v]),
-                 "object": OBJECT_WORDS[o], "object_value": float(y[N_ACTIONS + o])}
+        vocab = self.run.model.namer.vocab
+        n = vocab.n_actions
+        v, o = int(np.argmax(y[:n])), int(np.argmax(y[n:]))
+        entry = {"step": len(self.trace), "verb": vocab.actions[v], "verb_value": float(y[v]),
+                 "object": vocab.object_words[o], "object_value": float(y[n + o])}
         self.trace.append(entry)
         done = bool(terminated) or len(self.trace) >= self.cfg.env.episode_steps
         self.last = {**entry, "outputs": [float(u) for u in y], "sentence": f"{entry['verb']} {entry['object']}",

@@ -12,8 +12,8 @@ and updates a reservoir of ``N`` units (Lukosevicius & Jaeger 2009; notation of 
 scaled by ``input_scaling``; ``b`` is an optional input bias (zero by default, so the
 default linear reservoir is exactly linear in its input). Only ``Wout`` is trained:
 the readout features of all steps of all training episodes are stacked into one
-matrix ``X`` and the static sentence code ``d`` (lexicon.SENTENCE_UNITS: 3 verbs,
-then 6 object words) is the target at every step::
+matrix ``X`` and the static sentence code ``d`` (``Vocabulary.sentence_units``: the
+run's verbs, 3 in the paper, then the 6 object words) is the target at every step::
 
     Wout^T = pinv(X) D                                   (ridge = 0, the paper's choice)
     Wout^T = (X^T X + ridge R)^-1 X^T D                  (ridge > 0; R = I with no penalty on the bias)
@@ -41,10 +41,11 @@ from .checks import is_int, is_real, one_line
 from .fileio import write_npz
 
 ACTIVATIONS = ("linear", "tanh")
+#: the output units of a namer of the paper's vocabulary (a namer's own: ``ActionNamer.vocab``)
 N_OUTPUTS = lexicon.N_SENTENCE_UNITS
-VERB_SLICE = slice(0, lexicon.N_ACTIONS)
-OBJECT_SLICE = slice(lexicon.N_ACTIONS, lexicon.N_SENTENCE_UNITS)
-ACTIVE_THRESHOLD = 0.5  # an output unit above this is "on" (indecisiveness, SPEC section 4)
+VERB_SLICE = lexicon.DEFAULT_VOCABULARY.verb_slice
+OBJECT_SLICE = lexicon.DEFAULT_VOCABULARY.object_slice
+ACTIVE_THRESHOLD = 0.5  # an output unit above this is "on" (indecisiveness)
 FILE_FORMAT = 1
 BATCH_EPISODES = 1024  # episodes stepped together by states_batch
 
@@ -116,7 +117,7 @@ class NamingTrace:
     verb_values: list[float]
     objects: list[str]
     object_values: list[float]
-    outputs: np.ndarray  # (T, 9): the readout over time, units in lexicon.SENTENCE_UNITS order
+    outputs: np.ndarray  # (T, units): the readout over time, in the namer's Vocabulary.sentence_units order
 
     @property
     def sentence(self) -> str:
@@ -132,20 +133,25 @@ class NamingTrace:
 
 
 class ActionNamer:
-    """Echo-state network: fixed random reservoir (``W``, ``Win``, ``b``), trained readout ``Wout``."""
+    """Echo-state network: fixed random reservoir (``W``, ``Win``, ``b``), trained readout ``Wout``.
 
-    def __init__(self, n_inputs: int, config: NamerConfig, rng: np.random.Generator):
+    Its output units are the sentence units of ``vocab`` (default: the paper's 3 verbs and 6 object words).
+    """
+
+    def __init__(self, n_inputs: int, config: NamerConfig, rng: np.random.Generator,
+                 vocab: lexicon.Vocabulary = lexicon.DEFAULT_VOCABULARY):
         if not isinstance(n_inputs, (int, np.integer)) or isinstance(n_inputs, bool) or n_inputs < 1:
             raise ValueError(f"n_inputs must be an integer >= 1, got {n_inputs!r}")
         self.config = config.validate()
         self.n_inputs = int(n_inputs)
+        self.vocab = vocab
         # One stream per matrix, spawned from the namer's generator: changing one
         # matrix's size or sparsity never shifts the numbers of another.
         w_rng, win_rng, bias_rng = rng.spawn(3)
         self.W = _recurrent_weights(config.units, config.connectivity, config.spectral_radius, w_rng)
         self.Win = _sparse_uniform((config.units, self.n_inputs), config.input_connectivity, win_rng) * config.input_scaling
         self.bias = bias_rng.uniform(-1.0, 1.0, config.units) * config.bias_scaling
-        self.Wout: np.ndarray | None = None  # (9, n_features), set by fit()
+        self.Wout: np.ndarray | None = None  # (n_outputs, n_features), set by fit()
 
     # -- reservoir -------------------------------------------------------------
 
@@ -153,6 +159,11 @@ class ActionNamer:
     def sr(self) -> float:
         """Spectral radius of ``W`` (reservoirpy's name)."""
         return float(np.max(np.abs(np.linalg.eigvals(self.W))))
+
+    @property
+    def n_outputs(self) -> int:
+        """The sentence units: the verbs, then the object words."""
+        return self.vocab.n_sentence_units
 
     @property
     def n_features(self) -> int:
@@ -207,8 +218,8 @@ class ActionNamer:
     def fit(self, episodes: Sequence[np.ndarray], targets: Sequence[np.ndarray]) -> None:
         """Fit ``Wout`` on all steps (after washout) of all episodes at once.
 
-        Each target is the static sentence code (9,), used at every step, or a
-        (T, 9) sequence. ``Wout^T = pinv(X) D``, or ridge regression when ridge > 0.
+        Each target is the static sentence code (n_outputs,), used at every step, or a
+        (T, n_outputs) sequence. ``Wout^T = pinv(X) D``, or ridge regression when ridge > 0.
         """
         if len(episodes) != len(targets):
             raise ValueError(f"fit: {len(episodes)} episodes but {len(targets)} targets")
@@ -217,13 +228,14 @@ class ActionNamer:
         states = self.states_batch(episodes)
         w = self.config.washout
         rows, goals = [], []
+        n_out = self.n_outputs
         for u, x, d in zip(episodes, states, targets):
             d = np.asarray(d, dtype=np.float64)
-            if d.shape == (N_OUTPUTS,):
-                d = np.broadcast_to(d, (len(x), N_OUTPUTS))
-            elif d.shape != (len(x), N_OUTPUTS):
+            if d.shape == (n_out,):
+                d = np.broadcast_to(d, (len(x), n_out))
+            elif d.shape != (len(x), n_out):
                 raise ValueError(f"fit: target of shape {d.shape} for an episode of {len(x)} steps; "
-                                 f"expected ({N_OUTPUTS},) or ({len(x)}, {N_OUTPUTS})")
+                                 f"expected ({n_out},) or ({len(x)}, {n_out})")
             rows.append(self.features(np.asarray(u, dtype=np.float64)[w:], x[w:]))
             goals.append(d[w:])
         X, D = np.concatenate(rows), np.concatenate(goals)
@@ -237,7 +249,7 @@ class ActionNamer:
             self.Wout = (np.linalg.pinv(X) @ D).T
 
     def outputs(self, inputs: np.ndarray) -> np.ndarray:
-        """(T, n_inputs) -> (T, 9): y(t) = Wout [1; x(t)] over one episode."""
+        """(T, n_inputs) -> (T, n_outputs): y(t) = Wout [1; x(t)] over one episode."""
         return self.outputs_batch([inputs])[0]
 
     def outputs_batch(self, episodes: Sequence[np.ndarray]) -> list[np.ndarray]:
@@ -252,14 +264,15 @@ class ActionNamer:
         y = self.outputs(inputs)
         if len(y) == 0:
             raise ValueError("name: the episode has no steps")
-        verb_idx = np.argmax(y[:, VERB_SLICE], axis=1)
-        obj_idx = np.argmax(y[:, OBJECT_SLICE], axis=1)
+        vocab = self.vocab
+        verb_idx = np.argmax(y[:, vocab.verb_slice], axis=1)
+        obj_idx = np.argmax(y[:, vocab.object_slice], axis=1)
         steps = np.arange(len(y))
         return NamingTrace(
-            verbs=[lexicon.ACTIONS[i] for i in verb_idx],
+            verbs=[vocab.actions[i] for i in verb_idx],
             verb_values=[float(v) for v in y[steps, verb_idx]],
-            objects=[lexicon.OBJECT_WORDS[i] for i in obj_idx],
-            object_values=[float(v) for v in y[steps, lexicon.N_ACTIONS + obj_idx]],
+            objects=[vocab.object_words[i] for i in obj_idx],
+            object_values=[float(v) for v in y[steps, vocab.n_actions + obj_idx]],
             outputs=y,
         )
 
@@ -272,6 +285,7 @@ class ActionNamer:
             "format": np.array(FILE_FORMAT),
             "config": np.array(json.dumps(self.config.to_dict())),
             "n_inputs": np.array(self.n_inputs),
+            "actions": np.array(self.vocab.actions, dtype=str),
             "W": self.W,
             "Win": self.Win,
             "bias": self.bias,
@@ -290,16 +304,19 @@ class ActionNamer:
                 raise ValueError(f"file format {int(arrays['format'])}, expected {FILE_FORMAT}")
             config = NamerConfig.from_dict(json.loads(str(arrays["config"])))
             n_inputs = int(arrays["n_inputs"])
+            # files from before the verbs were configurable hold the paper's
+            vocab = lexicon.Vocabulary(tuple(str(a) for a in arrays["actions"])) if "actions" in arrays \
+                else lexicon.DEFAULT_VOCABULARY
         except FileNotFoundError:
             raise ValueError(f"namer file {str(path)!r} does not exist") from None
         except Exception as exc:  # zip, npz, json, key and config errors all mean "not a namer file"
             raise ValueError(f"namer file {str(path)!r} is corrupt or not a namer file: {one_line(exc, with_type=True)}") from None
         namer = cls.__new__(cls)
-        namer.config, namer.n_inputs = config, n_inputs
+        namer.config, namer.n_inputs, namer.vocab = config, n_inputs, vocab
         N = config.units
         expected = {"W": (N, N), "Win": (N, n_inputs), "bias": (N,)}
         if "Wout" in arrays:
-            expected["Wout"] = (N_OUTPUTS, namer.n_features)
+            expected["Wout"] = (namer.n_outputs, namer.n_features)
         for key, shape in expected.items():
             a = arrays.get(key)
             if a is None or a.shape != shape or a.dtype != np.float64 or not np.all(np.isfinite(a)):
@@ -354,7 +371,7 @@ def onset_step(correct: np.ndarray) -> int | None:
 
 
 def naming_metrics(namer: ActionNamer, episodes: Sequence[np.ndarray], commands: Sequence[lexicon.Command]) -> dict:
-    """How well the namer names the commands executed in ``episodes`` (SPEC section 4).
+    """How well the namer names the commands executed in ``episodes``.
 
     Steps count from 0 (the first input). End of episode = the final step.
 
@@ -381,10 +398,11 @@ def naming_metrics(namer: ActionNamer, episodes: Sequence[np.ndarray], commands:
         raise ValueError("naming_metrics: an episode has no steps")
 
     verb_ok, object_ok, active = [], [], []
+    verbs, objects = namer.vocab.verb_slice, namer.vocab.object_slice
     for y, cmd in zip(outputs, commands):
-        verb_ok.append(np.argmax(y[:, VERB_SLICE], axis=1) == cmd.action_index)
-        object_ok.append(np.argmax(y[:, OBJECT_SLICE], axis=1) == cmd.word_index)
-        active.append(y[:, OBJECT_SLICE] > ACTIVE_THRESHOLD)
+        verb_ok.append(np.argmax(y[:, verbs], axis=1) == cmd.action_index)
+        object_ok.append(np.argmax(y[:, objects], axis=1) == cmd.word_index)
+        active.append(y[:, objects] > ACTIVE_THRESHOLD)
     sentence_ok = [v & o for v, o in zip(verb_ok, object_ok)]
 
     def final_rate(flags: list[np.ndarray]) -> float:

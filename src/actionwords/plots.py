@@ -24,6 +24,28 @@ ACTION_COLORS = {"point": "#1f77b4", "touch": "#2ca02c", "push": "#d62728"}
 #: namer units: verbs solid in neutral colours, colour words dashed in their own colour
 UNIT_COLORS = {"point": "#444444", "touch": "#9467bd", "push": "#ff7f0e", "red": "#d62728", "green": "#2ca02c",
                "blue": "#1f77b4", "block": "#8c564b", "cylinder": "#17becf", "ball": "#e377c2"}
+#: colours for verbs without one of their own, taken in turn (those already in use skipped)
+SPARE_COLORS = ("#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#7f7f7f", "#ff7f0e", "#393b79",
+                "#637939", "#8c6d31", "#843c39", "#7b4173")
+
+
+def _colors_for(names, known: dict[str, str]) -> dict[str, str]:
+    """``known``'s colour for each name it has; the others, in order, the next spare colour not yet in use."""
+    out = {n: known[n] for n in names if n in known}
+    spare = [c for c in SPARE_COLORS if c not in out.values()] or list(SPARE_COLORS)
+    for k, n in enumerate(n for n in names if n not in known):
+        out[n] = spare[k % len(spare)]
+    return out
+
+
+def action_colors(actions=ACTIONS) -> dict[str, str]:
+    """A line colour per verb: the paper's verbs keep theirs, another verb gets a spare one."""
+    return _colors_for(list(actions), ACTION_COLORS)
+
+
+def unit_colors(actions=ACTIONS) -> dict[str, str]:
+    """A line colour per namer unit (the verbs, then the object words)."""
+    return _colors_for(list(actions) + list(OBJECT_WORDS), UNIT_COLORS)
 PLOTS = ("localizer.png", "action_success.png", "action_pairs.png", "learning_curve.png", "trajectories.png",
          "namer_outputs.png", "namer_accuracy.png", "generalisation.png")
 
@@ -92,10 +114,10 @@ def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def plot_action_success(metrics: dict, path: Path) -> None:
+def plot_action_success(metrics: dict, path: Path, actions=ACTIONS) -> None:
     act = metrics["action"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True, layout="constrained")
-    for ax, group, names in ((axes[0], "by_action", ACTIONS), (axes[1], "by_position", SLOTS)):
+    for ax, group, names in ((axes[0], "by_action", actions), (axes[1], "by_position", SLOTS)):
         x = np.arange(len(names))
         for k, (cond, label, color) in enumerate((("with_localizer", "localizer's target", "#1f77b4"),
                                                   ("with_truth", "true target", "#ff7f0e"))):
@@ -114,20 +136,20 @@ def plot_action_success(metrics: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def plot_action_pairs(metrics: dict, path: Path) -> None:
+def plot_action_pairs(metrics: dict, path: Path, actions=ACTIONS) -> None:
     act = metrics["action"]
     fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.4), layout="constrained")
     for ax, cond, title in ((axes[0], "with_localizer", "localizer's target"), (axes[1], "with_truth", "true target")):
         grid = np.array([[_num(dig(act, f"{cond}.by_pair").get(f"{a} {s}") if dig(act, f"{cond}.by_pair") else None)
-                          for s in SLOTS] for a in ACTIONS])
+                          for s in SLOTS] for a in actions])
         im = ax.imshow(grid, vmin=0, vmax=1, cmap="viridis")
-        for i in range(len(ACTIONS)):
+        for i in range(len(actions)):
             for j in range(len(SLOTS)):
                 v = grid[i, j]
                 ax.text(j, i, "–" if not np.isfinite(v) else f"{v:.2f}", ha="center", va="center",
                         color="w" if (not np.isfinite(v) or v < 0.6) else "k")
         ax.set_xticks(range(len(SLOTS)), SLOTS)
-        ax.set_yticks(range(len(ACTIONS)), ACTIONS if ax is axes[0] else [])  # one set of row labels
+        ax.set_yticks(range(len(actions)), actions if ax is axes[0] else [])  # one set of row labels
         ax.set_title(f"success by pair ({title})", fontsize=10)
     fig.colorbar(im, ax=axes, shrink=0.8, label="success rate")
     save_figure(fig, path)
@@ -158,8 +180,9 @@ def _label(name: str, values) -> str:
     return name if flat is None else f"{name} (flat at {flat:.2f})"
 
 
-def plot_learning_curve(curves: dict, path: Path) -> None:
+def plot_learning_curve(curves: dict, path: Path, actions=ACTIONS) -> None:
     cur = curves.get("action", {})
+    colors = action_colors(actions)
     n = len(cur.get("episode", []))
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 3.8), layout="constrained")
     window, w = learning_curve_windows(n)
@@ -168,12 +191,12 @@ def plot_learning_curve(curves: dict, path: Path) -> None:
         acts = np.asarray(cur["action"])
         succ = np.asarray(cur["success"], dtype=float)
         ret = np.asarray(cur["return"], dtype=float)
-        for a, name in enumerate(ACTIONS):
+        for a, name in enumerate(actions):
             m = acts == a
             if m.any():
                 ys, yr = smooth(succ[m], w), smooth(ret[m], w)
-                ax1.plot(ep[m], ys, color=ACTION_COLORS[name], label=_label(name, ys))
-                ax2.plot(ep[m], yr, color=ACTION_COLORS[name], label=_label(name, yr))
+                ax1.plot(ep[m], ys, color=colors[name], label=_label(name, ys))
+                ax2.plot(ep[m], yr, color=colors[name], label=_label(name, yr))
         ya = smooth(succ, window)
         ax1.plot(ep, ya, color="k", lw=1.5, label=_label("all", ya))
     ax1.set_ylim(-0.04, 1.04)
@@ -190,7 +213,8 @@ def plot_learning_curve(curves: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def plot_trajectories(traj: dict, path: Path) -> None:
+def plot_trajectories(traj: dict, path: Path, actions=ACTIONS) -> None:
+    colors = action_colors(actions)
     fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.4))
     slot_xy = traj.get("slot_xy", np.zeros((0, 2)))
     table_z = float(traj.get("table_height", 0.0))
@@ -201,7 +225,7 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     side.axhline(table_z, color="#8b5a2b", lw=2, label="table")
     seen, failed_drawn = set(), False
     for i in range(len(traj.get("action", []))):
-        name = ACTIONS[int(traj["action"][i])]
+        name = actions[int(traj["action"][i])]
         h = traj["hand"][i]
         h = h[np.isfinite(h).all(axis=1)]
         if len(h) == 0:
@@ -209,11 +233,11 @@ def plot_trajectories(traj: dict, path: Path) -> None:
         ls = "-" if bool(traj["success"][i]) else "--"
         seen.add(name)
         failed_drawn = failed_drawn or not bool(traj["success"][i])
-        top.plot(h[:, 1], h[:, 0], ls, color=ACTION_COLORS[name], lw=1.2)
-        side.plot(h[:, 0], h[:, 2], ls, color=ACTION_COLORS[name], lw=1.2)
+        top.plot(h[:, 1], h[:, 0], ls, color=colors[name], lw=1.2)
+        side.plot(h[:, 0], h[:, 2], ls, color=colors[name], lw=1.2)
         for ax, (u, v) in ((top, (h[:, 1], h[:, 0])), (side, (h[:, 0], h[:, 2]))):
-            ax.plot(u[0], v[0], "o", color=ACTION_COLORS[name], ms=4)
-            ax.plot(u[-1], v[-1], "x", color=ACTION_COLORS[name], ms=6)
+            ax.plot(u[0], v[0], "o", color=colors[name], ms=4)
+            ax.plot(u[-1], v[-1], "x", color=colors[name], ms=6)
     top.invert_xaxis()  # the robot's left (+y) on the left of the picture
     top.set_xlabel("y: robot's left <-> right (m)")
     top.set_ylabel("x: forward (m)")
@@ -224,7 +248,7 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     side.set_title("from the side", fontsize=10)
     side.set_aspect("equal", adjustable="datalim")
     # one solid entry per action drawn, whatever its first episode did; dashed lines are the failures
-    handles = [Line2D([], [], color=ACTION_COLORS[a], lw=1.2, label=a) for a in ACTIONS if a in seen]
+    handles = [Line2D([], [], color=colors[a], lw=1.2, label=a) for a in actions if a in seen]
     if failed_drawn:
         handles.append(Line2D([], [], color="#555", lw=1.2, ls="--", label="failed"))
     if handles:
@@ -233,15 +257,16 @@ def plot_trajectories(traj: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def plot_namer_chain(rec: dict, activation: str, path: Path) -> None:
+def plot_namer_chain(rec: dict, activation: str, path: Path, actions=ACTIONS) -> None:
     """The namer's outputs through one chain of commands (the stream protocol), a band per window."""
     y = rec[f"outputs_{activation}"][0]
     starts = list(rec["window_start"]) + [len(y)]
-    units = list(ACTIONS) + list(OBJECT_WORDS)
+    units = list(actions) + list(OBJECT_WORDS)
+    colors = unit_colors(actions)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 5.4), sharex=True, layout="constrained")
     for u, name in enumerate(units):
-        ax = top if u < len(ACTIONS) else bottom
-        ax.plot(np.arange(len(y)), y[:, u], color=UNIT_COLORS.get(name), lw=1.3, label=_label(name, y[:, u]))
+        ax = top if u < len(actions) else bottom
+        ax.plot(np.arange(len(y)), y[:, u], color=colors[name], lw=1.3, label=_label(name, y[:, u]))
     for k, cmd in enumerate(rec["command"]):
         ok = bool(rec["success"][k]) if k < len(rec["success"]) else False
         for ax in (top, bottom):
@@ -259,19 +284,20 @@ def plot_namer_chain(rec: dict, activation: str, path: Path) -> None:
     save_figure(fig, path)
 
 
-def plot_namer_outputs(rec: dict, activation: str, path: Path) -> None:
+def plot_namer_outputs(rec: dict, activation: str, path: Path, actions=ACTIONS) -> None:
     if "window_start" in rec:
-        return plot_namer_chain(rec, activation, path)
+        return plot_namer_chain(rec, activation, path, actions)
     outputs = rec.get(f"outputs_{activation}")
     commands = rec.get("command", np.array([]))
     n = max(1, len(commands))
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1.2, 3.6), sharey=True, squeeze=False, layout="constrained")
-    units = list(ACTIONS) + list(OBJECT_WORDS)
+    units = list(actions) + list(OBJECT_WORDS)
+    colors = unit_colors(actions)
     for i in range(len(commands)):
         ax = axes[0, i]
         y = outputs[i]
         for u, name in enumerate(units):
-            ax.plot(np.arange(len(y)), y[:, u], "-" if u < len(ACTIONS) else "--", color=UNIT_COLORS.get(name),
+            ax.plot(np.arange(len(y)), y[:, u], "-" if u < len(actions) else "--", color=colors[name],
                     lw=1.8 if name in str(commands[i]).split() else 0.9, label=name)
         ok = "success" if bool(rec["success"][i]) else "failed"
         ax.set_title(f"\"{commands[i]}\" ({ok})", fontsize=10)
@@ -325,6 +351,7 @@ def plot_generalisation(metrics: dict, path: Path) -> None:
         ("true target", dig(act, "with_truth.success_rate")),
         ("localizer's target", dig(act, "with_localizer.success_rate")),
     ]
+    n_full = len(bars)  # the full actor's conditions; then the held-out actor's and the changed command
     if "heldout" in gen:
         bars += [("held-out pairs\n(held-out actor)", dig(gen, "heldout.success_rate")),
                  ("trained pairs\n(held-out actor)", dig(gen, "heldout.trained_pairs_success_rate")),
@@ -333,7 +360,7 @@ def plot_generalisation(metrics: dict, path: Path) -> None:
         bars.append(("changed\ncommand", dig(gen, "switch.success_rate")))
     fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(bars)), 3.8))
     vals = [_num(v) for _, v in bars]
-    ax.bar(range(len(bars)), vals, color=["#1f77b4"] * 3 + ["#9467bd"] * (len(bars) - 3))
+    ax.bar(range(len(bars)), vals, color=["#1f77b4"] * n_full + ["#9467bd"] * (len(bars) - n_full))
     for i, v in enumerate(vals):
         ax.text(i, (v if np.isfinite(v) else 0) + 0.02, "n/a" if not np.isfinite(v) else f"{v:.2f}", ha="center")
     ax.set_xticks(range(len(bars)), [b for b, _ in bars], fontsize=8)

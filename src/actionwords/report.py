@@ -1,6 +1,7 @@
 """Plots and ``report.html`` of a run, rebuilt from the run folder's files alone (no retraining).
 
-Reads ``config.json``, ``metrics.json``, ``learning_curve.json``,
+Reads ``config.json`` (its ``world.actions`` are the rows and colours of the
+verbs; the paper's three where a run's config has none), ``metrics.json``, ``learning_curve.json``,
 ``trajectories.npz`` and ``namer_outputs.npz``; writes ``plots/*.png`` and
 ``report.html`` (which references the plots by relative path).  Each file is
 written atomically.  The paper's values stand next to ours where it gives one.
@@ -22,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 
-from actionwords.lexicon import ACTIONS, SLOTS  # noqa: E402
+from actionwords.lexicon import ACTIONS, OBJECT_WORDS, SLOTS  # noqa: E402
 from actionwords.fileio import write_text  # noqa: E402
 from actionwords.experiment.folder import check_run_dir  # noqa: E402
 from actionwords.jsonio import dig, read_json  # noqa: E402
@@ -175,15 +176,24 @@ def reading(metrics: dict, config: dict, bands: dict | None = None) -> str:
     return "\n".join(out)
 
 
+def run_actions(config: dict) -> tuple[str, ...]:
+    """The verbs of a run from its config (runs from before they were configurable: the paper's)."""
+    actions = dig(config, "world.actions")
+    if isinstance(actions, list) and actions and all(isinstance(a, str) for a in actions):
+        return tuple(actions)
+    return ACTIONS
+
+
 def render_html(metrics: dict, config: dict, name: str) -> str:
     loc, act, nm = metrics["localizer"], metrics["action"], metrics["naming"]
+    actions = run_actions(config)
     gen = metrics.get("generalisation", {})
     headline = [
         ("localizer test accuracy", loc.get("test_accuracy"), "~0.95"),
         ("localizer train accuracy", loc.get("train_accuracy"), "–"),
         (f"action success ({act.get('target_source')} target)", act.get("success_rate"),
          "\"sufficient for achieving the task\""),
-        *[(f"action success: {a}", dig(act, f"by_action.{a}"), "") for a in ACTIONS],
+        *[(f"action success: {a}", dig(act, f"by_action.{a}"), "") for a in actions],
         *[(f"action success: {s} slot", dig(act, f"by_position.{s}"), "") for s in SLOTS],
         ("action success, true target", dig(act, "with_truth.success_rate"), ""),
         ("action success, localizer's target", dig(act, "with_localizer.success_rate"), ""),
@@ -266,7 +276,8 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
                      f"{_fmt(bc.get('both'))}).</p>")
     parts += [
         "<h2>Action namer (echo-state network)</h2>",
-        _figure("namer_outputs.png", "The namer's 9 output units over the steps of one test episode per action."),
+        _figure("namer_outputs.png", f"The namer's {len(actions) + len(OBJECT_WORDS)} output units over the steps of "
+                                     "one test episode per action."),
         _figure("namer_accuracy.png", "Verb, object-word and sentence accuracy at each step of the test episodes."),
         "<h3>Linear vs tanh reservoir (same episodes; paper: linear better)</h3>",
         _table(comp_rows, ("reservoir", "sentence", "verb", "object", "indecisive")),
@@ -294,15 +305,16 @@ def build(run_dir: str | os.PathLike, require_complete: bool = True, name: str |
     traj = _load_npz(run_dir / "trajectories.npz", "trajectory file")
     namer_rec = _load_npz(run_dir / "namer_outputs.npz", "namer output file")
     activation = str(dig(config, "namer.activation") or "linear")
+    actions = run_actions(config)
     plots = run_dir / "plots"
     plots.mkdir(exist_ok=True)
     try:
         plot_localizer(metrics, curves, plots / "localizer.png")
-        plot_action_success(metrics, plots / "action_success.png")
-        plot_action_pairs(metrics, plots / "action_pairs.png")
-        plot_learning_curve(curves, plots / "learning_curve.png")
-        plot_trajectories(traj, plots / "trajectories.png")
-        plot_namer_outputs(namer_rec, activation, plots / "namer_outputs.png")
+        plot_action_success(metrics, plots / "action_success.png", actions)
+        plot_action_pairs(metrics, plots / "action_pairs.png", actions)
+        plot_learning_curve(curves, plots / "learning_curve.png", actions)
+        plot_trajectories(traj, plots / "trajectories.png", actions)
+        plot_namer_outputs(namer_rec, activation, plots / "namer_outputs.png", actions)
         plot_namer_accuracy(metrics, plots / "namer_accuracy.png")
         plot_generalisation(metrics, plots / "generalisation.png")
     except (KeyError, IndexError, TypeError) as exc:

@@ -38,12 +38,9 @@ from pathlib import Path
 
 from actionwords.checks import is_int, one_line
 from actionwords.lexicon import (
-    ACTIONS,
     OBJECT_WORDS,
-    SENTENCE_UNITS,
     SLOTS,
     Command,
-    all_commands,
     all_scenes,
 )
 from actionwords.live import (  # noqa: F401  (the live episode, used here and by the tests as serve.*)
@@ -97,15 +94,15 @@ class ServerState:
         self.act_slots = asyncio.Semaphore(MAX_ACT_REQUESTS)
 
     def info(self) -> dict:
-        cfg = self.run.config
+        cfg, vocab = self.run.config, self.run.model.vocab
         return {
             "run": self.run.path.name,
             "seed": cfg.seed,
-            "verbs": list(ACTIONS),
+            "verbs": list(vocab.actions),
             "object_words": list(OBJECT_WORDS),
-            "commands": [str(c) for c in all_commands()],
+            "commands": [str(c) for c in vocab.commands()],
             "scenes": [str(s) for s in all_scenes()],
-            "units": list(SENTENCE_UNITS),
+            "units": list(vocab.sentence_units),
             "slots": list(SLOTS),
             "cameras": list(CAMERAS),
             "speeds": list(SPEEDS),
@@ -202,7 +199,7 @@ class TabSession:
         """Check a message from the page and queue it for the stepping loop (``ValueError`` if bad)."""
         kind = msg["type"]
         if kind in ("go", "change", "chain"):
-            msg["command"] = parse_command(msg.get("command"))
+            msg["command"] = parse_command(msg.get("command"), self.state.run.model.vocab)
         if kind in ("go", "change", "chain", "preview"):
             msg["scene"] = parse_scene(msg.get("scene"))
             seed = msg.get("seed")
@@ -413,7 +410,7 @@ def create_app(run: Run):
         if unknown:
             return bad(f"unknown key(s) {', '.join(unknown)}; known: command, scene, seed")
         try:
-            command = str(parse_command(body.get("command")))
+            command = str(parse_command(body.get("command"), state.run.model.vocab))
             scene = parse_scene(body.get("scene"))
             seed = None if body.get("seed") is None else check_seed(body["seed"])
         except ValueError as exc:

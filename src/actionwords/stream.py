@@ -23,7 +23,7 @@ Evaluations (all greedy, all judged at the window's end):
 - ``switch``: the command changes at a random step in ``switch_first_step..
   switch_last_step`` (the action, the target or both) and the new one is judged
   a full window after the change;
-- ``heldout``: the second actor, trained without three action-slot pairs, on
+- ``heldout``: the second actor, trained without one action-slot pair per verb, on
   those pairs, from random workspace postures.
 """
 
@@ -35,7 +35,7 @@ from typing import Callable
 import numpy as np
 
 from actionwords.analysis.stats import _rate
-from actionwords.lexicon import ACTIONS, SLOTS, one_hot
+from actionwords.lexicon import DEFAULT_VOCABULARY, SLOTS, Command, Vocabulary, one_hot
 from actionwords.rollout import Switch, rollout
 
 PROTOCOLS = ("stream", "first_success")
@@ -60,7 +60,7 @@ class ProtocolConfig:
     """the changed-command step is drawn uniformly in first..last (training and evaluation)."""
     chain_length: int = 5
     """evaluation and the namer's data: chains of this many commands, each chain from a new posture
-    (experiment.eval_episodes_per_combo commands per pair in all: 20 x 9 = 36 chains)."""
+    (experiment.eval_episodes_per_combo commands per pair in all: 20 x 9 = 36 chains of the paper's verbs)."""
     rest_episodes_per_combo: int = 5
     """evaluation: first commands started in the rest region, per action-slot pair."""
 
@@ -82,10 +82,12 @@ class ProtocolConfig:
 TargetCode = Callable[[object, int, int], np.ndarray]
 
 
-def heldout_rotation(seed: int) -> list[tuple[int, int]]:
-    """The held-out pairs of seed ``seed``: one per action, each at another slot, rotation ``seed mod 3``."""
-    r = seed % len(SLOTS)
-    return [(a, (r + a) % len(SLOTS)) for a in range(len(ACTIONS))]
+def heldout_rotation(seed: int, vocab: Vocabulary = DEFAULT_VOCABULARY) -> list[tuple[int, int]]:
+    """The held-out pairs of seed ``seed``: one per action, the a-th at slot (r + a) mod n, r = ``seed mod n``
+    (n slots)."""
+    n = vocab.n_slots
+    r = seed % n
+    return [(a, (r + a) % n) for a in range(vocab.n_actions)]
 
 
 def _other_command(rng: np.random.Generator, combos: list[tuple[int, int]], a: int, s: int) -> tuple[int, int]:
@@ -210,9 +212,10 @@ def run_switches(env, agent, plan: list[tuple[int, int, int]], combos, scenes: l
     return results
 
 
-def summarize_commands(results: list[dict]) -> dict:
+def summarize_commands(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULARY) -> dict:
     """Success overall, by action, by slot and by pair; failure reasons by kind; pushes pulled towards the robot."""
-    pushes = [r for r in results if ACTIONS[r["action"]] == "push"]
+    actions = vocab.actions
+    pushes = [r for r in results if actions[r["action"]] == "push"]
     reasons: dict[str, int] = {}
     for r in results:
         if not r["success"]:
@@ -221,13 +224,12 @@ def summarize_commands(results: list[dict]) -> dict:
     return {
         "success_rate": _rate(r["success"] for r in results),
         "by_action": {name: _rate(r["success"] for r in results if r["action"] == a)
-                      for a, name in enumerate(ACTIONS)},
+                      for a, name in enumerate(actions)},
         "by_position": {name: _rate(r["success"] for r in results if r["slot"] == s)
                         for s, name in enumerate(SLOTS)},
-        "by_pair": {f"{ACTIONS[a]} {SLOTS[s]}": _rate(r["success"] for r in results
+        "by_pair": {f"{actions[a]} {SLOTS[s]}": _rate(r["success"] for r in results
                                                        if r["action"] == a and r["slot"] == s)
-                    for a in range(len(ACTIONS)) for s in range(len(SLOTS))
-                    if any(r["action"] == a and r["slot"] == s for r in results)},
+                    for a, s in vocab.pairs if any(r["action"] == a and r["slot"] == s for r in results)},
         "push_toward_robot_rate": _rate(r["target_outward"] <= -0.05 for r in pushes),
         "failures_by_reason": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
         "mean_final_distance": float(np.mean([r["final_distance"] for r in results])) if results else None,
@@ -272,7 +274,7 @@ def chain_summary(results: list[dict], chain_length: int) -> dict:
     }
 
 
-def switch_summary(results: list[dict]) -> dict:
+def switch_summary(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULARY) -> dict:
     kinds: dict[str, list[bool]] = {"action": [], "slot": [], "both": []}
     for r in results:
         same_a, same_s = r["action"] == r["old_action"], r["slot"] == r["old_slot"]
@@ -281,7 +283,7 @@ def switch_summary(results: list[dict]) -> dict:
         "success_rate": _rate(r["success"] for r in results),
         "by_change": {k: _rate(v) for k, v in kinds.items()},
         "by_new_action": {name: _rate(r["success"] for r in results if r["action"] == a)
-                          for a, name in enumerate(ACTIONS)},
+                          for a, name in enumerate(vocab.actions)},
         "eval_episodes": len(results),
     }
 
@@ -291,15 +293,14 @@ def switch_summary(results: list[dict]) -> dict:
 # ---------------------------------------------------------------------------
 
 
-def chain_sequences(results: list[dict], words: list[str], tl_hidden: Callable[[int, str], np.ndarray]):
+def chain_sequences(results: list[dict], words: list[str], tl_hidden: Callable[[int, str], np.ndarray],
+                    vocab: Vocabulary = DEFAULT_VOCABULARY):
     """Recorded chains as the namer's sequences.
 
     ``tl_hidden(scene index, word)`` is the localizer's hidden layer for that scene and word.  Returns
     per chain: the inputs ``[AL-HID | TL-HID]`` (T, 90) over all its windows, the per-step sentence
-    targets (T, 9), and the commands with the step at which each window starts.
+    targets (T, sentence units of ``vocab``), and the commands with the step at which each window starts.
     """
-    from actionwords.lexicon import Command
-
     chains: dict[int, list[int]] = {}
     for i, r in enumerate(results):
         chains.setdefault(r["chain"], []).append(i)
@@ -309,7 +310,7 @@ def chain_sequences(results: list[dict], words: list[str], tl_hidden: Callable[[
         t = 0
         for i in idx:
             r = results[i]
-            cmd = Command(ACTIONS[r["action"]], words[i])
+            cmd = Command(vocab.actions[r["action"]], words[i], vocab)
             tl = tl_hidden(r["scene"], words[i])
             rows.append(np.hstack([r["al_hid"], np.tile(tl, (len(r["al_hid"]), 1))]))
             goals.append(np.tile(cmd.sentence_code(), (len(r["al_hid"]), 1)))
@@ -332,8 +333,9 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
     last window's (or start a chain).  ``indecisive_rate``: share of
     window ends with two or more object units above 0.5.
     """
-    from actionwords.namer import ACTIVE_THRESHOLD, OBJECT_SLICE, VERB_SLICE
+    from actionwords.namer import ACTIVE_THRESHOLD
 
+    verbs, objects = namer.vocab.verb_slice, namer.vocab.object_slice
     outputs = namer.outputs_batch(inputs)
     verb_ok, obj_ok, sent_ok, indecisive, latency, never = [], [], [], [], [], 0
     onsets: dict[str, list[int]] = {"verb": [], "object": []}
@@ -346,13 +348,13 @@ def stream_naming_metrics(namer, inputs: list[np.ndarray], windows: list[list]) 
         bounds = [t for t, _ in starts] + [len(y)]
         for k, (t0, cmd) in enumerate(starts):
             seg = y[t0:bounds[k + 1]]
-            v = np.argmax(seg[:, VERB_SLICE], axis=1) == cmd.action_index
-            o = np.argmax(seg[:, OBJECT_SLICE], axis=1) == cmd.word_index
+            v = np.argmax(seg[:, verbs], axis=1) == cmd.action_index
+            o = np.argmax(seg[:, objects], axis=1) == cmd.word_index
             ok = v & o
             verb_ok.append(bool(v[-1]))
             obj_ok.append(bool(o[-1]))
             sent_ok.append(bool(ok[-1]))
-            indecisive.append(bool((seg[-1, OBJECT_SLICE] > ACTIVE_THRESHOLD).sum() >= 2))
+            indecisive.append(bool((seg[-1, objects] > ACTIVE_THRESHOLD).sum() >= 2))
             prev = starts[k - 1][1] if k > 0 else None
             for key, flags, changed in (("verb", v, prev is None or prev.action_index != cmd.action_index),
                                         ("object", o, prev is None or prev.word_index != cmd.word_index)):

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from actionwords.jsonio import dig
-from actionwords.lexicon import ACTIONS, SLOTS
+from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Vocabulary
 
 #: the paper's values (Farkas 2011; Farkas, Malik & Rebrova 2012) where it gives one
 PAPER = {
@@ -24,7 +24,7 @@ PAPER = {
     "naming_comparison.linear.sentence_accuracy": "linear reservoir better than tanh",
 }
 
-#: headline metrics (dotted paths into metrics.json), in table order
+#: headline metrics (dotted paths into metrics.json), in table order, for the paper's verbs (``headline``)
 HEADLINE = (
     "localizer.train_accuracy",
     "localizer.test_accuracy",
@@ -58,8 +58,21 @@ HEADLINE = (
     "naming_comparison.tanh.sentence_accuracy",
 )
 
-#: every (action, slot) pair, in table order
-ALL_COMBOS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
+#: every (action, slot) pair of the paper's verbs, in table order (a run's own: ``Vocabulary.pairs``)
+ALL_COMBOS = DEFAULT_VOCABULARY.pairs
+
+
+def headline(actions: tuple[str, ...] = ACTIONS) -> tuple[str, ...]:
+    """``HEADLINE`` with a ``by_action`` entry for each of ``actions`` (a run's verbs) instead of the paper's."""
+    out: list[str] = []
+    for key in HEADLINE:
+        head, _, verb = key.rpartition(".")
+        if head.endswith("by_action"):
+            if verb == ACTIONS[0]:
+                out.extend(f"{head}.{a}" for a in actions)
+            continue
+        out.append(key)
+    return tuple(out)
 
 
 def _rate(flags) -> float | None:
@@ -68,25 +81,26 @@ def _rate(flags) -> float | None:
     return float(np.mean(flags)) if flags else None
 
 
-def summarize(results: list[dict]) -> dict:
+def summarize(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULARY) -> dict:
     """Success overall, by action, by (true) slot and by pair; mean final distance and return."""
     ok = [r["success"] for r in results]
+    actions = vocab.actions
     return {
         "success_rate": _rate(ok),
         "by_action": {name: _rate([r["success"] for r in results if r["action"] == a])
-                      for a, name in enumerate(ACTIONS)},
+                      for a, name in enumerate(actions)},
         "by_position": {name: _rate([r["success"] for r in results if r["slot"] == s])
                         for s, name in enumerate(SLOTS)},
-        "by_pair": {f"{ACTIONS[a]} {SLOTS[s]}": _rate([r["success"] for r in results
+        "by_pair": {f"{actions[a]} {SLOTS[s]}": _rate([r["success"] for r in results
                                                         if r["action"] == a and r["slot"] == s])
-                    for a, s in ALL_COMBOS if any(r["action"] == a and r["slot"] == s for r in results)},
+                    for a, s in vocab.pairs if any(r["action"] == a and r["slot"] == s for r in results)},
         "mean_final_distance": float(np.mean([r["final_distance"] for r in results])) if results else None,
         "mean_return": float(np.mean([r["return"] for r in results])) if results else None,
         "eval_episodes": len(results),
     }
 
 
-def training_summary(curve: list[dict]) -> dict:
+def training_summary(curve: list[dict], vocab: Vocabulary = DEFAULT_VOCABULARY) -> dict:
     """Success and return over the last fifth of training, overall and by action."""
     tail = curve[-max(1, len(curve) // 5):]
     return {
@@ -95,7 +109,7 @@ def training_summary(curve: list[dict]) -> dict:
         "final_fifth_success_rate": _rate([r["success"] for r in tail]),
         "final_fifth_mean_return": float(np.mean([r["return"] for r in tail])) if tail else None,
         "final_fifth_by_action": {name: _rate([r["success"] for r in tail if r["action"] == a])
-                                  for a, name in enumerate(ACTIONS)},
+                                  for a, name in enumerate(vocab.actions)},
     }
 
 

@@ -108,9 +108,9 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
     per-step ``trace`` (plus the localizer's answer and the final distance), and the same per command
     under ``commands``.  ``progress``: shows the video's rendering.
     """
-    cfg = run.config
+    cfg, vocab = run.config, run.model.vocab
     stream = cfg.protocol.name == "stream"
-    commands = [Command.parse(command)] + [Command.parse(c) for c in then]
+    commands = [vocab.parse(command)] + [vocab.parse(c) for c in then]
     seed = cfg.seed if seed is None else int(seed)
     if not 0 <= seed < 2**32:
         raise ValueError(f"argument --seed: invalid value {str(seed)!r}: an integer in [0, 2**32) is needed")
@@ -142,7 +142,7 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
         code = one_hot(true_slot if cfg.experiment.target_source == "truth" else seen_slot, N_SLOTS)
         given.append(_Given(cmd, true_slot, seen_slot, code, tl_out, run.model.localizer.hidden(x)))
 
-    env = ICubTableEnv(cfg.env)
+    env = ICubTableEnv(cfg.env, vocab=vocab)
     rec = _Recorder(env, video is not None)
     agent = run.model.agent
     try:
@@ -188,7 +188,7 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
             t0 += n
         if video is not None:
             script = Script([str(g.command) for g in given], [_target_name(the_scene, g.slot) for g in given],
-                            [window] * len(given), rec.markers, trace.outputs)
+                            [window] * len(given), rec.markers, trace.outputs, vocab.actions)
             _mark_verdicts(script, per_command)
             with (progress or Progress(False)).bar(len(script.markers), "render video") as bar:
                 frames = render_frames(env.world, script, object_names, video_size, tick=bar.update)

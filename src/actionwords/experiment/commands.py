@@ -14,7 +14,7 @@ from typing import Iterable
 import numpy as np
 
 from actionwords import dataset
-from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, Command, Scene, all_commands, one_hot
+from actionwords.lexicon import DEFAULT_VOCABULARY, N_SLOTS, OBJECT_WORDS, Command, Scene, Vocabulary, one_hot
 from actionwords.localizer import TargetLocalizer
 
 
@@ -23,9 +23,9 @@ class LocalizerTable:
     """What the trained localizer says for every (scene, word): one-hot answer, outputs, TL-HID."""
 
     scenes: list[Scene]
-    codes: np.ndarray  # (n_scenes, 6, 3) one-hot of the winning slot
-    outputs: np.ndarray  # (n_scenes, 6, 3)
-    hidden: np.ndarray  # (n_scenes, 6, H) TL-HID
+    codes: np.ndarray  # (n_scenes, object words, slots) one-hot of the winning slot
+    outputs: np.ndarray  # (n_scenes, object words, slots)
+    hidden: np.ndarray  # (n_scenes, object words, H) TL-HID
 
     @classmethod
     def build(cls, localizer: TargetLocalizer, data: dataset.LocalizerData) -> "LocalizerTable":
@@ -85,22 +85,24 @@ def combo_plan(combos: list[tuple[int, int]], per_combo: int, rng: np.random.Gen
     return [(a, s, int(rng.integers(n_scenes))) for a, s in combos for _ in range(per_combo)]
 
 
-def namer_inputs(results: list[dict], words: list[str], table: LocalizerTable, scenes: list[Scene]):
-    """Per episode: inputs ``[AL-HID | TL-HID]`` (T, 90) and the command executed."""
+def namer_inputs(results: list[dict], words: list[str], table: LocalizerTable, scenes: list[Scene],
+                 vocab: Vocabulary = DEFAULT_VOCABULARY):
+    """Per episode: inputs ``[AL-HID | TL-HID]`` (T, 90) and the command executed (a verb of ``vocab``)."""
     inputs, commands = [], []
     for r, word in zip(results, words):
         al_hid = r["al_hid"]
         tl_hid = table.hidden[table.index(scenes[r["scene"]]), OBJECT_WORDS.index(word)]
         inputs.append(np.hstack([al_hid, np.tile(tl_hid, (len(al_hid), 1))]))
-        commands.append(Command(ACTIONS[r["action"]], word))
+        commands.append(Command(vocab.actions[r["action"]], word, vocab))
     return inputs, commands
 
 
-def namer_plan(n: int, rng: np.random.Generator, scenes: list[Scene],
-               chain_length: int = 1) -> tuple[list[tuple[int, int, int]], list[str]]:
-    """``n`` commands (action, slot, scene index) cycling through the 18 commands in shuffled rounds, and
-    their words; each run of ``chain_length`` commands keeps one random scene (1: a scene per command)."""
-    commands = all_commands()
+def namer_plan(n: int, rng: np.random.Generator, scenes: list[Scene], chain_length: int = 1,
+               vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[list[tuple[int, int, int]], list[str]]:
+    """``n`` commands (action, slot, scene index) cycling through every command of ``vocab`` (18 for the paper's
+    verbs) in shuffled rounds, and their words; each run of ``chain_length`` commands keeps one random scene
+    (1: a scene per command)."""
+    commands = vocab.commands()
     episodes, words = [], []
     while len(episodes) < n:
         for k in rng.permutation(len(commands)):

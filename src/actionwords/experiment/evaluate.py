@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from actionwords import dataset
-from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate, summarize
+from actionwords.analysis.stats import PAPER, _rate, summarize
 from actionwords.cacla import CaclaAgent, evaluate
 from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
@@ -24,7 +24,7 @@ from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model, load_run
 from actionwords.experiment.stream_eval import heldout_pairs, measure_stream
 from actionwords.jsonio import dig, jsonable
-from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS
+from actionwords.lexicon import N_SCENES, N_SLOTS, SLOTS
 from actionwords.localizer import error_breakdown
 from actionwords.namer import ActionNamer, naming_metrics
 from actionwords.progress import Progress
@@ -65,7 +65,7 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
         return measure_stream(model, data, split, eval_seed, progress, training, localizer_metrics)
     scenes = list(data.scenes)
     table = LocalizerTable.build(model.localizer, data)
-    env = ICubTableEnv(cfg.env)
+    env = ICubTableEnv(cfg.env, vocab=model.vocab)
     records: dict[str, Any] = {}
     try:
         metrics: dict[str, Any] = {"seed": cfg.seed, "eval_seed": int(eval_seed), "quick": ex.quick,
@@ -73,7 +73,8 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
         metrics["localizer"] = localizer_metrics(model, data, split)
 
         # -- action learner: the same postures and scenes with the true and with the localizer's target
-        plan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"), len(scenes))
+        plan = combo_plan(model.vocab.pairs, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"),
+                          len(scenes))
         conditions, records["trajectories"] = measure_conditions(model, env, table, scenes, plan, eval_seed, progress)
         held_to_end = measure_held_to_end(model, table, scenes, plan, eval_seed, progress)
         metrics["action"] = action_metrics(cfg, conditions, held_to_end, training)
@@ -109,7 +110,7 @@ def measure_conditions(model: Model, env, table: LocalizerTable, scenes, plan, e
         with progress.bar(len(plan), f"evaluate actor ({source} target)") as bar:
             results = run_greedy(env, model.agent, plan, scenes, component_rng(eval_seed, "eval.postures"),
                                  words, bar, record=headline)
-        conditions[source] = summarize(results)
+        conditions[source] = summarize(results, model.vocab)
         conditions[source]["localizer_correct_rate"] = _rate(words.correct)
         if headline:
             trajectories = trajectory_records(results, words.words, ex.trajectories_per_action, env, scenes)
@@ -122,11 +123,11 @@ def measure_held_to_end(model: Model, table: LocalizerTable, scenes, plan, eval_
     cfg, ex = model.config, model.config.experiment
     if not (cfg.env.terminate_on_success and cfg.env.terminate_actions):
         return None
-    hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False))
+    hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False), vocab=model.vocab)
     words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
     with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
         hres = summarize(run_greedy(hold_env, model.agent, plan, scenes,
-                                    component_rng(eval_seed, "eval.postures"), words, bar))
+                                    component_rng(eval_seed, "eval.postures"), words, bar), model.vocab)
     hold_env.close()
     return {key: hres[key] for key in ("success_rate", "by_action", "by_position")}
 
@@ -155,9 +156,9 @@ def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict
                     progress: Progress) -> dict:
     """The held-out-pairs actor on the pairs it never trained on and on those it did (``head``: the full
     actor's summary, for comparison)."""
-    ex = model.config.experiment
+    ex, vocab = model.config.experiment, model.vocab
     held = heldout_pairs(model.config)
-    kept = [c for c in ALL_COMBOS if c not in held]
+    kept = [c for c in vocab.pairs if c not in held]
     hplan = combo_plan(held, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.plan"),
                        len(scenes))
     kplan = combo_plan(kept, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.kept"),
@@ -171,13 +172,13 @@ def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict
                           component_rng(eval_seed, "eval.heldout.kept_postures"),
                           CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
                           bar)
-    hs = summarize(hres)
-    full = [head["by_pair"].get(f"{ACTIONS[a]} {SLOTS[s]}") for a, s in held]
+    hs = summarize(hres, vocab)
+    full = [head["by_pair"].get(f"{vocab.actions[a]} {SLOTS[s]}") for a, s in held]
     return {
-        "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
+        "pairs": [f"{vocab.actions[a]} {SLOTS[s]}" for a, s in held],
         "success_rate": hs["success_rate"],
         "by_pair": hs["by_pair"],
-        "trained_pairs_success_rate": summarize(kres)["success_rate"],
+        "trained_pairs_success_rate": summarize(kres, vocab)["success_rate"],
         "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
             f is not None for f in full) else None,
         "eval_episodes": hs["eval_episodes"],
@@ -186,12 +187,12 @@ def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict
 
 def measure_switch(model: Model, env, table: LocalizerTable, scenes, eval_seed: int, progress: Progress) -> dict:
     """The changed-command experiment: half way through an episode the command becomes another pair's."""
-    ex = model.config.experiment
+    ex, vocab = model.config.experiment, model.vocab
     srng = component_rng(eval_seed, "eval.switch.plan")
-    splan = combo_plan(ALL_COMBOS, ex.eval_episodes_per_combo, srng, len(scenes))
+    splan = combo_plan(vocab.pairs, ex.eval_episodes_per_combo, srng, len(scenes))
     switch = []
     for a, s, _ in splan:
-        others = [c for c in ALL_COMBOS if c != (a, s)]
+        others = [c for c in vocab.pairs if c != (a, s)]
         switch.append(others[int(srng.integers(len(others)))])
     with progress.bar(len(splan), "evaluate changed commands") as bar:
         sres = run_greedy(env, model.agent, splan, scenes, component_rng(eval_seed, "eval.switch.postures"),
@@ -205,7 +206,7 @@ def measure_switch(model: Model, env, table: LocalizerTable, scenes, eval_seed: 
         "success_rate": _rate([r["success"] for r in sres]),
         "by_change": {k: _rate(v) for k, v in kinds.items()},
         "by_new_action": {name: _rate([r["success"] for r in sres if r["new_action"] == a])
-                          for a, name in enumerate(ACTIONS)},
+                          for a, name in enumerate(vocab.actions)},
         "eval_episodes": len(sres),
     }
 
@@ -215,11 +216,12 @@ def measure_namer(model: Model, env, table: LocalizerTable, scenes, eval_seed: i
     """The namers on new episodes of the trained actor; returns (naming, the comparison of the namers'
     activations, records for the plots)."""
     cfg, ex = model.config, model.config.experiment
-    nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes)
+    nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes,
+                               vocab=model.vocab)
     with progress.bar(len(nplan), "evaluate namer") as bar:
         nres = run_greedy(env, model.agent, nplan, scenes, component_rng(eval_seed, "eval.namer.postures"),
                           CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
-    inputs, commands = namer_inputs(nres, nwords, table, scenes)
+    inputs, commands = namer_inputs(nres, nwords, table, scenes, model.vocab)
     naming = naming_metrics(model.namer, inputs, commands)
     naming["n_train_episodes"] = ex.namer_train_episodes
     naming["n_test_episodes"] = len(inputs)
@@ -235,8 +237,9 @@ def measure_namer(model: Model, env, table: LocalizerTable, scenes, eval_seed: i
 
 def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, scenes) -> dict:
     """The namer's outputs over one test episode per action (each namer)."""
+    vocab = next(iter(namers.values())).vocab
     chosen = []
-    for a in range(len(ACTIONS)):
+    for a in range(vocab.n_actions):
         idx = [i for i, r in enumerate(results) if r["action"] == a]
         if idx:
             chosen.append(idx[0])
@@ -244,11 +247,11 @@ def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, sce
         "command": np.array([str(commands[i]) for i in chosen], dtype=str),
         "scene": np.array([str(scenes[results[i]["scene"]]) for i in chosen], dtype=str),
         "success": np.array([results[i]["success"] for i in chosen], dtype=bool),
-        "units": np.array(ACTIONS + OBJECT_WORDS, dtype=str),
+        "units": np.array(vocab.sentence_units, dtype=str),
     }
     for act, namer in namers.items():  # episodes end at success, so their lengths differ: NaN after the end
         outs = [namer.outputs(inputs[i]) for i in chosen]
-        arr = np.full((len(outs), max((len(y) for y in outs), default=0), len(ACTIONS) + len(OBJECT_WORDS)), np.nan)
+        arr = np.full((len(outs), max((len(y) for y in outs), default=0), vocab.n_sentence_units), np.nan)
         for i, y in enumerate(outs):
             arr[i, : len(y)] = y
         rec[f"outputs_{act}"] = arr
@@ -264,7 +267,7 @@ def evaluate_run(run_dir: str | os.PathLike, seed: int | None = None, progress: 
     if not 0 <= eval_seed < 2**32:
         raise ValueError(f"--seed must be in [0, 2**32), got {eval_seed}")
     prog = Progress(progress)
-    with prog.bar(36, "render scenes") as bar:
+    with prog.bar(N_SCENES, "render scenes") as bar:
         data = dataset.build(cfg.vision, progress=lambda: bar.update(1))
     split = data.split(component_rng(cfg.seed, "localizer.split"), n_train=cfg.experiment.n_train)
     training = {"episodes_trained": dig(run.metrics, "action.episodes_trained")}

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from actionwords.lexicon import ACTIONS, SLOTS
+from actionwords.lexicon import SLOTS
 
 
 def trajectory_records(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
-    """A few hand trajectories per action (round-robin over slots) for the plots."""
+    """A few hand trajectories per action of the env's verbs (round-robin over slots) for the plots."""
     chosen = []
-    for a in range(len(ACTIONS)):
+    for a in range(env.vocab.n_actions):
         by_slot = {s: [i for i, r in enumerate(results) if r["action"] == a and r["slot"] == s]
                    for s in range(len(SLOTS))}
         for j in range(per_action):

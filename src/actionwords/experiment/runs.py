@@ -24,12 +24,13 @@ from actionwords.cacla import CaclaAgent
 from actionwords.config import Config, from_dict
 from actionwords.experiment.folder import check_run_dir
 from actionwords.jsonio import read_json
-from actionwords.lexicon import N_SLOTS
+from actionwords.lexicon import N_SLOTS, Vocabulary
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
-from actionwords.world.env import obs_size
+from actionwords.world.env import N_JOINTS, obs_size
 
-N_JOINT_CHANGES = 4
+#: the actor's outputs: a change of each arm joint
+N_JOINT_CHANGES = N_JOINTS
 
 
 def other_activation(activation: str) -> str:
@@ -49,6 +50,10 @@ class Model:
     @property
     def namer(self) -> ActionNamer:
         return self.namers[self.config.namer.activation]
+
+    @property
+    def vocab(self) -> Vocabulary:
+        return self.config.vocabulary
 
 
 @dataclass
@@ -140,12 +145,18 @@ def load_config_file(path: Path) -> Config:
         raise ValueError(f"run config {str(path)!r} is invalid: {exc}") from None
 
 
+def run_vocabulary(run_dir: str | os.PathLike) -> Vocabulary:
+    """The words of a finished run (its config's ``world.actions``), read without its networks."""
+    return load_config_file(check_run_dir(run_dir) / "config.json").vocabulary
+
+
 def load_run(run_dir: str | os.PathLike) -> Run:
     """A finished run folder's config and networks; ``ValueError`` (one line) if missing or corrupt."""
     path = check_run_dir(run_dir)
     config = load_config_file(path / "config.json")
+    vocab = config.vocabulary
     localizer = TargetLocalizer.load(path / "localizer.npz", n_in=dataset.N_INPUT, n_out=N_SLOTS)
-    agent = _load_agent(path / "actor_critic.npz", obs_size(config.env))
+    agent = _load_agent(path / "actor_critic.npz", obs_size(config.env, vocab))
     namers = {config.namer.activation: ActionNamer.load(path / "namer.npz")}
     other = other_activation(config.namer.activation)
     if (path / f"namer_{other}.npz").exists():
@@ -154,9 +165,12 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     for act, namer in namers.items():
         if namer.n_inputs != n_in:
             raise ValueError(f"{str(path)!r}: the {act} namer takes {namer.n_inputs} inputs, expected {n_in}")
+        if namer.vocab != vocab:
+            raise ValueError(f"{str(path)!r}: the {act} namer names the verbs {', '.join(namer.vocab.actions)}, "
+                             f"the run's config world.actions {', '.join(vocab.actions)}")
     heldout = None
     if config.experiment.heldout:
-        heldout = _load_agent(path / "actor_critic_heldout.npz", obs_size(config.env))
+        heldout = _load_agent(path / "actor_critic_heldout.npz", obs_size(config.env, vocab))
     metrics = read_json(path / "metrics.json", "metrics file")
     if not isinstance(metrics, dict):
         raise ValueError(f"metrics file {str(path / 'metrics.json')!r} is corrupt")

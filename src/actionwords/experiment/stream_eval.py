@@ -20,12 +20,12 @@ from typing import Any
 import numpy as np
 
 from actionwords import dataset, stream
-from actionwords.analysis.stats import ALL_COMBOS, PAPER, _rate
+from actionwords.analysis.stats import PAPER, _rate
 from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_plan
 from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model
 from actionwords.jsonio import jsonable
-from actionwords.lexicon import ACTIONS, N_SLOTS, OBJECT_WORDS, SLOTS
+from actionwords.lexicon import N_SLOTS, OBJECT_WORDS, SLOTS
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
@@ -33,8 +33,8 @@ from actionwords.world.env import ICubTableEnv
 
 def heldout_pairs(model_config) -> list[tuple[int, int]]:
     """The pairs the held-out actor never trains on: the seed's rotation, or the configured list."""
-    ex = model_config.experiment
-    return stream.heldout_rotation(model_config.seed) if ex.heldout_rotation else ex.heldout_pair_indices()
+    ex, vocab = model_config.experiment, model_config.vocabulary
+    return stream.heldout_rotation(model_config.seed, vocab) if ex.heldout_rotation else ex.heldout_pair_indices(vocab)
 
 
 def tl_hidden_of(table: LocalizerTable, scenes):
@@ -44,10 +44,10 @@ def tl_hidden_of(table: LocalizerTable, scenes):
 def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: int, progress: Progress,
                    training: dict | None = None, localizer_metrics=None) -> tuple[dict, dict]:
     """Every evaluation of the three modules under the stream protocol; returns (metrics, plot records)."""
-    cfg, ex, pr = model.config, model.config.experiment, model.config.protocol
+    cfg, ex, pr, vocab = model.config, model.config.experiment, model.config.protocol, model.vocab
     scenes = list(data.scenes)
     table = LocalizerTable.build(model.localizer, data)
-    env = ICubTableEnv(cfg.env)
+    env = ICubTableEnv(cfg.env, vocab=vocab)
     records: dict[str, Any] = {}
     try:
         metrics: dict[str, Any] = {
@@ -56,7 +56,7 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
                          "chain_length": pr.chain_length, "start": cfg.env.init_region},
         }
         metrics["localizer"] = localizer_metrics(model, data, split)
-        plan = stream.stream_plan(ALL_COMBOS, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"),
+        plan = stream.stream_plan(vocab.pairs, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"),
                                   len(scenes), pr.chain_length)
         conditions, head_results, words = {}, None, None
         for source in ("truth", "localizer"):
@@ -66,7 +66,7 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
                 res = stream.run_chains(env, model.agent, plan, pr.chain_length, scenes,
                                         component_rng(eval_seed, "eval.postures"), pr, cw, record=headline,
                                         tick=bar.update)
-            conditions[source] = stream.summarize_commands(res)
+            conditions[source] = stream.summarize_commands(res, vocab)
             conditions[source]["localizer_correct_rate"] = _rate(cw.correct)
             if headline:
                 head_results, words = res, cw.words
@@ -87,15 +87,15 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
 
         gen: dict[str, Any] = {}
         if ex.switch:
-            splan = stream.stream_plan(ALL_COMBOS, ex.eval_episodes_per_combo,
+            splan = stream.stream_plan(vocab.pairs, ex.eval_episodes_per_combo,
                                        component_rng(eval_seed, "eval.switch.plan"), len(scenes))
             with progress.bar(len(splan), "evaluate changed commands") as bar:
-                sres = stream.run_switches(env, model.agent, splan, ALL_COMBOS, scenes,
+                sres = stream.run_switches(env, model.agent, splan, vocab.pairs, scenes,
                                            component_rng(eval_seed, "eval.switch.postures"), pr,
                                            CommandWords(table, ex.target_source,
                                                         component_rng(eval_seed, "eval.switch.words")),
                                            tick=bar.update)
-            gen["switch"] = stream.switch_summary(sres)
+            gen["switch"] = stream.switch_summary(sres, vocab)
         if ex.heldout and model.agent_heldout is not None:
             gen["heldout"] = measure_heldout_stream(model, env, table, scenes, head, eval_seed, progress)
         metrics["generalisation"] = gen
@@ -111,25 +111,26 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
 def measure_from_rest(model: Model, env, table, scenes, eval_seed: int, progress: Progress) -> dict:
     """First commands started with the hand in the rest region, nearer the body than the objects."""
     ex, pr = model.config.experiment, model.config.protocol
-    plan = stream.stream_plan(ALL_COMBOS, pr.rest_episodes_per_combo, component_rng(eval_seed, "eval.rest.plan"),
+    plan = stream.stream_plan(model.vocab.pairs, pr.rest_episodes_per_combo,
+                              component_rng(eval_seed, "eval.rest.plan"),
                               len(scenes))
     with progress.bar(len(plan), "evaluate starts from rest") as bar:
         res = stream.run_chains(env, model.agent, plan, 1, scenes, component_rng(eval_seed, "eval.rest.postures"),
                                 pr, CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.rest.words")),
                                 start="rest", tick=bar.update)
-    m = stream.summarize_commands(res)
+    m = stream.summarize_commands(res, model.vocab)
     return {k: m[k] for k in ("success_rate", "by_action", "eval_episodes")}
 
 
 def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_seed: int, progress: Progress) -> dict:
     """The held-out-pairs actor from random workspace postures, on the pairs it never trained on and the rest;
     the full actor on the same held-out commands (the same postures, scenes and words) for comparison."""
-    ex, pr = model.config.experiment, model.config.protocol
+    ex, pr, vocab = model.config.experiment, model.config.protocol, model.vocab
     held = heldout_pairs(model.config)
-    kept = [c for c in ALL_COMBOS if c not in held]
+    kept = [c for c in vocab.pairs if c not in held]
     out = {}
     runs = (("held", held, model.agent_heldout), ("kept", kept, model.agent_heldout), ("full", held, model.agent))
-    with progress.bar((len(ALL_COMBOS) + len(held)) * ex.eval_episodes_per_combo, "evaluate held-out actor") as bar:
+    with progress.bar((len(vocab.pairs) + len(held)) * ex.eval_episodes_per_combo, "evaluate held-out actor") as bar:
         for key, pairs, agent in runs:
             name = "held" if key == "full" else key  # the full actor meets the held-out actor's very commands
             plan = stream.stream_plan(pairs, ex.eval_episodes_per_combo,
@@ -137,9 +138,9 @@ def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_se
             words = CommandWords(table, ex.target_source, component_rng(eval_seed, f"eval.heldout.{name}.words"))
             out[key] = stream.summarize_commands(stream.run_chains(
                 env, agent, plan, 1, scenes, component_rng(eval_seed, f"eval.heldout.{name}.postures"),
-                pr, words, tick=bar.update))
+                pr, words, tick=bar.update), vocab)
     return {
-        "pairs": [f"{ACTIONS[a]} {SLOTS[s]}" for a, s in held],
+        "pairs": [f"{vocab.actions[a]} {SLOTS[s]}" for a, s in held],
         "success_rate": out["held"]["success_rate"],
         "by_pair": out["held"]["by_pair"],
         "trained_pairs_success_rate": out["kept"]["success_rate"],
@@ -151,12 +152,12 @@ def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_se
 def namer_chains(model: Model, env, table, scenes, n: int, rng_seed: int, name: str, progress: Progress, desc: str):
     """Greedy chains of the trained actor over every command, recorded; returns the namer's sequences."""
     pr, ex = model.config.protocol, model.config.experiment
-    plan, words = namer_plan(n, component_rng(rng_seed, f"{name}.plan"), scenes, pr.chain_length)
+    plan, words = namer_plan(n, component_rng(rng_seed, f"{name}.plan"), scenes, pr.chain_length, model.vocab)
     with progress.bar(len(plan), desc) as bar:
         res = stream.run_chains(env, model.agent, plan, pr.chain_length, scenes,
                                 component_rng(rng_seed, f"{name}.postures"), pr,
                                 CommandWords(table, ex.target_source, planned=words), record=True, tick=bar.update)
-    inputs, targets, windows = stream.chain_sequences(res, words, tl_hidden_of(table, scenes))
+    inputs, targets, windows = stream.chain_sequences(res, words, tl_hidden_of(table, scenes), model.vocab)
     return res, inputs, targets, windows
 
 
@@ -178,12 +179,13 @@ def measure_namer_stream(model: Model, env, table, scenes, eval_seed: int, progr
 
 def stream_namer_records(namers, inputs, windows, scenes, results) -> dict:
     """The namers' outputs through the first chain (every window of it, the commands changing between)."""
+    vocab = next(iter(namers.values())).vocab
     rec: dict[str, Any] = {
         "command": np.array([str(cmd) for _, cmd in windows[0]], dtype=str),
         "window_start": np.array([t for t, _ in windows[0]], dtype=int),
         "scene": np.array([str(scenes[results[0]["scene"]])], dtype=str),
         "success": np.array([r["success"] for r in results[:len(windows[0])]], dtype=bool),
-        "units": np.array(ACTIONS + OBJECT_WORDS, dtype=str),
+        "units": np.array(vocab.sentence_units, dtype=str),
     }
     for act, namer in namers.items():
         rec[f"outputs_{act}"] = namer.outputs(inputs[0])[None]

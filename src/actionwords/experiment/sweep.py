@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from actionwords.analysis.stats import summarize_runs, summary_markdown
+from actionwords.analysis.stats import headline, summarize_runs, summary_markdown
 from actionwords.config import load_config
 from actionwords.experiment.folder import COMPLETE
 from actionwords.fileio import write_text
@@ -71,8 +71,7 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
         raise ValueError("--address needs --backend ray")
     if backend == "ray":
         ray = _import_ray()  # before anything is written
-    if config_file is not None:
-        load_config(config_file)  # refuse a bad config before starting anything
+    verbs = load_config(config_file).vocabulary.actions  # refuse a bad config before starting anything
     out = Path(out_dir) if out_dir is not None else Path("runs") / f"sweep-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(first_seed, first_seed + n_seeds))
@@ -109,7 +108,7 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
             done.append(s)
         except ValueError:
             failed.append(s)
-    summary = summarize_runs(metrics_list, done)
+    summary = summarize_runs(metrics_list, done, keys=headline(verbs))
     summary["failed"] = sorted(failed)
     command = "actionwords sweep --seeds {}{}{}{}{}{}".format(
         n_seeds, f" --first-seed {first_seed}" if first_seed else "", f" --jobs {jobs}" if jobs not in (None, 1) else "",

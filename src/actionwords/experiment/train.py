@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from actionwords import dataset, report
-from actionwords.analysis.stats import ALL_COMBOS, training_summary
+from actionwords.analysis.stats import training_summary
 from actionwords.cacla import CaclaAgent, train, training_plan
 from actionwords.config import Config, from_dict
 from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_inputs, namer_plan
@@ -29,7 +29,7 @@ from actionwords.experiment.stream_eval import heldout_pairs, namer_chains
 from actionwords.experiment.runs import N_JOINT_CHANGES, Model, other_activation, run_info
 from actionwords.fileio import write_npz, write_text
 from actionwords.jsonio import dumps
-from actionwords.lexicon import N_SLOTS
+from actionwords.lexicon import N_SCENES, N_SLOTS
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
 from actionwords.progress import Progress
@@ -59,10 +59,11 @@ def _check_target(out: Path) -> None:
 def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Progress, name: str,
                 combos=None, desc: str = "train actor (CACLA)"):
     """One CACLA actor on its plan; returns (agent, curve, words)."""
-    seed, ex = config.seed, config.experiment
-    agent = CaclaAgent(obs_size(config.env), N_JOINT_CHANGES, config.cacla, component_rng(seed, f"{name}.init"))
+    seed, ex, vocab = config.seed, config.experiment, config.vocabulary
+    agent = CaclaAgent(obs_size(config.env, vocab), N_JOINT_CHANGES, config.cacla,
+                       component_rng(seed, f"{name}.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, f"{name}.plan"), n_scenes=len(scenes),
-                         combos=combos, shares=config.cacla.action_shares)
+                         combos=combos, shares=config.cacla.action_shares, n_actions=vocab.n_actions)
     words = CommandWords(table, ex.target_source, component_rng(seed, f"{name}.words"))
     with progress.bar(len(plan), desc) as bar:
         window: list[bool] = []
@@ -83,7 +84,7 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
 
 
 def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress: bool = True) -> Path:
-    """Train the three modules, evaluate, write the run folder atomically; returns its path.
+    """Train the three modules for the config's verbs, evaluate, write the run folder atomically; returns its path.
 
     Everything is built in ``<out>.partial-XXXX`` beside ``out``; on any exception
     (Ctrl-C included) that folder is removed, so only finished runs ever carry
@@ -98,12 +99,12 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
     t_start = time.time()
     timings: dict[str, float] = {}
     try:
-        seed, ex = config.seed, config.experiment
+        seed, ex, vocab = config.seed, config.experiment, config.vocabulary
         write_text(tmp / "config.json", config.to_json())
 
         # 1. target localizer
         t0 = time.time()
-        with prog.bar(36, "render scenes") as bar:
+        with prog.bar(N_SCENES, "render scenes") as bar:
             data = dataset.build(config.vision, progress=lambda: bar.update(1))
         split = data.split(component_rng(seed, "localizer.split"), n_train=ex.n_train)
         tr, te = split
@@ -118,7 +119,7 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
 
         # 2. action learner (and the held-out-pairs actor)
         t0 = time.time()
-        env = ICubTableEnv(config.env)
+        env = ICubTableEnv(config.env, vocab=vocab)
         try:
             agent, curve, words = train_actor(env, config, table, scenes, prog, "cacla")
             agent.save(tmp / "actor_critic.npz")
@@ -126,7 +127,7 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
             agent_heldout = None
             if ex.heldout:
                 held = heldout_pairs(config)
-                kept = [c for c in ALL_COMBOS if c not in held]
+                kept = [c for c in vocab.pairs if c not in held]
                 agent_heldout, hcurve, hwords = train_actor(env, config, table, scenes, prog, "heldout", combos=kept,
                                                             desc="train held-out actor")
                 agent_heldout.save(tmp / "actor_critic_heldout.npz")
@@ -141,18 +142,19 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
                 _, inputs, targets, _ = namer_chains(model, env, table, scenes, ex.namer_train_episodes, seed,
                                                      "namer", prog, "namer chains")
             else:
-                nplan, nwords = namer_plan(ex.namer_train_episodes, component_rng(seed, "namer.plan"), scenes)
+                nplan, nwords = namer_plan(ex.namer_train_episodes, component_rng(seed, "namer.plan"), scenes,
+                                           vocab=vocab)
                 with prog.bar(len(nplan), "namer episodes") as bar:
                     nres = run_greedy(env, agent, nplan, scenes, component_rng(seed, "namer.postures"),
                                       CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
-                inputs, commands = namer_inputs(nres, nwords, table, scenes)
+                inputs, commands = namer_inputs(nres, nwords, table, scenes, vocab)
                 targets = [c.sentence_code() for c in commands]
         finally:
             env.close()
         namers = {}
         for act in (config.namer.activation, other_activation(config.namer.activation)):
             ncfg = dataclasses.replace(config.namer, activation=act)
-            namer = ActionNamer(inputs[0].shape[1], ncfg, component_rng(seed, "namer"))
+            namer = ActionNamer(inputs[0].shape[1], ncfg, component_rng(seed, "namer"), vocab)
             namer.fit(inputs, targets)
             namer.save(tmp / ("namer.npz" if act == config.namer.activation else f"namer_{act}.npz"))
             namers[act] = namer
@@ -161,7 +163,7 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
         # 4. evaluation
         t0 = time.time()
         model = Model(config, localizer, agent, namers, agent_heldout)
-        training = {"episodes_trained": len(curve), "training": training_summary(curve)}
+        training = {"episodes_trained": len(curve), "training": training_summary(curve, vocab)}
         metrics, records = measure(model, data, split, seed, prog, training)
         write_text(tmp / "metrics.json", dumps(metrics))
         write_npz(tmp / "trajectories.npz", **records["trajectories"])

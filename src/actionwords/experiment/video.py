@@ -3,8 +3,8 @@
 ``act`` records the world's state (``qpos``) after every control step;
 ``render_frames`` replays the states through the ``shoulder`` camera (the
 robot's left on the viewer's left) and draws on each frame: the command in
-force with its step and the hand's distance to the goal, the namer's nine
-output units as labelled bars, each slot labelled with the object standing in
+force with its step and the hand's distance to the goal, the namer's
+output units (nine for the paper's verbs) as labelled bars, each slot labelled with the object standing in
 it (the command's target in yellow), and at each window's end the verdict:
 SUCCESS in green, or FAILED in red with the reason.  ``write_video`` writes
 the frames as an MP4 (imageio-ffmpeg) or a GIF, atomically.
@@ -51,7 +51,8 @@ class Script:
     targets: list[str]  # the target object of each command, e.g. "red ball"
     windows: list[int]  # each command's window length (steps)
     markers: list[Marker] = field(default_factory=list)
-    outputs: np.ndarray | None = None  # (T, 9) the namer's outputs over the whole sequence
+    outputs: np.ndarray | None = None  # (T, units) the namer's outputs over the whole sequence
+    verbs: tuple[str, ...] = ACTIONS  # the namer's verb units (its other units are the object words)
 
 
 @lru_cache(maxsize=16)
@@ -63,11 +64,11 @@ def _font(size: int, bold: bool = False):
     return ImageFont.truetype(os.path.join(matplotlib.get_data_path(), "fonts", "ttf", name), size)
 
 
-def _unit_colour(word: str) -> tuple[int, int, int]:
+def _unit_colour(word: str, verbs: tuple[str, ...] = ACTIONS) -> tuple[int, int, int]:
     if word in COLORS:
         r, g, b, _ = RGBA[word]
         return int(255 * r), int(255 * g), int(255 * b)
-    return (200, 200, 200) if word in ACTIONS else (150, 190, 235)
+    return (200, 200, 200) if word in verbs else (150, 190, 235)
 
 
 def render_frames(world, script: Script, object_names: list[str], size: tuple[int, int],
@@ -168,7 +169,9 @@ def _panel(draw, origin, lines, pad) -> None:
 
 def _namer_bars(draw, script: Script, m: Marker, width: int, pad: int, s: float) -> None:
     f_title, f_unit = _font(max(9, int(15 * s)), bold=True), _font(max(8, int(14 * s)))
-    units = list(ACTIONS) + list(OBJECT_WORDS)
+    verbs = tuple(script.verbs)
+    n_verbs = len(verbs)
+    units = list(verbs) + list(OBJECT_WORDS)
     row_h, label_w, bar_w, value_w = int(21 * s), int(70 * s), int(120 * s), int(52 * s)
     gap = int(8 * s)
     panel_w = label_w + bar_w + value_w + 2 * pad
@@ -180,10 +183,10 @@ def _namer_bars(draw, script: Script, m: Marker, width: int, pad: int, s: float)
               font=f_title, fill=(255, 255, 255))
     best = set()
     if y is not None:
-        best = {int(np.argmax(y[:len(ACTIONS)])), len(ACTIONS) + int(np.argmax(y[len(ACTIONS):]))}
+        best = {int(np.argmax(y[:n_verbs])), n_verbs + int(np.argmax(y[n_verbs:]))}
     top = y0 + pad + int(26 * s)
     for u, name in enumerate(units):
-        yy = top + u * row_h + (gap if u >= len(ACTIONS) else 0)
+        yy = top + u * row_h + (gap if u >= n_verbs else 0)
         bold = u in best
         font = _font(max(8, int(14 * s)), bold=True) if bold else f_unit
         colour = (255, 255, 255) if bold else (185, 185, 185)
@@ -195,7 +198,7 @@ def _namer_bars(draw, script: Script, m: Marker, width: int, pad: int, s: float)
             filled = int(bar_w * min(max(v, 0.0), 1.0))
             if filled > 0:
                 draw.rectangle((bx, yy + int(3 * s), bx + filled, yy + row_h - int(5 * s)),
-                               fill=_unit_colour(name) + (255 if bold else 150,))
+                               fill=_unit_colour(name, verbs) + (255 if bold else 150,))
             draw.text((bx + bar_w + int(6 * s), yy), f"{v:+.2f}", font=font, fill=colour)
 
 

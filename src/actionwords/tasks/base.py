@@ -4,7 +4,8 @@ A task owns its goal geometry, its distance, its own reward terms, its success
 test (met *now*, which the first-success protocol ends an episode on) and its
 window-end judgement with a failure reason (the command-stream protocol).
 Adding an action is one module that subclasses :class:`Task` and calls
-:func:`register`, plus its word in ``lexicon.ACTIONS``.
+:func:`register`, named in a run's config (``world.task_modules``), plus its
+word in ``world.actions`` (docs/world.md, "Adding an action").
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+
+from actionwords.lexicon import SHAPES
 
 if TYPE_CHECKING:  # pragma: no cover
     from actionwords.rewards import RewardConfig
@@ -72,7 +75,7 @@ class Goal:
 class EpisodeMemory:
     """What must be remembered across the steps of one command."""
 
-    n_objects: int = 3
+    n_objects: int = len(SHAPES)
     ever_touched: np.ndarray = field(default=None)  # which objects any arm geom ever touched
     max_displacement: np.ndarray = field(default=None)  # the largest displacement of each object so far
     fallen_at_start: np.ndarray = field(default=None)  # objects already off the table when the command was given
@@ -185,8 +188,11 @@ _REGISTRY: dict[str, Task] = {}
 
 
 def register(task: Task) -> Task:
-    """Make ``task`` the one behind its action word."""
-    _REGISTRY[task.name] = task
+    """Make ``task`` the one behind its action word (``task.name``, one lower-case word)."""
+    name = getattr(task, "name", None)
+    if not isinstance(name, str) or not name.isidentifier() or name != name.lower():
+        raise ValueError(f"a task's name must be one lower-case word, got {name!r}")
+    _REGISTRY[name] = task
     return task
 
 

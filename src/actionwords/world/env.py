@@ -1,10 +1,14 @@
 """The Gymnasium environment ``actionwords/ICubTable-v0``.
 
-Observation (11 values, the paper's actor input)::
+Observation (11 values with the paper's three verbs, the paper's actor input)::
 
-    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (3) | target slot one-hot (3) ]
+    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (a unit per verb) | target slot one-hot (3) ]
 
-Action: ``Box(-1, 1, (4,))``, scaled by ``max_joint_delta_deg`` and added to
+The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
+``world.actions``; the paper's point, touch and push by default), each acted
+out and judged by the task registered under its name (``tasks``).
+
+Action: ``Box(-1, 1, (4,))``, one value per arm joint, scaled by ``max_joint_delta_deg`` and added to
 the arm's current joint angles (``action_base="position"``, the paper: "the
 arm position change that is added to the input in the next time step") or to
 the previous joint targets (``action_base="target"``).  The result is
@@ -17,7 +21,7 @@ from; or "keep": the arm stays where it is and, with the same scene, the
 objects go back to their slots where the arm is not in the way, as between
 the commands of a stream: ``TableWorld.tidy``), ``scene`` (a
 ``Scene`` or its text), ``action`` (word or index), ``slot`` (the true target
-slot, name or index), ``target_code`` (the 3 values the actor sees as the
+slot, name or index), ``target_code`` (the values, one per slot, the actor sees as the
 target position, e.g. the localizer's output; defaults to the one-hot of
 ``slot``).  Whatever is missing is drawn from ``np_random`` (the posture from
 ``init_region``).  ``set_command`` changes the command during an
@@ -47,7 +51,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from actionwords.lexicon import ACTIONS, N_ACTIONS, N_SLOTS, SHAPES, Scene, all_scenes, one_hot, slot_index
+from actionwords.lexicon import DEFAULT_VOCABULARY, N_ACTIONS, N_SLOTS, SHAPES, Scene, Vocabulary, all_scenes, \
+    one_hot, slot_index
 from actionwords.rewards import (
     EpisodeMemory,
     Goal,
@@ -59,21 +64,28 @@ from actionwords.rewards import (
     reward_terms,
     success,
 )
+from actionwords.tasks import get_task, registered
+from actionwords.world.kinematics import ARM_JOINTS
 from actionwords.world.physics import TableWorld
 
-#: the observation's named blocks and their sizes, in order (the paper's 11 inputs)
-OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", 4), ("touch", 1), ("action", N_ACTIONS), ("target", N_SLOTS))
+#: the arm's joints the actor moves: one action value, and one observed angle, each
+N_JOINTS = len(ARM_JOINTS)
+#: the observation's named blocks and their sizes, in order (the paper's 11 inputs, for the paper's verbs)
+OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", N_JOINTS), ("touch", 1), ("action", N_ACTIONS),
+                                           ("target", N_SLOTS))
 #: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
 HAND_BLOCK = ("hand", 3)
 OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
 
 
-def observation_blocks(config: "EnvConfig") -> tuple[tuple[str, int], ...]:
-    return OBS_BLOCKS + ((HAND_BLOCK,) if config.observe_hand else ())
+def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
+    """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
+    blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", vocab.n_slots))
+    return blocks + ((HAND_BLOCK,) if config.observe_hand else ())
 
 
-def obs_size(config: "EnvConfig") -> int:
-    return sum(n for _, n in observation_blocks(config))
+def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
+    return sum(n for _, n in observation_blocks(config, vocab))
 #: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
 INIT_REGIONS = ("box", "workspace", "rest")
 
@@ -85,8 +97,8 @@ class EnvConfig:
     max_joint_delta_deg: float = 6.0  # largest joint change per step
     action_base: str = "position"  # "position" (the paper) or "target" (the previous joint targets)
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
-    init_low_deg: tuple[float, float, float, float] = (-70.0, 15.0, 0.0, 16.0)
-    init_high_deg: tuple[float, float, float, float] = (-30.0, 50.0, 50.0, 60.0)
+    init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
+    init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
     # the box: a reaching arm, elbow 16-60 deg: the hand starts 9-14 cm beyond the objects, 12-28 cm above the table
     init_min_hand_height: float = 0.12  # box: initial fingertip at least this high above the table (m)
     workspace_low: tuple[float, float, float] = (0.05, -0.35, 0.03)  # workspace: the fingertip's x, y and height
@@ -96,7 +108,8 @@ class EnvConfig:
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
-    terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions
+    terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions (verbs of registered
+    # tasks; those the run does not have never occur)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def validate(self) -> None:
@@ -108,13 +121,14 @@ class EnvConfig:
             raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
-        if len(self.init_low_deg) != 4 or len(self.init_high_deg) != 4:
-            raise ValueError("env.init_low_deg and env.init_high_deg need 4 angles each")
+        if len(self.init_low_deg) != N_JOINTS or len(self.init_high_deg) != N_JOINTS:
+            raise ValueError(f"env.init_low_deg and env.init_high_deg need {N_JOINTS} angles each, one per arm joint "
+                             f"({', '.join(ARM_JOINTS)})")
         if any(lo > hi for lo, hi in zip(self.init_low_deg, self.init_high_deg)):
             raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
-        if not set(self.terminate_actions) <= set(ACTIONS):
-            raise ValueError(f"env.terminate_actions must name some of {', '.join(ACTIONS)}, "
-                             f"got {list(self.terminate_actions)!r}")
+        if not set(self.terminate_actions) <= set(registered()):
+            raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
+                             f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")
         if self.init_region not in INIT_REGIONS:
             raise ValueError(f"env.init_region must be one of {', '.join(INIT_REGIONS)}, got {self.init_region!r}")
         if len(self.workspace_low) != 3 or len(self.workspace_high) != 3 or any(
@@ -128,27 +142,31 @@ class EnvConfig:
 
 
 class ICubTableEnv(gym.Env):
-    """The iCub at its table: point at, touch or push the object in one slot."""
+    """The iCub at its table: point at, touch or push (or another verb of ``vocab``) the object in one slot."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None,
-                 render_camera: str = "overview", render_size: tuple[int, int] = (320, 240)):
+                 render_camera: str = "overview", render_size: tuple[int, int] = (320, 240),
+                 vocab: Vocabulary | None = None):
         self.config = config or EnvConfig()
         self.config.validate()
+        self.vocab = DEFAULT_VOCABULARY if vocab is None else vocab
+        for verb in self.vocab.actions:
+            get_task(verb)  # a verb without a task is refused here, not at its first command
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; use 'rgb_array' or None")
         self.render_mode = render_mode
         self.render_camera = render_camera
         self.render_size = render_size
         self.world = TableWorld(touch_threshold=self.config.touch_threshold)
-        self.blocks = observation_blocks(self.config)
+        self.blocks = observation_blocks(self.config, self.vocab)
         self._slices, start = {}, 0
         for name, n in self.blocks:
             self._slices[name] = slice(start, start + n)
             start += n
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
         self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
@@ -175,7 +193,7 @@ class ICubTableEnv(gym.Env):
             scene = Scene.parse(scene)
         action = options.get("action")
         if action is None:
-            action = int(rng.integers(N_ACTIONS))
+            action = int(rng.integers(self.vocab.n_actions))
         slot = options.get("slot")
         slot = int(rng.integers(N_SLOTS)) if slot is None else slot_index(slot)
         arm = options.get("arm")
@@ -210,7 +228,7 @@ class ICubTableEnv(gym.Env):
         self.memory.last_distance = d
         ok = self.is_success(snap)
         terminated = (ok and self.config.terminate_on_success and self.allow_termination
-                      and ACTIONS[self.action_index] in self.config.terminate_actions)
+                      and self.vocab.actions[self.action_index] in self.config.terminate_actions)
         if terminated:
             terms["success"] = self.config.reward.success_bonus
         reward = float(sum(terms.values()))
@@ -235,13 +253,7 @@ class ICubTableEnv(gym.Env):
     # ------------------------------------------------------------------ commands
     def set_command(self, action: int | str, slot: int | str, target_code: np.ndarray | None = None) -> None:
         """Give a (new) command; displacements and contacts are counted from now."""
-        if isinstance(action, str):
-            if action not in ACTIONS:
-                raise ValueError(f"unknown action {action!r}; expected one of {', '.join(ACTIONS)}")
-            action = ACTIONS.index(action)
-        if not 0 <= int(action) < N_ACTIONS:
-            raise ValueError(f"action index {action!r} out of range 0..{N_ACTIONS - 1}")
-        self.action_index = int(action)
+        self.action_index = self.vocab.action_index(action)
         self.slot = slot_index(slot)
         if target_code is None:
             target_code = one_hot(self.slot, N_SLOTS)
@@ -253,7 +265,7 @@ class ICubTableEnv(gym.Env):
         w.mark_start()
         shape = w.shape_in_slot(self.slot)
         target = SHAPES.index(shape)
-        self.goal = Goal.make(ACTIONS[self.action_index], target, w.object_top(shape),
+        self.goal = Goal.make(self.vocab.actions[self.action_index], target, w.object_top(shape),
                               w.start_positions[target], self.config.reward, w.shoulder)
         self.memory = EpisodeMemory(len(SHAPES))
         snap = self.snapshot()
@@ -349,7 +361,7 @@ class ICubTableEnv(gym.Env):
         info = {f"reward_{k}": v for k, v in terms.items()}
         info["is_success"] = self.is_success(snap) if succeeded is None else succeeded
         info["hand_to_goal"] = hand_to_goal(snap, self.goal) if distance is None else distance
-        info["action"] = ACTIONS[self.action_index]
+        info["action"] = self.vocab.actions[self.action_index]
         info["slot"] = self.slot
         info["target_displacement"] = float(snap.displacement[self.goal.target])
         info["touch"] = snap.touch
