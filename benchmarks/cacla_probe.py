@@ -23,9 +23,9 @@ import numpy as np
 from actionwords.analysis.stats import summarize
 from actionwords.cacla import CaclaAgent, run_episode, train, training_plan
 from actionwords.config import Config, with_overrides
-from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.lexicon import ACTIONS, N_SLOTS, SHAPES, all_scenes
 from actionwords.seeding import component_rng
-from actionwords.world.env import OBS_SIZE, ICubTableEnv
+from actionwords.world.env import N_JOINTS, OBS_SIZE, ICubTableEnv
 
 
 def parse_value(text: str):
@@ -40,7 +40,7 @@ def failure_reason(env) -> str:
     snap = env.snapshot()
     goal, mem, rc = env.goal, env.memory, env.config.reward
     t = goal.target
-    others = np.arange(3) != t
+    others = np.arange(len(SHAPES)) != t
     if goal.action == "point":
         if mem.ever_touched.any():
             return "touched an object"
@@ -69,7 +69,7 @@ def probe_episodes(seed: int, actions, per_pair: int, n_scenes: int) -> list[tup
     rng = component_rng(seed, "probe.eval")
     episodes = []
     for a in actions:
-        for s in range(3):
+        for s in range(N_SLOTS):
             for _ in range(per_pair):
                 episode_seed = int(rng.integers(2**31))
                 episodes.append((a, s, int(rng.integers(n_scenes)), episode_seed))
@@ -109,9 +109,9 @@ def main(argv=None) -> int:
     seed = config.seed
     scenes = all_scenes()
     env = ICubTableEnv(config.env)
-    agent = CaclaAgent(OBS_SIZE, 4, config.cacla, component_rng(seed, "actor.init"))
+    agent = CaclaAgent(OBS_SIZE, N_JOINTS, config.cacla, component_rng(seed, "actor.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes),
-                         combos=[(a, s) for a in acts for s in range(3)], shares=config.cacla.action_shares)
+                         combos=[(a, s) for a in acts for s in range(N_SLOTS)], shares=config.cacla.action_shares)
     t0 = time.perf_counter()
     curve = train(env, agent, plan, scenes, component_rng(seed, "actor.train"))
     train_s = time.perf_counter() - t0
