@@ -79,7 +79,7 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
         run_dir = out / f"seed{s}"
         if (run_dir / COMPLETE).is_file():
             wanted = json.loads(json.dumps(load_config(config_file, seed=s, quick_budget=quick).to_dict()))
-            if read_json(run_dir / "config.json", "config file") != wanted:
+            if _trained_with(run_dir / "config.json") != wanted:
                 raise ValueError(f"{run_dir} was trained with another configuration than this sweep's; "
                                  "use a new --out folder")
     prog = Progress(progress)
@@ -256,6 +256,16 @@ def _store(out: Path, seed: int, result: dict) -> bool:
     if result.get("archive") is not None:
         unpack_run(result["archive"], out / f"seed{seed}", trained_on=result.get("host"))
     return (out / f"seed{seed}" / COMPLETE).is_file()
+
+
+def _trained_with(path: Path) -> Any:
+    """A finished seed's config as this version writes it (keys added since filled in as ``load_run`` does)."""
+    from actionwords.experiment.runs import load_config_file
+
+    try:
+        return json.loads(json.dumps(load_config_file(path).to_dict()))
+    except ValueError:
+        return read_json(path, "config file")
 
 
 def run_seed(seed: int, out: str, token: str, quick: bool, config: tuple[str, bytes] | None,
