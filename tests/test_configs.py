@@ -39,7 +39,11 @@ def _flat(d: dict, prefix: str = "") -> dict:
 
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
 def test_each_config_changes_only_what_it_sets(path):
-    changed = {k for k, v in _flat(load_config(path).to_dict()).items() if v != _flat(Config().to_dict())[k]}
+    config = load_config(path)
+    changed = {k for k, v in _flat(config.to_dict()).items() if v != _flat(Config().to_dict())[k]}
+    if "cacla.action_shares" not in _flat(read_file(path)):  # derived: one equal share per verb
+        assert list(config.cacla.action_shares) == [1.0] * len(config.world.actions)
+        changed.discard("cacla.action_shares")
     assert changed and changed <= set(_flat(read_file(path)))
 
 
