@@ -34,6 +34,7 @@ import numpy as np
 from actionwords.checks import is_real
 from actionwords.fileio import write_npz
 from actionwords.lexicon import N_ACTIONS, N_SCENES, N_SLOTS, one_hot
+from actionwords.rollout import Switch, rollout
 
 
 @dataclass
@@ -226,8 +227,12 @@ class CaclaAgent:
 def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator | None = None,
                 learn: bool = False, seed: int | None = None,
                 on_step: Callable[[np.ndarray, np.ndarray, dict], None] | None = None) -> dict:
-    """One episode; explores and learns when ``learn`` (then ``rng`` drives exploration), greedy otherwise.
+    """One episode of the plain Gymnasium loop; explores and learns when ``learn`` (then ``rng`` drives
+    exploration), greedy otherwise.
 
+    It needs nothing but ``reset`` and ``step`` (and ``info["is_success"]``, ``info["hand_to_goal"]``), so
+    the learner can be tested on toy problems and trained by the first-success protocol on any env.  The
+    world's own rollout, with window-end judging, command changes and recording, is ``rollout.rollout``.
     Returns ``{"return", "success", "steps", "final_distance"}``.
     """
     obs, info = env.reset(seed=seed, options=options)
@@ -354,35 +359,18 @@ def evaluate(env, agent: CaclaAgent, episodes: list[tuple[int, int, int]], scene
         options = {"action": a, "slot": s, "scene": scenes[si]}
         if target_code is not None:
             options["target_code"] = target_code(scenes[si], a, s)
-        obs, info = env.reset(seed=int(rng.integers(2**31)), options=options)
+        env.reset(seed=int(rng.integers(2**31)), options=options)
         steps = env.config.episode_steps
+        change = None
         if switch is not None:
-            env.allow_termination = False  # the first command may not end the episode
-        obs_trace, hid_trace, hand_trace = [], [], [env.world.hand_position()]
-        total = 0.0
-        for t in range(steps):
-            if switch is not None and t == steps // 2:
-                na, ns = switch[i]
-                code = target_code(scenes[si], na, ns) if target_code is not None else None
-                env.set_command(na, ns, code)
-                env.allow_termination = True
-                obs = env.observe()
-            if record:
-                obs_trace.append(obs)
-                hid_trace.append(agent.hidden(obs))
-            obs, r, terminated, truncated, info = env.step(agent.act(obs))
-            total += r
-            if record:
-                hand_trace.append(env.world.hand_position())
-            if terminated or truncated:
-                break
-        res = {"action": a, "slot": s, "scene": si, "success": bool(info["is_success"]), "return": total,
-               "final_distance": float(info["hand_to_goal"])}
+            na, ns = switch[i]
+            change = Switch(steps // 2, na, ns, target_code(scenes[si], na, ns) if target_code is not None else None)
+        out = rollout(env, agent, steps, switch=change, switch_extends=False, record=record)
+        res = {"action": a, "slot": s, "scene": si, "success": out["met_now"], "return": out["return"],
+               "final_distance": out["final_distance"]}
         if switch is not None:
             res["new_action"], res["new_slot"] = switch[i]
         if record:
-            res["obs"] = np.array(obs_trace)
-            res["al_hid"] = np.array(hid_trace)
-            res["hand"] = np.array(hand_trace)
+            res["obs"], res["al_hid"], res["hand"] = out["obs"], out["al_hid"], out["hand"]
         results.append(res)
     return results

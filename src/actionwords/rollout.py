@@ -34,13 +34,16 @@ class Switch:
 
 
 def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, learn: bool = False,
-            switch: Switch | None = None, record: bool = False,
+            switch: Switch | None = None, switch_extends: bool = True, record: bool = False,
             on_step: Callable[[int, np.ndarray, np.ndarray, dict], None] | None = None) -> dict:
     """Run ``steps`` control steps (more with a ``switch``) of the current command; judge it at the end.
 
     Explores (``rng`` drives the noise) when ``rng`` is given, acts greedily otherwise; learns by the
     agent's rule when ``learn``.  ``on_step(t, obs, action, info)`` is called after every step.
-    Returns ``success`` and ``reason`` (the judgement), ``return``, ``steps``, ``final_distance``, the
+    With ``switch_extends`` off, a switched rollout keeps its ``steps`` (the first-success protocol's
+    changed command, at half the episode); with a switch the env may not terminate before it.
+    Returns ``success`` and ``reason`` (the judgement at the window's end), ``met_now`` (the success
+    test of the last step, which the first-success protocol reports), ``return``, ``steps``, ``final_distance``, the
     target's planar displacement and its gain in distance from the shoulder (``target_outward``), and
     with ``record`` the per-step observations ``obs``, actor hidden activations ``al_hid``, fingertip
     positions ``hand`` (one more than steps) and the index of the command in force ``command`` (0, or
@@ -48,7 +51,9 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     """
     if learn and rng is None:
         raise ValueError("rollout: learning needs an rng for exploration")
-    total_steps = steps + (switch.step if switch is not None else 0)
+    total_steps = steps + (switch.step if switch is not None and switch_extends else 0)
+    if switch is not None:
+        env.allow_termination = False  # the first command may not end the episode
     obs = env.observe()
     total, t = 0.0, 0
     terminated = False
@@ -58,6 +63,7 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     for t in range(total_steps):
         if switch is not None and t == switch.step:
             env.set_command(switch.action, switch.slot, switch.target_code)
+            env.allow_termination = True
             obs = env.observe()
             command = 1
         if record:
@@ -89,6 +95,7 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
         "target_moved": float(snap.displacement[goal.target]),
         "target_outward": outward(snap, goal),
         "terminated": bool(terminated),
+        "met_now": bool(info.get("is_success", False)),  # the command met at the last step (first success)
     }
     if record:
         result["obs"] = np.array(trace["obs"])
