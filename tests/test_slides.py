@@ -128,3 +128,16 @@ def test_the_env_pays_history_as_changes_from_the_command_start():
     _, _, _, _, info = env.step(np.zeros(4))
     assert info["reward_disturbed"] == pytest.approx(env.memory.last_levels["disturbed"])  # the first change
     env.close()
+
+
+def test_a_pull_failure_is_filed_under_pull():
+    from actionwords.stream import _reason_kind
+
+    g, cfg = goal("pull")
+    wrong = judge(snap(CENTRE, 0.06), EpisodeMemory(), g, cfg, NAMES).reason
+    short = judge(snap(CENTRE, -0.03), EpisodeMemory(), g, cfg, NAMES).reason
+    assert _reason_kind(wrong, "pull") == "pull: target pushed away from the robot"
+    assert _reason_kind(short, "pull") == "pull: target moved too little"
+    g, cfg = goal("push")
+    assert _reason_kind(judge(snap(CENTRE, -0.06), EpisodeMemory(), g, cfg, NAMES).reason, "push") == \
+        "push: target pulled towards the robot"

@@ -219,7 +219,7 @@ def summarize_commands(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULA
     reasons: dict[str, int] = {}
     for r in results:
         if not r["success"]:
-            kind = _reason_kind(r["reason"])
+            kind = _reason_kind(r["reason"], actions[r["action"]])
             reasons[kind] = reasons.get(kind, 0) + 1
     return {
         "success_rate": _rate(r["success"] for r in results),
@@ -237,14 +237,16 @@ def summarize_commands(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULA
     }
 
 
-def _reason_kind(reason: str) -> str:
-    """A failure reason without its numbers and object names, e.g. "fingertip from the spot"."""
+def _reason_kind(reason: str, verb: str = "push") -> str:
+    """A failure reason without its numbers and object names, e.g. "fingertip from the spot"; ``verb``
+    names the slide (push or pull) whose target moved too little."""
     for key, kind in (("from the spot", "point: fingertip off the spot"),
                       ("touches the", "point: arm touching an object at the end"),
                       ("does not touch", "touch: no contact with the target at the end"),
                       ("a touch must move it", "touch: target moved"),
+                      ("not pulled", "pull: target pushed away from the robot"),
                       ("pulled", "push: target pulled towards the robot"),
-                      (" of ", "push: target moved too little"),
+                      (" of ", f"{verb}: target moved too little"),
                       ("fell", "an object fell"),
                       ("allowed", "another object moved")):
         if key in reason:
