@@ -299,6 +299,340 @@ def run(args) -> dict:
 
 
 # ---------------------------------------------------------------------------
+# --task stream: the command-stream protocol (actionwords.stream)
+# ---------------------------------------------------------------------------
+
+#: the stream's checkpoint evaluation, per action-slot pair: commands in chains, first commands from the rest
+#: region, changed commands (benchmarks/stream_probe.py's 20 / 5 / 10 at ``--eval-per-pair 20``)
+STREAM_EVAL_DEFAULT = 20
+STREAM_GOALS = (0.8, 0.9)
+#: about the env steps CACLA's default plan takes on the stream: 200 commands per slot x 3 slots x 60 steps, and
+#: the changed commands' extra steps (a quarter of them, 17.5 steps on average); sets the default ``--eval-every``
+STREAM_PLAN_STEPS = 117_000
+
+
+def stream_eval_sizes(per_pair: int) -> dict:
+    """Commands per pair of each evaluation: chains ``per_pair``, rest ``per_pair / 4``, switches ``per_pair / 2``."""
+    return {"chains": per_pair, "rest": max(1, math.ceil(per_pair / 4)), "switches": max(1, math.ceil(per_pair / 2))}
+
+
+def stream_env():
+    """The stream's env, ``EnvConfig()`` (``Config().env``): 60-step windows judged at their end, never
+    terminated at success, first postures from the whole workspace."""
+    from actionwords.config import Config
+    from actionwords.world.env import ICubTableEnv
+
+    return ICubTableEnv(Config().env)
+
+
+class CountSteps:
+    """The env with its ``step`` calls counted; everything else is the env's own (``stream.train_stream`` and
+    ``rollout`` read ``config``, ``world``, ``observe``, ``judge`` ... from it)."""
+
+    def __init__(self, env):
+        self._env = env
+        self.steps = 0
+
+    def step(self, action):
+        self.steps += 1
+        return self._env.step(action)
+
+    def __getattr__(self, name):
+        return getattr(self._env, name)
+
+
+class StreamCommands(gym.Wrapper):
+    """The command stream as Gymnasium episodes: one command's window an episode, for an SB3 learner.
+
+    Commands come as ``stream.train_stream`` gives them to CACLA: the 9 action-slot pairs in shuffled rounds
+    (``cacla.training_plan``), a scene drawn for each command, kept while a stream lasts.  The first ``reset``
+    starts a stream from a random workspace posture; each later one continues it (``options["arm"] = "keep"``:
+    the arm where the last window left it, the objects tidied back) except for the ``train_restart_share``
+    that start a new stream (posture and scene anew).  ``train_switch_share`` of the commands change to another
+    command at a step drawn in ``switch_first_step..switch_last_step`` (``env.set_command``; the observation
+    returned by that step already shows the new command), and the new command gets a full window, as
+    ``rollout`` runs it.  The reward is the env's, step by step, as CACLA gets it.  An episode is never
+    terminated; it is truncated at its window's end, where ``info["is_success"]`` is the command in force
+    judged there (``env.judge``).
+    """
+
+    def __init__(self, env, seed: int, protocol=None):
+        from actionwords.analysis.stats import ALL_COMBOS
+        from actionwords.stream import ProtocolConfig
+
+        super().__init__(env)
+        self.protocol = protocol or ProtocolConfig()
+        self.rng = component_rng(seed, "baselines.stream.commands")
+        self.scenes = all_scenes()
+        self.combos = list(ALL_COMBOS)
+        self.window = env.unwrapped.config.episode_steps
+        self._round: list[tuple[int, int]] = []
+        self.scene_index = 0
+        self.switch = None
+        self.t = 0
+        self.length = self.window
+        self.steps = self.commands = self.restarts = self.switches = 0
+
+    def _next_pair(self) -> tuple[int, int]:
+        if not self._round:
+            self._round = [self.combos[k] for k in self.rng.permutation(len(self.combos))]
+        return self._round.pop(0)
+
+    def reset(self, *, seed=None, options=None):  # noqa: ARG002 - the stream chooses its own commands
+        from actionwords.stream import _switch
+
+        p, rng = self.protocol, self.rng
+        a, s = self._next_pair()
+        si = int(rng.integers(len(self.scenes)))
+        restart = self.commands == 0 or rng.random() < p.train_restart_share
+        if restart:
+            self.scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
+        scene = self.scenes[self.scene_index]
+        obs, info = self.env.reset(seed=int(rng.integers(2**31)),
+                                   options={"action": a, "slot": s, "scene": scene, "arm": None if restart else "keep"})
+        self.switch = _switch(rng, p, self.combos, a, s, scene, None) if rng.random() < p.train_switch_share else None
+        self.t = 0
+        self.length = self.window + (self.switch.step if self.switch is not None else 0)
+        self.commands += 1
+        self.restarts += int(restart)
+        self.switches += int(self.switch is not None)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, _, info = self.env.step(action)
+        self.t += 1
+        self.steps += 1
+        info.pop("window_success", None)  # the env's own window is counted from reset, not from a switch
+        info.pop("reason", None)
+        env = self.env.unwrapped
+        if self.switch is not None and self.t == self.switch.step:
+            env.set_command(self.switch.action, self.switch.slot, self.switch.target_code)
+            obs = env.observe()
+        truncated = self.t >= self.length and not terminated
+        if truncated:
+            verdict = env.judge()
+            info["is_success"] = info["window_success"] = bool(verdict.success)
+            info["reason"] = verdict.reason
+        return obs, reward, terminated, truncated, info
+
+
+class SB3Actor:
+    """An SB3 model as the actor ``rollout`` runs: ``act`` (greedy), ``hidden`` and ``config``."""
+
+    def __init__(self, model):
+        import types
+
+        self.model = model
+        self.config = types.SimpleNamespace(learn_applied_action=False)  # read only when learning
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """``model.predict(obs, deterministic=True)`` without its per-call overhead (the tests hold the two
+        equal): SAC ``tanh(mu(latent_pi(obs)))``, PPO ``clip(action_net(policy_net(obs)), -1, 1)``."""
+        import torch
+
+        policy = self.model.policy
+        with torch.no_grad():
+            x = torch.as_tensor(np.asarray(obs, dtype=np.float32)).reshape(1, -1)
+            if hasattr(policy, "actor"):  # SAC: a squashed Gaussian's mean, rescaled to the action box
+                a = policy.unscale_action(torch.tanh(policy.actor.mu(policy.actor.latent_pi(x))).numpy())
+            else:  # PPO: the Gaussian's mean, clipped to the action box
+                a = np.clip(policy.action_net(policy.mlp_extractor.policy_net(x)).numpy(),
+                            policy.action_space.low, policy.action_space.high)
+        return a[0]
+
+    def hidden(self, obs: np.ndarray) -> np.ndarray:
+        """The actor network's last hidden layer (PPO: ``mlp_extractor.policy_net``, SAC: ``actor.latent_pi``)."""
+        import torch
+
+        policy = self.model.policy
+        net = policy.actor.latent_pi if hasattr(policy, "actor") else policy.mlp_extractor.policy_net
+        with torch.no_grad():
+            x = torch.as_tensor(np.asarray(obs, dtype=np.float32)).reshape(1, -1)
+            return net(x).numpy()[0].astype(float)
+
+
+def stream_evaluation(env, agent, eval_seed: int, per_pair: int = STREAM_EVAL_DEFAULT) -> dict:
+    """``benchmarks/stream_probe.py``'s greedy evaluation with its random streams drawn from ``eval_seed``:
+    chains of 5 commands from random workspace postures, first commands from the rest region, changed commands."""
+    from actionwords import stream as S
+    from actionwords.analysis.stats import ALL_COMBOS
+
+    pr, scenes = S.ProtocolConfig(), all_scenes()
+    n = stream_eval_sizes(per_pair)
+    steps0 = env.steps
+    chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, n["chains"], component_rng(eval_seed, "e1"),
+                                                    len(scenes), pr.chain_length),
+                          pr.chain_length, scenes, component_rng(eval_seed, "e2"), pr)
+    rest = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, n["rest"], component_rng(eval_seed, "e3"), len(scenes)),
+                        1, scenes, component_rng(eval_seed, "e4"), pr, start="rest")
+    switches = S.run_switches(env, agent, S.stream_plan(ALL_COMBOS, n["switches"], component_rng(eval_seed, "e5"),
+                                                        len(scenes)), ALL_COMBOS, scenes, component_rng(eval_seed, "e6"), pr)
+    m = S.summarize_commands(chains)
+    return {"overall": m["success_rate"], **{a: m["by_action"][a] for a in ACTIONS},
+            "rest": S.summarize_commands(rest)["success_rate"],
+            "rest_started_in_rest": float(np.mean([r["from_rest"] for r in rest])),
+            "switch": S.switch_summary(switches)["success_rate"],
+            "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
+            "toward": m["push_toward_robot_rate"], "by_pair": m["by_pair"], "fails": m["failures_by_reason"],
+            "eval_commands": {"chains": len(chains), "rest": len(rest), "switches": len(switches)},
+            "eval_env_steps": env.steps - steps0}
+
+
+class StreamCheckpoints:
+    """The stream evaluation every ``every`` training steps, on an env of its own; CPU and wall seconds kept."""
+
+    partial_path: str | None = None
+    meta: dict = {}
+
+    def __init__(self, agent, every: int, eval_seed: int, per_pair: int, log=print):
+        self.env = CountSteps(stream_env())
+        self.agent = agent
+        self.every = int(every)
+        self.eval_seed, self.per_pair = int(eval_seed), int(per_pair)
+        self.curve: list[dict] = []
+        self.eval_s = self.eval_cpu_s = 0.0
+        self.t0, self.c0 = time.perf_counter(), time.process_time()
+        self.log = log
+        self.partial = StreamCheckpoints.partial_path
+
+    def __call__(self, steps: int, commands: int) -> None:
+        t, c = time.perf_counter(), time.process_time()
+        m = stream_evaluation(self.env, self.agent, self.eval_seed, self.per_pair)
+        self.eval_s += time.perf_counter() - t
+        self.eval_cpu_s += time.process_time() - c
+        wall, cpu = time.perf_counter() - self.t0, time.process_time() - self.c0
+        rec = {"env_steps": int(steps), "commands": int(commands), **m,
+               "wall_s": wall, "cpu_s": cpu, "train_wall_s": wall - self.eval_s, "train_cpu_s": cpu - self.eval_cpu_s}
+        self.curve.append(rec)
+        if self.partial:
+            with open(self.partial, "w") as f:
+                json.dump({"curve": self.curve, **StreamCheckpoints.meta}, f)
+        self.log(f"  steps={steps:>8d} commands={commands:>6d} overall={m['overall']:.3f} point={m['point']:.2f} "
+                 f"touch={m['touch']:.2f} push={m['push']:.2f} rest={m['rest']:.2f} switch={m['switch']:.2f} "
+                 f"train cpu {rec['train_cpu_s']:.0f}s wall {rec['train_wall_s']:.0f}s", flush=True)
+
+    def due(self, steps: int) -> bool:
+        last = self.curve[-1]["env_steps"] if self.curve else 0
+        return steps // self.every > last // self.every
+
+
+def train_stream_cacla(seed: int, steps: int | None, every: int, eval_seed: int, per_pair: int):
+    """``stream.train_stream`` over CACLA's default plan (``episodes_per_slot`` x 3 commands), as
+    ``benchmarks/stream_probe.py`` trains it (the same random streams for a seed); ``steps`` other than
+    None resizes the plan to ``ceil(steps / 180)`` commands per slot."""
+    from dataclasses import asdict
+
+    from actionwords import stream as S
+    from actionwords.cacla import CaclaAgent, training_plan
+    from actionwords.config import Config
+
+    cfg = Config()
+    if steps is not None:
+        cfg.cacla.episodes_per_slot = max(1, math.ceil(steps / (3 * cfg.env.episode_steps)))
+        print(f"cacla: --steps {steps} resizes the plan to episodes_per_slot={cfg.cacla.episodes_per_slot}",
+              file=sys.stderr)
+    env = CountSteps(stream_env())
+    scenes = all_scenes()
+    agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                       component_rng(seed, "cacla.init"))
+    plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
+    ck = StreamCheckpoints(agent, every, eval_seed, per_pair)
+    counts = {"commands": 0, "restarts": 0, "switches": 0}
+
+    def tick(rec: dict) -> None:  # after each training command
+        counts["commands"] += 1
+        counts["restarts"] += int(rec["restart"])
+        counts["switches"] += int("switch" in rec)
+        if ck.due(env.steps):
+            ck(env.steps, counts["commands"])
+
+    ck(0, 0)
+    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol, progress=tick)
+    if ck.curve[-1]["env_steps"] != env.steps:
+        ck(env.steps, counts["commands"])
+    hyper = {"cacla": asdict(cfg.cacla), "protocol": asdict(cfg.protocol)}
+    return ck, env.steps, counts, hyper
+
+
+def train_stream_sb3(algo: str, seed: int, steps: int, every: int, eval_seed: int, per_pair: int, threads: int,
+                     overrides: dict | None = None):
+    """An SB3 learner with the library's defaults on ``StreamCommands`` (``overrides``: for tests only)."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    torch.set_num_threads(threads)
+    env = StreamCommands(stream_env(), seed)
+    cls = {"sac": SAC, "ppo": PPO}[algo]
+    model = cls("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **(overrides or {}))
+    ck = StreamCheckpoints(SB3Actor(model), every, eval_seed, per_pair)
+
+    class Eval(BaseCallback):
+        def _on_step(self) -> bool:
+            if ck.due(self.num_timesteps):
+                ck(self.num_timesteps, env.commands)
+            return True
+
+    ck(0, 0)
+    model.learn(total_timesteps=steps, callback=Eval(), progress_bar=False)
+    if ck.curve[-1]["env_steps"] != model.num_timesteps:
+        ck(model.num_timesteps, env.commands)
+    hyper = {"policy": "MlpPolicy", "defaults": "stable-baselines3 defaults", "net_arch": repr(model.policy_kwargs)}
+    for k in ("learning_rate", "gamma", "batch_size", "buffer_size", "n_steps", "n_epochs", "train_freq",
+              "gradient_steps", "learning_starts", "ent_coef", "tau"):
+        if hasattr(model, k):
+            v = getattr(model, k)
+            hyper[k] = v if isinstance(v, (int, float, str, bool)) else repr(v)
+    counts = {"commands": env.commands, "restarts": env.restarts, "switches": env.switches}
+    return ck, model.num_timesteps, counts, hyper
+
+
+def first_reaching_stream(curve: list[dict], goal: float) -> int | None:
+    """The env steps of the first checkpoint whose overall chain success is at least ``goal``."""
+    for rec in curve:
+        if rec["overall"] >= goal:
+            return int(rec["env_steps"])
+    return None
+
+
+def run_stream(args) -> dict:
+    per_pair = args.eval_per_pair
+    StreamCheckpoints.partial_path = args.out + ".partial" if args.out else None
+    StreamCheckpoints.meta = {"algo": args.algo, "seed": args.seed, "task": "stream", "planned_steps": args.steps}
+    t, c = time.perf_counter(), time.process_time()
+    if args.algo == "cacla":
+        ck, total, counts, hyper = train_stream_cacla(args.seed, args.steps, args.eval_every, args.eval_seed, per_pair)
+    else:
+        ck, total, counts, hyper = train_stream_sb3(args.algo, args.seed, args.steps, args.eval_every,
+                                                    args.eval_seed, per_pair, args.threads)
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    import importlib.metadata as md
+
+    versions = {p: md.version(p) for p in ("gymnasium", "mujoco", "numpy")}
+    if args.algo != "cacla":
+        versions.update({p: md.version(p) for p in ("stable-baselines3", "torch")})
+    final = ck.curve[-1]
+    return {
+        "algo": args.algo, "seed": args.seed, "task": "stream", "planned_steps": args.steps, "env_steps": total,
+        **{k: v for k, v in counts.items()},
+        "eval_every": args.eval_every, "eval_per_pair": per_pair, "eval_sizes": stream_eval_sizes(per_pair),
+        "eval_seed": args.eval_seed, "threads": args.threads, "target": "true slot (one-hot)",
+        "wall_s": wall, "cpu_s": cpu, "train_wall_s": final["train_wall_s"], "train_cpu_s": final["train_cpu_s"],
+        "eval_wall_s": ck.eval_s, "eval_cpu_s": ck.eval_cpu_s,
+        "reached": {f"{g:.1f}": first_reaching_stream(ck.curve, g) for g in STREAM_GOALS},
+        "final": {k: final[k] for k in ("overall", *ACTIONS, "rest", "switch", "chains", "toward", "by_pair",
+                                         "fails", "eval_commands")},
+        "curve": ck.curve,
+        "hyperparameters": hyper,
+        "command": " ".join([os.path.basename(sys.executable), "benchmarks/baselines.py"] + sys.argv[1:]),
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+                    "nice": os.nice(0)},
+        "versions": versions,
+        "actionwords_file": actionwords.__file__,
+    }
+
+
+# ---------------------------------------------------------------------------
 # Report: table and plot from result files
 # ---------------------------------------------------------------------------
 
@@ -326,6 +660,11 @@ def load_result(path: str) -> dict:
 
 
 def report(files: list[str], png: str | None) -> str:
+    streams = [is_stream_file(f) for f in files]
+    if any(streams):
+        if not all(streams):
+            raise SystemExit("--report: stream results (--task stream) and episode results cannot share one table")
+        return report_stream([load_stream_result(f) for f in files], png)
     runs = [load_result(f) for f in files]
     by_algo: dict[str, list[dict]] = {}
     for r in runs:
@@ -408,18 +747,135 @@ def report(files: list[str], png: str | None) -> str:
     return text
 
 
+def stream_name(r: dict, cacla_steps: float | None) -> str:
+    """A stream run's learner and budget, e.g. "CACLA (default plan)", "PPO (348k steps, 3.0x CACLA's)"."""
+    if r["algo"] == "cacla":
+        return "CACLA (default plan)" if r.get("planned_steps") is None else f"CACLA ({r['env_steps'] // 1000}k-step plan)"
+    budget = r.get("planned_steps") or r["env_steps"]
+    times = f", {budget / cacla_steps:.1f}x CACLA's" if cacla_steps else ""
+    name = f"{r['algo'].upper()} ({round(budget / 1000)}k steps{times})"
+    if r.get("stopped_at") is not None:
+        name += f", stopped at {r['stopped_at'] // 1000}k"
+    return name
+
+
+def load_stream_result(path: str) -> dict:
+    """A stream result file, or the ``.partial`` curve of a stream run stopped before its end (its last
+    checkpoint stands for its end)."""
+    with open(path) as fh:
+        r = json.load(fh)
+    if not path.endswith(".partial"):
+        return r
+    last = r["curve"][-1]
+    return {**r, "env_steps": last["env_steps"], "stopped_at": last["env_steps"],
+            "final": {k: last[k] for k in ("overall", *ACTIONS, "rest", "switch", "chains")},
+            "reached": {f"{g:.1f}": first_reaching_stream(r["curve"], g) for g in STREAM_GOALS},
+            "train_cpu_s": last["train_cpu_s"], "train_wall_s": last["train_wall_s"], "wall_s": last["wall_s"]}
+
+
+STREAM_COLOURS = {"cacla": "tab:red", "ppo": "tab:green", "sac": "tab:blue"}
+
+
+def report_stream(runs: list[dict], png: str | None) -> str:
+    """The stream table (mean ± sd over seeds) and the success-vs-steps and -vs-CPU-seconds plot."""
+    cacla = [r["env_steps"] for r in runs if r["algo"] == "cacla" and r.get("planned_steps") is None]
+    cacla_steps = float(np.mean(cacla)) if cacla else None
+    groups: dict[str, list[dict]] = {}
+    for r in sorted(runs, key=lambda r: (r["algo"] != "cacla", r["algo"], r.get("planned_steps") or 0, r["seed"])):
+        groups.setdefault(stream_name(r, cacla_steps), []).append(r)
+
+    def ms(values, fmt="{:.2f}"):
+        values = [v for v in values if v is not None]
+        if not values:
+            return "-"
+        if len(values) == 1:
+            return fmt.format(values[0])
+        return f"{fmt.format(np.mean(values))} ± {fmt.format(np.std(values, ddof=1))}"
+
+    def reach(rs, goal):
+        hits = [r["reached"].get(f"{goal:.1f}") for r in rs]
+        return ", ".join(f"{h:,}" if h is not None else "not reached" for h in hits)
+
+    lines = ["| learner (budget) | seeds | env steps | overall | point | touch | push | from rest | changed command "
+             "| steps to 0.8 | steps to 0.9 | train CPU s | wall s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, rs in groups.items():
+        f = [r["final"] for r in rs]
+        lines.append(
+            f"| {name} | {', '.join(str(r['seed']) for r in rs)} | {ms([r['env_steps'] for r in rs], '{:,.0f}')} "
+            f"| {ms([x['overall'] for x in f])} | " + " | ".join(ms([x[a] for x in f]) for a in ACTIONS)
+            + f" | {ms([x['rest'] for x in f])} | {ms([x['switch'] for x in f])} | {reach(rs, 0.8)} | {reach(rs, 0.9)} "
+            f"| {ms([r['train_cpu_s'] for r in rs], '{:,.0f}')} | {ms([r['wall_s'] for r in rs], '{:,.0f}')} |")
+    text = "\n".join(lines)
+    if png:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), sharey=True)
+        styles = ["-", "--", ":", "-."]
+        seen_algo: dict[str, int] = {}
+        for name, rs in groups.items():
+            algo = rs[0]["algo"]
+            ls = styles[seen_algo.get(algo, 0) % len(styles)]
+            seen_algo[algo] = seen_algo.get(algo, 0) + 1
+            colour = STREAM_COLOURS.get(algo, "k")
+            n = min(len(r["curve"]) for r in rs)  # seeds share the checkpoint schedule: mean by checkpoint
+            for ax, key in zip(axes, ("env_steps", "train_cpu_s")):
+                for r in rs:
+                    ax.plot([c[key] for c in r["curve"]], [c["overall"] for c in r["curve"]], color=colour,
+                            ls=ls, lw=0.8, alpha=0.35)
+                x = [np.mean([r["curve"][k][key] for r in rs]) for k in range(n)]
+                y = [np.mean([r["curve"][k]["overall"] for r in rs]) for k in range(n)]
+                label = f"{name}, " + (f"mean of {len(rs)} seeds" if len(rs) > 1 else f"seed {rs[0]['seed']}")
+                ax.plot(x, y, color=colour, ls=ls, lw=2.2, marker="o", ms=3.5, label=label)
+        for ax, xlabel in zip(axes, ("environment steps of training", "training CPU seconds (evaluations left out)")):
+            for g in STREAM_GOALS:
+                ax.axhline(g, color="grey", ls="--", lw=0.8)
+            ax.set_xlabel(xlabel)
+            ax.grid(alpha=0.3)
+            ax.set_xlim(left=0)
+        if cacla_steps:
+            axes[0].axvline(cacla_steps, color="tab:red", ls=":", lw=1)
+            axes[0].text(cacla_steps, 1.01, " CACLA's plan", color="tab:red", fontsize=8, va="bottom")
+        axes[0].set_ylabel("greedy success, commands in chains of 5")
+        axes[0].set_ylim(-0.02, 1.06)
+        axes[1].legend(loc="upper right", fontsize=8, framealpha=0.9)
+        fig.suptitle("The command stream (true target slot): success judged at each window's end, "
+                     "against training steps and CPU time (thin lines: seeds)", fontsize=10)
+        fig.tight_layout()
+        os.makedirs(os.path.dirname(os.path.abspath(png)), exist_ok=True)
+        fig.savefig(png, dpi=110)
+        plt.close(fig)
+    return text
+
+
+def is_stream_file(path: str) -> bool:
+    with open(path) as fh:
+        return json.load(fh).get("task") == "stream"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", choices=["sac", "ppo", "cacla"])
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--steps", type=int, default=72000, help="environment steps of training")
-    p.add_argument("--eval-every", type=int, default=6000, help="environment steps between greedy evaluations")
-    p.add_argument("--eval-per-pair", type=int, default=4, help="episodes per action-slot pair at each checkpoint")
+    p.add_argument("--steps", type=int, default=None,
+                   help="environment steps of training (default 72000; --task stream: CACLA's plan, and SB3 "
+                        "learners need it)")
+    p.add_argument("--eval-every", type=int, default=None,
+                   help="environment steps between greedy evaluations (default 6000; --task stream: 1/6 of the "
+                        "budget)")
+    p.add_argument("--eval-per-pair", type=int, default=None,
+                   help="episodes per action-slot pair at each checkpoint (default 4; --task stream: commands in "
+                        f"chains per pair, default {STREAM_EVAL_DEFAULT}, with a quarter as many from rest and half "
+                        "as many changed)")
     p.add_argument("--final-per-pair", type=int, default=20, help="episodes per pair in the final evaluation")
     p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation episodes (same for all learners)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (SB3 learners)")
-    p.add_argument("--task", choices=tuple(TASKS), default="fixed40",
-                   help="fixed40: 40 steps, judged at the last (the stored baselines); default: today's task")
+    p.add_argument("--task", choices=(*TASKS, "stream"), default="fixed40",
+                   help="fixed40: 40 steps, judged at the last (the stored baselines); default: today's task; "
+                        "stream: the command-stream protocol (actionwords.stream)")
     p.add_argument("--out", help="result JSON file")
     p.add_argument("--report", nargs="+", metavar="FILE", help="print the table of these result files (and plot)")
     p.add_argument("--png", help="with --report: write the success-vs-steps plot here")
@@ -429,6 +885,17 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.algo is None or args.out is None:
         p.error("--algo and --out are required (or --report FILE...)")
+    if args.task == "stream":
+        if args.algo != "cacla" and args.steps is None:
+            p.error("--task stream: SB3 learners need --steps (CACLA's plan is about 116,000)")
+        if args.eval_per_pair is None:
+            args.eval_per_pair = STREAM_EVAL_DEFAULT
+        if args.eval_every is None:
+            args.eval_every = math.ceil((args.steps or STREAM_PLAN_STEPS) / 6)
+    else:
+        args.steps = 72000 if args.steps is None else args.steps
+        args.eval_every = 6000 if args.eval_every is None else args.eval_every
+        args.eval_per_pair = 4 if args.eval_per_pair is None else args.eval_per_pair
     if args.task == "fixed40" and args.eval_every % EPISODE_STEPS:
         p.error(f"--eval-every must be a multiple of the episode length ({EPISODE_STEPS})")
     if args.eval_every < 1:
@@ -439,8 +906,8 @@ def main(argv: list[str] | None = None) -> int:
             import stable_baselines3  # noqa: F401
         except ImportError:
             p.error("stable-baselines3 is not installed: pip install -e '.[baselines]'")
-    result = run(args)
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)  # the partial curve goes there too
+    result = run_stream(args) if args.task == "stream" else run(args)
     tmp = args.out + ".tmp"
     with open(tmp, "w") as f:
         json.dump(result, f, indent=1)
@@ -448,6 +915,12 @@ def main(argv: list[str] | None = None) -> int:
     if os.path.exists(args.out + ".partial"):
         os.remove(args.out + ".partial")
     fin = result["final"]
+    if args.task == "stream":
+        print(f"{args.algo} seed {args.seed} (stream): {result['env_steps']} steps, train {result['train_cpu_s']:.0f} "
+              f"CPU s ({result['train_wall_s']:.0f} s wall, +{result['eval_wall_s']:.0f} s eval); final overall "
+              f"{fin['overall']:.3f} point {fin['point']:.2f} touch {fin['touch']:.2f} push {fin['push']:.2f} "
+              f"rest {fin['rest']:.2f} switch {fin['switch']:.2f}; reached {result['reached']}")
+        return 0
     print(f"{args.algo} seed {args.seed}: {result['env_steps']} steps in {result['train_wall_s']:.0f} s "
           f"(+{result['eval_wall_s']:.0f} s eval); final success {fin['success_rate']:.3f} "
           f"{fin['by_action']}; reached 90%: {result['reached_90']}")
