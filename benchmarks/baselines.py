@@ -22,10 +22,29 @@ episodes end at success, 60 steps at most, the reaching starting box); there
 CACLA runs its default plan (600 episodes, however many steps they take), and
 steps are counted as they are taken.
 
+``--task stream`` trains and measures every learner under the command-stream
+protocol (``actionwords.stream``, docs/protocol.md): commands one after
+another, the arm never reset, each command judged at the end of its 60-step
+window.  CACLA runs ``stream.train_stream`` over its default plan (200
+commands per slot, about 116,000 steps with the changed commands' extra
+steps), with the random streams of ``benchmarks/stream_probe.py`` for the same
+seed.  SB3 learners train on ``StreamCommands``: one window an episode, each
+``reset`` continuing the stream (``options["arm"] = "keep"``) except for the
+20% that start a new one, a quarter of the commands changed in mid-window,
+the env's reward step by step, episodes truncated, never terminated.  Every
+checkpoint runs ``stream_probe.py``'s greedy evaluation with its streams drawn
+from ``--eval-seed`` (36 chains of 5 commands, 45 first commands from the rest
+region, 90 changed commands at ``--eval-per-pair 20``) and records the CPU
+(process time) and wall seconds spent training so far; the last checkpoint,
+at the end, is the final result.
+
 Run one learner::
 
     nice -n 19 python benchmarks/baselines.py --algo sac --seed 0 --steps 72000 \
         --eval-every 6000 --out benchmarks/results/sac_s0.json
+
+    nice -n 10 python benchmarks/baselines.py --task stream --algo ppo --seed 0 --steps 116000 \
+        --eval-every 19500 --out benchmarks/results/stream-baselines/ppo_116k_s0.json
 
 Table and plot from result files::
 
@@ -595,7 +614,7 @@ def first_reaching_stream(curve: list[dict], goal: float) -> int | None:
     return None
 
 
-def run_stream(args) -> dict:
+def run_stream(args, sb3_overrides: dict | None = None) -> dict:
     per_pair = args.eval_per_pair
     StreamCheckpoints.partial_path = args.out + ".partial" if args.out else None
     StreamCheckpoints.meta = {"algo": args.algo, "seed": args.seed, "task": "stream", "planned_steps": args.steps}
@@ -604,7 +623,7 @@ def run_stream(args) -> dict:
         ck, total, counts, hyper = train_stream_cacla(args.seed, args.steps, args.eval_every, args.eval_seed, per_pair)
     else:
         ck, total, counts, hyper = train_stream_sb3(args.algo, args.seed, args.steps, args.eval_every,
-                                                    args.eval_seed, per_pair, args.threads)
+                                                    args.eval_seed, per_pair, args.threads, sb3_overrides)
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     import importlib.metadata as md
 
