@@ -26,9 +26,9 @@ steps are counted as they are taken.
 protocol (``actionwords.stream``, docs/protocol.md): commands one after
 another, the arm never reset, each command judged at the end of its 60-step
 window.  CACLA runs ``stream.train_stream`` over its default plan (200
-commands per slot, about 116,000 steps with the changed commands' extra
-steps), with the random streams of ``benchmarks/stream_probe.py`` for the same
-seed.  SB3 learners train on ``StreamCommands``: one window an episode, each
+commands per slot, 600 in all: 36,000 steps and the changed commands' extra
+steps, about 38,800), with the random streams of ``benchmarks/stream_probe.py``
+for the same seed.  SB3 learners train on ``StreamCommands``: one window an episode, each
 ``reset`` continuing the stream (``options["arm"] = "keep"``) except for the
 20% that start a new one, a quarter of the commands changed in mid-window,
 the env's reward step by step, episodes truncated, never terminated.  Every
@@ -43,8 +43,8 @@ Run one learner::
     nice -n 19 python benchmarks/baselines.py --algo sac --seed 0 --steps 72000 \
         --eval-every 6000 --out benchmarks/results/sac_s0.json
 
-    nice -n 10 python benchmarks/baselines.py --task stream --algo ppo --seed 0 --steps 116000 \
-        --eval-every 19500 --out benchmarks/results/stream-baselines/ppo_116k_s0.json
+    nice -n 10 python benchmarks/baselines.py --task stream --algo ppo --seed 0 --steps 38800 \
+        --eval-every 6600 --out benchmarks/results/stream-baselines/ppo_39k_s0.json
 
 Table and plot from result files::
 
@@ -327,7 +327,7 @@ STREAM_EVAL_DEFAULT = 20
 STREAM_GOALS = (0.8, 0.9)
 #: about the env steps CACLA's default plan takes on the stream: 200 commands per slot x 3 slots x 60 steps, and
 #: the changed commands' extra steps (a quarter of them, 17.5 steps on average); sets the default ``--eval-every``
-STREAM_PLAN_STEPS = 117_000
+STREAM_PLAN_STEPS = 38_800
 
 
 def stream_eval_sizes(per_pair: int) -> dict:
@@ -779,11 +779,11 @@ def stream_name(r: dict, cacla_steps: float | None) -> str:
 
 
 def load_stream_result(path: str) -> dict:
-    """A stream result file, or the ``.partial`` curve of a stream run stopped before its end (its last
-    checkpoint stands for its end)."""
+    """A stream result file, or the checkpoint curve of a stream run stopped before its end (the ``.partial``
+    file each checkpoint writes, with no "final"): its last checkpoint stands for its end."""
     with open(path) as fh:
         r = json.load(fh)
-    if not path.endswith(".partial"):
+    if "final" in r:
         return r
     last = r["curve"][-1]
     return {**r, "env_steps": last["env_steps"], "stopped_at": last["env_steps"],
@@ -813,6 +813,8 @@ def report_stream(runs: list[dict], png: str | None) -> str:
 
     def reach(rs, goal):
         hits = [r["reached"].get(f"{goal:.1f}") for r in rs]
+        if all(h is None for h in hits):
+            return "not reached"
         return ", ".join(f"{h:,}" if h is not None else "not reached" for h in hits)
 
     lines = ["| learner (budget) | seeds | env steps | overall | point | touch | push | from rest | changed command "
@@ -832,38 +834,50 @@ def report_stream(runs: list[dict], png: str | None) -> str:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), sharey=True)
+        fig, axes = plt.subplots(1, 2, figsize=(12, 5.4), sharey=True)
         styles = ["-", "--", ":", "-."]
         seen_algo: dict[str, int] = {}
+        top = 0.0
         for name, rs in groups.items():
             algo = rs[0]["algo"]
             ls = styles[seen_algo.get(algo, 0) % len(styles)]
             seen_algo[algo] = seen_algo.get(algo, 0) + 1
             colour = STREAM_COLOURS.get(algo, "k")
             n = min(len(r["curve"]) for r in rs)  # seeds share the checkpoint schedule: mean by checkpoint
-            for ax, key in zip(axes, ("env_steps", "train_cpu_s")):
+            top = max([top] + [c["overall"] for r in rs for c in r["curve"]])
+            for ax, key, first in zip(axes, ("env_steps", "train_cpu_s"), (0, 1)):  # log CPU axis: no 0
                 for r in rs:
-                    ax.plot([c[key] for c in r["curve"]], [c["overall"] for c in r["curve"]], color=colour,
-                            ls=ls, lw=0.8, alpha=0.35)
-                x = [np.mean([r["curve"][k][key] for r in rs]) for k in range(n)]
-                y = [np.mean([r["curve"][k]["overall"] for r in rs]) for k in range(n)]
+                    ax.plot([c[key] for c in r["curve"][first:]], [c["overall"] for c in r["curve"][first:]],
+                            color=colour, ls=ls, lw=0.8, alpha=0.35)
+                x = [np.mean([r["curve"][k][key] for r in rs]) for k in range(first, n)]
+                y = [np.mean([r["curve"][k]["overall"] for r in rs]) for k in range(first, n)]
                 label = f"{name}, " + (f"mean of {len(rs)} seeds" if len(rs) > 1 else f"seed {rs[0]['seed']}")
-                ax.plot(x, y, color=colour, ls=ls, lw=2.2, marker="o", ms=3.5, label=label)
-        for ax, xlabel in zip(axes, ("environment steps of training", "training CPU seconds (evaluations left out)")):
+                ax.plot(x, y, color=colour, ls=ls, lw=2.2, marker="o", ms=3.5, label=label if key == "env_steps" else None)
+        ymax = 1.05 if top >= 0.6 else max(0.4, top + 0.08)  # the curves readable; the goals named if off the scale
+        for ax, xlabel in zip(axes, ("environment steps of training",
+                                     "training CPU seconds, log scale (evaluations left out)")):
             for g in STREAM_GOALS:
-                ax.axhline(g, color="grey", ls="--", lw=0.8)
+                if g < ymax:
+                    ax.axhline(g, color="grey", ls="--", lw=0.8)
+                    ax.text(1.0, g, f" {g:.1f}", transform=ax.get_yaxis_transform(), color="grey", fontsize=8,
+                            va="center")
+            if all(g >= ymax for g in STREAM_GOALS):
+                ax.text(0.01, 0.98, "the goals 0.8 and 0.9 lie above this scale: no checkpoint reached them",
+                        transform=ax.transAxes, color="grey", fontsize=8, va="top")
             ax.set_xlabel(xlabel)
-            ax.grid(alpha=0.3)
-            ax.set_xlim(left=0)
+            ax.grid(alpha=0.3, which="both")
+        axes[0].set_xlim(left=0)
+        axes[1].set_xscale("log")
         if cacla_steps:
             axes[0].axvline(cacla_steps, color="tab:red", ls=":", lw=1)
-            axes[0].text(cacla_steps, 1.01, " CACLA's plan", color="tab:red", fontsize=8, va="bottom")
+            axes[0].text(cacla_steps, 0.93, " CACLA's plan", color="tab:red", fontsize=8, va="top",
+                         transform=axes[0].get_xaxis_transform())
         axes[0].set_ylabel("greedy success, commands in chains of 5")
-        axes[0].set_ylim(-0.02, 1.06)
-        axes[1].legend(loc="upper right", fontsize=8, framealpha=0.9)
+        axes[0].set_ylim(-0.01, ymax)
+        fig.legend(loc="lower center", ncol=2, fontsize=9, frameon=False)
         fig.suptitle("The command stream (true target slot): success judged at each window's end, "
                      "against training steps and CPU time (thin lines: seeds)", fontsize=10)
-        fig.tight_layout()
+        fig.tight_layout(rect=(0, 0.11, 1, 1))
         os.makedirs(os.path.dirname(os.path.abspath(png)), exist_ok=True)
         fig.savefig(png, dpi=110)
         plt.close(fig)
@@ -906,7 +920,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--algo and --out are required (or --report FILE...)")
     if args.task == "stream":
         if args.algo != "cacla" and args.steps is None:
-            p.error("--task stream: SB3 learners need --steps (CACLA's plan is about 116,000)")
+            p.error("--task stream: SB3 learners need --steps (CACLA's plan takes about 38,800)")
         if args.eval_per_pair is None:
             args.eval_per_pair = STREAM_EVAL_DEFAULT
         if args.eval_every is None:

@@ -80,11 +80,12 @@ def test_the_stream_wrapper_continues_the_stream_and_judges_each_window_at_its_e
 def test_ppo_on_the_stream_at_a_tiny_budget_and_the_report_reads_both_files(tmp_path):
     pytest.importorskip("stable_baselines3")
     bl = load_baselines()
-    args = argparse.Namespace(algo="ppo", seed=0, steps=240, eval_every=120, eval_per_pair=1, eval_seed=0,
+    args = argparse.Namespace(algo="ppo", seed=0, steps=240, eval_every=240, eval_per_pair=1, eval_seed=0,
                               threads=1, out=str(tmp_path / "ppo_s0.json"))
     r = bl.run_stream(args, sb3_overrides={"n_steps": 120, "batch_size": 60, "n_epochs": 1})
     check_result(r, "ppo")
-    assert r["env_steps"] == 240 and [c["env_steps"] for c in r["curve"]] == [0, 120, 240]
+    assert r["env_steps"] == 240 and [c["env_steps"] for c in r["curve"]] == [0, 240]
+    assert r["commands"] >= 240 // 90 and r["versions"]["stable-baselines3"]
     Path(args.out).write_text(json.dumps(r))  # as main() writes it
 
     cacla = dict(r, algo="cacla", planned_steps=None, seed=1)
