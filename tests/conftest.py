@@ -8,7 +8,15 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+import importlib.util  # noqa: E402
+
 import pytest  # noqa: E402
+
+# The baselines extra's torch wheel (PyPI) brings triton, whose own LLVM crashes the process (SIGSEGV) when
+# triton is first imported after Mesa's EGL, MuJoCo's offscreen renderer, has loaded its LLVM; imported
+# first, both work. torch imports triton lazily, in the first SB3 test, after the rendering tests.
+if importlib.util.find_spec("triton") is not None:
+    import triton  # noqa: E402, F401
 
 
 @pytest.fixture(scope="session")
