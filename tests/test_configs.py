@@ -26,7 +26,7 @@ def test_each_config_trains_with_the_quick_budget(path, tmp_path):
     assert metrics["quick"] is True and metrics["seed"] == 1
     expected = "window_end" if config.protocol.name == "stream" else None
     assert metrics.get("protocol", {}).get("judged") == expected
-    assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
+    assert list(metrics["action"]["by_action"]) == list(config.world.actions)
 
 
 def _flat(d: dict, prefix: str = "") -> dict:

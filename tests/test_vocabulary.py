@@ -87,7 +87,9 @@ def test_training_plan_with_four_verbs_keeps_each_slots_budget():
 
 def test_the_default_config_writes_the_papers_verbs_and_equal_shares():
     values = json.loads(Config().to_json())
-    assert values["world"] == {"actions": list(ACTIONS), "task_modules": []}
+    world = values["world"]
+    assert world["actions"] == list(ACTIONS) and world["task_modules"] == [] and world["max_scenes"] == 0
+    assert [s["name"] for s in world["slots"]] == ["left", "middle", "right"]
     assert values["cacla"]["action_shares"] == [1.0, 1.0, 1.0]
 
 

@@ -251,7 +251,6 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_act(args) -> int:
-    from actionwords.lexicon import Scene
     from actionwords.experiment.act import act
     from actionwords.experiment.runs import load_run, run_vocabulary
     from actionwords.jsonio import dumps
@@ -262,7 +261,7 @@ def cmd_act(args) -> int:
     for sentence in [args.sentence, *args.then]:
         vocab.parse(sentence)
     if args.scene is not None:
-        Scene.parse(args.scene)
+        vocab.parse_scene(args.scene)
     if args.switch_at is not None and not args.then:
         raise UsageError("argument --switch-at: needs a --then command to change to")
     run = load_run(args.run_dir)

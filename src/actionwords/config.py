@@ -22,7 +22,11 @@ refused with a ``ValueError`` that names the dotted key (``cacla.gamma``).
 ``world.actions`` decides the run's verbs (``Config.vocabulary``); every size
 that counts actions follows from it: the actor's and the critic's inputs, the
 training plan and ``cacla.action_shares``, the namer's verb units, the tables
-of the metrics and the report.
+of the metrics and the report.  ``world.slots``, ``world.shapes`` and
+``world.colors`` are the table (``world.layout``), ``world.max_scenes`` how
+many of its scenes a run uses (``Config.scenes``); every size that counts
+slots or object words follows from them.  A table whose slots the arm cannot
+reach is refused here (``world.reach``), before anything is trained.
 """
 
 from __future__ import annotations
@@ -38,19 +42,21 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from actionwords.cacla import CaclaConfig
-from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Vocabulary
+from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Scene, Vocabulary, scene_set
 from actionwords.localizer import LocalizerConfig
 from actionwords.namer import NamerConfig
 from actionwords.stream import ProtocolConfig
 from actionwords.vision import VisionConfig
 from actionwords.world.env import EnvConfig
+from actionwords.world.layout import DEFAULT_COLORS, DEFAULT_SHAPES, DEFAULT_SLOTS, Colour, Layout, Shape, Slot
 
 TARGET_SOURCES = ("localizer", "truth")
 
 
 @dataclass
 class WorldConfig:
-    """The words of a run: which verbs it learns and names, and where their tasks come from."""
+    """The words and the table of a run: which verbs it learns and names, where their tasks come from, the
+    slots, shapes and colours of the table, and how many of its scenes the run uses."""
 
     actions: tuple[str, ...] = ACTIONS
     """the run's verbs, in the order of the actor's ACTION input and the namer's verb units; each needs a task
@@ -58,6 +64,20 @@ class WorldConfig:
     task_modules: tuple[str, ...] = ()
     """Python modules imported before the verbs are checked, each registering one or more tasks (e.g.
     ``"my_pkg.wave"``; importable from the Python path)."""
+    slots: tuple[Slot, ...] = DEFAULT_SLOTS
+    """the table's slots, left to right as the scene text lists them: a name and an (x, y) position on the table
+    (m; x forward from the robot, y to its left), e.g. ``{name = "left", x = 0.25, y = 0.03}``."""
+    shapes: tuple[Shape, ...] = DEFAULT_SHAPES
+    """the objects: a word, a MuJoCo primitive (box, cylinder, sphere, capsule, ellipsoid) and its size (m), e.g.
+    ``{name = "block", type = "box", size = [0.025, 0.025, 0.025]}``; as many as slots."""
+    colors: tuple[Colour, ...] = DEFAULT_COLORS
+    """the colour words and their RGB, e.g. ``{name = "red", rgb = [0.85, 0.1, 0.1]}``; as many as slots."""
+    max_scenes: int = 0
+    """the scenes of a run: every order of the shapes x every order of the colours (n! x n! for n slots), or, when
+    there are more than this (> 0), a sample of this many drawn by the root seed (stream "world.scenes")."""
+
+    def layout(self) -> Layout:
+        return Layout(tuple(self.slots), tuple(self.shapes), tuple(self.colors))
 
     def validate(self) -> None:
         from actionwords import tasks
@@ -71,8 +91,14 @@ class WorldConfig:
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
                 raise ValueError(f"world.task_modules: cannot import {name!r} ({type(exc).__name__}: {first})") \
                     from None
+        from actionwords.world.build import check_on_table
+        from actionwords.world.reach import check_reach
+
+        layout = self.layout().check()
+        if isinstance(self.max_scenes, bool) or not isinstance(self.max_scenes, int) or self.max_scenes < 0:
+            raise ValueError(f"world.max_scenes must be an integer >= 0 (0: every scene), got {self.max_scenes!r}")
         try:
-            vocab = Vocabulary(self.actions)
+            vocab = Vocabulary(self.actions, layout)
         except ValueError as exc:
             raise ValueError(f"world.actions: {exc}") from None
         known = tasks.registered()
@@ -80,9 +106,16 @@ class WorldConfig:
             if verb not in known:
                 raise ValueError(f"world.actions: no task is registered for the verb {verb!r} (registered: "
                                  f"{', '.join(known)}); name the module that registers it in world.task_modules")
+        check_reach(layout)  # first: a slot beyond the table is beyond the arm too, and that is the message
+        check_on_table(layout)
 
     def vocabulary(self) -> Vocabulary:
-        return Vocabulary(self.actions)
+        return Vocabulary(self.actions, self.layout())
+
+    def n_scenes(self) -> int:
+        """How many scenes a run uses."""
+        n = self.vocabulary().n_scenes
+        return n if self.max_scenes <= 0 else min(n, self.max_scenes)
 
 
 @dataclass
@@ -98,7 +131,8 @@ class ExperimentConfig:
     object at the position the localizer points at (a localizer error makes the robot act on that object),
     "word" = the object the command word names (the actor is then taught to go elsewhere than its input says)."""
     n_train: int = 144
-    """localizer data: inputs in the training part of the seeded split (of 216; paper: 2/3)."""
+    """localizer data: inputs in the training part of the seeded split (of 216, 36 scenes x 6 words, on the paper's
+    table; paper: 2/3); fewer than the data set's inputs."""
     eval_episodes_per_combo: int = 20
     """greedy evaluation episodes per (action, slot) pair, from unseen initial postures."""
     namer_train_episodes: int = 360
@@ -127,8 +161,8 @@ class ExperimentConfig:
                              f"got {self.target_source!r}")
         if self.train_goal not in ("attended", "word"):
             raise ValueError(f"experiment.train_goal must be 'attended' or 'word', got {self.train_goal!r}")
-        if not 1 <= self.n_train <= 215:
-            raise ValueError(f"experiment.n_train must be in 1..215, got {self.n_train!r}")
+        if self.n_train < 1:
+            raise ValueError(f"experiment.n_train must be >= 1, got {self.n_train!r}")
         for key in ("eval_episodes_per_combo", "namer_train_episodes", "namer_test_episodes"):
             if getattr(self, key) < 1:
                 raise ValueError(f"experiment.{key} must be >= 1, got {getattr(self, key)!r}")
@@ -139,7 +173,8 @@ class ExperimentConfig:
         """``heldout_pairs`` name known verbs (``known``: the registered tasks) at slots; the run's own verbs
         (``vocab``) where they are used (``heldout_rotation`` off)."""
         actions = vocab.actions if not self.heldout_rotation else tuple(dict.fromkeys(vocab.actions + known))
-        pairs = self._pair_indices(actions)
+        slots = vocab.slots if not self.heldout_rotation else tuple(dict.fromkeys(vocab.slots + SLOTS))
+        pairs = self._pair_indices(actions, slots)
         if len(set(pairs)) != len(pairs):
             raise ValueError("experiment.heldout_pairs must not repeat a pair")
         if len(pairs) >= vocab.n_actions * vocab.n_slots:
@@ -149,16 +184,16 @@ class ExperimentConfig:
 
     def heldout_pair_indices(self, vocab: Vocabulary = DEFAULT_VOCABULARY) -> list[tuple[int, int]]:
         """``heldout_pairs`` as (action index, slot index) of ``vocab``."""
-        return self._pair_indices(vocab.actions)
+        return self._pair_indices(vocab.actions, vocab.slots)
 
-    def _pair_indices(self, actions: tuple[str, ...]) -> list[tuple[int, int]]:
+    def _pair_indices(self, actions: tuple[str, ...], slots: tuple[str, ...]) -> list[tuple[int, int]]:
         out = []
         for text in self.heldout_pairs:
             words = str(text).lower().split()
-            if len(words) != 2 or words[0] not in actions or words[1] not in SLOTS:
-                raise ValueError(f"experiment.heldout_pairs: {text!r} must be 'ACTION SLOT', e.g. 'push right' "
-                                 f"(actions {'/'.join(actions)}, slots {'/'.join(SLOTS)})")
-            out.append((actions.index(words[0]), SLOTS.index(words[1])))
+            if len(words) != 2 or words[0] not in actions or words[1] not in slots:
+                raise ValueError(f"experiment.heldout_pairs: {text!r} must be 'ACTION SLOT', e.g. "
+                                 f"'{actions[-1]} {slots[-1]}' (actions {'/'.join(actions)}, slots {'/'.join(slots)})")
+            out.append((actions.index(words[0]), slots.index(words[1])))
         return out
 
 
@@ -181,8 +216,12 @@ class Config:
 
     @property
     def vocabulary(self) -> Vocabulary:
-        """The run's words (``world.actions`` and the table's object words)."""
+        """The run's words (``world.actions`` and the table's object words and slots)."""
         return self.world.vocabulary()
+
+    def scenes(self) -> list[Scene]:
+        """The run's scenes (``world.max_scenes``; a sample is drawn by the root seed)."""
+        return scene_set(self.vocabulary, self.world.max_scenes, self.seed)
 
     def validate(self) -> "Config":
         """Check every section; ``ValueError`` naming the dotted key of the first bad value."""
@@ -198,6 +237,11 @@ class Config:
             except ValueError as exc:
                 raise ValueError(_name_key(name, section, str(exc))) from None
         vocab = self.vocabulary
+        n_inputs = self.world.n_scenes() * vocab.n_object_words  # the localizer's data set
+        if not 1 <= self.experiment.n_train < n_inputs:
+            raise ValueError(f"experiment.n_train must be in 1..{n_inputs - 1} (the localizer's data set has "
+                             f"{n_inputs} inputs: {self.world.n_scenes()} scenes x {vocab.n_object_words} object "
+                             f"words), got {self.experiment.n_train!r}")
         if len(self.cacla.action_shares) != vocab.n_actions:
             raise ValueError(f"cacla.action_shares must have one weight per verb of world.actions "
                              f"({vocab.n_actions}: {', '.join(vocab.actions)}), got {list(self.cacla.action_shares)!r}")
@@ -313,6 +357,10 @@ def _build(cls: type, values: Any, prefix: str) -> Any:
         kwargs[k] = _coerce(dotted, v, hints[k])
     for f in dataclasses.fields(cls):  # start from the defaults, nested sections included (each section's own,
         if f.name not in kwargs:         # not as a whole Config fills them in for its verbs)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                which = f" (of {values['name']!r})" if isinstance(values.get("name"), str) else ""
+                raise ValueError(f"config key {prefix}.{f.name} is missing{which}" if prefix else
+                                 f"config key {f.name} is missing")
             kwargs[f.name] = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
     return cls(**kwargs)
 

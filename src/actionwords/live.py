@@ -31,12 +31,9 @@ from actionwords import dataset
 from actionwords.checks import is_int
 from actionwords.lexicon import (
     DEFAULT_VOCABULARY,
-    N_SLOTS,
-    SLOTS,
     Command,
     Scene,
     Vocabulary,
-    all_scenes,
     one_hot,
 )
 from actionwords.seeding import component_rng, component_seed
@@ -50,10 +47,9 @@ SEED_LIMIT = 2**32
 
 
 
-def scene_for(seed: int) -> Scene:
-    """The scene ``act`` draws for ``seed`` when it is given none."""
-    scenes = all_scenes()
-    return scenes[int(component_rng(seed, "act.scene").integers(len(scenes)))]
+def scene_for(seed: int, vocab: Vocabulary = DEFAULT_VOCABULARY) -> Scene:
+    """The scene ``act`` draws for ``seed`` when it is given none (of ``vocab``'s table)."""
+    return vocab.scene_at(int(component_rng(seed, "act.scene").integers(vocab.n_scenes)))
 
 
 def check_seed(seed: Any) -> int:
@@ -62,13 +58,13 @@ def check_seed(seed: Any) -> int:
     return int(seed)
 
 
-def parse_scene(text: Any) -> Scene | None:
+def parse_scene(text: Any, vocab: Vocabulary = DEFAULT_VOCABULARY) -> Scene | None:
     """A scene's text, or None / "" / "random" for the one the seed draws."""
     if text is None or (isinstance(text, str) and text.strip().lower() in ("", "random")):
         return None
     if not isinstance(text, str):
         raise ValueError(f"scene {text!r} must be text like 'red ball, green block, blue cylinder' or 'random'")
-    return Scene.parse(text)
+    return vocab.parse_scene(text)
 
 
 def parse_command(text: Any, vocab: Vocabulary = DEFAULT_VOCABULARY) -> Command:
@@ -84,8 +80,8 @@ class RetinaCache:
     As ``dataset.build`` renders them, by one world and one camera, which live in a thread of their own.
     """
 
-    def __init__(self, vision):
-        self.vision = vision
+    def __init__(self, vision, layout=None):
+        self.vision, self.layout = vision, layout
         self._images: dict[Scene, np.ndarray] = {}
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="actionwords-retina")
         self._world = self._camera = None
@@ -100,7 +96,7 @@ class RetinaCache:
                 from actionwords.world.camera import Camera
                 from actionwords.world.physics import TableWorld
 
-                self._world = TableWorld()
+                self._world = TableWorld() if self.layout is None else TableWorld(layout=self.layout)
                 self._camera = Camera(self._world.model)
             rgb = dataset.render_scene(self._world, self._camera, scene)
             self._images[scene] = retina_image(rgb, self.vision)
@@ -202,12 +198,13 @@ class LiveEpisode:
         seen_slot = int(np.argmax(tl_out))
         attended = true_slot if self.cfg.experiment.target_source == "truth" else seen_slot
         return {"tl_out": np.asarray(tl_out, dtype=float).ravel(), "tl_hid": np.asarray(tl_hid, dtype=float).ravel(),
-                "true_slot": true_slot, "seen_slot": seen_slot, "code": one_hot(attended, N_SLOTS),
+                "true_slot": true_slot, "seen_slot": seen_slot,
+                "code": one_hot(attended, self.run.model.vocab.n_slots),
                 "attended": attended}
 
     def preview(self, scene: Scene | None, seed: int) -> dict:
         """The scene and the initial posture of ``seed``, no command running."""
-        self.scene = scene if scene is not None else scene_for(seed)
+        self.scene = scene if scene is not None else scene_for(seed, self.run.model.vocab)
         self.seed = seed
         self.env.reset(seed=component_seed(seed, "act.posture"), options={"scene": self.scene, "action": 0, "slot": 0})
         self.command, self.running, self.stream, self.obs = None, False, None, None
@@ -216,7 +213,7 @@ class LiveEpisode:
 
     def start(self, command: Command, scene: Scene | None, seed: int) -> dict:
         """A new episode, as ``act`` starts one: scene (drawn by ``seed`` if None), posture of ``seed``."""
-        self.scene = scene if scene is not None else scene_for(seed)
+        self.scene = scene if scene is not None else scene_for(seed, self.run.model.vocab)
         self.seed = seed
         loc = self._localize(command)
         self.obs, self.info = self.env.reset(
@@ -242,8 +239,9 @@ class LiveEpisode:
         self.command, self.loc = command, loc
         self.trace, self.last, self.running = [], None, True
         self.cmd_start_step = self.stream_steps
-        return {"command": str(command), "target_slot": SLOTS[loc["true_slot"]],
-                "localizer_slot": SLOTS[loc["seen_slot"]], "attended_slot": SLOTS[loc["attended"]],
+        slots = self.run.model.vocab.slots
+        return {"command": str(command), "target_slot": slots[loc["true_slot"]],
+                "localizer_slot": slots[loc["seen_slot"]], "attended_slot": slots[loc["attended"]],
                 "localizer_output": [float(v) for v in loc["tl_out"]],
                 "target_source": self.cfg.experiment.target_source, "stream_step": self.stream_steps,
                 "steps_allowed": self.cfg.env.episode_steps}
@@ -291,8 +289,8 @@ class LiveEpisode:
             "steps": len(self.trace),
             "sentence": f"{self.trace[-1]['verb']} {self.trace[-1]['object']}" if self.trace else None,
             "trace": list(self.trace),
-            "target_slot": SLOTS[loc["true_slot"]],
-            "localizer_slot": SLOTS[loc["seen_slot"]],
+            "target_slot": self.run.model.vocab.slots[loc["true_slot"]],
+            "localizer_slot": self.run.model.vocab.slots[loc["seen_slot"]],
             "localizer_output": [float(v) for v in loc["tl_out"]],
             "target_source": self.cfg.experiment.target_source,
             "final_distance": float(info["hand_to_goal"]) if self.trace else None,
@@ -312,7 +310,7 @@ class LiveEpisode:
         return judge(self.env, self.succeeded())
 
     def describe(self) -> dict:
-        return {"scene": str(self.scene), "seed": self.seed, "slots": list(SLOTS),
+        return {"scene": str(self.scene), "seed": self.seed, "slots": list(self.run.model.vocab.slots),
                 "objects": [f"{c} {s}" for c, s in zip(self.scene.colors, self.scene.shapes)]}
 
     def frame(self, camera: str) -> bytes:

@@ -41,7 +41,7 @@ import numpy as np
 
 from .checks import is_int, is_real
 from .fileio import write_npz
-from .lexicon import COLORS, OBJECT_WORDS, SHAPES, SLOTS
+from .lexicon import DEFAULT_VOCABULARY, Vocabulary
 
 FORMAT = "actionwords.localizer/1"
 
@@ -422,10 +422,11 @@ class TargetLocalizer:
         return model
 
 
-def error_breakdown(model: TargetLocalizer, X, Y, word_index, slot_index=None) -> dict:
+def error_breakdown(model: TargetLocalizer, X, Y, word_index, slot_index=None,
+                    vocab: Vocabulary = DEFAULT_VOCABULARY) -> dict:
     """Which inputs the localizer gets wrong.
 
-    ``word_index``: the TARGET word of each row (index into ``lexicon.OBJECT_WORDS``);
+    ``word_index``: the TARGET word of each row (index into ``vocab.object_words``);
     ``slot_index``: the true slot of each row (default: ``argmax Y``; must agree with Y).
     Returns plain JSON-ready values::
 
@@ -451,10 +452,11 @@ def error_breakdown(model: TargetLocalizer, X, Y, word_index, slot_index=None) -
         raise ValueError(f"word_index has {word_index.size} entries for {len(true)} rows")
     pred = model.predict(X)
     correct = pred == true
-    slot_names = list(SLOTS) if model.n_out == len(SLOTS) else [str(i) for i in range(model.n_out)]
+    slots, words = vocab.slots, vocab.object_words
+    slot_names = list(slots) if model.n_out == len(slots) else [str(i) for i in range(model.n_out)]
 
     def word_name(i: int) -> str:
-        return OBJECT_WORDS[i] if 0 <= i < len(OBJECT_WORDS) else str(i)
+        return words[i] if 0 <= i < len(words) else str(i)
 
     def group(mask: np.ndarray) -> dict:
         n = int(mask.sum())
@@ -471,8 +473,8 @@ def error_breakdown(model: TargetLocalizer, X, Y, word_index, slot_index=None) -
     return {
         "n": int(len(true)),
         "accuracy": float(correct.mean()) if len(true) else None,
-        "by_kind": {"color": group(np.isin(names, COLORS)), "shape": group(np.isin(names, SHAPES))},
-        "by_word": {w: group(names == w) for w in OBJECT_WORDS},
+        "by_kind": {"color": group(np.isin(names, vocab.colors)), "shape": group(np.isin(names, vocab.shapes))},
+        "by_word": {w: group(names == w) for w in words},
         "by_slot": {s: group(true == k) for k, s in enumerate(slot_names)},
         "confusion_matrix": matrix.tolist(),
         "confusions": confusions,

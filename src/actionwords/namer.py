@@ -286,6 +286,7 @@ class ActionNamer:
             "config": np.array(json.dumps(self.config.to_dict())),
             "n_inputs": np.array(self.n_inputs),
             "actions": np.array(self.vocab.actions, dtype=str),
+            "object_words": np.array(self.vocab.object_words, dtype=str),
             "W": self.W,
             "Win": self.Win,
             "bias": self.bias,
@@ -295,8 +296,12 @@ class ActionNamer:
         write_npz(path, **arrays)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "ActionNamer":
-        """Read a file written by ``save``; ``ValueError`` (one line) if missing, corrupt or inconsistent."""
+    def load(cls, path: str | os.PathLike, vocab: lexicon.Vocabulary | None = None) -> "ActionNamer":
+        """Read a file written by ``save``; ``ValueError`` (one line) if missing, corrupt or inconsistent.
+
+        ``vocab``: the run's words, which the file's verbs and object words must be; without it the file's
+        verbs on the paper's table (a namer of another table needs its run's ``vocab``).
+        """
         try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in data.files}
@@ -304,13 +309,24 @@ class ActionNamer:
                 raise ValueError(f"file format {int(arrays['format'])}, expected {FILE_FORMAT}")
             config = NamerConfig.from_dict(json.loads(str(arrays["config"])))
             n_inputs = int(arrays["n_inputs"])
-            # files from before the verbs were configurable hold the paper's
-            vocab = lexicon.Vocabulary(tuple(str(a) for a in arrays["actions"])) if "actions" in arrays \
-                else lexicon.DEFAULT_VOCABULARY
+            # files from before the verbs (the object words) were configurable hold the paper's
+            actions = tuple(str(a) for a in arrays["actions"]) if "actions" in arrays else lexicon.ACTIONS
+            words = tuple(str(w) for w in arrays["object_words"]) if "object_words" in arrays \
+                else lexicon.OBJECT_WORDS
+            given = vocab
+            if vocab is None:
+                if words != lexicon.OBJECT_WORDS:
+                    raise ValueError(f"it names the object words {', '.join(words)}, not the paper's table's: "
+                                     "load it with its run's vocabulary")
+                vocab = lexicon.Vocabulary(actions)
         except FileNotFoundError:
             raise ValueError(f"namer file {str(path)!r} does not exist") from None
         except Exception as exc:  # zip, npz, json, key and config errors all mean "not a namer file"
             raise ValueError(f"namer file {str(path)!r} is corrupt or not a namer file: {one_line(exc, with_type=True)}") from None
+        if given is not None and (actions, words) != (given.actions, given.object_words):
+            raise ValueError(f"namer file {str(path)!r} names the verbs {', '.join(actions)} and the object words "
+                             f"{', '.join(words)}; the run's are {', '.join(given.actions)} and "
+                             f"{', '.join(given.object_words)}")
         namer = cls.__new__(cls)
         namer.config, namer.n_inputs, namer.vocab = config, n_inputs, vocab
         N = config.units
@@ -422,7 +438,7 @@ def naming_metrics(namer: ActionNamer, episodes: Sequence[np.ndarray], commands:
     pairs: dict[str, int] = {}
     for a in active:
         for i, j in itertools.combinations(np.flatnonzero(a[-1]), 2):
-            key = f"{lexicon.OBJECT_WORDS[i]}+{lexicon.OBJECT_WORDS[j]}"
+            key = f"{namer.vocab.object_words[i]}+{namer.vocab.object_words[j]}"
             pairs[key] = pairs.get(key, 0) + 1
     all_steps = np.concatenate([a.sum(axis=1) >= 2 for a in active])
     verb_onset, verb_never = mean_onset(verb_ok)

@@ -43,9 +43,9 @@ def action_colors(actions=ACTIONS) -> dict[str, str]:
     return _colors_for(list(actions), ACTION_COLORS)
 
 
-def unit_colors(actions=ACTIONS) -> dict[str, str]:
+def unit_colors(actions=ACTIONS, words=OBJECT_WORDS) -> dict[str, str]:
     """A line colour per namer unit (the verbs, then the object words)."""
-    return _colors_for(list(actions) + list(OBJECT_WORDS), UNIT_COLORS)
+    return _colors_for(list(actions) + list(words), UNIT_COLORS)
 PLOTS = ("localizer.png", "action_success.png", "action_pairs.png", "learning_curve.png", "trajectories.png",
          "namer_outputs.png", "namer_accuracy.png", "generalisation.png")
 
@@ -114,10 +114,10 @@ def plot_localizer(metrics: dict, curves: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def plot_action_success(metrics: dict, path: Path, actions=ACTIONS) -> None:
+def plot_action_success(metrics: dict, path: Path, actions=ACTIONS, slots=SLOTS) -> None:
     act = metrics["action"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True, layout="constrained")
-    for ax, group, names in ((axes[0], "by_action", actions), (axes[1], "by_position", SLOTS)):
+    for ax, group, names in ((axes[0], "by_action", actions), (axes[1], "by_position", slots)):
         x = np.arange(len(names))
         for k, (cond, label, color) in enumerate((("with_localizer", "localizer's target", "#1f77b4"),
                                                   ("with_truth", "true target", "#ff7f0e"))):
@@ -136,19 +136,19 @@ def plot_action_success(metrics: dict, path: Path, actions=ACTIONS) -> None:
     save_figure(fig, path)
 
 
-def plot_action_pairs(metrics: dict, path: Path, actions=ACTIONS) -> None:
+def plot_action_pairs(metrics: dict, path: Path, actions=ACTIONS, slots=SLOTS) -> None:
     act = metrics["action"]
     fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.4), layout="constrained")
     for ax, cond, title in ((axes[0], "with_localizer", "localizer's target"), (axes[1], "with_truth", "true target")):
         grid = np.array([[_num(dig(act, f"{cond}.by_pair").get(f"{a} {s}") if dig(act, f"{cond}.by_pair") else None)
-                          for s in SLOTS] for a in actions])
+                          for s in slots] for a in actions])
         im = ax.imshow(grid, vmin=0, vmax=1, cmap="viridis")
         for i in range(len(actions)):
-            for j in range(len(SLOTS)):
+            for j in range(len(slots)):
                 v = grid[i, j]
                 ax.text(j, i, "–" if not np.isfinite(v) else f"{v:.2f}", ha="center", va="center",
                         color="w" if (not np.isfinite(v) or v < 0.6) else "k")
-        ax.set_xticks(range(len(SLOTS)), SLOTS)
+        ax.set_xticks(range(len(slots)), slots)
         ax.set_yticks(range(len(actions)), actions if ax is axes[0] else [])  # one set of row labels
         ax.set_title(f"success by pair ({title})", fontsize=10)
     fig.colorbar(im, ax=axes, shrink=0.8, label="success rate")
@@ -213,14 +213,14 @@ def plot_learning_curve(curves: dict, path: Path, actions=ACTIONS) -> None:
     save_figure(fig, path)
 
 
-def plot_trajectories(traj: dict, path: Path, actions=ACTIONS) -> None:
+def plot_trajectories(traj: dict, path: Path, actions=ACTIONS, slots=SLOTS) -> None:
     colors = action_colors(actions)
     fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.4))
     slot_xy = traj.get("slot_xy", np.zeros((0, 2)))
     table_z = float(traj.get("table_height", 0.0))
     for k, (x, y) in enumerate(slot_xy):
         top.add_patch(plt.Rectangle((y - 0.025, x - 0.025), 0.05, 0.05, color="#bbb", zorder=0))
-        top.text(y, x - 0.045, SLOTS[k], ha="center", fontsize=8, color="#555")
+        top.text(y, x - 0.045, slots[k] if k < len(slots) else str(k), ha="center", fontsize=8, color="#555")
         side.add_patch(plt.Rectangle((x - 0.025, table_z), 0.05, 0.05, color="#ddd", zorder=0))
     side.axhline(table_z, color="#8b5a2b", lw=2, label="table")
     seen, failed_drawn = set(), False
@@ -257,12 +257,12 @@ def plot_trajectories(traj: dict, path: Path, actions=ACTIONS) -> None:
     save_figure(fig, path)
 
 
-def plot_namer_chain(rec: dict, activation: str, path: Path, actions=ACTIONS) -> None:
+def plot_namer_chain(rec: dict, activation: str, path: Path, actions=ACTIONS, words=OBJECT_WORDS) -> None:
     """The namer's outputs through one chain of commands (the stream protocol), a band per window."""
     y = rec[f"outputs_{activation}"][0]
     starts = list(rec["window_start"]) + [len(y)]
-    units = list(actions) + list(OBJECT_WORDS)
-    colors = unit_colors(actions)
+    units = list(actions) + list(words)
+    colors = unit_colors(actions, words)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 5.4), sharex=True, layout="constrained")
     for u, name in enumerate(units):
         ax = top if u < len(actions) else bottom
@@ -284,15 +284,15 @@ def plot_namer_chain(rec: dict, activation: str, path: Path, actions=ACTIONS) ->
     save_figure(fig, path)
 
 
-def plot_namer_outputs(rec: dict, activation: str, path: Path, actions=ACTIONS) -> None:
+def plot_namer_outputs(rec: dict, activation: str, path: Path, actions=ACTIONS, words=OBJECT_WORDS) -> None:
     if "window_start" in rec:
-        return plot_namer_chain(rec, activation, path, actions)
+        return plot_namer_chain(rec, activation, path, actions, words)
     outputs = rec.get(f"outputs_{activation}")
     commands = rec.get("command", np.array([]))
     n = max(1, len(commands))
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1.2, 3.6), sharey=True, squeeze=False, layout="constrained")
-    units = list(actions) + list(OBJECT_WORDS)
-    colors = unit_colors(actions)
+    units = list(actions) + list(words)
+    colors = unit_colors(actions, words)
     for i in range(len(commands)):
         ax = axes[0, i]
         y = outputs[i]

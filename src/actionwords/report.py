@@ -184,6 +184,25 @@ def run_actions(config: dict) -> tuple[str, ...]:
     return ACTIONS
 
 
+def _names(config: dict, key: str) -> tuple[str, ...] | None:
+    items = dig(config, f"world.{key}")
+    if isinstance(items, list) and items and all(isinstance(i, dict) and isinstance(i.get("name"), str)
+                                                 for i in items):
+        return tuple(i["name"] for i in items)
+    return None
+
+
+def run_slots(config: dict) -> tuple[str, ...]:
+    """The slots of a run's table from its config (runs from before the table was configurable: the paper's)."""
+    return _names(config, "slots") or SLOTS
+
+
+def run_object_words(config: dict) -> tuple[str, ...]:
+    """The object words of a run's table, the colours then the shapes (older runs: the paper's)."""
+    colors, shapes = _names(config, "colors"), _names(config, "shapes")
+    return colors + shapes if colors and shapes else OBJECT_WORDS
+
+
 def render_html(metrics: dict, config: dict, name: str) -> str:
     loc, act, nm = metrics["localizer"], metrics["action"], metrics["naming"]
     actions = run_actions(config)
@@ -194,7 +213,7 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
         (f"action success ({act.get('target_source')} target)", act.get("success_rate"),
          "\"sufficient for achieving the task\""),
         *[(f"action success: {a}", dig(act, f"by_action.{a}"), "") for a in actions],
-        *[(f"action success: {s} slot", dig(act, f"by_position.{s}"), "") for s in SLOTS],
+        *[(f"action success: {s} slot", dig(act, f"by_position.{s}"), "") for s in run_slots(config)],
         ("action success, true target", dig(act, "with_truth.success_rate"), ""),
         ("action success, localizer's target", dig(act, "with_localizer.success_rate"), ""),
         *([("action success, the same episodes judged at the time limit", dig(act, "held_to_end.success_rate"), "")]
@@ -246,7 +265,8 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
         "<h2>Headline: ours vs the paper</h2>",
         _table(headline, ("measure", "ours", "paper")),
         "<h2>Target localizer</h2>",
-        _figure("localizer.png", "Localizer accuracy on the train and test parts of the 216 inputs, and over epochs; "
+        _figure("localizer.png", "Localizer accuracy on the train and test parts of the "
+                                 f"{(loc.get('n_train') or 0) + (loc.get('n_test') or 0)} inputs, and over epochs; "
                                  "dashed: the paper's ~95%."),
         "<h3>Test errors by word and by slot</h3>",
         "<div style=\"display:flex;gap:2em\">" + _table(word_rows, ("word", "n", "accuracy"))
@@ -276,7 +296,8 @@ def render_html(metrics: dict, config: dict, name: str) -> str:
                      f"{_fmt(bc.get('both'))}).</p>")
     parts += [
         "<h2>Action namer (echo-state network)</h2>",
-        _figure("namer_outputs.png", f"The namer's {len(actions) + len(OBJECT_WORDS)} output units over the steps of "
+        _figure("namer_outputs.png", f"The namer's {len(actions) + len(run_object_words(config))} output units over "
+                                     "the steps of "
                                      "one test episode per action."),
         _figure("namer_accuracy.png", "Verb, object-word and sentence accuracy at each step of the test episodes."),
         "<h3>Linear vs tanh reservoir (same episodes; paper: linear better)</h3>",
@@ -305,16 +326,16 @@ def build(run_dir: str | os.PathLike, require_complete: bool = True, name: str |
     traj = _load_npz(run_dir / "trajectories.npz", "trajectory file")
     namer_rec = _load_npz(run_dir / "namer_outputs.npz", "namer output file")
     activation = str(dig(config, "namer.activation") or "linear")
-    actions = run_actions(config)
+    actions, slots, words = run_actions(config), run_slots(config), run_object_words(config)
     plots = run_dir / "plots"
     plots.mkdir(exist_ok=True)
     try:
         plot_localizer(metrics, curves, plots / "localizer.png")
-        plot_action_success(metrics, plots / "action_success.png", actions)
-        plot_action_pairs(metrics, plots / "action_pairs.png", actions)
+        plot_action_success(metrics, plots / "action_success.png", actions, slots)
+        plot_action_pairs(metrics, plots / "action_pairs.png", actions, slots)
         plot_learning_curve(curves, plots / "learning_curve.png", actions)
-        plot_trajectories(traj, plots / "trajectories.png", actions)
-        plot_namer_outputs(namer_rec, activation, plots / "namer_outputs.png", actions)
+        plot_trajectories(traj, plots / "trajectories.png", actions, slots)
+        plot_namer_outputs(namer_rec, activation, plots / "namer_outputs.png", actions, words)
         plot_namer_accuracy(metrics, plots / "namer_accuracy.png")
         plot_generalisation(metrics, plots / "generalisation.png")
     except (KeyError, IndexError, TypeError) as exc:

@@ -172,7 +172,8 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         terms["disturbed"] = -config.disturb_penalty * min(float(moved.max()) / config.window_other_max_displacement,
                                                            2.0)
     if config.hold_bonus > 0 and memory is not None:
-        terms["hold"] = config.hold_bonus * float(task.judge(snap, memory, goal, config, _NAMES).success)
+        terms["hold"] = config.hold_bonus * float(task.judge(snap, memory, goal, config,
+                                                             _names(len(snap.displacement))).success)
     return terms
 
 
@@ -184,7 +185,9 @@ def success(snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: RewardCon
 def judge(snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: RewardConfig,
           names: tuple[str, ...] | None = None) -> Verdict:
     """The command judged at the end of its window, with the reason when it failed."""
-    return get_task(goal.action).judge(snap, memory, goal, config, names or _NAMES)
+    return get_task(goal.action).judge(snap, memory, goal, config, names or _names(len(snap.displacement)))
 
 
-_NAMES = SHAPES
+def _names(n: int) -> tuple[str, ...]:
+    """Objects' names where none are given: the paper's shapes, or "object 1".. on another table."""
+    return SHAPES if n == len(SHAPES) else tuple(f"object {i + 1}" for i in range(n))

@@ -37,12 +37,7 @@ import time
 from pathlib import Path
 
 from actionwords.checks import is_int, one_line
-from actionwords.lexicon import (
-    OBJECT_WORDS,
-    SLOTS,
-    Command,
-    all_scenes,
-)
+from actionwords.lexicon import Command
 from actionwords.live import (  # noqa: F401  (the live episode, used here and by the tests as serve.*)
     SEED_LIMIT, FrameRenderer, LiveEpisode, NamerStream, RetinaCache, check_seed, judge, parse_command,
     parse_scene, scene_for,
@@ -87,7 +82,7 @@ class ServerState:
 
     def __init__(self, run: Run):
         self.run = run
-        self.retina = RetinaCache(run.config.vision)
+        self.retina = RetinaCache(run.config.vision, run.model.vocab.layout)
         self.connections = 0
         self.running = 0
         self.episodes = 0
@@ -99,11 +94,11 @@ class ServerState:
             "run": self.run.path.name,
             "seed": cfg.seed,
             "verbs": list(vocab.actions),
-            "object_words": list(OBJECT_WORDS),
+            "object_words": list(vocab.object_words),
             "commands": [str(c) for c in vocab.commands()],
-            "scenes": [str(s) for s in all_scenes()],
+            "scenes": [str(s) for s in cfg.scenes()],
             "units": list(vocab.sentence_units),
-            "slots": list(SLOTS),
+            "slots": list(vocab.slots),
             "cameras": list(CAMERAS),
             "speeds": list(SPEEDS),
             "default_speed": DEFAULT_SPEED,
@@ -201,7 +196,7 @@ class TabSession:
         if kind in ("go", "change", "chain"):
             msg["command"] = parse_command(msg.get("command"), self.state.run.model.vocab)
         if kind in ("go", "change", "chain", "preview"):
-            msg["scene"] = parse_scene(msg.get("scene"))
+            msg["scene"] = parse_scene(msg.get("scene"), self.state.run.model.vocab)
             seed = msg.get("seed")
             if isinstance(seed, str):  # the page's text box: empty for a new seed each time
                 text = seed.strip()
@@ -411,7 +406,7 @@ def create_app(run: Run):
             return bad(f"unknown key(s) {', '.join(unknown)}; known: command, scene, seed")
         try:
             command = str(parse_command(body.get("command"), state.run.model.vocab))
-            scene = parse_scene(body.get("scene"))
+            scene = parse_scene(body.get("scene"), state.run.model.vocab)
             seed = None if body.get("seed") is None else check_seed(body["seed"])
         except ValueError as exc:
             return bad(one_line(exc))

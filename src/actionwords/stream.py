@@ -35,7 +35,7 @@ from typing import Callable
 import numpy as np
 
 from actionwords.analysis.stats import _rate
-from actionwords.lexicon import DEFAULT_VOCABULARY, SLOTS, Command, Vocabulary, one_hot
+from actionwords.lexicon import DEFAULT_VOCABULARY, Command, Vocabulary, one_hot
 from actionwords.rollout import Switch, rollout
 
 PROTOCOLS = ("stream", "first_success")
@@ -226,8 +226,8 @@ def summarize_commands(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULA
         "by_action": {name: _rate(r["success"] for r in results if r["action"] == a)
                       for a, name in enumerate(actions)},
         "by_position": {name: _rate(r["success"] for r in results if r["slot"] == s)
-                        for s, name in enumerate(SLOTS)},
-        "by_pair": {f"{actions[a]} {SLOTS[s]}": _rate(r["success"] for r in results
+                        for s, name in enumerate(vocab.slots)},
+        "by_pair": {f"{actions[a]} {vocab.slots[s]}": _rate(r["success"] for r in results
                                                        if r["action"] == a and r["slot"] == s)
                     for a, s in vocab.pairs if any(r["action"] == a and r["slot"] == s for r in results)},
         "push_toward_robot_rate": _rate(r["target_outward"] <= -0.05 for r in pushes),

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from actionwords.jsonio import dig
-from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Vocabulary
+from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, Vocabulary
 
 #: the paper's values (Farkas 2011; Farkas, Malik & Rebrova 2012) where it gives one
 PAPER = {
@@ -90,8 +90,8 @@ def summarize(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULARY) -> di
         "by_action": {name: _rate([r["success"] for r in results if r["action"] == a])
                       for a, name in enumerate(actions)},
         "by_position": {name: _rate([r["success"] for r in results if r["slot"] == s])
-                        for s, name in enumerate(SLOTS)},
-        "by_pair": {f"{actions[a]} {SLOTS[s]}": _rate([r["success"] for r in results
+                        for s, name in enumerate(vocab.slots)},
+        "by_pair": {f"{actions[a]} {vocab.slots[s]}": _rate([r["success"] for r in results
                                                         if r["action"] == a and r["slot"] == s])
                     for a, s in vocab.pairs if any(r["action"] == a and r["slot"] == s for r in results)},
         "mean_final_distance": float(np.mean([r["final_distance"] for r in results])) if results else None,

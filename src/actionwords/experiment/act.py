@@ -32,7 +32,7 @@ from actionwords import dataset
 from actionwords.experiment.runs import Run
 from actionwords.experiment.video import HOLD_FRAMES, AMBER, GREEN, RED, Marker, Script, render_frames, write_video
 from actionwords.jsonio import jsonable
-from actionwords.lexicon import N_SLOTS, SLOTS, Command, Scene, all_scenes, one_hot
+from actionwords.lexicon import Command, Scene, one_hot
 from actionwords.progress import Progress
 from actionwords.rollout import Switch, rollout
 from actionwords.seeding import component_rng, component_seed
@@ -126,10 +126,9 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
                              "is needed")
         switch_at = int(switch_at)
     if scene is None:
-        scenes = all_scenes()
-        the_scene = scenes[int(component_rng(seed, "act.scene").integers(len(scenes)))]
+        the_scene = vocab.scene_at(int(component_rng(seed, "act.scene").integers(vocab.n_scenes)))
     else:
-        the_scene = Scene.parse(scene)
+        the_scene = vocab.parse_scene(scene)
     video = _check_video(video)
 
     data = dataset.build(cfg.vision, scenes=[the_scene])
@@ -139,7 +138,7 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
         tl_out = run.model.localizer.forward(x)
         true_slot = the_scene.slot_of(cmd.word)
         seen_slot = int(np.argmax(tl_out))
-        code = one_hot(true_slot if cfg.experiment.target_source == "truth" else seen_slot, N_SLOTS)
+        code = one_hot(true_slot if cfg.experiment.target_source == "truth" else seen_slot, vocab.n_slots)
         given.append(_Given(cmd, true_slot, seen_slot, code, tl_out, run.model.localizer.hidden(x)))
 
     env = ICubTableEnv(cfg.env, vocab=vocab)
@@ -175,8 +174,8 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
                 "steps": n,
                 "sentence": f"{part[-1]['verb']} {part[-1]['object']}",
                 "start_step": t0,
-                "target_slot": SLOTS[g.slot],
-                "localizer_slot": SLOTS[g.seen_slot],
+                "target_slot": vocab.slots[g.slot],
+                "localizer_slot": vocab.slots[g.seen_slot],
                 "localizer_output": [float(v) for v in g.tl_out],
                 "final_distance": w["final_distance"],
                 "target_displacement": w["target_displacement"],
@@ -188,7 +187,8 @@ def act(run: Run, command: str, scene: str | None = None, seed: int | None = Non
             t0 += n
         if video is not None:
             script = Script([str(g.command) for g in given], [_target_name(the_scene, g.slot) for g in given],
-                            [window] * len(given), rec.markers, trace.outputs, vocab.actions)
+                            [window] * len(given), rec.markers, trace.outputs, vocab.actions, vocab.object_words,
+                            {c.name: c.rgba for c in vocab.layout.colors})
             _mark_verdicts(script, per_command)
             with (progress or Progress(False)).bar(len(script.markers), "render video") as bar:
                 frames = render_frames(env.world, script, object_names, video_size, tick=bar.update)

@@ -14,7 +14,7 @@ from typing import Iterable
 import numpy as np
 
 from actionwords import dataset
-from actionwords.lexicon import DEFAULT_VOCABULARY, N_SLOTS, OBJECT_WORDS, Command, Scene, Vocabulary, one_hot
+from actionwords.lexicon import DEFAULT_VOCABULARY, Command, Scene, Vocabulary, one_hot
 from actionwords.localizer import TargetLocalizer
 
 
@@ -29,11 +29,11 @@ class LocalizerTable:
 
     @classmethod
     def build(cls, localizer: TargetLocalizer, data: dataset.LocalizerData) -> "LocalizerTable":
-        n = len(data.scenes)
+        n, n_words = len(data.scenes), data.vocab.n_object_words
         out = localizer.forward(data.X)
         hid = localizer.hidden(data.X)
-        outputs = np.zeros((n, len(OBJECT_WORDS), out.shape[1]))
-        hidden = np.zeros((n, len(OBJECT_WORDS), hid.shape[1]))
+        outputs = np.zeros((n, n_words, out.shape[1]))
+        hidden = np.zeros((n, n_words, hid.shape[1]))
         outputs[data.scene_index, data.word_index] = out
         hidden[data.scene_index, data.word_index] = hid
         codes = np.eye(out.shape[1])[np.argmax(outputs, axis=2)]
@@ -41,6 +41,10 @@ class LocalizerTable:
 
     def index(self, scene: Scene) -> int:
         return self._index[scene]
+
+    def word(self, word: str) -> int:
+        """The index of an object word in the table's rows."""
+        return self.scenes[0].vocab.object_words.index(word)
 
     def __post_init__(self) -> None:
         self._index = {s: i for i, s in enumerate(self.scenes)}
@@ -72,10 +76,10 @@ class CommandWords:
         else:
             word = scene.colors[slot] if self.rng.random() < 0.5 else scene.shapes[slot]
         self.words.append(word)
-        code = self.table.codes[self.table.index(scene), OBJECT_WORDS.index(word)]
+        code = self.table.codes[self.table.index(scene), self.table.word(word)]
         self.correct.append(bool(np.argmax(code) == slot))
         if self.source == "truth":
-            return one_hot(slot, N_SLOTS)
+            return one_hot(slot, len(code))
         return code.copy()
 
 
@@ -91,7 +95,7 @@ def namer_inputs(results: list[dict], words: list[str], table: LocalizerTable, s
     inputs, commands = [], []
     for r, word in zip(results, words):
         al_hid = r["al_hid"]
-        tl_hid = table.hidden[table.index(scenes[r["scene"]]), OBJECT_WORDS.index(word)]
+        tl_hid = table.hidden[table.index(scenes[r["scene"]]), table.word(word)]
         inputs.append(np.hstack([al_hid, np.tile(tl_hid, (len(al_hid), 1))]))
         commands.append(Command(vocab.actions[r["action"]], word, vocab))
     return inputs, commands

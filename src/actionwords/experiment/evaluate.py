@@ -24,7 +24,6 @@ from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model, load_run
 from actionwords.experiment.stream_eval import heldout_pairs, measure_stream
 from actionwords.jsonio import dig, jsonable
-from actionwords.lexicon import N_SCENES, N_SLOTS, SLOTS
 from actionwords.localizer import error_breakdown
 from actionwords.namer import ActionNamer, naming_metrics
 from actionwords.progress import Progress
@@ -53,7 +52,8 @@ def localizer_metrics(model: Model, data: dataset.LocalizerData, split) -> dict:
         "n_train": int(len(tr)),
         "n_test": int(len(te)),
         "epochs": model.config.localizer.epochs,
-        "test_errors": error_breakdown(tl, data.X[te], data.Y[te], data.word_index[te], data.slot[te]),
+        "test_errors": error_breakdown(tl, data.X[te], data.Y[te], data.word_index[te], data.slot[te],
+                                       model.vocab),
     }
 
 
@@ -138,7 +138,7 @@ def action_metrics(cfg: Config, conditions: dict, held_to_end: dict | None, trai
     head = conditions[ex.target_source]
     action = {key: head[key] for key in ("success_rate", "by_action", "by_position")}
     action["episodes_trained"] = (training or {}).get("episodes_trained",
-                                                      cfg.cacla.episodes_per_slot * N_SLOTS)
+                                                      cfg.cacla.episodes_per_slot * cfg.vocabulary.n_slots)
     action["eval_episodes"] = head["eval_episodes"]
     action["target_source"] = ex.target_source
     action["by_pair"] = head["by_pair"]
@@ -173,9 +173,9 @@ def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict
                           CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
                           bar)
     hs = summarize(hres, vocab)
-    full = [head["by_pair"].get(f"{vocab.actions[a]} {SLOTS[s]}") for a, s in held]
+    full = [head["by_pair"].get(f"{vocab.actions[a]} {vocab.slots[s]}") for a, s in held]
     return {
-        "pairs": [f"{vocab.actions[a]} {SLOTS[s]}" for a, s in held],
+        "pairs": [f"{vocab.actions[a]} {vocab.slots[s]}" for a, s in held],
         "success_rate": hs["success_rate"],
         "by_pair": hs["by_pair"],
         "trained_pairs_success_rate": summarize(kres, vocab)["success_rate"],
@@ -267,8 +267,9 @@ def evaluate_run(run_dir: str | os.PathLike, seed: int | None = None, progress: 
     if not 0 <= eval_seed < 2**32:
         raise ValueError(f"--seed must be in [0, 2**32), got {eval_seed}")
     prog = Progress(progress)
-    with prog.bar(N_SCENES, "render scenes") as bar:
-        data = dataset.build(cfg.vision, progress=lambda: bar.update(1))
+    run_scenes = cfg.scenes()
+    with prog.bar(len(run_scenes), "render scenes") as bar:
+        data = dataset.build(cfg.vision, scenes=run_scenes, progress=lambda: bar.update(1))
     split = data.split(component_rng(cfg.seed, "localizer.split"), n_train=cfg.experiment.n_train)
     training = {"episodes_trained": dig(run.metrics, "action.episodes_trained")}
     if isinstance(dig(run.metrics, "action.training"), dict):

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from actionwords.lexicon import SLOTS
 
 
 def trajectory_records(results: list[dict], words: list[str], per_action: int, env, scenes) -> dict:
     """A few hand trajectories per action of the env's verbs (round-robin over slots) for the plots."""
-    chosen = []
+    chosen, n_slots = [], env.vocab.n_slots
     for a in range(env.vocab.n_actions):
         by_slot = {s: [i for i, r in enumerate(results) if r["action"] == a and r["slot"] == s]
-                   for s in range(len(SLOTS))}
+                   for s in range(n_slots)}
         for j in range(per_action):
-            pool = by_slot[j % len(SLOTS)]
-            if j // len(SLOTS) < len(pool):
-                chosen.append(pool[j // len(SLOTS)])
+            pool = by_slot[j % n_slots]
+            if j // n_slots < len(pool):
+                chosen.append(pool[j // n_slots])
     T = max((len(results[i]["hand"]) for i in chosen), default=1)
     hand = np.full((len(chosen), T, 3), np.nan)
     for k, i in enumerate(chosen):

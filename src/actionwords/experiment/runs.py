@@ -24,7 +24,7 @@ from actionwords.cacla import CaclaAgent
 from actionwords.config import Config, from_dict
 from actionwords.experiment.folder import check_run_dir
 from actionwords.jsonio import read_json
-from actionwords.lexicon import N_SLOTS, Vocabulary
+from actionwords.lexicon import Vocabulary
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
 from actionwords.world.env import N_JOINTS, obs_size
@@ -155,12 +155,12 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     path = check_run_dir(run_dir)
     config = load_config_file(path / "config.json")
     vocab = config.vocabulary
-    localizer = TargetLocalizer.load(path / "localizer.npz", n_in=dataset.N_INPUT, n_out=N_SLOTS)
+    localizer = TargetLocalizer.load(path / "localizer.npz", n_in=dataset.input_size(vocab), n_out=vocab.n_slots)
     agent = _load_agent(path / "actor_critic.npz", obs_size(config.env, vocab))
-    namers = {config.namer.activation: ActionNamer.load(path / "namer.npz")}
+    namers = {config.namer.activation: ActionNamer.load(path / "namer.npz", vocab)}
     other = other_activation(config.namer.activation)
     if (path / f"namer_{other}.npz").exists():
-        namers[other] = ActionNamer.load(path / f"namer_{other}.npz")
+        namers[other] = ActionNamer.load(path / f"namer_{other}.npz", vocab)
     n_in = localizer.config.hidden + config.cacla.actor_hidden
     for act, namer in namers.items():
         if namer.n_inputs != n_in:

@@ -25,7 +25,6 @@ from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_
 from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model
 from actionwords.jsonio import jsonable
-from actionwords.lexicon import N_SLOTS, OBJECT_WORDS, SLOTS
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
@@ -38,7 +37,7 @@ def heldout_pairs(model_config) -> list[tuple[int, int]]:
 
 
 def tl_hidden_of(table: LocalizerTable, scenes):
-    return lambda si, word: table.hidden[table.index(scenes[si]), OBJECT_WORDS.index(word)]
+    return lambda si, word: table.hidden[table.index(scenes[si]), table.word(word)]
 
 
 def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: int, progress: Progress,
@@ -75,7 +74,8 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
                                         "push_toward_robot_rate", "failures_by_reason", "mean_final_distance",
                                         "eval_episodes")}
         action["target_source"] = ex.target_source
-        action["episodes_trained"] = (training or {}).get("episodes_trained", cfg.cacla.episodes_per_slot * N_SLOTS)
+        action["episodes_trained"] = (training or {}).get("episodes_trained",
+                                                          cfg.cacla.episodes_per_slot * vocab.n_slots)
         action["with_truth"] = conditions["truth"]
         action["with_localizer"] = conditions["localizer"]
         action["from_rest"] = measure_from_rest(model, env, table, scenes, eval_seed, progress)
@@ -140,7 +140,7 @@ def measure_heldout_stream(model: Model, env, table, scenes, head: dict, eval_se
                 env, agent, plan, 1, scenes, component_rng(eval_seed, f"eval.heldout.{name}.postures"),
                 pr, words, tick=bar.update), vocab)
     return {
-        "pairs": [f"{vocab.actions[a]} {SLOTS[s]}" for a, s in held],
+        "pairs": [f"{vocab.actions[a]} {vocab.slots[s]}" for a, s in held],
         "success_rate": out["held"]["success_rate"],
         "by_pair": out["held"]["by_pair"],
         "trained_pairs_success_rate": out["kept"]["success_rate"],

@@ -29,7 +29,6 @@ from actionwords.experiment.stream_eval import heldout_pairs, namer_chains
 from actionwords.experiment.runs import N_JOINT_CHANGES, Model, other_activation, run_info
 from actionwords.fileio import write_npz, write_text
 from actionwords.jsonio import dumps
-from actionwords.lexicon import N_SCENES, N_SLOTS
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
 from actionwords.progress import Progress
@@ -63,7 +62,8 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
     agent = CaclaAgent(obs_size(config.env, vocab), N_JOINT_CHANGES, config.cacla,
                        component_rng(seed, f"{name}.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, f"{name}.plan"), n_scenes=len(scenes),
-                         combos=combos, shares=config.cacla.action_shares, n_actions=vocab.n_actions)
+                         combos=combos, shares=config.cacla.action_shares, n_actions=vocab.n_actions,
+                         n_slots=vocab.n_slots)
     words = CommandWords(table, ex.target_source, component_rng(seed, f"{name}.words"))
     with progress.bar(len(plan), desc) as bar:
         window: list[bool] = []
@@ -104,11 +104,13 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
 
         # 1. target localizer
         t0 = time.time()
-        with prog.bar(N_SCENES, "render scenes") as bar:
-            data = dataset.build(config.vision, progress=lambda: bar.update(1))
+        run_scenes = config.scenes()
+        with prog.bar(len(run_scenes), "render scenes") as bar:
+            data = dataset.build(config.vision, scenes=run_scenes, progress=lambda: bar.update(1))
         split = data.split(component_rng(seed, "localizer.split"), n_train=ex.n_train)
         tr, te = split
-        localizer = TargetLocalizer(dataset.N_INPUT, N_SLOTS, config.localizer, component_rng(seed, "localizer.init"))
+        localizer = TargetLocalizer(dataset.input_size(vocab), vocab.n_slots, config.localizer,
+                                    component_rng(seed, "localizer.init"))
         with prog.bar(config.localizer.epochs, "train localizer") as bar:
             history = localizer.fit(data.X[tr], data.Y[tr], component_rng(seed, "localizer.train"),
                                     X_test=data.X[te], Y_test=data.Y[te], progress=lambda epoch: bar.update(1))

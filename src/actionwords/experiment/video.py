@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from actionwords.fileio import atomic_path
-from actionwords.lexicon import ACTIONS, COLORS, OBJECT_WORDS, RGBA
+from actionwords.lexicon import ACTIONS, OBJECT_WORDS, RGBA
 
 #: the camera of the videos (scene.xml): behind and above the robot's right shoulder
 VIDEO_CAMERA = "shoulder"
@@ -53,6 +53,8 @@ class Script:
     markers: list[Marker] = field(default_factory=list)
     outputs: np.ndarray | None = None  # (T, units) the namer's outputs over the whole sequence
     verbs: tuple[str, ...] = ACTIONS  # the namer's verb units (its other units are the object words)
+    words: tuple[str, ...] = OBJECT_WORDS  # the namer's object-word units
+    colours: dict = field(default_factory=lambda: dict(RGBA))  # colour word -> RGBA (the table's colours)
 
 
 @lru_cache(maxsize=16)
@@ -64,9 +66,10 @@ def _font(size: int, bold: bool = False):
     return ImageFont.truetype(os.path.join(matplotlib.get_data_path(), "fonts", "ttf", name), size)
 
 
-def _unit_colour(word: str, verbs: tuple[str, ...] = ACTIONS) -> tuple[int, int, int]:
-    if word in COLORS:
-        r, g, b, _ = RGBA[word]
+def _unit_colour(word: str, verbs: tuple[str, ...] = ACTIONS, colours: dict | None = None) -> tuple[int, int, int]:
+    colours = RGBA if colours is None else colours
+    if word in colours:
+        r, g, b, _ = colours[word]
         return int(255 * r), int(255 * g), int(255 * b)
     return (200, 200, 200) if word in verbs else (150, 190, 235)
 
@@ -171,7 +174,7 @@ def _namer_bars(draw, script: Script, m: Marker, width: int, pad: int, s: float)
     f_title, f_unit = _font(max(9, int(15 * s)), bold=True), _font(max(8, int(14 * s)))
     verbs = tuple(script.verbs)
     n_verbs = len(verbs)
-    units = list(verbs) + list(OBJECT_WORDS)
+    units = list(verbs) + list(script.words)
     row_h, label_w, bar_w, value_w = int(21 * s), int(70 * s), int(120 * s), int(52 * s)
     gap = int(8 * s)
     panel_w = label_w + bar_w + value_w + 2 * pad
@@ -198,7 +201,7 @@ def _namer_bars(draw, script: Script, m: Marker, width: int, pad: int, s: float)
             filled = int(bar_w * min(max(v, 0.0), 1.0))
             if filled > 0:
                 draw.rectangle((bx, yy + int(3 * s), bx + filled, yy + row_h - int(5 * s)),
-                               fill=_unit_colour(name, verbs) + (255 if bold else 150,))
+                               fill=_unit_colour(name, verbs, script.colours) + (255 if bold else 150,))
             draw.text((bx + bar_w + int(6 * s), yy), f"{v:+.2f}", font=font, fill=colour)
 
 

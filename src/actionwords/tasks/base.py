@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 @dataclass
 class Snapshot:
-    """What the world measures after a step (objects indexed in SHAPES order)."""
+    """What the world measures after a step (objects indexed in the world's shape order, ``TableWorld.shapes``)."""
 
     hand: np.ndarray  # (3,) fingertip position
     touch: float  # touch sensor, 0/1
@@ -41,7 +41,7 @@ class Goal:
     """The geometry of a command, fixed when it is given."""
 
     action: str
-    target: int  # object index (SHAPES order) of the target
+    target: int  # object index (the world's shape order) of the target
     point: np.ndarray  # (3,) the goal position of the fingertip (when the command is given)
     follows: bool = False  # the goal moves with the target (push)
     start: np.ndarray | None = None  # (3,) the target's centre when the command was given

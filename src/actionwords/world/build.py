@@ -18,6 +18,7 @@ a margin.  For the paper's slots it is the scene file's camera.
 
 from __future__ import annotations
 
+import functools
 import math
 from importlib import resources
 
@@ -51,8 +52,10 @@ def _r(v: float) -> float:
     return round(float(v), 9)
 
 
-def table_extent(spec: mujoco.MjSpec) -> tuple[float, float, float, float]:
+@functools.lru_cache(maxsize=1)
+def table_extent() -> tuple[float, float, float, float]:
     """The table top's x and y ranges (x_low, x_high, y_low, y_high) in the world frame."""
+    spec = mujoco.MjSpec.from_file(scene_xml_path())
     body, geom = spec.body("table"), spec.geom("table_top")
     cx, cy = body.pos[0] + geom.pos[0], body.pos[1] + geom.pos[1]
     return cx - geom.size[0], cx + geom.size[0], cy - geom.size[1], cy + geom.size[1]
@@ -60,7 +63,7 @@ def table_extent(spec: mujoco.MjSpec) -> tuple[float, float, float, float]:
 
 def check_on_table(layout: Layout) -> None:
     """``ValueError`` naming a slot whose objects would not stand wholly on the table top."""
-    lo_x, hi_x, lo_y, hi_y = table_extent(mujoco.MjSpec.from_file(scene_xml_path()))
+    lo_x, hi_x, lo_y, hi_y = table_extent()
     hx = max(s.half_extent[0] for s in layout.shapes)
     hy = max(s.half_extent[1] for s in layout.shapes)
     for s in layout.slots:

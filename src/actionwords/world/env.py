@@ -2,11 +2,12 @@
 
 Observation (11 values with the paper's three verbs, the paper's actor input)::
 
-    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (a unit per verb) | target slot one-hot (3) ]
+    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (a unit per verb) | target slot one-hot (a unit per slot) ]
 
 The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
 ``world.actions``; the paper's point, touch and push by default), each acted
-out and judged by the task registered under its name (``tasks``).
+out and judged by the task registered under its name (``tasks``), and its
+table (``vocab.layout``: slots, shapes, colours), which the world is built from.
 
 Action: ``Box(-1, 1, (4,))``, one value per arm joint, scaled by ``max_joint_delta_deg`` and added to
 the arm's current joint angles (``action_base="position"``, the paper: "the
@@ -51,8 +52,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from actionwords.lexicon import DEFAULT_VOCABULARY, N_ACTIONS, N_SLOTS, SHAPES, Scene, Vocabulary, all_scenes, \
-    one_hot, slot_index
+from actionwords.lexicon import DEFAULT_VOCABULARY, N_ACTIONS, N_SLOTS, Vocabulary, one_hot
 from actionwords.rewards import (
     EpisodeMemory,
     Goal,
@@ -160,7 +160,7 @@ class ICubTableEnv(gym.Env):
         self.render_mode = render_mode
         self.render_camera = render_camera
         self.render_size = render_size
-        self.world = TableWorld(touch_threshold=self.config.touch_threshold)
+        self.world = TableWorld(touch_threshold=self.config.touch_threshold, layout=self.vocab.layout)
         self.blocks = observation_blocks(self.config, self.vocab)
         self._slices, start = {}, 0
         for name, n in self.blocks:
@@ -171,14 +171,13 @@ class ICubTableEnv(gym.Env):
         self._delta = np.radians(self.config.max_joint_delta_deg)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
         self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
-        self._scenes = all_scenes()
         self._camera = None
         self.steps = 0
         self.action_index = 0
         self.slot = 0
-        self.target_code = one_hot(0, N_SLOTS)
+        self.target_code = one_hot(0, self.vocab.n_slots)
         self.goal: Goal | None = None
-        self.memory = EpisodeMemory()
+        self.memory = EpisodeMemory(len(self.world.shapes))
         self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
         self._obs = np.zeros(start)
 
@@ -189,14 +188,14 @@ class ICubTableEnv(gym.Env):
         rng = self.np_random
         scene = options.get("scene")
         if scene is None:
-            scene = self._scenes[int(rng.integers(len(self._scenes)))]
+            scene = self.vocab.scene_at(int(rng.integers(self.vocab.n_scenes)))
         elif isinstance(scene, str):
-            scene = Scene.parse(scene)
+            scene = self.vocab.parse_scene(scene)
         action = options.get("action")
         if action is None:
             action = int(rng.integers(self.vocab.n_actions))
         slot = options.get("slot")
-        slot = int(rng.integers(N_SLOTS)) if slot is None else slot_index(slot)
+        slot = int(rng.integers(self.vocab.n_slots)) if slot is None else self.vocab.slot_index(slot)
         arm = options.get("arm")
         keep = isinstance(arm, str) and arm == "keep"
         if keep:  # objects back to their slots, the arm where it is
@@ -257,20 +256,21 @@ class ICubTableEnv(gym.Env):
     def set_command(self, action: int | str, slot: int | str, target_code: np.ndarray | None = None) -> None:
         """Give a (new) command; displacements and contacts are counted from now."""
         self.action_index = self.vocab.action_index(action)
-        self.slot = slot_index(slot)
+        self.slot = self.vocab.slot_index(slot)
+        n_slots = self.vocab.n_slots
         if target_code is None:
-            target_code = one_hot(self.slot, N_SLOTS)
+            target_code = one_hot(self.slot, n_slots)
         target_code = np.asarray(target_code, dtype=float)
-        if target_code.shape != (N_SLOTS,):
-            raise ValueError(f"target_code must have {N_SLOTS} values, got shape {target_code.shape}")
+        if target_code.shape != (n_slots,):
+            raise ValueError(f"target_code must have {n_slots} values, got shape {target_code.shape}")
         self.target_code = target_code
         w = self.world
         w.mark_start()
         shape = w.shape_in_slot(self.slot)
-        target = SHAPES.index(shape)
+        target = w.shapes.index(shape)
         self.goal = Goal.make(self.vocab.actions[self.action_index], target, w.object_top(shape),
                               w.start_positions[target], self.config.reward, w.shoulder)
-        self.memory = EpisodeMemory(len(SHAPES))
+        self.memory = EpisodeMemory(len(w.shapes))
         snap = self.snapshot()
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_levels["fallen"] = -self.config.reward.fall_penalty * float(snap.fallen.any())
@@ -342,10 +342,10 @@ class ICubTableEnv(gym.Env):
         return judge(snap or self.snapshot(), self.memory, self.goal, self.config.reward, self.object_names())
 
     def object_names(self) -> tuple[str, ...]:
-        """Each object (SHAPES order) as the scene names it, e.g. "red ball"."""
+        """Each object (the world's ``shapes`` order) as the scene names it, e.g. "red ball"."""
         scene = self.world.scene
         colour = {shape: col for shape, col in zip(scene.shapes, scene.colors)}
-        return tuple(f"{colour[shape]} {shape}" for shape in SHAPES)
+        return tuple(f"{colour[shape]} {shape}" for shape in self.world.shapes)
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
         obs, sl = self._obs, self._slices

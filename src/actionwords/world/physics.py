@@ -1,7 +1,8 @@
 """The MuJoCo table world and its measurements.
 
-``TableWorld`` owns one ``MjModel``/``MjData`` pair of ``assets/scene.xml``.
-It sets a scene (which object in which slot, in which colour), moves the arm
+``TableWorld`` owns one ``MjModel``/``MjData`` pair of a table layout
+(``world.layout``; the model is ``assets/scene.xml`` with the layout's slots
+and objects, ``world.build``; the paper's table by default).  It sets a scene (which object in which slot, in which colour), moves the arm
 by joint targets, and reads the world by name: hand position, touch sensor,
 which objects the arm touches, how far each object has moved, whether
 anything fell off the table.  It knows nothing of rewards or learning
@@ -9,7 +10,7 @@ anything fell off the table.  It knows nothing of rewards or learning
 
 Which objects the arm touches is measured by MuJoCo: the model gets one contact
 sensor (``data="found"``) per pair of an arm geom and an object, added to the
-scene file's model when it is compiled (``build_model``).  A control step runs
+layout's model when it is compiled (``build_model``).  A control step runs
 its physics steps in one call to ``mujoco.rollout``, which records every
 sensor after every physics step, so a contact at any physics step of a control
 step is seen without a Python loop over the steps.
@@ -17,14 +18,14 @@ step is seen without a Python loop over the steps.
 
 from __future__ import annotations
 
-from importlib import resources
-
 import mujoco
 import mujoco.rollout
 import numpy as np
 
-from actionwords.lexicon import SHAPES, SLOTS, RGBA, Scene, slot_index
+from actionwords.lexicon import Scene, slot_index
+from actionwords.world.build import build_spec, scene_xml_path  # noqa: F401  (scene_xml_path: the file's path)
 from actionwords.world.kinematics import ARM_JOINTS
+from actionwords.world.layout import DEFAULT_LAYOUT, Layout
 
 #: geoms of the arm that can touch things; the hand is palm + index finger
 HAND_GEOMS: tuple[str, ...] = ("r_palm", "r_index")
@@ -42,25 +43,21 @@ _FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 
 
-def scene_xml_path() -> str:
-    """Path of the packaged scene file (robot included)."""
-    return str(resources.files("actionwords") / "assets" / "scene.xml")
-
-
 def contact_sensor_name(arm_geom: str, shape: str) -> str:
     return f"{CONTACT_SENSOR_PREFIX}_{arm_geom}_{shape}"
 
 
-def build_model() -> mujoco.MjModel:
-    """The scene file's model plus one contact sensor per (arm geom, object), ``ARM_GEOMS`` x ``SHAPES`` in order.
+def build_model(layout: Layout = DEFAULT_LAYOUT) -> mujoco.MjModel:
+    """The layout's model plus one contact sensor per (arm geom, object), ``ARM_GEOMS`` x the shapes in order.
 
     Each sensor reports ``found``: how many contacts in ``mjData.contact`` involve both geoms (either order,
     excluded gap-zone contacts included), i.e. what a scan of the contact list finds.  Sensors do not act on
-    the physics: the model steps bit for bit as the scene file alone does.
+    the physics: the model steps bit for bit as the layout's model alone does (for the paper's layout, the
+    scene file's).
     """
-    spec = mujoco.MjSpec.from_file(scene_xml_path())
+    spec = build_spec(layout)
     for geom in ARM_GEOMS:
-        for shape in SHAPES:
+        for shape in layout.shape_names:
             sensor = spec.add_sensor(name=contact_sensor_name(geom, shape), type=mujoco.mjtSensor.mjSENS_CONTACT,
                                      objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom,
                                      reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=shape)
@@ -79,10 +76,16 @@ def _as_slice(index: np.ndarray) -> slice | np.ndarray:
 
 
 class TableWorld:
-    """The simulated iCub at its table, read and driven by name."""
+    """The simulated iCub at its table (``layout``: the paper's by default), read and driven by name.
 
-    def __init__(self, touch_threshold: float = 0.05, table_margin: float = 0.05):
-        self.model = build_model()
+    Objects are indexed in the layout's shape order (``shapes``) in every array it returns.
+    """
+
+    def __init__(self, touch_threshold: float = 0.05, table_margin: float = 0.05, layout: Layout = DEFAULT_LAYOUT):
+        self.layout = layout
+        self.shapes = shapes = layout.shape_names
+        self._rgba = {c.name: c.rgba for c in layout.colors}
+        self.model = build_model(layout)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.touch_threshold = float(touch_threshold)
@@ -94,19 +97,19 @@ class TableWorld:
         self._arm_q = _as_slice(self._arm_qpos)  # a slice where the addresses run on (cheaper than an index array)
         self._fingertip = m.site("r_fingertip").id
         self._touch_adr = m.sensor_adr[m.sensor("r_touch").id]
-        self._obj_body = {s: m.body(s).id for s in SHAPES}
-        self._obj_body_ids = np.array([self._obj_body[s] for s in SHAPES])
+        self._obj_body = {s: m.body(s).id for s in shapes}
+        self._obj_body_ids = np.array([self._obj_body[s] for s in shapes])
         self._obj_bodies = _as_slice(self._obj_body_ids)
-        self._obj_geom = {s: m.geom(s).id for s in SHAPES}
-        self._obj_qadr = {s: m.jnt_qposadr[m.joint(s).id] for s in SHAPES}
-        self._obj_dadr = {s: m.jnt_dofadr[m.joint(s).id] for s in SHAPES}
-        self.slot_xy = np.array([m.site(f"slot_{s}").pos[:2] for s in SLOTS])
-        self.table_height = float(m.site("slot_left").pos[2])
+        self._obj_geom = {s: m.geom(s).id for s in shapes}
+        self._obj_qadr = {s: m.jnt_qposadr[m.joint(s).id] for s in shapes}
+        self._obj_dadr = {s: m.jnt_dofadr[m.joint(s).id] for s in shapes}
+        self.slot_xy = np.array([m.site(f"slot_{s}").pos[:2] for s in layout.slot_names])
+        self.table_height = float(m.site(f"slot_{layout.slot_names[0]}").pos[2])
         self.table_margin = float(table_margin)
         self._geom_is_arm = np.zeros(m.ngeom, dtype=bool)
         self._geom_is_arm[[m.geom(g).id for g in ARM_GEOMS]] = True
-        # the contact sensors: one block of len(ARM_GEOMS) x len(SHAPES) sensordata values, hand geoms last
-        adr = [m.sensor_adr[m.sensor(contact_sensor_name(g, s)).id] for g in ARM_GEOMS for s in SHAPES]
+        # the contact sensors: one block of len(ARM_GEOMS) x len(shapes) sensordata values, hand geoms last
+        adr = [m.sensor_adr[m.sensor(contact_sensor_name(g, s)).id] for g in ARM_GEOMS for s in shapes]
         if adr != list(range(adr[0], adr[0] + len(adr))) or ARM_GEOMS[-len(HAND_GEOMS):] != HAND_GEOMS:
             raise RuntimeError("the contact sensors must be one block, the hand's last")  # pragma: no cover
         self._contact = slice(adr[0], adr[0] + len(adr))
@@ -121,18 +124,15 @@ class TableWorld:
         self._control: np.ndarray | None = None
         self._sensordata: np.ndarray | None = None
         # resting height of each shape's centre above the table
-        self._rest_z = {s: self._half_height(s) for s in SHAPES}
+        self._rest_z = {s.name: s.half_height for s in layout.shapes}
+        self._index = {s: i for i, s in enumerate(shapes)}
+        self._n = len(shapes)
         self.scene: Scene | None = None
-        self.start_positions = np.zeros((len(SHAPES), 3))
-        self.step_contacts = np.zeros(len(SHAPES), dtype=bool)  # objects the arm touched during the last step
+        self.start_positions = np.zeros((len(shapes), 3))
+        self.step_contacts = np.zeros(len(shapes), dtype=bool)  # objects the arm touched during the last step
         mujoco.mj_forward(m, self.data)
         #: the shoulder's centre (where the roll and yaw axes meet); no arm joint moves it (the torso is fixed)
         self.shoulder = self.data.xpos[m.body("r_shoulder_roll_link").id].copy()
-
-    def _half_height(self, shape: str) -> float:
-        g = self._obj_geom[shape]
-        size = self.model.geom_size[g]
-        return float(size[2] if shape == "block" else size[1] if shape == "cylinder" else size[0])
 
     # ------------------------------------------------------------------ set-up
     def reset(self, scene: Scene, arm_qpos: np.ndarray) -> None:
@@ -145,11 +145,11 @@ class TableWorld:
             adr = self._obj_qadr[shape]
             d.qpos[adr : adr + 3] = (x, y, self.table_height + self._rest_z[shape])
             d.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
-            m.geom_rgba[self._obj_geom[shape]] = RGBA[color]
+            m.geom_rgba[self._obj_geom[shape]] = self._rgba[color]
         d.qpos[self._arm_qpos] = arm_qpos
         d.ctrl[:] = arm_qpos
         mujoco.mj_forward(m, d)
-        self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
+        self.step_contacts = np.zeros(self._n, dtype=bool)
         self.mark_start()
 
     def tidy(self, max_offset: float = 0.01) -> list[str]:
@@ -174,13 +174,13 @@ class TableWorld:
             d.qpos[adr + 3:adr + 7] = (1.0, 0.0, 0.0, 0.0)
             mujoco.mj_forward(m, d)
             arm, _ = self.contacts()
-            if arm[SHAPES.index(shape)]:
+            if arm[self._index[shape]]:
                 d.qpos[adr:adr + 7] = before
                 left.append(shape)
         d.qvel[self._arm_dof] = 0.0
         d.ctrl[:] = self.arm_angles()
         mujoco.mj_forward(m, d)
-        self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
+        self.step_contacts = np.zeros(self._n, dtype=bool)
         self.mark_start()
         return left
 
@@ -228,9 +228,9 @@ class TableWorld:
             self._step_one_by_one(sent, n_substeps, sensordata)
         found = sensordata[0, :, self._contact]  # (n_substeps, arm geoms x objects): contacts found
         if found.any():
-            self.step_contacts = np.logical_or.reduce(found.reshape(-1, len(SHAPES)) > 0.0, axis=0)
+            self.step_contacts = np.logical_or.reduce(found.reshape(-1, self._n) > 0.0, axis=0)
         else:  # most steps touch nothing
-            self.step_contacts = np.zeros(len(SHAPES), dtype=bool)
+            self.step_contacts = np.zeros(self._n, dtype=bool)
         return sent
 
     def _rollout_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -273,40 +273,41 @@ class TableWorld:
         return 1.0 if self.touch_force() > self.touch_threshold else 0.0
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
-        """Boolean (3,) arrays by SHAPES: objects touched now by any arm geom, and by the hand.
+        """Boolean arrays, one value per object (``shapes`` order): objects touched now by any arm geom, and by
+        the hand.
 
         Read from the contact sensors, i.e. from the contact list of the last
         ``mj_forward`` or (after ``step``) of its last physics step.
         """
         found = self.data.sensordata[self._contact]
         if not found.any():
-            return np.zeros(len(SHAPES), dtype=bool), np.zeros(len(SHAPES), dtype=bool)
-        found = found.reshape(len(ARM_GEOMS), len(SHAPES)) > 0.0
+            return np.zeros(self._n, dtype=bool), np.zeros(self._n, dtype=bool)
+        found = found.reshape(len(ARM_GEOMS), self._n) > 0.0
         return np.logical_or.reduce(found, axis=0), np.logical_or.reduce(found[-self._n_hand:], axis=0)
 
     def object_positions(self) -> np.ndarray:
-        """(3, 3) centre positions of block, cylinder, ball (SHAPES order)."""
+        """(n, 3) centre positions of the objects (``shapes`` order: block, cylinder, ball on the paper's table)."""
         return self.data.xpos[self._obj_bodies].copy()
 
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
-        """(3,) distance each object moved along the table (x, y) since ``mark_start``."""
+        """(n,) distance each object moved along the table (x, y) since ``mark_start``."""
         p = self.object_positions() if positions is None else positions
         d = p[:, :2] - self.start_positions[:, :2]
         return np.sqrt(np.add.reduce(d * d, axis=1))
 
     def fallen(self, positions: np.ndarray | None = None) -> np.ndarray:
-        """Boolean (3,): objects whose centre is below the table top by more than the margin."""
+        """Boolean (n,): objects whose centre is below the table top by more than the margin."""
         p = self.object_positions() if positions is None else positions
         return p[:, 2] < self.table_height - self.table_margin
 
     # -------------------------------------------------------- scene geometry
     def shape_in_slot(self, slot: int | str) -> str:
         assert self.scene is not None, "reset the world with a scene first"
-        return self.scene.shapes[slot_index(slot)]
+        return self.scene.shapes[slot_index(slot, self.layout.slot_names)]
 
     def object_top(self, shape: str, start: bool = True) -> np.ndarray:
         """Centre of the top of ``shape`` (at its start position, or where it is now)."""
-        i = SHAPES.index(shape)
+        i = self._index[shape]
         p = self.start_positions[i] if start else self.object_positions()[i]
         return p + np.array([0.0, 0.0, self._rest_z[shape]])
 
