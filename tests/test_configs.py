@@ -40,7 +40,10 @@ def _flat(d: dict, prefix: str = "") -> dict:
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
 def test_each_config_changes_only_what_it_sets(path):
     changed = {k for k, v in _flat(load_config(path).to_dict()).items() if v != _flat(Config().to_dict())[k]}
-    assert changed and changed <= set(_flat(read_file(path)))
+    written = set(_flat(read_file(path)))
+    if "world.actions" in written:  # one equal weight per verb follows the verbs
+        written.add("cacla.action_shares")
+    assert changed and changed <= written
 
 
 def test_the_first_success_config_is_the_earlier_protocol():

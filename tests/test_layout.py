@@ -111,7 +111,7 @@ def test_every_size_follows_the_table():
     assert dataset.input_size(v) == 1200 + 4 * 4 + 8 and dataset.input_size() == dataset.N_INPUT == 1215
     assert v.parse("touch capsule").target_code().shape == (8,) and v.parse("pull yellow").sentence_code().shape \
         == (12,)
-    assert len(cfg.scenes()) == 60 and cfg.world.n_scenes() * v.n_object_words > 216
+    assert len(cfg.scenes()) == 120 and cfg.world.n_scenes() * v.n_object_words == 960
     from actionwords.world.env import ICubTableEnv
 
     env = ICubTableEnv(cfg.env, vocab=v)
@@ -190,7 +190,7 @@ def test_a_bad_world_is_a_config_error_naming_the_key(name, tmp_path, capsys):
 def test_n_train_is_checked_against_the_data_set(tmp_path):
     with pytest.raises(ValueError, match=r"experiment.n_train must be in 1..215 \(the localizer's data set has 216"):
         from_dict({"experiment": {"n_train": 216}})
-    assert load_config(SCALED).experiment.n_train == 320  # of 60 scenes x 8 words = 480
+    assert load_config(SCALED).experiment.n_train == 640  # of 120 scenes x 8 words = 960
 
 
 def test_a_table_round_trips_through_the_run_config():
@@ -217,6 +217,7 @@ def test_a_four_verb_four_slot_world_trains_acts_and_reports(tmp_path, capsys):
     values = read_file(SCALED)
     values["world"]["max_scenes"] = 16
     values["experiment"]["n_train"] = 96
+    values["experiment"]["heldout"] = True  # the rotation of held-out pairs over four verbs and four slots
     config = tmp_path / "scaled16.json"
     config.write_text(json.dumps(values))
     out = tmp_path / "scaled"
