@@ -250,3 +250,15 @@ def test_a_four_verb_four_slot_world_trains_acts_and_reports(tmp_path, capsys):
     err = one_line_error(capsys, ["act", str(out), "touch ball", "--scene", "red ball, green block, blue cylinder"])
     assert "4 objects" in err
     assert main(["report", str(out)]) == 0
+
+
+def test_a_sweep_summarises_the_tables_own_slots():
+    from actionwords.analysis.stats import HEADLINE, headline
+
+    assert headline() == HEADLINE
+    v = load_config(SCALED).vocabulary
+    keys = headline(v.actions, v.slots)
+    assert [k for k in keys if k.startswith("action.by_position.")] == [
+        "action.by_position.left", "action.by_position.midleft", "action.by_position.midright",
+        "action.by_position.right"]
+    assert "action.by_action.pull" in keys and "action.held_to_end.by_action.pull" in keys

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from actionwords.jsonio import dig
-from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, Vocabulary
+from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Vocabulary
 
 #: the paper's values (Farkas 2011; Farkas, Malik & Rebrova 2012) where it gives one
 PAPER = {
@@ -62,16 +62,19 @@ HEADLINE = (
 ALL_COMBOS = DEFAULT_VOCABULARY.pairs
 
 
-def headline(actions: tuple[str, ...] = ACTIONS) -> tuple[str, ...]:
-    """``HEADLINE`` with a ``by_action`` entry for each of ``actions`` (a run's verbs) instead of the paper's."""
+def headline(actions: tuple[str, ...] = ACTIONS, slots: tuple[str, ...] = SLOTS) -> tuple[str, ...]:
+    """``HEADLINE`` with a ``by_action`` entry for each of ``actions`` (a run's verbs) and a ``by_position`` entry
+    for each of ``slots`` (its table's) instead of the paper's."""
     out: list[str] = []
     for key in HEADLINE:
-        head, _, verb = key.rpartition(".")
-        if head.endswith("by_action"):
-            if verb == ACTIONS[0]:
-                out.extend(f"{head}.{a}" for a in actions)
-            continue
-        out.append(key)
+        head, _, name = key.rpartition(".")
+        for group, first, names in (("by_action", ACTIONS[0], actions), ("by_position", SLOTS[0], slots)):
+            if head.endswith(group):
+                if name == first:
+                    out.extend(f"{head}.{n}" for n in names)
+                break
+        else:
+            out.append(key)
     return tuple(out)
 
 

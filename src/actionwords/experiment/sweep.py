@@ -71,7 +71,7 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
         raise ValueError("--address needs --backend ray")
     if backend == "ray":
         ray = _import_ray()  # before anything is written
-    verbs = load_config(config_file).vocabulary.actions  # refuse a bad config before starting anything
+    vocab = load_config(config_file).vocabulary  # refuse a bad config before starting anything
     out = Path(out_dir) if out_dir is not None else Path("runs") / f"sweep-{time.strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(first_seed, first_seed + n_seeds))
@@ -108,7 +108,7 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
             done.append(s)
         except ValueError:
             failed.append(s)
-    summary = summarize_runs(metrics_list, done, keys=headline(verbs))
+    summary = summarize_runs(metrics_list, done, keys=headline(vocab.actions, vocab.slots))
     summary["failed"] = sorted(failed)
     command = "actionwords sweep --seeds {}{}{}{}{}{}".format(
         n_seeds, f" --first-seed {first_seed}" if first_seed else "", f" --jobs {jobs}" if jobs not in (None, 1) else "",
