@@ -26,7 +26,7 @@ def test_each_config_trains_with_the_quick_budget(path, tmp_path):
     assert metrics["quick"] is True and metrics["seed"] == 1
     expected = "window_end" if config.protocol.name == "stream" else None
     assert metrics.get("protocol", {}).get("judged") == expected
-    assert set(metrics["action"]["by_action"]) == set(config.world.actions)
+    assert list(metrics["action"]["by_action"]) == list(config.world.actions)
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
@@ -41,10 +41,11 @@ def _flat(d: dict, prefix: str = "") -> dict:
 def test_each_config_changes_only_what_it_sets(path):
     config = load_config(path)
     changed = {k for k, v in _flat(config.to_dict()).items() if v != _flat(Config().to_dict())[k]}
-    if "cacla.action_shares" not in _flat(read_file(path)):  # derived: one equal share per verb
+    written = set(_flat(read_file(path)))
+    if "cacla.action_shares" not in written:  # derived: one equal share per verb
         assert list(config.cacla.action_shares) == [1.0] * len(config.world.actions)
         changed.discard("cacla.action_shares")
-    assert changed and changed <= set(_flat(read_file(path)))
+    assert changed and changed <= written
 
 
 def test_the_first_success_config_is_the_earlier_protocol():

@@ -62,16 +62,19 @@ HEADLINE = (
 ALL_COMBOS = DEFAULT_VOCABULARY.pairs
 
 
-def headline(actions: tuple[str, ...] = ACTIONS) -> tuple[str, ...]:
-    """``HEADLINE`` with a ``by_action`` entry for each of ``actions`` (a run's verbs) instead of the paper's."""
+def headline(actions: tuple[str, ...] = ACTIONS, slots: tuple[str, ...] = SLOTS) -> tuple[str, ...]:
+    """``HEADLINE`` with a ``by_action`` entry for each of ``actions`` (a run's verbs) and a ``by_position`` entry
+    for each of ``slots`` (its table's) instead of the paper's."""
     out: list[str] = []
     for key in HEADLINE:
-        head, _, verb = key.rpartition(".")
-        if head.endswith("by_action"):
-            if verb == ACTIONS[0]:
-                out.extend(f"{head}.{a}" for a in actions)
-            continue
-        out.append(key)
+        head, _, name = key.rpartition(".")
+        for group, first, names in (("by_action", ACTIONS[0], actions), ("by_position", SLOTS[0], slots)):
+            if head.endswith(group):
+                if name == first:
+                    out.extend(f"{head}.{n}" for n in names)
+                break
+        else:
+            out.append(key)
     return tuple(out)
 
 
@@ -90,8 +93,8 @@ def summarize(results: list[dict], vocab: Vocabulary = DEFAULT_VOCABULARY) -> di
         "by_action": {name: _rate([r["success"] for r in results if r["action"] == a])
                       for a, name in enumerate(actions)},
         "by_position": {name: _rate([r["success"] for r in results if r["slot"] == s])
-                        for s, name in enumerate(SLOTS)},
-        "by_pair": {f"{actions[a]} {SLOTS[s]}": _rate([r["success"] for r in results
+                        for s, name in enumerate(vocab.slots)},
+        "by_pair": {f"{actions[a]} {vocab.slots[s]}": _rate([r["success"] for r in results
                                                         if r["action"] == a and r["slot"] == s])
                     for a, s in vocab.pairs if any(r["action"] == a and r["slot"] == s for r in results)},
         "mean_final_distance": float(np.mean([r["final_distance"] for r in results])) if results else None,
