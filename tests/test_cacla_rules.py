@@ -243,7 +243,7 @@ def test_load_names_a_missing_array(tmp_path):
     ({"critic_hidden": 0}, "critic_hidden"), ({"episodes_per_slot": 0}, "episodes_per_slot"),
     ({"critic_lr": -0.1}, "critic_lr"), ({"sigma_end": -0.1}, "sigma_end"), ({"init_scale": float("inf")}, "init_scale"),
     ({"lr_end_fraction": -1.0}, "lr_end_fraction"), ({"gamma": -0.1}, "gamma"),
-    ({"action_shares": (1.0, 1.0)}, "action_shares"), ({"action_shares": (1.0, float("nan"), 1.0)}, "action_shares"),
+    ({"action_shares": (1.0, -1.0, 1.0)}, "action_shares"), ({"action_shares": (1.0, float("nan"), 1.0)}, "action_shares"),
     ({"var_beta": 0.0, "variance_scaled": True}, "var_beta"), ({"var_beta": 1.5, "variance_scaled": True}, "var_beta"),
 ])
 def test_config_names_the_bad_value(bad, key):
@@ -444,6 +444,15 @@ class Stage(Line):
 
     def observe(self):
         return self._obs() * 2.0
+
+    # what rollout.rollout reads at the end of an episode (the window-end judgement is not evaluate's)
+    goal = SimpleNamespace(target=0, start=np.zeros(3), shoulder=np.zeros(2))
+
+    def snapshot(self):
+        return SimpleNamespace(displacement=np.zeros(1), positions=np.zeros((1, 3)))
+
+    def judge(self, snap=None):
+        return SimpleNamespace(success=False, reason="not judged here")
 
     def step(self, a):
         obs, r, term, trunc, info = super().step(a)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from actionwords.analysis import stats
-from actionwords.lexicon import Command
+from actionwords.lexicon import Command, Vocabulary
 from actionwords.stream import (
     _reason_kind,
     chain_summary,
@@ -198,6 +198,8 @@ def test_heldout_rotation_by_seed():
 
 
 class _Readout:
+    vocab = Vocabulary()  # the paper's words
+
     def outputs_batch(self, seqs):
         return seqs
 

@@ -107,12 +107,12 @@ def test_the_registry():
     assert str(err.value).endswith(", ".join(registered()))
 
     class Wave(Task):
-        name = "wave-test"
+        name = "wavetest"
 
     w = Wave()
-    assert register(w) is w and get_task("wave-test") is w
+    assert register(w) is w and get_task("wavetest") is w
     from actionwords.tasks import base
-    del base._REGISTRY["wave-test"]
+    del base._REGISTRY["wavetest"]
     for call in (lambda: w.goal(0, TOP, CENTRE, CFG), lambda: w.terms({}, None, None, CFG, None),
                  lambda: w.success(None, None, None, CFG), lambda: w.judge(None, None, None, CFG, NAMES)):
         with pytest.raises(NotImplementedError):
