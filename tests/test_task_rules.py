@@ -102,8 +102,8 @@ def test_goal_make_keeps_the_shoulder_on_the_table_plane():
 def test_the_registry():
     assert {"point", "touch", "push"} <= set(registered()) and isinstance(registered(), tuple)
     assert get_task("point").name == "point" and get_task("touch").name == "touch"
-    with pytest.raises(ValueError, match="unknown action 'wave'; expected one of ") as err:
-        get_task("wave")
+    with pytest.raises(ValueError, match="unknown action 'nosuchverb'; expected one of ") as err:
+        get_task("nosuchverb")
     assert str(err.value).endswith(", ".join(registered()))
 
     class Wave(Task):
