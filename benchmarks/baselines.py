@@ -206,35 +206,47 @@ class Checkpoints:
 # ---------------------------------------------------------------------------
 
 
-def train_sb3(algo: str, seed: int, steps: int, checkpoints_every: int, episodes: list[dict], threads: int,
-              overrides: dict | None = None):
-    """An SB3 learner with the library's defaults (``overrides``: for tests only)."""
+def _learn_sb3(algo: str, env, seed: int, steps: int, threads: int, overrides: dict | None, make_checkpoints,
+               trained) -> tuple:
+    """Build an SB3 learner with the library's defaults on ``env``, evaluate it at its checkpoints while it
+    learns (``make_checkpoints(model)``; ``trained()`` is what each checkpoint logs as trained) and once more
+    at the end; returns (checkpoints, model, hyper-parameters)."""
     import torch
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import BaseCallback
 
     torch.set_num_threads(threads)
-    env = make_env()
     cls = {"sac": SAC, "ppo": PPO}[algo]
     model = cls("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **(overrides or {}))
-    ck = Checkpoints(lambda obs: model.predict(obs, deterministic=True)[0], checkpoints_every, episodes)
+    ck = make_checkpoints(model)
 
     class Eval(BaseCallback):
         def _on_step(self) -> bool:
             if ck.due(self.num_timesteps):
-                ck(self.num_timesteps, env.episodes)
+                ck(self.num_timesteps, trained())
             return True
 
     ck(0, 0)
-    model.learn(total_timesteps=steps, callback=Eval())
+    model.learn(total_timesteps=steps, callback=Eval(), progress_bar=False)
     if not ck.curve or ck.curve[-1]["env_steps"] != model.num_timesteps:
-        ck(model.num_timesteps, env.episodes)
+        ck(model.num_timesteps, trained())
     hyper = {"policy": "MlpPolicy", "defaults": "stable-baselines3 defaults", "net_arch": repr(model.policy_kwargs)}
     for k in ("learning_rate", "gamma", "batch_size", "buffer_size", "n_steps", "n_epochs", "train_freq",
               "gradient_steps", "learning_starts", "ent_coef", "tau"):
         if hasattr(model, k):
             v = getattr(model, k)
             hyper[k] = v if isinstance(v, (int, float, str, bool)) else repr(v)
+    return ck, model, hyper
+
+
+def train_sb3(algo: str, seed: int, steps: int, checkpoints_every: int, episodes: list[dict], threads: int,
+              overrides: dict | None = None):
+    """An SB3 learner with the library's defaults (``overrides``: for tests only)."""
+    env = make_env()
+    ck, model, hyper = _learn_sb3(
+        algo, env, seed, steps, threads, overrides,
+        lambda model: Checkpoints(lambda obs: model.predict(obs, deterministic=True)[0], checkpoints_every, episodes),
+        lambda: env.episodes)
     return ck, model.num_timesteps, hyper, lambda obs: model.predict(obs, deterministic=True)[0]
 
 
@@ -576,32 +588,10 @@ def train_stream_cacla(seed: int, steps: int | None, every: int, eval_seed: int,
 def train_stream_sb3(algo: str, seed: int, steps: int, every: int, eval_seed: int, per_pair: int, threads: int,
                      overrides: dict | None = None):
     """An SB3 learner with the library's defaults on ``StreamCommands`` (``overrides``: for tests only)."""
-    import torch
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    torch.set_num_threads(threads)
     env = StreamCommands(stream_env(), seed)
-    cls = {"sac": SAC, "ppo": PPO}[algo]
-    model = cls("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **(overrides or {}))
-    ck = StreamCheckpoints(SB3Actor(model), every, eval_seed, per_pair)
-
-    class Eval(BaseCallback):
-        def _on_step(self) -> bool:
-            if ck.due(self.num_timesteps):
-                ck(self.num_timesteps, env.commands)
-            return True
-
-    ck(0, 0)
-    model.learn(total_timesteps=steps, callback=Eval(), progress_bar=False)
-    if ck.curve[-1]["env_steps"] != model.num_timesteps:
-        ck(model.num_timesteps, env.commands)
-    hyper = {"policy": "MlpPolicy", "defaults": "stable-baselines3 defaults", "net_arch": repr(model.policy_kwargs)}
-    for k in ("learning_rate", "gamma", "batch_size", "buffer_size", "n_steps", "n_epochs", "train_freq",
-              "gradient_steps", "learning_starts", "ent_coef", "tau"):
-        if hasattr(model, k):
-            v = getattr(model, k)
-            hyper[k] = v if isinstance(v, (int, float, str, bool)) else repr(v)
+    ck, model, hyper = _learn_sb3(algo, env, seed, steps, threads, overrides,
+                                  lambda model: StreamCheckpoints(SB3Actor(model), every, eval_seed, per_pair),
+                                  lambda: env.commands)
     counts = {"commands": env.commands, "restarts": env.restarts, "switches": env.switches}
     return ck, model.num_timesteps, counts, hyper
 
