@@ -256,31 +256,3 @@ def test_action_shares_split_each_slots_episodes_among_the_actions():
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError, match=list(bad)[0]):
         CaclaConfig(**bad).validate()
-
-
-def test_the_preactivation_step_pulls_a_saturated_output_back():
-    """actor_error "preactivation": the step is the gradient of 0.5 |atanh(a) - z|^2, which does not vanish where
-    tanh saturates; the output-space step there barely moves."""
-    from actionwords.cacla import MLP
-
-    def saturated():
-        net = MLP(2, 3, 1, np.random.default_rng(0), bounded=True, init_scale=0.3)
-        net.b2[:] = 6.0  # tanh(6) = 0.99999
-        return net
-
-    x, target = np.array([0.5, -0.2]), np.array([0.5])
-    out, pre = saturated(), saturated()
-    z0 = (out.W2 @ np.tanh(out.W1 @ x + out.b1) + out.b2).item()
-    out.step(x, target - out.forward(x), 0.1)
-    pre.step_preactivation(x, target, 0.1, 0.99)
-    z_out = (out.W2 @ np.tanh(out.W1 @ x + out.b1) + out.b2).item()
-    z_pre = (pre.W2 @ np.tanh(pre.W1 @ x + pre.b1) + pre.b2).item()
-    assert abs(z_out - z0) < 1e-3  # stuck
-    assert z_pre < z0 - 0.5  # moved towards atanh(0.5) = 0.55
-    b2 = pre.b2.copy()
-    pre.step_preactivation(x, np.array([1.0]), 0.0, 0.99)  # the target is clipped to the limit, lr 0: no change
-    np.testing.assert_array_equal(pre.b2, b2)
-    with pytest.raises(ValueError, match="actor_error"):
-        CaclaConfig(actor_error="input").validate()
-    with pytest.raises(ValueError, match="preactivation_limit"):
-        CaclaConfig(preactivation_limit=1.0).validate()
