@@ -1,5 +1,5 @@
-"""Slides along the table: push and pull share one task with opposite directions; the two-stage push path;
-the history terms paid as changes."""
+"""Slides along the table: push and pull share one task with opposite directions; the history terms paid as
+changes."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import pytest
 
 from actionwords.rewards import HISTORY_TERMS, EpisodeMemory, Goal, RewardConfig, Snapshot, as_changes, judge
 from actionwords.tasks import get_task
-from actionwords.tasks.base import SlidePath
 
 SHOULDER = np.array([0.0, -0.09])
 CENTRE = np.array([0.25, -0.09, 0.578])  # straight ahead of the shoulder: the slide runs along +x
@@ -57,51 +56,6 @@ def test_the_slide_goal_sits_on_the_side_the_slide_comes_from(action, sign):
     terms = {}
     get_task(action).terms(terms, snap(CENTRE, -sign * 0.03), g, cfg, None)
     assert terms["progress"] == pytest.approx(-cfg.push_progress_weight * 0.03)
-
-
-def test_the_push_path_comes_down_behind_the_target_then_slides_through_it():
-    g, cfg = goal("push", push_path=True)
-    p = g.path
-    assert isinstance(p, SlidePath) and not g.follows
-    assert p.start[0] == pytest.approx(CENTRE[0] - cfg.push_approach_back)
-    assert p.end[0] == pytest.approx(p.start[0] + cfg.push_slide)
-    task = get_task("push")
-    # above the target: the approach, the funnel raises the start point, the slide's length is added
-    above = CENTRE + np.array([0.0, 0.0, 0.1])
-    d_above = task.distance(snap(above), g)
-    rel = above - p.start
-    horizontal = np.hypot(rel[0], rel[1])
-    rel[2] -= cfg.push_approach_cone * (horizontal - cfg.push_approach_radius)
-    assert p.stage == "approach" and d_above == pytest.approx(np.linalg.norm(rel) + cfg.push_slide)
-    # at the start point the slide begins, and the distance is the straight one to the end point
-    at_start = p.start + np.array([0.0, 0.0, 0.01])
-    assert task.distance(snap(at_start), g) == pytest.approx(np.linalg.norm(at_start - p.end))
-    assert p.stage == "slide"
-    assert task.distance(snap(at_start), g) == pytest.approx(np.linalg.norm(at_start - p.end))  # read twice: same
-    # on the line the slide goes on; off it, the approach comes back
-    assert task.distance(snap(p.start + np.array([0.05, 0.0, 0.0])), g) == pytest.approx(p.length - 0.05)
-    task.distance(snap(p.start + np.array([0.03, cfg.push_corridor + 0.005, 0.0])), g)
-    assert p.stage == "approach"
-    # "reached" pays only in the slide stage at the end point
-    terms = {}
-    task.terms(terms, snap(p.end, 0.06), g, cfg, None)
-    assert p.stage == "approach" and terms["pushed"] == 0.0  # the last update left it in the approach
-    task.distance(snap(p.start), g)
-    task.distance(snap(p.end), g)
-    terms = {}
-    task.terms(terms, snap(p.end, 0.06), g, cfg, None)
-    assert p.stage == "slide" and terms["pushed"] == cfg.push_bonus
-
-
-def test_a_pull_path_comes_down_beyond_the_target():
-    g, cfg = goal("pull", push_path=True)
-    assert g.path.start[0] == pytest.approx(CENTRE[0] + cfg.push_approach_back)
-    assert g.path.end[0] < g.path.start[0]
-
-
-def test_the_push_path_needs_the_outward_push():
-    with pytest.raises(ValueError, match="push_path"):
-        dataclasses.replace(RewardConfig(), push_path=True, push_outward=False).validate()
 
 
 def test_history_terms_as_changes_pay_each_change_once():

@@ -17,7 +17,7 @@ from actionwords.tasks.base import cm, contacts_in_step, others_mask, planar_dis
 
 CFG = SimpleNamespace(
     point_clearance=0.0625, point_cone=0.5, cone_radius=0.03125, contact_penalty=4.0, point_tolerance=0.03125,
-    window_other_max_displacement=0.0078125, touch_clearance=-0.0078125, touch_goal_follows=False, touch_cone=1.5,
+    window_other_max_displacement=0.0078125, touch_clearance=-0.0078125, touch_cone=1.5,
     touch_other_max_displacement=0.015625, wrong_object_penalty=6.0, touch_max_displacement=0.015625,
     touch_push_penalty=1.25, touch_bonus=3.0)
 TOP = np.array([0.25, -0.125, 0.625])
@@ -189,7 +189,6 @@ def test_touch_goal_is_the_top_seen_through_its_funnel():
     np.testing.assert_array_equal(g.point, TOP + [0, 0, -0.0078125])
     np.testing.assert_array_equal(g.start, CENTRE)
     assert g.cone == 1.5 and g.cone_radius == 0.03125
-    assert goal("touch", SimpleNamespace(**{**vars(CFG), "touch_goal_follows": True})).follows is True
 
 
 def test_touch_distance_is_euclidean_through_the_funnel():

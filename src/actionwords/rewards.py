@@ -53,8 +53,6 @@ class RewardConfig:
     # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand pressing on it keeps pressing
-    touch_goal_follows: bool = False  # the touch goal moves with the target, so a hand holding a target that slid
-    # follows it instead of holding the spot it left
     push_follow_max: float = 0.08  # ... but only this far (m), so the hand stops once the push is done; 0: no limit
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
@@ -79,15 +77,6 @@ class RewardConfig:
     push_outward: bool = True  # push: progress is the target's gain in distance from the shoulder (a pull costs),
     # success needs it to end farther away, and the goal sits behind the target on the line from the shoulder
     # (push_reach along it); off: any direction counts and the goal is push_reach along x
-    push_path: bool = False  # push: the goal is a path (tasks.base.SlidePath): first to a start point behind the
-    # target on the shoulder's side, coming down to it from above, then straight through the target to an end
-    # point that stays put; off: the push goal is the point inside the near face that follows the target
-    push_approach_back: float = 0.045  # push path: the start point this far behind the target's centre (m)
-    push_slide: float = 0.08  # push path: the end point this far beyond the start point (m)
-    push_approach_radius: float = 0.02  # push path: the slide begins with the fingertip this near the start (m)
-    push_corridor: float = 0.04  # push path: back to the approach when the hand strays this far off the line (m)
-    push_approach_cone: float = 2.0  # push path: the start point, as the approach sees it, rises by this many
-    # metres per metre of horizontal distance, so the hand comes down behind the target from above
     push_stuck_penalty: float = 0.5  # push: target touched but not (yet) moved beyond the threshold
     push_stuck_step: float = 0.001  # push: ... counted only in steps where the target's displacement from its start
     # grew less than this (m);
@@ -117,8 +106,6 @@ class RewardConfig:
             v = getattr(self, f.name)
             if not np.isfinite(v) or (v < 0 and f.name not in signed):
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
-        if self.push_path and not self.push_outward:
-            raise ValueError("reward.push_path needs reward.push_outward (the path runs away from the shoulder)")
         if self.distance_scale <= 0 or self.near_scale <= 0:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
 

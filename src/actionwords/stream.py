@@ -52,9 +52,6 @@ class ProtocolConfig:
     """training: share of commands that start a new stream from a random workspace posture."""
     train_switch_share: float = 0.25
     """training: share of commands that change to another command in mid-window."""
-    train_box_fraction: float = 0.0
-    """training: over this first fraction of the plan, new streams start from the posture box (env.init_low_deg..
-    init_high_deg, the hand beyond the objects) instead of the workspace: a curriculum; 0: none."""
     switch_first_step: int = 5
     switch_last_step: int = 30
     """the changed-command step is drawn uniformly in first..last (training and evaluation)."""
@@ -67,7 +64,7 @@ class ProtocolConfig:
     def validate(self) -> None:
         if self.name not in PROTOCOLS:
             raise ValueError(f"protocol.name must be one of {', '.join(PROTOCOLS)}, got {self.name!r}")
-        for key in ("train_restart_share", "train_switch_share", "train_box_fraction"):
+        for key in ("train_restart_share", "train_switch_share"):
             v = getattr(self, key)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
@@ -126,8 +123,7 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
         if restart:
             scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
         si = scene_index
-        start = "box" if i < protocol.train_box_fraction * n else None
-        options = _options(a, s, scenes[si], target_code, start if restart else "keep")
+        options = _options(a, s, scenes[si], target_code, None if restart else "keep")
         goal_slot = s
         if attend and target_code is not None:
             goal_slot = int(np.argmax(options["target_code"]))

@@ -107,7 +107,13 @@ LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
 
 #: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
 RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,
-           ("protocol", "eval_chains"): 36}  # the chains' count follows experiment.eval_episodes_per_combo
+           ("protocol", "eval_chains"): 36,  # the chains' count follows experiment.eval_episodes_per_combo
+           # measured and not adopted (docs/action.md, "On the command stream: what was tried"); the push path's
+           # parameters at their old defaults, which they were in every run written with the path off
+           ("env", "reward", "push_path"): False, ("env", "reward", "push_approach_back"): 0.045,
+           ("env", "reward", "push_slide"): 0.08, ("env", "reward", "push_approach_radius"): 0.02,
+           ("env", "reward", "push_corridor"): 0.04, ("env", "reward", "push_approach_cone"): 2.0,
+           ("env", "reward", "touch_goal_follows"): False, ("protocol", "train_box_fraction"): 0.0}
 
 
 def _without_retired(values: dict) -> dict:

@@ -49,12 +49,9 @@ class Goal:
     cone_radius: float = 0.0
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
     follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
-    path: "SlidePath | None" = None  # push along a path: first to a point behind the target, then through it
 
     def position(self, snap: Snapshot) -> np.ndarray:
         """Where the fingertip should be now."""
-        if self.path is not None:
-            return self.path.goal_point()
         if self.follows:
             moved = snap.positions[self.target] - self.start
             if self.follow_max > 0.0:
@@ -72,58 +69,6 @@ class Goal:
         goal.shoulder = None if shoulder is None else np.asarray(shoulder, dtype=float)[:2]
         task.aim(goal, config)
         return goal
-
-
-@dataclass
-class SlidePath:
-    """A slide along the table as two stages: reach a start point behind the target, then press through it.
-
-    ``start`` lies behind the target (on the side the slide comes from) at the height of the press;
-    ``end`` lies ``length`` further along ``direction`` (a unit vector in the table plane), where the
-    hand stops once the target has slid.  While the hand is in the *approach* stage, the distance the
-    reward sees is the distance to ``start`` through a funnel that rises ``cone`` metres per metre of
-    horizontal distance (so the hand comes down behind the target from above), plus ``length``; within
-    ``radius`` of ``start`` the *slide* stage begins, and the distance is then the straight one to
-    ``end``.  A hand that strays more than ``corridor`` off the line from ``start`` to ``end`` (or falls
-    back behind ``start`` by as much) is in the approach stage again.  The stage is a function of the
-    previous stage and the hand's position, so reading it twice on one state gives one answer.
-    """
-
-    start: np.ndarray  # (3,)
-    direction: np.ndarray  # (3,) unit, horizontal
-    length: float
-    radius: float
-    corridor: float
-    cone: float
-    stage: str = "approach"
-
-    @property
-    def end(self) -> np.ndarray:
-        return self.start + self.length * self.direction
-
-    def goal_point(self) -> np.ndarray:
-        return self.start if self.stage == "approach" else self.end
-
-    def update(self, hand: np.ndarray) -> str:
-        rel = np.asarray(hand, float) - self.start
-        along = float(rel @ self.direction)
-        off = rel - along * self.direction
-        if self.stage == "slide":
-            if float(np.sqrt(off @ off)) > self.corridor or along < -self.corridor:
-                self.stage = "approach"
-        if self.stage == "approach" and float(np.sqrt(rel @ rel)) <= self.radius:
-            self.stage = "slide"
-        return self.stage
-
-    def distance(self, hand: np.ndarray) -> float:
-        """The distance the reward sees (updates the stage first)."""
-        if self.update(hand) == "slide":
-            d = np.asarray(hand, float) - self.end
-            return float(np.sqrt(d @ d))
-        d = np.asarray(hand, float) - self.start
-        horizontal = float(np.sqrt(d[0] ** 2 + d[1] ** 2))
-        d[2] -= self.cone * max(0.0, horizontal - self.radius)
-        return float(np.sqrt(d @ d)) + self.length
 
 
 @dataclass
@@ -211,8 +156,6 @@ class Task:
         return diff
 
     def distance(self, snap: Snapshot, goal: Goal) -> float:
-        if goal.path is not None:
-            return goal.path.distance(snap.hand)
         diff = self.offset(snap.hand - goal.position(snap), goal)
         if self.manhattan:
             return float(np.abs(diff).sum())

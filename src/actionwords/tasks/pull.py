@@ -3,9 +3,8 @@
 The mirror of push (``push.Slide`` with the direction reversed): the goal is
 ``push_reach`` inside the target's far face, on the line from the shoulder, at
 ``push_height`` above its centre, and follows the target (at most
-``push_follow_max``); with ``push_path``, a path that comes down beyond the
-target and drags it ``push_slide`` towards the shoulder.  The reward's terms
-are push's, with progress counted towards the shoulder.
+``push_follow_max``).  The reward's terms are push's, with progress counted
+towards the shoulder.
 
 Met now and judged at the end of a window: the target slid at least
 ``push_min_displacement`` and ends nearer the shoulder than it started, no

@@ -11,13 +11,6 @@ much as a push earns.  Reaching the goal with the target pushed pays
 ``push_bonus``; touching the target in a step in which it does not move
 (below the threshold) costs ``push_stuck_penalty``.
 
-With ``push_path`` the goal is a path instead (``base.SlidePath``): first a
-start point ``push_approach_back`` behind the target's centre on the line from
-the shoulder, approached through a funnel (``push_approach_cone``) so the hand
-comes down behind the target from above; once the fingertip is within
-``push_approach_radius`` of it, an end point ``push_slide`` further out, which
-stays put, so the hand that holds it has slid the target and stops there.
-
 The slide itself (``Slide``) is shared with pull, which runs the other way.
 
 Met now: the target moved at least ``push_min_displacement`` (outwards, with
@@ -34,7 +27,6 @@ import numpy as np
 
 from actionwords.tasks.base import (
     Goal,
-    SlidePath,
     Task,
     Verdict,
     cm,
@@ -67,12 +59,6 @@ class Slide(Task):
             u = self.sign * u / np.sqrt(u @ u)  # the direction of the slide
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])
-            if config.push_path:
-                direction = np.array([u[0], u[1], 0.0])
-                start = goal.start - config.push_approach_back * direction + np.array([0.0, 0.0, config.push_height])
-                goal.path = SlidePath(start, direction, float(config.push_slide), float(config.push_approach_radius),
-                                      float(config.push_corridor), float(config.push_approach_cone))
-                goal.follows = False
 
     def gain(self, snap, goal) -> float:
         """How far the target went the right way: away from the shoulder for push, towards it for pull (m)."""
@@ -95,8 +81,6 @@ class Slide(Task):
         pushed = moved >= config.push_min_displacement and (not config.push_outward or progress > 0.0)
         diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself
         reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
-        if goal.path is not None:
-            reached = reached and goal.path.stage == "slide"
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         stuck = snap.arm_contacts[t] and not pushed
         if stuck and config.push_stuck_step > 0 and last_displacement is not None:
