@@ -22,11 +22,23 @@ import numpy as np
 
 from actionwords.experiment.runs import load_run
 from actionwords.lexicon import ACTIONS, all_scenes
-from actionwords.rollout import rollout
+from actionwords.stream import run_chains
 from actionwords.world.env import ICubTableEnv
 
 EARLY_STEPS = 10
 MOVED = 0.01
+
+
+CHAIN_LENGTH = 5
+
+
+def chain_plan(rng: np.random.Generator, chains: int, n_scenes: int, n_slots: int = 3):
+    """The commands (action, slot, scene index), drawn from ``rng`` as ``stream.run_chains`` reads them: a
+    chain's scene, then each command's action and slot, ``run_chains`` drawing its reset seed in between."""
+    for _ in range(chains):
+        si = int(rng.integers(n_scenes))
+        for _ in range(CHAIN_LENGTH):
+            yield int(rng.integers(len(ACTIONS))), int(rng.integers(n_slots)), si
 
 
 def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
@@ -35,31 +47,28 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
     for run_dir in run_dirs:
         run = load_run(run_dir)
         env = ICubTableEnv(run.model.config.env)
-        agent, scenes = run.model.agent, all_scenes()
+        scenes = all_scenes()
         rng = np.random.default_rng(seed)
-        for _ in range(chains):
-            scene = scenes[int(rng.integers(len(scenes)))]
-            before = "start"
-            for position in range(5):
-                a, s = int(rng.integers(len(ACTIONS))), int(rng.integers(3))
-                env.reset(seed=int(rng.integers(2**31)), options={"action": a, "slot": s, "scene": scene,
-                                                                   "arm": None if position == 0 else "keep"})
-                start_contact = bool(env.snapshot().arm_contacts.any())
-                early = [False]
+        knocks: set[int] = set()  # the commands (index in the plan) with an early knock
+        height: dict[int, float] = {}  # each command's fingertip height above the table after its last step
 
-                def on_step(t, obs, action, info, early=early):
-                    if t < EARLY_STEPS and env.snapshot().displacement.max() > MOVED:
-                        early[0] = True
+        def on_step(i, t, obs, action, info):
+            if t < EARLY_STEPS and i not in knocks and env.snapshot().displacement.max() > MOVED:
+                knocks.add(i)
+            height[i] = float(env.world.hand_position()[2] - env.world.table_height)
 
-                res = rollout(env, agent, env.config.episode_steps, on_step=on_step)
-                end_height[ACTIONS[a]].append(float(env.world.hand_position()[2] - env.world.table_height))
-                counts[(before, "n")] += 1
-                counts[(before, "early")] += early[0]
-                counts[(before, "start_contact")] += start_contact
-                counts[(before, "success")] += res["success"]
-                counts[(before, "success_early")] += res["success"] and early[0]
-                before = ACTIONS[a]
+        results = run_chains(env, run.model.agent, chain_plan(rng, chains, len(scenes)), CHAIN_LENGTH, scenes,
+                             rng, run.model.config.protocol, on_step=on_step)
         env.close()
+        for i, res in enumerate(results):
+            before = "start" if res["position"] == 0 else ACTIONS[results[i - 1]["action"]]
+            knocked = i in knocks
+            end_height[ACTIONS[res["action"]]].append(height[i])
+            counts[(before, "n")] += 1
+            counts[(before, "early")] += knocked
+            counts[(before, "start_contact")] += res["start_contact"]
+            counts[(before, "success")] += res["success"]
+            counts[(before, "success_early")] += res["success"] and knocked
     rows = {}
     for before in ("start", *ACTIONS):
         n = counts[(before, "n")]

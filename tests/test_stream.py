@@ -12,6 +12,7 @@ from actionwords.stream import (
     ProtocolConfig,
     chain_summary,
     heldout_rotation,
+    run_chains,
     stream_naming_metrics,
     summarize_commands,
     switch_summary,
@@ -167,6 +168,23 @@ def test_rollout_switches_the_command_and_gives_the_new_one_a_full_window(env):
     assert env.goal.action == "push" and env.slot == 2
     assert res["obs"][3][5 + ACTIONS.index("point")] == 1 and res["obs"][4][5 + ACTIONS.index("push")] == 1
     assert not res["success"] and "moved 0.0 of 5.0 cm" in res["reason"]  # a still arm pushes nothing
+
+
+def test_run_chains_passes_each_step_to_on_step_with_the_command_index_and_reads_the_plan_lazily(env):
+    calls, read = [], []
+
+    def plan():  # a generator: each command is asked for just before its reset
+        for cmd in [(0, 0, 0), (1, 2, 0), (2, 1, 3)]:
+            read.append(len(calls))
+            yield cmd
+
+    steps = env.config.episode_steps
+    res = run_chains(env, _Still(), plan(), 2, all_scenes(), np.random.default_rng(0), ProtocolConfig(),
+                     on_step=lambda i, t, obs, action, info: calls.append((i, t, len(obs), float(np.abs(action).sum()))))
+    assert [(r["chain"], r["position"]) for r in res] == [(0, 0), (0, 1), (1, 0)]
+    assert [c[:2] for c in calls] == [(i, t) for i in range(3) for t in range(steps)]
+    assert {c[2:] for c in calls} == {(env.observation_space.shape[0], 0.0)}
+    assert read == [0, steps, 2 * steps]
 
 
 # ------------------------------------------------------------------ summaries

@@ -29,6 +29,8 @@ Evaluations (all greedy, all judged at the window's end):
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Callable
 
@@ -168,12 +170,17 @@ def stream_plan(combos: list[tuple[int, int]], per_combo: int, rng: np.random.Ge
     return plan
 
 
-def run_chains(env, agent, plan: list[tuple[int, int, int]], chain_length: int, scenes: list,
+def run_chains(env, agent, plan: Iterable[tuple[int, int, int]], chain_length: int, scenes: list,
                rng: np.random.Generator, protocol: ProtocolConfig, target_code: TargetCode | None = None,
-               record: bool = False, start: str | None = None, tick: Callable[[int], None] | None = None) -> list[dict]:
+               record: bool = False, start: str | None = None, tick: Callable[[int], None] | None = None,
+               on_step: Callable[[int, int, np.ndarray, np.ndarray, dict], None] | None = None) -> list[dict]:
     """Greedy streams: the plan cut into chains of ``chain_length`` commands, each chain from a new posture
     (``start``: a posture region, default the env's ``init_region``), the arm kept between commands (with
-    the same scene, the objects are tidied back: plan a chain's commands on one scene, ``stream_plan``)."""
+    the same scene, the objects are tidied back: plan a chain's commands on one scene, ``stream_plan``).
+
+    ``plan`` is read one command at a time, each just before its ``reset`` (a generator may draw it from
+    ``rng`` as it goes).  ``on_step(i, t, obs, action, info)`` is ``rollout``'s per-step hook with the
+    command's index ``i`` in the plan (its chain is ``i // chain_length``)."""
     results = []
     for i, (a, s, si) in enumerate(plan):
         position = i % chain_length
@@ -182,7 +189,8 @@ def run_chains(env, agent, plan: list[tuple[int, int, int]], chain_length: int, 
         env.reset(seed=int(rng.integers(2**31)), options=options)
         from_rest = env.in_rest_region()
         start_contact = bool(env.snapshot().arm_contacts.any())
-        res = rollout(env, agent, env.config.episode_steps, record=record)
+        hook = None if on_step is None else functools.partial(on_step, i)
+        res = rollout(env, agent, env.config.episode_steps, record=record, on_step=hook)
         res.update(action=a, slot=s, scene=si, chain=i // chain_length, position=position, from_rest=from_rest,
                    start_contact=start_contact)
         results.append(res)
