@@ -129,21 +129,50 @@ def eval_episodes(per_pair: int, eval_seed: int, name: str = "baselines.eval") -
             for a, s in PAIRS for _ in range(per_pair)]
 
 
-def run_greedy(env, policy: Callable[[np.ndarray], np.ndarray], episodes: list[dict]) -> list[dict]:
-    """Each episode with ``policy`` (obs -> action); success = ``info["is_success"]`` at the end."""
+class ThroughWrappers:
+    """A Gymnasium-wrapped env as ``rollout`` reads it: ``step`` goes through the wrappers (they count and
+    check the steps as for a learner), everything else (``observe``, ``world``, ``goal``, ``judge`` ...) is
+    the env's own (``env.unwrapped``)."""
+
+    def __init__(self, env):
+        self._env = env
+
+    def step(self, action):
+        return self._env.step(action)
+
+    def __getattr__(self, name):
+        return getattr(self._env.unwrapped, name)
+
+
+class PolicyActor:
+    """A greedy policy (obs -> action) as the actor ``rollout`` runs: ``act``; ``config`` and ``hidden`` are read
+    only when learning or recording, which an evaluation does not."""
+
+    def __init__(self, policy: Callable[[np.ndarray], np.ndarray]):
+        import types
+
+        self.act = policy
+        self.config = types.SimpleNamespace(learn_applied_action=False)
+
+    def hidden(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError("a bare policy has no hidden layer to record")
+
+
+def run_greedy(env, policy, episodes: list[dict]) -> list[dict]:
+    """Each episode with ``policy`` (obs -> action, or an actor with ``act``) run by ``rollout.rollout``;
+    success = ``info["is_success"]`` at the end (the rollout's ``met_now``)."""
+    from actionwords.rollout import rollout
+
     scenes = all_scenes()
+    actor = policy if hasattr(policy, "act") else PolicyActor(policy)
+    stepped = ThroughWrappers(env)
     results = []
     for ep in episodes:
-        obs, info = env.reset(seed=ep["seed"], options={"action": ep["action"], "slot": ep["slot"],
-                                                        "scene": scenes[ep["scene"]]})
-        total = 0.0
-        while True:
-            obs, r, terminated, truncated, info = env.step(policy(obs))
-            total += float(r)
-            if terminated or truncated:
-                break
-        results.append({"action": ep["action"], "slot": ep["slot"], "success": bool(info["is_success"]),
-                        "return": total, "final_distance": float(info["hand_to_goal"])})
+        env.reset(seed=ep["seed"], options={"action": ep["action"], "slot": ep["slot"], "scene": scenes[ep["scene"]]})
+        # the env truncates itself after episode_steps steps (no TimeLimit wrapper): the rollout's window
+        res = rollout(stepped, actor, env.unwrapped.config.episode_steps)
+        results.append({"action": ep["action"], "slot": ep["slot"], "success": res["met_now"],
+                        "return": res["return"], "final_distance": res["final_distance"]})
     return results
 
 

@@ -36,3 +36,33 @@ def test_the_fixed_task_is_still_the_default_and_rejects_uneven_checkpoints(tmp_
                            "--eval-every", "50", "--out", str(tmp_path / "x.json")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "multiple of the episode length" in proc.stderr
     assert not (tmp_path / "x.json").exists()
+
+
+def test_run_greedy_is_the_shared_rollout_and_gives_what_a_plain_episode_loop_gives():
+    import numpy as np
+
+    from actionwords.lexicon import all_scenes
+
+    spec = importlib.util.spec_from_file_location("baselines", ROOT / "benchmarks" / "baselines.py")
+    bl = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bl)
+    env, episodes = bl.make_env(), bl.eval_episodes(1, 3)[::4]
+    w = np.random.default_rng(0).normal(0.0, 0.5, (env.observation_space.shape[0], env.action_space.shape[0]))
+
+    def policy(obs):
+        return np.tanh(obs @ w)
+
+    got = bl.run_greedy(env, policy, episodes)
+    assert env.steps == len(episodes) * bl.EPISODE_STEPS  # every step went through the wrappers
+    scenes = all_scenes()
+    for ep, r in zip(episodes, got):  # the episode loop run_greedy had before it used rollout
+        obs, info = env.reset(seed=ep["seed"], options={"action": ep["action"], "slot": ep["slot"],
+                                                        "scene": scenes[ep["scene"]]})
+        total = 0.0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(policy(obs))
+            total += float(reward)
+            if terminated or truncated:
+                break
+        assert r == {"action": ep["action"], "slot": ep["slot"], "success": bool(info["is_success"]),
+                     "return": total, "final_distance": float(info["hand_to_goal"])}
