@@ -118,6 +118,12 @@ def test_the_registry():
         with pytest.raises(NotImplementedError):
             call()
     assert w.aim(goal("point"), CFG) is None
+    for bad in ("Wavetest", "wave test", 3):
+        with pytest.raises(ValueError, match=f"a task's name must be one lower-case word, got {bad!r}"):
+            register(type("Bad", (Task,), {"name": bad})())
+    with pytest.raises(ValueError, match="got None"):  # a task without a name
+        register(Task())
+    assert "Wavetest" not in registered() and "wave test" not in registered()
 
 
 # ------------------------------------------------------------------ point
