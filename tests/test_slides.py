@@ -1,5 +1,4 @@
-"""Slides along the table: push and pull share one task with opposite directions; the history terms paid as
-changes."""
+"""Slides along the table: push and pull share one task with opposite directions."""
 
 from __future__ import annotations
 
@@ -8,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from actionwords.rewards import HISTORY_TERMS, EpisodeMemory, Goal, RewardConfig, Snapshot, as_changes, judge
+from actionwords.rewards import EpisodeMemory, Goal, RewardConfig, Snapshot, judge
 from actionwords.tasks import get_task
 
 SHOULDER = np.array([0.0, -0.09])
@@ -56,32 +55,6 @@ def test_the_slide_goal_sits_on_the_side_the_slide_comes_from(action, sign):
     terms = {}
     get_task(action).terms(terms, snap(CENTRE, -sign * 0.03), g, cfg, None)
     assert terms["progress"] == pytest.approx(-cfg.push_progress_weight * 0.03)
-
-
-def test_history_terms_as_changes_pay_each_change_once():
-    memory = EpisodeMemory()
-    levels = [{"distance": -1.0, "disturbed": 0.0, "progress": 0.0},
-              {"distance": -0.9, "disturbed": -1.5, "progress": 0.3},
-              {"distance": -0.8, "disturbed": -1.5, "progress": 0.3},
-              {"distance": -0.8, "disturbed": -2.0, "progress": 0.1}]
-    paid = [as_changes(t, memory) for t in levels]
-    assert [p["disturbed"] for p in paid] == pytest.approx([0.0, -1.5, 0.0, -0.5])
-    assert [p["progress"] for p in paid] == pytest.approx([0.0, 0.3, 0.0, -0.2])
-    assert [p["distance"] for p in paid] == [t["distance"] for t in levels]  # not a history term: unchanged
-    assert sum(p["disturbed"] for p in paid) == pytest.approx(levels[-1]["disturbed"])  # the changes add up
-    assert set(HISTORY_TERMS) >= {"progress", "disturbed", "pushed_target", "fallen"}
-
-
-def test_the_env_pays_history_as_changes_from_the_command_start():
-    from actionwords.world.env import EnvConfig, ICubTableEnv
-
-    cfg = EnvConfig()
-    cfg.reward = dataclasses.replace(cfg.reward, history_as_changes=True)
-    env = ICubTableEnv(cfg)
-    env.reset(seed=3, options={"action": "touch", "slot": 0, "arm": "box"})
-    _, _, _, _, info = env.step(np.zeros(4))
-    assert info["reward_disturbed"] == pytest.approx(env.memory.last_levels["disturbed"])  # the first change
-    env.close()
 
 
 def test_a_pull_failure_is_filed_under_pull():

@@ -249,11 +249,12 @@ def test_a_run_from_before_the_command_stream_loads_with_its_own_protocol(tmp_pa
 #: knobs measured on the command stream and not adopted, as a run written before their removal has them
 REJECTED_KNOBS = {"reward": {"push_path": False, "push_approach_back": 0.045, "push_slide": 0.08,
                              "push_approach_radius": 0.02, "push_corridor": 0.04, "push_approach_cone": 2.0,
-                             "touch_goal_follows": False},
+                             "touch_goal_follows": False, "history_as_changes": False},
                   "protocol": {"train_box_fraction": 0.0}}
 
 
 @pytest.mark.parametrize("section,key,used", [("reward", "push_path", True), ("reward", "touch_goal_follows", True),
+                                              ("reward", "history_as_changes", True),
                                               ("reward", "push_slide", 0.1), ("protocol", "train_box_fraction", 0.5)])
 def test_a_run_with_the_rejected_knobs_off_loads_and_one_that_used_them_is_refused(tmp_path, section, key, used):
     from actionwords.config import Config

@@ -83,9 +83,6 @@ class RewardConfig:
     # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
-    history_as_changes: bool = False  # the terms that measure the world's history, which the learner's inputs do
-    # not show (HISTORY_TERMS: the target's progress, an object knocked, the touched target moved, a fall), are paid
-    # as their change since the last step, on the step that caused it, instead of as a level at every later step
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
     disturb_penalty: float = 3.0  # per step, per window_other_max_displacement the most-moved object that may not
@@ -108,24 +105,6 @@ class RewardConfig:
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
         if self.distance_scale <= 0 or self.near_scale <= 0:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
-
-
-#: reward terms that are levels of what happened to the objects since the command was given
-HISTORY_TERMS = ("progress", "disturbed", "pushed_target", "fallen")
-
-
-def as_changes(terms: dict[str, float], memory: EpisodeMemory) -> dict[str, float]:
-    """``terms`` with each of ``HISTORY_TERMS`` replaced by its change since the last step.
-
-    ``memory.last_levels`` holds the levels before the step (missing: 0, as at a command's start);
-    it is updated to this step's levels.
-    """
-    out = dict(terms)
-    for k in HISTORY_TERMS:
-        if k in terms:
-            out[k] = terms[k] - memory.last_levels.get(k, 0.0)
-            memory.last_levels[k] = terms[k]
-    return out
 
 
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:

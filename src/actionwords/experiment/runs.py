@@ -113,7 +113,8 @@ RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"):
            ("env", "reward", "push_path"): False, ("env", "reward", "push_approach_back"): 0.045,
            ("env", "reward", "push_slide"): 0.08, ("env", "reward", "push_approach_radius"): 0.02,
            ("env", "reward", "push_corridor"): 0.04, ("env", "reward", "push_approach_cone"): 2.0,
-           ("env", "reward", "touch_goal_follows"): False, ("protocol", "train_box_fraction"): 0.0}
+           ("env", "reward", "touch_goal_follows"): False, ("protocol", "train_box_fraction"): 0.0,
+           ("env", "reward", "history_as_changes"): False}
 
 
 def _without_retired(values: dict) -> dict:

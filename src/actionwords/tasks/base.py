@@ -81,8 +81,6 @@ class EpisodeMemory:
     fallen_at_start: np.ndarray = field(default=None)  # objects already off the table when the command was given
     last_distance: float | None = None  # hand-to-goal distance before this step
     last_displacement: np.ndarray | None = None  # each object's displacement before this step
-    last_levels: dict = field(default_factory=dict)  # the history terms' levels before this step
-    # (reward.history_terms = "change": they are paid as changes of these levels)
 
     def __post_init__(self) -> None:
         if self.ever_touched is None:
