@@ -29,6 +29,8 @@ Evaluations (all greedy, all judged at the window's end):
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Callable
 
@@ -52,9 +54,6 @@ class ProtocolConfig:
     """training: share of commands that start a new stream from a random workspace posture."""
     train_switch_share: float = 0.25
     """training: share of commands that change to another command in mid-window."""
-    train_box_fraction: float = 0.0
-    """training: over this first fraction of the plan, new streams start from the posture box (env.init_low_deg..
-    init_high_deg, the hand beyond the objects) instead of the workspace: a curriculum; 0: none."""
     train_end_when_held: int = 0
     """training: a command's window ends once the command has been met (as judged at the end of a window) for
     this many steps in a row, and the next command starts from there; 0: every training window is full. The
@@ -71,7 +70,7 @@ class ProtocolConfig:
     def validate(self) -> None:
         if self.name not in PROTOCOLS:
             raise ValueError(f"protocol.name must be one of {', '.join(PROTOCOLS)}, got {self.name!r}")
-        for key in ("train_restart_share", "train_switch_share", "train_box_fraction"):
+        for key in ("train_restart_share", "train_switch_share"):
             v = getattr(self, key)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
@@ -132,8 +131,7 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
         if restart:
             scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
         si = scene_index
-        start = "box" if i < protocol.train_box_fraction * n else None
-        options = _options(a, s, scenes[si], target_code, start if restart else "keep")
+        options = _options(a, s, scenes[si], target_code, None if restart else "keep")
         goal_slot = s
         if attend and target_code is not None:
             goal_slot = int(np.argmax(options["target_code"]))
@@ -179,12 +177,17 @@ def stream_plan(combos: list[tuple[int, int]], per_combo: int, rng: np.random.Ge
     return plan
 
 
-def run_chains(env, agent, plan: list[tuple[int, int, int]], chain_length: int, scenes: list,
+def run_chains(env, agent, plan: Iterable[tuple[int, int, int]], chain_length: int, scenes: list,
                rng: np.random.Generator, protocol: ProtocolConfig, target_code: TargetCode | None = None,
-               record: bool = False, start: str | None = None, tick: Callable[[int], None] | None = None) -> list[dict]:
+               record: bool = False, start: str | None = None, tick: Callable[[int], None] | None = None,
+               on_step: Callable[[int, int, np.ndarray, np.ndarray, dict], None] | None = None) -> list[dict]:
     """Greedy streams: the plan cut into chains of ``chain_length`` commands, each chain from a new posture
     (``start``: a posture region, default the env's ``init_region``), the arm kept between commands (with
-    the same scene, the objects are tidied back: plan a chain's commands on one scene, ``stream_plan``)."""
+    the same scene, the objects are tidied back: plan a chain's commands on one scene, ``stream_plan``).
+
+    ``plan`` is read one command at a time, each just before its ``reset`` (a generator may draw it from
+    ``rng`` as it goes).  ``on_step(i, t, obs, action, info)`` is ``rollout``'s per-step hook with the
+    command's index ``i`` in the plan (its chain is ``i // chain_length``)."""
     results = []
     for i, (a, s, si) in enumerate(plan):
         position = i % chain_length
@@ -193,7 +196,8 @@ def run_chains(env, agent, plan: list[tuple[int, int, int]], chain_length: int, 
         env.reset(seed=int(rng.integers(2**31)), options=options)
         from_rest = env.in_rest_region()
         start_contact = bool(env.snapshot().arm_contacts.any())
-        res = rollout(env, agent, env.config.episode_steps, record=record)
+        hook = None if on_step is None else functools.partial(on_step, i)
+        res = rollout(env, agent, env.config.episode_steps, record=record, on_step=hook)
         res.update(action=a, slot=s, scene=si, chain=i // chain_length, position=position, from_rest=from_rest,
                    start_contact=start_contact)
         results.append(res)
