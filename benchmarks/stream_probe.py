@@ -34,8 +34,7 @@ def probe(seed: int, overrides: dict) -> dict:
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
     t0 = time.time()
-    agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, component_rng(seed, "cacla.init"),
-                       n_state=env.critic_state_size())
+    agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, component_rng(seed, "cacla.init"))
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0

@@ -3,7 +3,10 @@
 For each trained run folder, greedy chains of 5 commands (as ``actionwords train``'s evaluation gives
 them: random commands on one scene, the arm kept, the objects tidied) are run again, and each command
 is filed under the action before it ("start" for a chain's first).  A command has an *early knock*
-when some object has moved more than 1 cm (planar) within the first 10 steps of its window.
+when some object has moved more than 1 cm (planar) within the first 10 steps of its window.  Each
+command's success is also split by where the hand starts (*low*: the fingertip less than 8 cm above
+the table) and by whether its target starts out of its slot (more than 1 cm from it: the tidying
+leaves an object where it lies when the arm is in the way of its slot).
 
     python benchmarks/stream_starts.py runs/sweep10-stream-today/seed{0,1,2,3,4} \
         --json docs/results/stream-starts.json --png docs/img/stream_starts.png
@@ -27,6 +30,7 @@ from actionwords.world.env import ICubTableEnv
 
 EARLY_STEPS = 10
 MOVED = 0.01
+LOW_START = 0.08  # m above the table
 
 
 CHAIN_LENGTH = 5
@@ -51,14 +55,18 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
         rng = np.random.default_rng(seed)
         knocks: set[int] = set()  # the commands (index in the plan) with an early knock
         height: dict[int, float] = {}  # each command's fingertip height above the table after its last step
+        off_slot: set[int] = set()  # the commands whose target started more than MOVED from its slot
 
         def on_step(i, t, obs, action, info):
+            w = env.world
+            if t == 0 and np.hypot(*(w.start_positions[env.goal.target][:2] - w.slot_xy[env.slot])) > MOVED:
+                off_slot.add(i)
             if t < EARLY_STEPS and i not in knocks and env.snapshot().displacement.max() > MOVED:
                 knocks.add(i)
-            height[i] = float(env.world.hand_position()[2] - env.world.table_height)
+            height[i] = float(w.hand_position()[2] - w.table_height)
 
         results = run_chains(env, run.model.agent, chain_plan(rng, chains, len(scenes)), CHAIN_LENGTH, scenes,
-                             rng, run.model.config.protocol, on_step=on_step)
+                             rng, run.model.config.protocol, record=True, on_step=on_step)
         env.close()
         for i, res in enumerate(results):
             before = "start" if res["position"] == 0 else ACTIONS[results[i - 1]["action"]]
@@ -69,6 +77,13 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
             counts[(before, "start_contact")] += res["start_contact"]
             counts[(before, "success")] += res["success"]
             counts[(before, "success_early")] += res["success"] and knocked
+            verb = ACTIONS[res["action"]]
+            start = "low" if res["hand"][0][2] - env.world.table_height < LOW_START else "high"
+            counts[(verb, start, "n")] += 1
+            counts[(verb, start, "success")] += res["success"]
+            where = "off" if i in off_slot else "in"
+            counts[("target", where, "n")] += 1
+            counts[("target", where, "success")] += res["success"]
     rows = {}
     for before in ("start", *ACTIONS):
         n = counts[(before, "n")]
@@ -78,7 +93,14 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
         rows[before] = {"commands": n, "early_knock": early / n, "start_contact": counts[(before, "start_contact")] / n,
                         "success": counts[(before, "success")] / n,
                         "success_given_early_knock": counts[(before, "success_early")] / early if early else None}
+    by_start = {verb: {start: {"commands": counts[(verb, start, "n")],
+                               "success": counts[(verb, start, "success")] / counts[(verb, start, "n")]}
+                       for start in ("low", "high") if counts[(verb, start, "n")]} for verb in ACTIONS}
+    target = {where: {"commands": counts[("target", where, "n")],
+                      "success": counts[("target", where, "success")] / counts[("target", where, "n")]}
+              for where in ("in", "off") if counts[("target", where, "n")]}
     return {"runs": run_dirs, "chains_per_run": chains, "seed": seed, "by_previous": rows,
+            "by_start_height": by_start, "low_start_cm": 100 * LOW_START, "by_target_start": target,
             "end_height_cm_median": {a: 100 * float(np.median(h)) for a, h in end_height.items() if h}}
 
 
@@ -90,7 +112,19 @@ def table(result: dict) -> str:
         lines.append(f"| {'a chain start' if before == 'start' else before} | {r['commands']} | {r['early_knock']:.2f} | "
                      f"{r['start_contact']:.2f} | {r['success']:.2f} | {after} |")
     heights = ", ".join(f"{a} {h:.1f} cm" for a, h in result["end_height_cm_median"].items())
-    return "\n".join(lines) + f"\n\nMedian fingertip height above the table at a window's end: {heights}."
+    lines += ["", f"Median fingertip height above the table at a window's end: {heights}.", "",
+              f"| command | success, hand starting low (< {result['low_start_cm']:.0f} cm) | success, starting higher |",
+              "|---|---|---|"]
+    for verb, r in result["by_start_height"].items():
+        cells = [f"{r[k]['success']:.2f} ({r[k]['commands']})" if k in r else "–" for k in ("low", "high")]
+        lines.append(f"| {verb} | {cells[0]} | {cells[1]} |")
+    t = result["by_target_start"]
+    n = sum(v["commands"] for v in t.values())
+    if "off" in t:
+        lines += ["", f"Target out of its slot at the command's start: {t['off']['commands']} of {n} commands "
+                      f"({t['off']['commands'] / n:.2f}); success {t['off']['success']:.2f} there, "
+                      f"{t['in']['success']:.2f} with the target in its slot."]
+    return "\n".join(lines)
 
 
 def plot(result: dict, png: str) -> None:

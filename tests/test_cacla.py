@@ -188,6 +188,26 @@ def test_load_rejects_corrupt_and_wrong_files(tmp_path):
         CaclaAgent.load(tmp_path / "wrong.npz")
 
 
+def test_weights_saved_with_a_retired_key_load_only_at_its_inert_value(tmp_path):
+    """A key removed from CaclaConfig (RETIRED_KEYS) in an old file loads where it did nothing, else is refused."""
+    import json
+
+    agent = _agent()
+    agent.save(tmp_path / "ok.npz")
+    with np.load(tmp_path / "ok.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    for value, loads in (("output", True), ("preactivation", False)):
+        config = json.loads(str(arrays["config"]))
+        config["actor_error"] = value
+        np.savez(tmp_path / "old.npz", **{**arrays, "config": np.array(json.dumps(config))})
+        if loads:
+            x = np.array([0.3, 0.1, -0.4])
+            np.testing.assert_array_equal(CaclaAgent.load(tmp_path / "old.npz").act(x), agent.act(x))
+        else:
+            with pytest.raises(ValueError, match="actor_error"):
+                CaclaAgent.load(tmp_path / "old.npz")
+
+
 def test_training_plan_is_balanced_and_respects_held_out_pairs():
     rng = np.random.default_rng(0)
     plan = training_plan(30, rng)

@@ -46,19 +46,12 @@ class CaclaConfig:
     gamma: float = 0.7  # short horizon: the approach term already carries the direction
     sigma_start: float = 0.6  # exploration width (actions are in [-1, 1]) at the first episode
     sigma_end: float = 0.05  # ... decayed linearly to this at the last training episode
-    noise_correlation: float = 0.0  # exploration noise from step to step: n_t = rho n_(t-1) + sqrt(1 - rho^2) e_t
-    # (an Ornstein-Uhlenbeck-like process with the same width sigma), restarted at each command; 0: white noise
-    # (the paper's), so each step's exploration is independent and a slow, large movement is rarely explored
     lr_end_fraction: float = 0.1  # learning rates decay linearly to this fraction of their start value
     learn_applied_action: bool = True  # the actor moves towards the change the arm was sent (env info
     # "applied_action": joint limits applied), not the explored action, so an actor pressing a joint against its
     # limit is pulled back to what the arm can do; with variance_scaled, over 20 first-success seeds 0.911 against
     # 0.894 for the plain rule, push 0.818 against 0.767 (docs/action.md)
     variance_scaled: bool = True  # CACLA+Var (with learn_applied_action; alone, either was a tie)
-    critic_state: bool = False  # an asymmetric critic: V also reads the world's state that the actor's inputs do
-    # not show (the env's ``critic_state()``: where the fingertip and the goal are, how far each object has moved
-    # and whether the arm touches it, how far into its window the command is, whether it is met now); the actor,
-    # and so the model that acts and is named, keeps the paper's inputs. Off: the paper's critic.
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
@@ -75,8 +68,6 @@ class CaclaConfig:
                 raise ValueError(f"cacla.{name} must be a finite number >= 0, got {v!r}")
         if not 0.0 <= self.gamma < 1.0:
             raise ValueError("cacla.gamma must be in [0, 1)")
-        if not is_real(self.noise_correlation) or not 0.0 <= self.noise_correlation < 1.0:
-            raise ValueError(f"cacla.noise_correlation must be in [0, 1), got {self.noise_correlation!r}")
         shares = tuple(self.action_shares)
         if shares and (not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0):
             raise ValueError(f"cacla.action_shares must be finite weights >= 0 with a positive sum, got {shares!r}")
@@ -85,7 +76,8 @@ class CaclaConfig:
 
 
 #: config keys that no longer exist, with the value at which they did nothing (weights saved with them load)
-RETIRED_KEYS = {"actor_error": "output", "preactivation_limit": 0.99}
+RETIRED_KEYS = {"actor_error": "output", "preactivation_limit": 0.99, "critic_state": False,
+                "noise_correlation": 0.0}
 
 
 class MLP:
@@ -128,27 +120,17 @@ class MLP:
 
 
 class CaclaAgent:
-    """Actor and critic (the paper's 11-40-4 and 11-20-1) learning by CACLA.
+    """Actor and critic (the paper's 11-40-4 and 11-20-1) learning by CACLA."""
 
-    With ``config.critic_state`` the critic also reads ``n_state`` more values, the world's state beside the
-    actor's inputs (``update``'s ``state`` and ``next_state``): an asymmetric actor-critic.  Only learning
-    uses the critic, so the acting model is the paper's either way.
-    """
-
-    def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator, n_state: int = 0):
+    def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator):
         config.validate()
         self.config = config
         self.n_obs, self.n_act = int(n_obs), int(n_act)
-        self.n_state = int(n_state) if config.critic_state else 0
-        if config.critic_state and self.n_state < 1:
-            raise ValueError("cacla.critic_state needs the size of the state the critic reads (n_state >= 1)")
         self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=True, init_scale=config.init_scale)
-        self.critic = MLP(n_obs + self.n_state, config.critic_hidden, 1, rng, bounded=False,
-                          init_scale=config.init_scale)
+        self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.var = 1.0
         self.sigma = config.sigma_start
         self.lr_scale = 1.0  # set by the training schedule
-        self._noise: np.ndarray | None = None  # the correlated exploration noise (unit width) so far
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -156,34 +138,15 @@ class CaclaAgent:
         return self.actor.forward(obs)
 
     def explore(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Gaussian exploration around A(s), clipped to the action box (``noise_correlation``: correlated
-        from step to step since ``restart_noise``)."""
-        rho = self.config.noise_correlation
-        if rho <= 0.0:
-            return np.clip(self.actor.forward(obs) + self.sigma * rng.standard_normal(self.n_act), -1.0, 1.0)
-        e = rng.standard_normal(self.n_act)
-        self._noise = e if self._noise is None else rho * self._noise + math.sqrt(1.0 - rho * rho) * e
-        return np.clip(self.actor.forward(obs) + self.sigma * self._noise, -1.0, 1.0)
-
-    def restart_noise(self) -> None:
-        """Start the correlated exploration noise afresh (a new command)."""
-        self._noise = None
+        """Gaussian exploration around A(s), clipped to the action box."""
+        return np.clip(self.actor.forward(obs) + self.sigma * rng.standard_normal(self.n_act), -1.0, 1.0)
 
     def hidden(self, obs: np.ndarray) -> np.ndarray:
         """AL-HID: the actor's 40 hidden activations."""
         return self.actor.hidden(obs)
 
-    def value(self, obs: np.ndarray, state: np.ndarray | None = None) -> float:
-        """V(s); with ``critic_state``, ``state`` is the world's state the critic reads beside ``obs``."""
-        return float(self.critic.forward(self._critic_input(obs, state))[0])
-
-    def _critic_input(self, obs: np.ndarray, state: np.ndarray | None) -> np.ndarray:
-        if not self.n_state:
-            return obs
-        if state is None or np.shape(state) != (self.n_state,):
-            raise ValueError(f"this critic reads {self.n_state} state values beside the observation, "
-                             f"got {None if state is None else np.shape(state)}")
-        return np.concatenate([obs, state])
+    def value(self, obs: np.ndarray) -> float:
+        return float(self.critic.forward(obs)[0])
 
     # ---------------------------------------------------------------- learning
     def schedule(self, frac: float) -> None:
@@ -193,16 +156,13 @@ class CaclaAgent:
         self.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
         self.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
 
-    def update(self, obs, action, reward: float, next_obs, terminated: bool, state=None,
-               next_state=None) -> tuple[float, int]:
-        """One CACLA step; returns (TD error, number of actor updates made).  ``state``, ``next_state``: what
-        the critic reads beside ``obs`` and ``next_obs`` (``critic_state`` only)."""
+    def update(self, obs, action, reward: float, next_obs, terminated: bool) -> tuple[float, int]:
+        """One CACLA step; returns (TD error, number of actor updates made)."""
         c = self.config
-        x = self._critic_input(obs, state)
-        v = float(self.critic.forward(x)[0])
-        v_next = 0.0 if terminated else self.value(next_obs, next_state)
+        v = self.value(obs)
+        v_next = 0.0 if terminated else self.value(next_obs)
         delta = reward + c.gamma * v_next - v
-        self.critic.step(x, np.array([delta]), c.critic_lr * self.lr_scale)
+        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
         n_updates = 0
         if delta > 0.0:
             if c.variance_scaled:
@@ -222,8 +182,6 @@ class CaclaAgent:
         arrays.update({f"critic_{k}": v for k, v in self.critic.params().items()})
         arrays["config"] = np.array(json.dumps(asdict(self.config)))
         arrays["shape"] = np.array([self.n_obs, self.n_act])
-        if self.n_state:
-            arrays["n_state"] = np.array(self.n_state)
         arrays["var"] = np.array(self.var)
         write_npz(path, **arrays)
 
@@ -239,10 +197,9 @@ class CaclaAgent:
                 values.pop(key, None)
             cfg = CaclaConfig(**values)
             n_obs, n_act = (int(v) for v in data["shape"])
-            n_state = int(data["n_state"]) if "n_state" in data else 0
         except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
             raise ValueError(f"cannot read action learner weights {os.fspath(path)!r}: {exc}") from None
-        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), n_state=n_state)
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0))
         for net_name, net in (("actor", agent.actor), ("critic", agent.critic)):
             for k, v in net.params().items():
                 arr = data.get(f"{net_name}_{k}")
@@ -265,8 +222,6 @@ def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator 
     world's own rollout, with window-end judging, command changes and recording, is ``rollout.rollout``.
     Returns ``{"return", "success", "steps", "final_distance"}``.
     """
-    if agent.n_state:
-        raise ValueError("run_episode: a critic that reads the world's state needs rollout.rollout")
     obs, info = env.reset(seed=seed, options=options)
     total = 0.0
     steps = 0

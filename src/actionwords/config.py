@@ -251,9 +251,6 @@ class Config:
             self.experiment.check_heldout_pairs(vocab, registered())
         except ValueError as exc:
             raise ValueError(_name_key("experiment", self.experiment, str(exc))) from None
-        if self.cacla.critic_state and self.protocol.name != "stream":
-            raise ValueError("cacla.critic_state is for protocol.name = 'stream' (its rollouts give the critic the "
-                             "world's state)")
         if self.protocol.name == "stream":
             if self.env.terminate_on_success:
                 raise ValueError("protocol.name = 'stream' judges each command at the end of its window: "

@@ -60,11 +60,6 @@ class RewardConfig:
     # horizontal distance to it (beyond cone_radius), so the hand comes in from above instead of low over the
     # objects (success is still judged at the spot itself)
     cone_radius: float = 0.02  # the funnel is flat (the goal itself) within this horizontal distance (m)
-    lift_weight: float = 0.0  # point and touch: > 0 makes the funnel a height to keep instead of a raised goal: the
-    # distance is the one to the goal itself plus this many times the height the hand lacks below the funnel
-    # (cone metres per metre of horizontal distance beyond cone_radius, flat at lift_height), so far from the target
-    # rising pays and a sideways move does not; 0: the raised goal, whose slope pays a sideways move more than a rise
-    lift_height: float = 0.06  # the lifting funnel's height above the goal far from the target (m)
     # shaping
     w_distance: float = 0.5
     w_approach: float = 20.0  # weight of the step's decrease of the distance (potential-style shaping)

@@ -35,16 +35,13 @@ class Switch:
 
 def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, learn: bool = False,
             switch: Switch | None = None, switch_extends: bool = True, record: bool = False,
-            end_when_held: int = 0, on_step: Callable[[int, np.ndarray, np.ndarray, dict], None] | None = None) -> dict:
+            on_step: Callable[[int, np.ndarray, np.ndarray, dict], None] | None = None) -> dict:
     """Run ``steps`` control steps (more with a ``switch``) of the current command; judge it at the end.
 
     Explores (``rng`` drives the noise) when ``rng`` is given, acts greedily otherwise; learns by the
     agent's rule when ``learn``.  ``on_step(t, obs, action, info)`` is called after every step.
     With ``switch_extends`` off, a switched rollout keeps its ``steps`` (the first-success protocol's
     changed command, at half the episode); with a switch the env may not terminate before it.
-    ``end_when_held`` > 0 ends the rollout once the command in force (after the switch, if any) has been
-    met, as judged at the end of a window, for that many steps in a row (training only: the window the
-    command-stream protocol judges is never cut short).
     Returns ``success`` and ``reason`` (the judgement at the window's end), ``met_now`` (the success
     test of the last step, which the first-success protocol reports), ``return``, ``steps``, ``final_distance``, the
     target's planar displacement and its gain in distance from the shoulder (``target_outward``), and
@@ -57,23 +54,17 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     total_steps = steps + (switch.step if switch is not None and switch_extends else 0)
     if switch is not None:
         env.allow_termination = False  # the first command may not end the episode
-    if rng is not None and hasattr(agent, "restart_noise"):
-        agent.restart_noise()
     obs = env.observe()
-    sees_state = learn and getattr(agent, "n_state", 0) > 0  # an asymmetric critic (cacla.critic_state)
-    state = env.critic_state() if sees_state else None
     total, t = 0.0, 0
     terminated = False
     trace: dict[str, list] = {"obs": [], "al_hid": [], "hand": [env.world.hand_position()], "command": []}
     command = 0
-    held = 0
     info: dict = {}
     for t in range(total_steps):
         if switch is not None and t == switch.step:
             env.set_command(switch.action, switch.slot, switch.target_code)
             env.allow_termination = True
             obs = env.observe()
-            state = env.critic_state() if sees_state else None
             command = 1
         if record:
             trace["obs"].append(obs)
@@ -83,9 +74,7 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
         next_obs, r, terminated, _truncated, info = env.step(a)
         if learn:
             learned = info["applied_action"] if agent.config.learn_applied_action else a
-            next_state = env.critic_state() if sees_state else None
-            agent.update(obs, learned, r, next_obs, terminated, state, next_state)
-            state = next_state
+            agent.update(obs, learned, r, next_obs, terminated)
         if on_step is not None:
             on_step(t, obs, a, info)
         if record:
@@ -94,11 +83,6 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
         obs = next_obs
         if terminated:
             break
-        if end_when_held and (switch is None or t >= switch.step):
-            met = info["reward_hold"] > 0 if "reward_hold" in info else env.judge().success
-            held = held + 1 if met else 0
-            if held >= end_when_held:
-                break
     snap = env.snapshot()
     verdict = env.judge(snap)
     goal = env.goal

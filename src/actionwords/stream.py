@@ -54,10 +54,6 @@ class ProtocolConfig:
     """training: share of commands that start a new stream from a random workspace posture."""
     train_switch_share: float = 0.25
     """training: share of commands that change to another command in mid-window."""
-    train_end_when_held: int = 0
-    """training: a command's window ends once the command has been met (as judged at the end of a window) for
-    this many steps in a row, and the next command starts from there; 0: every training window is full. The
-    evaluation's windows are always full."""
     switch_first_step: int = 5
     switch_last_step: int = 30
     """the changed-command step is drawn uniformly in first..last (training and evaluation)."""
@@ -76,8 +72,6 @@ class ProtocolConfig:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
         if not 0 <= self.switch_first_step <= self.switch_last_step:
             raise ValueError("protocol.switch_first_step <= protocol.switch_last_step needed, both >= 0")
-        if self.train_end_when_held < 0:
-            raise ValueError(f"protocol.train_end_when_held must be >= 0, got {self.train_end_when_held!r}")
         for key in ("chain_length", "rest_episodes_per_combo"):
             if getattr(self, key) < 1:
                 raise ValueError(f"protocol.{key} must be >= 1, got {getattr(self, key)!r}")
@@ -149,8 +143,7 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
                     switch.slot = attended
                 else:
                     switch.target_code = one_hot(switch.slot, len(switch.target_code))
-        res = rollout(env, agent, env.config.episode_steps, rng=rng, learn=True, switch=switch,
-                      end_when_held=protocol.train_end_when_held)
+        res = rollout(env, agent, env.config.episode_steps, rng=rng, learn=True, switch=switch)
         rec = {"episode": i, "action": a, "slot": s, "scene": si, "return": res["return"],
                "success": res["success"], "final_distance": res["final_distance"], "restart": restart}
         if goal_slot != s:

@@ -115,7 +115,10 @@ RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"):
            ("env", "reward", "push_corridor"): 0.04, ("env", "reward", "push_approach_cone"): 2.0,
            ("env", "reward", "touch_goal_follows"): False, ("protocol", "train_box_fraction"): 0.0,
            ("env", "reward", "history_as_changes"): False,
-           ("cacla", "actor_error"): "output", ("cacla", "preactivation_limit"): 0.99}
+           ("cacla", "actor_error"): "output", ("cacla", "preactivation_limit"): 0.99,
+           ("cacla", "critic_state"): False, ("cacla", "noise_correlation"): 0.0,
+           ("protocol", "train_end_when_held"): 0, ("env", "reward", "lift_weight"): 0.0,
+           ("env", "reward", "lift_height"): 0.06}
 
 
 def _without_retired(values: dict) -> dict:

@@ -60,7 +60,7 @@ def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Pr
     """One CACLA actor on its plan; returns (agent, curve, words)."""
     seed, ex, vocab = config.seed, config.experiment, config.vocabulary
     agent = CaclaAgent(obs_size(config.env, vocab), N_JOINT_CHANGES, config.cacla,
-                       component_rng(seed, f"{name}.init"), n_state=env.critic_state_size())
+                       component_rng(seed, f"{name}.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, f"{name}.plan"), n_scenes=len(scenes),
                          combos=combos, shares=config.cacla.action_shares, n_actions=vocab.n_actions,
                          n_slots=vocab.n_slots)

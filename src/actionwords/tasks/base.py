@@ -47,8 +47,6 @@ class Goal:
     start: np.ndarray | None = None  # (3,) the target's centre when the command was given
     cone: float = 0.0  # the goal rises by cone x the hand's horizontal distance to it beyond cone_radius
     cone_radius: float = 0.0
-    lift: float = 0.0  # > 0: instead of a raised goal, the funnel is a height the hand must keep, paid at this rate
-    lift_height: float = 0.0  # ... the funnel's height above the goal, at most this (m)
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
     follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
 
@@ -156,22 +154,10 @@ class Task:
         return diff
 
     def distance(self, snap: Snapshot, goal: Goal) -> float:
-        rel = snap.hand - goal.position(snap)
-        if goal.lift > 0.0:  # the distance to the goal itself, plus the height the hand lacks below the funnel
-            return self.metric(rel) + goal.lift * self.below_funnel(rel, goal)
-        return self.metric(self.offset(rel, goal))
-
-    def metric(self, diff: np.ndarray) -> float:
-        return float(np.abs(diff).sum()) if self.manhattan else float(np.sqrt(diff @ diff))
-
-    @staticmethod
-    def below_funnel(rel: np.ndarray, goal: Goal) -> float:
-        """How far (m) the hand, at ``rel`` from the goal, is below the funnel: a height above the goal that
-        grows by ``cone`` per metre of horizontal distance beyond ``cone_radius``, up to ``lift_height``.
-        Far from the target the funnel is flat, so rising is what pays there, not a sideways move."""
-        horizontal = float(np.sqrt(rel[0] ** 2 + rel[1] ** 2))
-        need = min(goal.lift_height, goal.cone * max(0.0, horizontal - goal.cone_radius))
-        return max(0.0, need - float(rel[2]))
+        diff = self.offset(snap.hand - goal.position(snap), goal)
+        if self.manhattan:
+            return float(np.abs(diff).sum())
+        return float(np.sqrt(diff @ diff))
 
     def terms(self, terms: dict[str, float], snap: Snapshot, goal: Goal, config: "RewardConfig",
               last_displacement: np.ndarray | None) -> None:

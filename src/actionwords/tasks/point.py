@@ -24,8 +24,7 @@ class Point(Task):
 
     def goal(self, target, top, centre, config):
         return Goal("point", target, top + np.array([0.0, 0.0, config.point_clearance]), False, centre,
-                    float(config.point_cone), float(config.cone_radius),
-                    lift=float(config.lift_weight), lift_height=float(config.lift_height))
+                    float(config.point_cone), float(config.cone_radius))
 
     def terms(self, terms, snap, goal, config, last_displacement):
         terms["contact"] = -config.contact_penalty * float(contacts_in_step(snap).any())

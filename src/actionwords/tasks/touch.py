@@ -25,8 +25,7 @@ class Touch(Task):
 
     def goal(self, target, top, centre, config):
         return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]),
-                    start=centre, cone=float(config.touch_cone), cone_radius=float(config.cone_radius),
-                    lift=float(config.lift_weight), lift_height=float(config.lift_height))
+                    start=centre, cone=float(config.touch_cone), cone_radius=float(config.cone_radius))
 
     def terms(self, terms, snap, goal, config, last_displacement):
         t = goal.target

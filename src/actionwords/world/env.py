@@ -65,7 +65,6 @@ from actionwords.rewards import (
     success,
 )
 from actionwords.tasks import get_task, registered
-from actionwords.tasks.push import outward
 from actionwords.world.kinematics import ARM_JOINTS
 from actionwords.world.physics import TableWorld
 
@@ -330,32 +329,6 @@ class ICubTableEnv(gym.Env):
             fallen=w.fallen(positions),
             arm_contacts_step=w.step_contacts.copy(),
         )
-
-    def critic_state_size(self) -> int:
-        """How many values ``critic_state`` returns."""
-        return 3 + 3 + 2 * self.vocab.n_slots + 3
-
-    def critic_state(self) -> np.ndarray:
-        """The world's state that the actor's inputs do not show, for a critic that reads it (``cacla.critic_state``):
-
-        the fingertip relative to the table's centre and the goal relative to the fingertip (units of 25 cm),
-        each slot's object's planar displacement since the command (units of 5 cm, at most 2) and whether the
-        arm touches it, the target's gain in distance from the shoulder (units of 5 cm, within +-2), the share of
-        the window gone, and whether the command, judged as at the end of its window, is met now.
-        """
-        snap = self.snapshot()
-        w, goal = self.world, self.goal
-        centre = np.array([*w.slot_xy.mean(axis=0), w.table_height])
-        objects = [w.shapes.index(w.shape_in_slot(k)) for k in range(self.vocab.n_slots)]
-        return np.concatenate([
-            np.clip((snap.hand - centre) / 0.25, -1.0, 1.0),
-            np.clip((goal.position(snap) - snap.hand) / 0.25, -1.0, 1.0),
-            np.minimum(snap.displacement[objects] / 0.05, 2.0),
-            snap.arm_contacts[objects].astype(float),
-            [np.clip(outward(snap, goal) / 0.05, -2.0, 2.0),
-             min(self.steps / self.config.episode_steps, 1.0),
-             float(self.judge(snap).success)],
-        ])
 
     def is_success(self, snap: Snapshot | None = None) -> bool:
         return success(snap or self.snapshot(), self.memory, self.goal, self.config.reward)
