@@ -133,7 +133,7 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     terms["fallen"] = -config.fall_penalty * float(snap.fallen.any())
     if config.disturb_penalty > 0 and memory is not None:
         moved = np.maximum(memory.max_displacement, snap.displacement)
-        if goal.action != "point":  # point may not move even its target; the others may not move for anyone
+        if task.moves_target:  # point may not move even its target; the others may not move for anyone
             moved = np.where(np.arange(len(moved)) == goal.target, 0.0, moved)
         terms["disturbed"] = -config.disturb_penalty * min(float(moved.max()) / config.window_other_max_displacement,
                                                            2.0)

@@ -21,6 +21,7 @@ from actionwords.tasks.base import EpisodeMemory, Goal, Snapshot, Task, Verdict,
 class Point(Task):
     name = "point"
     manhattan = True
+    moves_target = False
 
     def goal(self, target, top, centre, config):
         return Goal("point", target, top + np.array([0.0, 0.0, config.point_clearance]), False, centre,

@@ -65,6 +65,7 @@ from actionwords.rewards import (
     success,
 )
 from actionwords.tasks import get_task, registered
+from actionwords.tasks.lift import Lift
 from actionwords.world.kinematics import ARM_JOINTS
 from actionwords.world.physics import TableWorld
 
@@ -80,12 +81,15 @@ OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
     """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
-    blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", vocab.n_slots))
+    n_target = vocab.n_slots if config.target_input == "slot" else 2
+    blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
     return blocks + ((HAND_BLOCK,) if config.observe_hand else ())
 
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
     return sum(n for _, n in observation_blocks(config, vocab))
+#: how the actor sees the target (``EnvConfig.target_input``)
+TARGET_INPUTS = ("slot", "position")
 #: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
 INIT_REGIONS = ("box", "workspace", "rest")
 
@@ -106,6 +110,9 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
+    target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot, or the
+    # localizer's output: the paper's); "position", the table position the code points at (the slots' centres
+    # weighted by the code, x and y relative to the table's centre in units of 25 cm): 2 inputs for any table
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions (verbs of registered
@@ -121,6 +128,8 @@ class EnvConfig:
             raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
+        if self.target_input not in TARGET_INPUTS:
+            raise ValueError(f"env.target_input must be one of {', '.join(TARGET_INPUTS)}, got {self.target_input!r}")
         if len(self.init_low_deg) != N_JOINTS or len(self.init_high_deg) != N_JOINTS:
             raise ValueError(f"env.init_low_deg and env.init_high_deg need {N_JOINTS} angles each, one per arm joint "
                              f"({', '.join(ARM_JOINTS)})")
@@ -176,6 +185,7 @@ class ICubTableEnv(gym.Env):
         self.slot = 0
         self.target_code = one_hot(0, self.vocab.n_slots)
         self.goal: Goal | None = None
+        self.skill_goal: Goal | None = None  # while a skill acts inside the command (``start_lift``)
         self.memory = EpisodeMemory(len(self.world.shapes))
         self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
         self._obs = np.zeros(start)
@@ -220,8 +230,9 @@ class ICubTableEnv(gym.Env):
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
-        d = hand_to_goal(snap, self.goal)
-        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
+        goal = self.goal if self.skill_goal is None else self.skill_goal  # what the reward is about now
+        d = hand_to_goal(snap, goal)
+        terms = reward_terms(snap, goal, self.config.reward, self.memory.last_distance, d,
                              self.memory.last_displacement, self.memory)
         self.memory.update(snap)
         self.memory.last_distance = d
@@ -268,10 +279,29 @@ class ICubTableEnv(gym.Env):
         self.goal = Goal.make(self.vocab.actions[self.action_index], target, w.object_top(shape),
                               w.start_positions[target], self.config.reward, w.shoulder)
         self.memory = EpisodeMemory(len(w.shapes))
+        self.skill_goal = None
         snap = self.snapshot()
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
+
+    def hand_height(self) -> float:
+        """The fingertip's height above the table (m)."""
+        return float(self.world.hand_position()[2] - self.world.table_height)
+
+    def start_lift(self, height: float, margin: float) -> None:
+        """Let the reward be about the lift skill (``tasks.lift``) until ``end_lift``: the fingertip straight up
+        to ``height`` (+ ``margin``) above the table.  The command, its memory and its judgement are unchanged:
+        whatever the lift moves counts against the command."""
+        w, goal = self.world, self.goal
+        self.skill_goal = Lift.make_goal(goal.target, w.hand_position(), w.table_height, height, margin,
+                                         goal.start, w.shoulder)
+        self.memory.last_distance = hand_to_goal(self.snapshot(), self.skill_goal)
+
+    def end_lift(self) -> None:
+        """Back to the command's own reward."""
+        self.skill_goal = None
+        self.memory.last_distance = hand_to_goal(self.snapshot(), self.goal)
 
     def sample_posture(self, rng: np.random.Generator, region: str = "box", max_tries: int = 20000) -> np.ndarray:
         """A random posture of ``region`` (``INIT_REGIONS``) with the arm clear of the table and the objects.
@@ -350,11 +380,23 @@ class ICubTableEnv(gym.Env):
         action = obs[sl["action"]]
         action[:] = 0.0
         action[self.action_index] = 1.0
-        obs[sl["target"]] = self.target_code
+        if self.config.target_input == "slot":
+            obs[sl["target"]] = self.target_code
+        else:
+            obs[sl["target"]] = self._target_position()
         if "hand" in sl:
             centre = np.array([*self.world.slot_xy.mean(axis=0), self.world.table_height])
             obs[sl["hand"]] = np.clip((snap.hand - centre) / 0.25, -1.0, 1.0)
         return obs.copy()
+
+    def _target_position(self) -> np.ndarray:
+        """The table position the target code points at: the slots' centres weighted by the code (its
+        negative parts as 0), relative to the table's centre, in units of 25 cm, within [-1, 1]."""
+        xy = self.world.slot_xy
+        w = np.maximum(self.target_code, 0.0)
+        total = float(w.sum())
+        point = w @ xy / total if total > 0 else xy.mean(axis=0)
+        return np.clip((point - xy.mean(axis=0)) / 0.25, -1.0, 1.0)
 
     def _info(self, snap: Snapshot, terms: dict[str, float], distance: float | None = None,
               succeeded: bool | None = None) -> dict[str, Any]:
