@@ -35,11 +35,6 @@ def probe(seed: int, overrides: dict) -> dict:
     scenes, pr = all_scenes(), cfg.protocol
     t0 = time.time()
     agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, component_rng(seed, "cacla.init"))
-    if cfg.lift.enabled:
-        from actionwords.skills import train_lift
-
-        agent.lift = train_lift(env, cfg.lift, cfg.cacla, scenes, component_rng(seed, "lift.train"),
-                                component_rng(seed, "lift.init"))
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0

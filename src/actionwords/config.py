@@ -13,7 +13,6 @@ config files and error messages::
     [cacla]        cacla.CaclaConfig           (AL: actor 11-40-4, critic 11-20-1, budget)
     [namer]        namer.NamerConfig           (echo-state namer: 50 linear units)
     [protocol]     stream.ProtocolConfig       (how commands are given and judged: a stream or first success)
-    [lift]         skills.LiftConfig           (a learned skill that raises the hand before a command; off)
     [experiment]   ExperimentConfig            (below: evaluation budgets, which experiments run)
 
 A config file (TOML or JSON) may set any part; what it leaves out keeps the
@@ -46,7 +45,6 @@ from actionwords.cacla import CaclaConfig
 from actionwords.lexicon import ACTIONS, DEFAULT_VOCABULARY, SLOTS, Scene, Vocabulary, scene_set
 from actionwords.localizer import LocalizerConfig
 from actionwords.namer import NamerConfig
-from actionwords.skills import LiftConfig
 from actionwords.stream import ProtocolConfig
 from actionwords.vision import VisionConfig
 from actionwords.world.env import EnvConfig
@@ -209,7 +207,6 @@ class Config:
     cacla: CaclaConfig = field(default_factory=CaclaConfig)
     namer: NamerConfig = field(default_factory=NamerConfig)
     protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
-    lift: LiftConfig = field(default_factory=LiftConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
 
     def __post_init__(self) -> None:
@@ -234,8 +231,7 @@ class Config:
         # env.reward before env: env.validate() checks it too, but would name it "reward.<key>"
         for name, section in (("world", self.world), ("env.reward", self.env.reward), ("env", self.env),
                               ("vision", self.vision), ("localizer", self.localizer), ("cacla", self.cacla),
-                              ("namer", self.namer), ("protocol", self.protocol), ("lift", self.lift),
-                              ("experiment", self.experiment)):
+                              ("namer", self.namer), ("protocol", self.protocol), ("experiment", self.experiment)):
             try:
                 section.validate()
             except ValueError as exc:
@@ -255,9 +251,6 @@ class Config:
             self.experiment.check_heldout_pairs(vocab, registered())
         except ValueError as exc:
             raise ValueError(_name_key("experiment", self.experiment, str(exc))) from None
-        if self.lift.enabled and self.protocol.name != "stream":
-            raise ValueError("lift.enabled is for protocol.name = 'stream' (a command there starts where the last "
-                             "one left the arm)")
         if self.protocol.name == "stream":
             if self.env.terminate_on_success:
                 raise ValueError("protocol.name = 'stream' judges each command at the end of its window: "

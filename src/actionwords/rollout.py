@@ -42,10 +42,6 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     agent's rule when ``learn``.  ``on_step(t, obs, action, info)`` is called after every step.
     With ``switch_extends`` off, a switched rollout keeps its ``steps`` (the first-success protocol's
     changed command, at half the episode); with a switch the env may not terminate before it.
-    An agent with a ``lift`` skill (``skills.LiftSkill``) whose fingertip starts the window below the skill's
-    height is first moved by the skill (greedily, never learning here) until the fingertip is that high or
-    the skill's ``max_steps`` have passed; its steps are the window's first, and the agent acts (and learns)
-    from there.
     Returns ``success`` and ``reason`` (the judgement at the window's end), ``met_now`` (the success
     test of the last step, which the first-success protocol reports), ``return``, ``steps``, ``final_distance``, the
     target's planar displacement and its gain in distance from the shoulder (``target_outward``), and
@@ -59,11 +55,6 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     if switch is not None:
         env.allow_termination = False  # the first command may not end the episode
     obs = env.observe()
-    lift = getattr(agent, "lift", None)
-    lifting = lift is not None and lift.begins(env)
-    if lifting:
-        env.start_lift(lift.height, lift.margin)
-    lift_steps = 0
     total, t = 0.0, 0
     terminated = False
     trace: dict[str, list] = {"obs": [], "al_hid": [], "hand": [env.world.hand_position()], "command": []}
@@ -71,7 +62,6 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     info: dict = {}
     for t in range(total_steps):
         if switch is not None and t == switch.step:
-            lifting = False  # set_command ends a skill
             env.set_command(switch.action, switch.slot, switch.target_code)
             env.allow_termination = True
             obs = env.observe()
@@ -80,17 +70,9 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
             trace["obs"].append(obs)
             trace["al_hid"].append(agent.hidden(obs))
             trace["command"].append(command)
-        if lifting:
-            a = lift.agent.act(obs)
-        else:
-            a = agent.explore(obs, rng) if rng is not None else agent.act(obs)
+        a = agent.explore(obs, rng) if rng is not None else agent.act(obs)
         next_obs, r, terminated, _truncated, info = env.step(a)
-        if lifting:
-            lift_steps += 1
-            if env.hand_height() >= lift.height or lift_steps >= lift.max_steps:
-                env.end_lift()
-                lifting = False
-        elif learn:
+        if learn:
             learned = info["applied_action"] if agent.config.learn_applied_action else a
             agent.update(obs, learned, r, next_obs, terminated)
         if on_step is not None:

@@ -118,7 +118,10 @@ RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"):
            ("cacla", "actor_error"): "output", ("cacla", "preactivation_limit"): 0.99,
            ("cacla", "critic_state"): False, ("cacla", "noise_correlation"): 0.0,
            ("protocol", "train_end_when_held"): 0, ("env", "reward", "lift_weight"): 0.0,
-           ("env", "reward", "lift_height"): 0.06}
+           ("env", "reward", "lift_height"): 0.06,
+           ("lift",): {"enabled": False, "height": 0.08, "margin": 0.02, "max_steps": 20,
+                       "actions": ["point", "touch", "push", "pull"], "episodes": 600, "sigma_start": 0.6,
+                       "sigma_end": 0.05}}
 
 
 def _without_retired(values: dict) -> dict:

@@ -7,6 +7,6 @@ verbs (``world.actions``) each need a registered task; a module named in
 """
 
 from actionwords.tasks.base import EpisodeMemory, Goal, Snapshot, Task, Verdict, get_task, register, registered
-from actionwords.tasks import lift, point, pull, push, touch  # noqa: F401  (each registers its task; lift a skill)
+from actionwords.tasks import point, pull, push, touch  # noqa: F401  (each registers its task)
 
 __all__ = ["EpisodeMemory", "Goal", "Snapshot", "Task", "Verdict", "get_task", "register", "registered"]

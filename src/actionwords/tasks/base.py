@@ -49,7 +49,6 @@ class Goal:
     cone_radius: float = 0.0
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
     follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
-    clear_z: float = 0.0  # lift: the fingertip height (world z, m) at which the hand is clear of the objects
 
     def position(self, snap: Snapshot) -> np.ndarray:
         """Where the fingertip should be now."""
@@ -188,7 +187,6 @@ class Task:
 
 
 _REGISTRY: dict[str, Task] = {}
-_SKILLS: dict[str, Task] = {}  # tasks that are not command words (``lift``): found by get_task, not registered()
 
 
 def register(task: Task) -> Task:
@@ -200,15 +198,9 @@ def register(task: Task) -> Task:
     return task
 
 
-def register_skill(task: Task) -> Task:
-    """Make ``task`` a skill: a task the robot uses inside a command (``get_task`` finds it), not a verb."""
-    _SKILLS[task.name] = task
-    return task
-
-
 def get_task(name: str) -> Task:
     try:
-        return _REGISTRY[name] if name in _REGISTRY else _SKILLS[name]
+        return _REGISTRY[name]
     except KeyError:
         raise ValueError(f"unknown action {name!r}; expected one of {', '.join(_REGISTRY)}") from None
 

@@ -9,6 +9,9 @@ The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
 out and judged by the task registered under its name (``tasks``), and its
 table (``vocab.layout``: slots, shapes, colours), which the world is built from.
 
+With ``target_input = "position"`` the target block is 2 values instead of one per slot: the table
+position the target code points at (``_target_position``).
+
 Action: ``Box(-1, 1, (4,))``, one value per arm joint, scaled by ``max_joint_delta_deg`` and added to
 the arm's current joint angles (``action_base="position"``, the paper: "the
 arm position change that is added to the input in the next time step") or to
@@ -65,7 +68,6 @@ from actionwords.rewards import (
     success,
 )
 from actionwords.tasks import get_task, registered
-from actionwords.tasks.lift import Lift
 from actionwords.world.kinematics import ARM_JOINTS
 from actionwords.world.physics import TableWorld
 
@@ -88,6 +90,8 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
     return sum(n for _, n in observation_blocks(config, vocab))
+
+
 #: how the actor sees the target (``EnvConfig.target_input``)
 TARGET_INPUTS = ("slot", "position")
 #: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
@@ -185,7 +189,6 @@ class ICubTableEnv(gym.Env):
         self.slot = 0
         self.target_code = one_hot(0, self.vocab.n_slots)
         self.goal: Goal | None = None
-        self.skill_goal: Goal | None = None  # while a skill acts inside the command (``start_lift``)
         self.memory = EpisodeMemory(len(self.world.shapes))
         self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
         self._obs = np.zeros(start)
@@ -230,9 +233,8 @@ class ICubTableEnv(gym.Env):
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
-        goal = self.goal if self.skill_goal is None else self.skill_goal  # what the reward is about now
-        d = hand_to_goal(snap, goal)
-        terms = reward_terms(snap, goal, self.config.reward, self.memory.last_distance, d,
+        d = hand_to_goal(snap, self.goal)
+        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
                              self.memory.last_displacement, self.memory)
         self.memory.update(snap)
         self.memory.last_distance = d
@@ -279,29 +281,10 @@ class ICubTableEnv(gym.Env):
         self.goal = Goal.make(self.vocab.actions[self.action_index], target, w.object_top(shape),
                               w.start_positions[target], self.config.reward, w.shoulder)
         self.memory = EpisodeMemory(len(w.shapes))
-        self.skill_goal = None
         snap = self.snapshot()
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
-
-    def hand_height(self) -> float:
-        """The fingertip's height above the table (m)."""
-        return float(self.world.hand_position()[2] - self.world.table_height)
-
-    def start_lift(self, height: float, margin: float) -> None:
-        """Let the reward be about the lift skill (``tasks.lift``) until ``end_lift``: the fingertip straight up
-        to ``height`` (+ ``margin``) above the table.  The command, its memory and its judgement are unchanged:
-        whatever the lift moves counts against the command."""
-        w, goal = self.world, self.goal
-        self.skill_goal = Lift.make_goal(goal.target, w.hand_position(), w.table_height, height, margin,
-                                         goal.start, w.shoulder)
-        self.memory.last_distance = hand_to_goal(self.snapshot(), self.skill_goal)
-
-    def end_lift(self) -> None:
-        """Back to the command's own reward."""
-        self.skill_goal = None
-        self.memory.last_distance = hand_to_goal(self.snapshot(), self.goal)
 
     def sample_posture(self, rng: np.random.Generator, region: str = "box", max_tries: int = 20000) -> np.ndarray:
         """A random posture of ``region`` (``INIT_REGIONS``) with the arm clear of the table and the objects.
