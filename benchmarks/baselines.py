@@ -4,8 +4,8 @@ Every learner trains on ``gym.make("actionwords/ICubTable-v0")``: a random
 command (action, slot) and scene per episode, the same reward, 40-step
 episodes, the ground-truth target slot as the 3 target inputs.  The episodes
 are those the baselines were first measured on (``BASELINE_ENV``): 40 steps,
-never ending early, success judged at the last one.  ``actionwords train``
-has ended episodes at success since the third session (60 steps at most);
+never ending early, success judged at the last one.  the first-success
+protocol ends episodes at success (60 steps at most);
 the fixed-length task is the harder one, and the SAC and PPO runs of
 docs/PERFORMANCE.md (hours of CPU) were measured on it.  At every
 checkpoint (each ``--eval-every`` environment steps, and at the end) the greedy
@@ -79,7 +79,7 @@ from actionwords.seeding import component_rng
 EPISODE_STEPS = 40
 #: the environment every learner here trains and is evaluated on (``EnvConfig`` keys)
 BASELINE_ENV = {"episode_steps": EPISODE_STEPS, "terminate_on_success": False,
-                # the starting-posture box the baselines were measured with (the default until the fourth session);
+                # the starting-posture box the baselines were measured with (an older default than today's box);
                 # the objects' lighter mass and lower friction of a8bdca7 are in the shared scene and apply here too
                 "init_low_deg": (-60.0, 15.0, 0.0, 40.0), "init_high_deg": (-20.0, 50.0, 50.0, 100.0)}
 PAIRS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]

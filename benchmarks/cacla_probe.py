@@ -1,6 +1,6 @@
 """Train one CACLA actor with the true target slot and say how each action fails.
 
-The tuning tool behind the tables in docs/cacla.md: one seed, any config
+The tuning tool behind the tables in docs/action.md: one seed, any config
 overrides, greedy evaluation on fresh postures, and for every failed episode
 the reason the success test gave (SPEC 3)::
 

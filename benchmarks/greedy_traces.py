@@ -1,4 +1,4 @@
-"""What a trained actor does, episode by episode: the traces behind docs/cacla.md's diagnoses.
+"""What a trained actor does, episode by episode: the traces behind docs/action.md's diagnoses.
 
 For one run folder, one action and one slot, runs greedy episodes (true target
 slot, scenes and initial postures drawn from ``--seed``) and prints one line
@@ -23,7 +23,7 @@ per episode:
     python benchmarks/greedy_traces.py runs/sweep10-s5/seed{0..9} --slot left -n 30 --seed 5 --summary
     python benchmarks/greedy_traces.py runs/sweep10-s6cvara/seed{0..9} --slot left -n 30 --seed 5 --plot push_left.png
 
-``--summary`` pools all the runs' episodes into the figures docs/cacla.md
+``--summary`` pools all the runs' episodes into the figures docs/action.md
 quotes (success, the successes' mean direction and speed, the failures by
 cause, where the fingertip ended in the successes and in the failures that
 moved the target too little -- ``beyond``: more than 2 cm past the target's
@@ -146,7 +146,7 @@ def plot(rows: list[dict], path: str, title: str) -> None:
 
 
 def summarise(rows: list[dict]) -> dict:
-    """The figures docs/cacla.md quotes: success, how the successes moved the target, why the failures failed."""
+    """The figures docs/action.md quotes: success, how the successes moved the target, why the failures failed."""
     ok = [r for r in rows if r["success"]]
     failed = [r for r in rows if not r["success"]]
 

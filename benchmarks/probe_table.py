@@ -1,6 +1,6 @@
-"""The probe tables of docs/cacla.md from a ``probe.jsonl`` (one ``cacla_probe.py`` run per line, with a ``name``).
+"""Probe tables (as in docs/action.md) from a ``probe.jsonl`` (one ``cacla_probe.py`` run per line, with a ``name``).
 
-    python benchmarks/probe_table.py benchmarks/results/probe_session7/probe.jsonl --baseline CVARa
+    python benchmarks/probe_table.py PROBES.jsonl --baseline CVARa
 
 One row per name, in the file's order: seeds, overall success (mean ± sd over seeds, ddof 0, as the
 probe tables have always used), point / touch / push, push left / middle / right, and, with

@@ -1,4 +1,4 @@
-"""The two measurements of the world behind docs/cacla.md's fourth-session diagnosis.
+"""Two measurements of the world behind the first-success push diagnosis (docs/action.md).
 
 1. Where the starting postures put the hand: ``ICubTableEnv.sample_posture``
    (the real sampler, clearance rule included) for a starting-posture box, as
@@ -31,7 +31,7 @@ from helpers import drive_through  # noqa: E402  (test-only IK)
 from actionwords.lexicon import SHAPES, all_scenes  # noqa: E402
 from actionwords.world.env import EnvConfig, ICubTableEnv  # noqa: E402
 
-#: the third session's starting box (the baselines still use it), for comparison with today's default
+#: the older starting box the baselines still use, for comparison with today's default
 OLD_BOX = (BASELINE_ENV["init_low_deg"], BASELINE_ENV["init_high_deg"])
 
 

@@ -60,7 +60,7 @@ def test_cacla_learns_a_1d_reaching_task():
 
 def _agent(**kw):
     kw.setdefault("variance_scaled", False)  # the plain CACLA rule, one update per positive TD error, unless a test
-    # asks for CACLA+Var (the default since the sixth session; tested on its own below)
+    # asks for CACLA+Var (the default; tested on its own below)
     return CaclaAgent(3, 2, CaclaConfig(actor_hidden=5, critic_hidden=4, **kw), np.random.default_rng(1))
 
 

@@ -194,7 +194,7 @@ def test_report_rebuilds_from_files_alone(quick_run, tmp_path):
 
 
 def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
-    """benchmarks/greedy_traces.py, the tool behind docs/cacla.md's traces, on a finished run."""
+    """benchmarks/greedy_traces.py, the tool behind docs/action.md's traces, on a finished run."""
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "greedy_traces.py"
     proc = subprocess.run([sys.executable, str(script), str(quick_run), "--action", "push", "--slot", "left",
                            "-n", "2", "--json"], capture_output=True, text=True, timeout=120)

@@ -70,7 +70,7 @@ def test_probe_table_means_and_paired_differences(tmp_path, baseline):
 
 
 def test_cacla_probe_draws_the_same_balanced_episodes_and_runs_them_in_order():
-    """benchmarks/cacla_probe.py's evaluation episodes, which the session-8 probe scripts share."""
+    """benchmarks/cacla_probe.py's evaluation episodes, which the probe scripts share."""
     import numpy as np
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
