@@ -1,4 +1,4 @@
-"""The point and touch rules at their thresholds, to the number, on hand-made snapshots.
+"""The point, touch, push and pull rules at their thresholds, to the number, on hand-made snapshots.
 
 The config is a plain namespace with values chosen for these tests (binary fractions, so a distance
 computed "exactly at the limit" is exactly the limit), so the tests read the tasks' own rules and not
@@ -275,3 +275,237 @@ def test_moved_others_names_the_first_other_object_beyond_the_limit():
         "the red block moved 2.0 cm (at most 1.0 allowed)"
     assert Task.moved_others(s, memory(), g, 0.01, NAMES) == "the blue ball moved 3.0 cm (at most 1.0 allowed)"
     assert Task.moved_others(snap(TOP, disp=(0.01, 0.5, 0.0)), memory(), g, 0.01, NAMES) == ""
+
+
+# ------------------------------------------------------------------ push and pull (the slide)
+SLIDE = SimpleNamespace(**{**vars(CFG), **dict(
+    push_reach=-0.03125, push_height=0.015625, push_goal_follows=True, push_follow_max=0.0625, push_outward=True,
+    push_other_max_displacement=0.015625, push_progress_weight=32.0, push_min_displacement=0.0625,
+    push_reach_radius=0.03125, push_bonus=2.5, push_stuck_penalty=0.75, push_stuck_step=0.001953125)})
+# the shoulder 0.625 straight behind the target along -x: a slide of dx along x changes the target's distance from
+# the shoulder by exactly dx, and (0.375, 0.5) from the shoulder is as far from it as the target's start
+SHOULDER = CENTRE[:2] - [0.625, 0.0]
+SLIDES = pytest.mark.parametrize("action, sign", [("push", 1.0), ("pull", -1.0)])
+
+
+def slide_goal(action, cfg=SLIDE, shoulder=SHOULDER):
+    return Goal.make(action, T, TOP, CENTRE, cfg, shoulder)
+
+
+def slid(dx, *, hand=None, disp=None, others=(0.0, 0.0), arm=F3, fallen=F3, dy=0.0):
+    """The target slid ``dx`` along x (``dy`` along y), its displacement ``disp`` (|dx| if not given)."""
+    positions = np.tile(CENTRE, (3, 1))
+    positions[T, :2] += [dx, dy]
+    d = (others[0], abs(dx) if disp is None else disp, others[1])
+    return Snapshot(hand=np.zeros(3) if hand is None else np.asarray(hand, float), touch=0.0,
+                    arm_contacts=np.array(arm), hand_contacts=np.array(F3), displacement=np.asarray(d, float),
+                    positions=positions, fallen=np.array(fallen))
+
+
+def cfg_with(**changes):
+    return SimpleNamespace(**{**vars(SLIDE), **changes})
+
+
+@SLIDES
+def test_slide_goal_is_push_reach_along_x_at_push_height_without_a_shoulder(action, sign):
+    g = slide_goal(action, shoulder=None)
+    assert g.action == action and g.target == T and g.follows is True and g.shoulder is None
+    np.testing.assert_array_equal(g.point, CENTRE + [sign * -0.03125, 0.0, 0.015625])
+    np.testing.assert_array_equal(g.start, CENTRE)
+    assert g.cone == 0.0 and g.cone_radius == 0.03125 and g.follow_max == 0.0625
+    assert slide_goal(action, cfg_with(push_goal_follows=False), None).follows is False
+    # without push_outward the shoulder does not turn the goal
+    g = slide_goal(action, cfg_with(push_outward=False), shoulder=[0.25 - 0.375, -0.125 - 0.5])
+    np.testing.assert_array_equal(g.point, CENTRE + [sign * -0.03125, 0.0, 0.015625])
+
+
+@SLIDES
+def test_slide_goal_lies_on_the_line_from_the_shoulder(action, sign):
+    g = slide_goal(action)  # straight ahead: the same as along x
+    np.testing.assert_array_equal(g.point, CENTRE + [sign * -0.03125, 0.0, 0.015625])
+    # the shoulder 0.375 and 0.5 behind the target: the slide runs along (0.6, 0.8) (push) or against it (pull)
+    g = slide_goal(action, shoulder=[0.25 - 0.375, -0.125 - 0.5, 0.7])
+    np.testing.assert_allclose(g.point, CENTRE + [sign * -0.03125 * 0.6, sign * -0.03125 * 0.8, 0.015625])
+    g = slide_goal(action, cfg_with(push_reach=0.0625, push_height=-0.03125), shoulder=[0.25 - 0.375, -0.125 - 0.5])
+    np.testing.assert_allclose(g.point, CENTRE + [sign * 0.0625 * 0.6, sign * 0.0625 * 0.8, -0.03125])
+
+
+@SLIDES
+def test_slide_goal_follows_the_target_up_to_push_follow_max(action, sign):
+    g = slide_goal(action)
+    np.testing.assert_array_equal(g.position(slid(sign * 0.046875)), g.point + [sign * 0.046875, 0.0, 0.0])
+    np.testing.assert_array_equal(g.position(slid(sign * 0.25)), g.point + [sign * 0.0625, 0.0, 0.0])
+    g = slide_goal(action, cfg_with(push_goal_follows=False))
+    np.testing.assert_array_equal(g.position(slid(sign * 0.046875)), g.point)
+
+
+@SLIDES
+def test_slide_gain_and_progress(action, sign):
+    task, g = get_task(action), slide_goal(action)
+    assert task.gain(slid(sign * 0.046875), g) == 0.046875
+    assert task.gain(slid(-sign * 0.046875), g) == -0.046875
+    assert task.gain(slid(-0.25, dy=0.5, disp=0.5), g) == 0.0  # around the shoulder: no nearer, no farther
+    assert task.progress(slid(-sign * 0.046875), g, SLIDE) == -0.046875
+    assert task.progress(slid(-sign * 0.046875), g, cfg_with(push_outward=False)) == 0.046875  # any direction
+
+
+@SLIDES
+@pytest.mark.parametrize("gain, progress", [
+    (0.046875, 32.0 * 0.046875),
+    (0.125, 4.0),  # twice push_min_displacement: the cap
+    (0.25, 4.0),  # beyond it, paid as the cap
+    (-0.046875, -32.0 * 0.046875),  # the wrong way costs as much
+    (-0.25, -32.0 * 0.25),  # ... without a cap
+])
+def test_slide_progress_is_a_level_capped_at_twice_the_minimum(action, sign, gain, progress):
+    terms = {}
+    get_task(action).terms(terms, slid(sign * gain), slide_goal(action), SLIDE, None)
+    assert terms["progress"] == progress
+    terms = {}
+    get_task(action).terms(terms, slid(sign * gain), slide_goal(action), cfg_with(push_progress_weight=0.0), None)
+    assert "progress" not in terms
+
+
+@SLIDES
+def test_slide_terms_penalise_the_wrong_object_by_push_other_max_displacement(action, sign):
+    task, g = get_task(action), slide_goal(action)
+    for s, want in ((slid(0.0, others=(0.015625, 0.015625)), 0.0), (slid(0.0, others=(0.0, 0.0157)), -6.0),
+                    (slid(0.0, arm=(True, False, False)), -6.0), (slid(sign * 0.25, arm=(False, True, False)), 0.0)):
+        terms = {}
+        task.terms(terms, s, g, SLIDE, None)
+        assert terms["wrong_object"] == want
+
+
+@SLIDES
+def test_slide_bonus_once_pushed_past_the_threshold_with_the_hand_within_push_reach_radius(action, sign):
+    task, g = get_task(action), slide_goal(action)
+
+    def bonus(dx, off, cfg=SLIDE, disp=None, dy=0.0):
+        s = slid(dx, disp=disp, dy=dy)
+        s.hand = g.position(s) + off
+        terms = {}
+        task.terms(terms, s, g, cfg, None)
+        return terms["pushed"]
+
+    inside, edge = [0.0, 0.0, 0.0312], [0.0, 0.0, 0.03125]
+    assert bonus(sign * 0.0625, inside) == 2.5  # exactly the threshold
+    assert bonus(sign * 0.0625, [0.0, -0.0312, 0.0]) == 2.5
+    assert bonus(sign * 0.0625, edge) == 0.0  # exactly the radius: not reached
+    assert bonus(sign * 0.0624, inside) == 0.0  # short of the threshold
+    assert bonus(sign * 0.25, [0.0, 0.0, 0.0]) == 2.5  # far beyond: the goal stopped at push_follow_max
+    assert bonus(-sign * 0.0625, inside) == 0.0  # the wrong way
+    assert bonus(-sign * 0.0625, inside, cfg_with(push_outward=False)) == 2.5  # any way, without push_outward
+    assert bonus(-0.25, inside, disp=0.0625, dy=0.5) == 0.0  # no gain (around the shoulder): not pushed
+    assert bonus(0.0, inside, disp=0.0625) == 0.0  # moved and back again: no gain
+
+
+@SLIDES
+def test_slide_stuck_penalty_only_in_steps_of_contact_that_move_the_target_less_than_push_stuck_step(action, sign):
+    task, g = get_task(action), slide_goal(action)
+    touching = (False, True, False)
+
+    def stuck(dx, last, arm=touching, cfg=SLIDE):
+        terms = {}
+        task.terms(terms, slid(dx, arm=arm), g, cfg, None if last is None else np.array([0.0, last, 0.0]))
+        return terms["stuck"]
+
+    assert stuck(sign * 0.03125, 0.03125 - 0.001953125) == 0.0  # grew by exactly push_stuck_step
+    assert stuck(sign * 0.03125, 0.03125 - 0.0019) == -0.75  # grew by less
+    assert stuck(sign * 0.03125, 0.03125) == -0.75
+    assert stuck(sign * 0.03125, None) == -0.75  # the first step: no step before to compare with
+    assert stuck(sign * 0.03125, 0.03125, arm=(True, False, True)) == 0.0  # not touching the target
+    assert stuck(sign * 0.0625, 0.0625) == 0.0  # pushed past the threshold: no longer stuck
+    assert stuck(sign * 0.0624, 0.0624) == -0.75
+    assert stuck(-sign * 0.0625, 0.0625) == -0.75  # past it the wrong way: still stuck
+    assert stuck(sign * 0.03125, 0.0, cfg=cfg_with(push_stuck_step=0.0)) == -0.75  # 0: every step of contact
+    assert stuck(sign * 0.03125, 0.03125, cfg=cfg_with(push_stuck_step=0.0)) == -0.75
+
+
+@SLIDES
+def test_slide_distance_is_euclidean_to_the_following_goal(action, sign):
+    task, g = get_task(action), slide_goal(action)
+    s = slid(sign * 0.25)
+    s.hand = g.position(s) + [0.0, 0.375, -0.5]
+    assert task.distance(s, g) == 0.625
+
+
+@SLIDES
+def test_slide_terms_are_these_four(action, sign):
+    terms = {}
+    get_task(action).terms(terms, slid(sign * 0.0625, hand=None), slide_goal(action), SLIDE, None)
+    assert set(terms) == {"wrong_object", "progress", "pushed", "stuck"}
+
+
+@SLIDES
+def test_slide_success_at_its_limits(action, sign):
+    task, g = get_task(action), slide_goal(action)
+
+    def ok(s, cfg=SLIDE):
+        return task.success(s, memory(), g, cfg)
+
+    assert ok(slid(sign * 0.0625))  # exactly the threshold
+    assert not ok(slid(sign * 0.0624))
+    assert ok(slid(sign * 0.0625, others=(0.015625, 0.015625)))  # the others exactly at their limit
+    assert not ok(slid(sign * 0.0625, others=(0.0157, 0.0)))
+    assert not ok(slid(sign * 0.0625, others=(0.0, 0.0157)))
+    assert not ok(slid(-sign * 0.0625))  # the wrong way
+    assert not ok(slid(-0.25, dy=0.5, disp=0.0625))  # no gain: around the shoulder
+    assert ok(slid(sign * 2 ** -20, disp=0.0625))  # the least gain will do
+    assert ok(slid(-sign * 0.0625), cfg_with(push_outward=False))  # any direction without push_outward
+    assert not ok(slid(-sign * 0.0624), cfg_with(push_outward=False))
+    for i in range(3):  # anything fallen
+        assert not ok(slid(sign * 0.0625, fallen=tuple(j == i for j in range(3))))
+    assert ok(slid(sign * 0.0625, arm=(True, True, True)))  # contacts alone do not matter here
+
+
+@SLIDES
+def test_slide_judged_at_the_end_of_the_window(action, sign):
+    task, g = get_task(action), slide_goal(action)
+    wrong = "pulled" if action == "push" else "pushed"
+
+    def judge(s, m=None, cfg=SLIDE):
+        return task.judge(s, m or memory(), g, cfg, NAMES)
+
+    v = judge(slid(sign * 0.0625))  # exactly the threshold
+    assert v.success and v.reason == ""
+    v = judge(slid(sign * 0.0624))
+    assert not v.success and v.reason == "the green cylinder moved 6.24 of 6.2 cm"
+    v = judge(slid(sign * 0.03125))
+    assert not v.success and v.reason == "the green cylinder moved 3.1 of 6.2 cm"
+    v = judge(slid(-sign * 0.0625))
+    towards = "towards the robot, not pushed away" if action == "push" else "away from the robot, not pulled towards it"
+    assert not v.success and v.reason == f"the green cylinder was {wrong} 6.2 cm {towards}"
+    v = judge(slid(-0.25, dy=0.5, disp=0.5))  # no gain at all is the wrong way too
+    assert not v.success and v.reason.startswith(f"the green cylinder was {wrong} ") and v.reason.endswith(towards)
+    assert judge(slid(sign * 2 ** -20, disp=0.0625)).success
+    # the direction is judged even without push_outward
+    assert not judge(slid(-sign * 0.0625), cfg=cfg_with(push_outward=False)).success
+    # the others: window_other_max_displacement (not push_other_max_displacement), now or during the window
+    assert judge(slid(sign * 0.0625, others=(0.0078125, 0.0)), memory(max_disp=(0.0, 0.0, 0.0078125))).success
+    v = judge(slid(sign * 0.0625, others=(0.0, 0.0079)))
+    assert not v.success and v.reason == "the blue ball moved 0.79 cm (at most 0.8 allowed)"
+    v = judge(slid(sign * 0.0625), memory(max_disp=(0.0125, 0.5, 0.0)))
+    assert not v.success and v.reason == "the red block moved 1.2 cm (at most 0.8 allowed)"
+    # a fall comes first; one already fallen when the command was given does not count
+    v = judge(slid(-sign * 0.01, others=(0.5, 0.5), fallen=(False, False, True)))
+    assert not v.success and v.reason == "the blue ball fell off the table"
+    v = judge(slid(sign * 0.0625, fallen=(True, True, False)))
+    assert not v.success and v.reason == "the red block fell off the table"
+    m = memory()
+    m.fallen_at_start[:] = (True, False, False)
+    assert judge(slid(sign * 0.0625, fallen=(True, False, False)), m).success
+    v = judge(slid(sign * 0.0625, fallen=(True, True, False)), m)
+    assert v.reason == "the green cylinder fell off the table"
+
+
+def test_a_slide_names_its_wrong_way():
+    from actionwords.tasks.push import Slide
+
+    with pytest.raises(NotImplementedError):
+        Slide.wrong_way("green cylinder", 0.01)
+    assert get_task("push").wrong_way("red block", 0.0125) == \
+        "the red block was pulled 1.2 cm towards the robot, not pushed away"
+    assert get_task("pull").wrong_way("red block", 0.0126) == \
+        "the red block was pushed 1.3 cm away from the robot, not pulled towards it"
+    assert get_task("push").sign == 1.0 and get_task("pull").sign == -1.0
+    assert not get_task("push").manhattan and get_task("push").moves_target and get_task("pull").moves_target
