@@ -362,6 +362,9 @@ def test_slide_progress_is_a_level_capped_at_twice_the_minimum(action, sign, gai
     get_task(action).terms(terms, slid(sign * gain), slide_goal(action), SLIDE, None)
     assert terms["progress"] == progress
     terms = {}
+    get_task(action).terms(terms, slid(sign * gain), slide_goal(action), cfg_with(push_progress_weight=0.5), None)
+    assert terms["progress"] == progress / 64.0  # a weight under 1 pays too
+    terms = {}
     get_task(action).terms(terms, slid(sign * gain), slide_goal(action), cfg_with(push_progress_weight=0.0), None)
     assert "progress" not in terms
 
@@ -469,28 +472,28 @@ def test_slide_judged_at_the_end_of_the_window(action, sign):
     v = judge(slid(sign * 0.0625))  # exactly the threshold
     assert v.success and v.reason == ""
     v = judge(slid(sign * 0.0624))
-    assert not v.success and v.reason == "the green cylinder moved 6.24 of 6.2 cm"
+    assert v.success is False and v.reason == "the green cylinder moved 6.24 of 6.2 cm"
     v = judge(slid(sign * 0.03125))
-    assert not v.success and v.reason == "the green cylinder moved 3.1 of 6.2 cm"
+    assert v.success is False and v.reason == "the green cylinder moved 3.1 of 6.2 cm"
     v = judge(slid(-sign * 0.0625))
     towards = "towards the robot, not pushed away" if action == "push" else "away from the robot, not pulled towards it"
-    assert not v.success and v.reason == f"the green cylinder was {wrong} 6.2 cm {towards}"
+    assert v.success is False and v.reason == f"the green cylinder was {wrong} 6.2 cm {towards}"
     v = judge(slid(-0.25, dy=0.5, disp=0.5))  # no gain at all is the wrong way too
-    assert not v.success and v.reason.startswith(f"the green cylinder was {wrong} ") and v.reason.endswith(towards)
+    assert v.success is False and v.reason.startswith(f"the green cylinder was {wrong} ") and v.reason.endswith(towards)
     assert judge(slid(sign * 2 ** -20, disp=0.0625)).success
     # the direction is judged even without push_outward
     assert not judge(slid(-sign * 0.0625), cfg=cfg_with(push_outward=False)).success
     # the others: window_other_max_displacement (not push_other_max_displacement), now or during the window
     assert judge(slid(sign * 0.0625, others=(0.0078125, 0.0)), memory(max_disp=(0.0, 0.0, 0.0078125))).success
     v = judge(slid(sign * 0.0625, others=(0.0, 0.0079)))
-    assert not v.success and v.reason == "the blue ball moved 0.79 cm (at most 0.8 allowed)"
+    assert v.success is False and v.reason == "the blue ball moved 0.79 cm (at most 0.8 allowed)"
     v = judge(slid(sign * 0.0625), memory(max_disp=(0.0125, 0.5, 0.0)))
-    assert not v.success and v.reason == "the red block moved 1.2 cm (at most 0.8 allowed)"
+    assert v.success is False and v.reason == "the red block moved 1.2 cm (at most 0.8 allowed)"
     # a fall comes first; one already fallen when the command was given does not count
     v = judge(slid(-sign * 0.01, others=(0.5, 0.5), fallen=(False, False, True)))
-    assert not v.success and v.reason == "the blue ball fell off the table"
+    assert v.success is False and v.reason == "the blue ball fell off the table"
     v = judge(slid(sign * 0.0625, fallen=(True, True, False)))
-    assert not v.success and v.reason == "the red block fell off the table"
+    assert v.success is False and v.reason == "the red block fell off the table"
     m = memory()
     m.fallen_at_start[:] = (True, False, False)
     assert judge(slid(sign * 0.0625, fallen=(True, False, False)), m).success
