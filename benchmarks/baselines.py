@@ -4,8 +4,8 @@ Every learner trains on ``gym.make("actionwords/ICubTable-v0")``: a random
 command (action, slot) and scene per episode, the same reward, 40-step
 episodes, the ground-truth target slot as the 3 target inputs.  The episodes
 are those the baselines were first measured on (``BASELINE_ENV``): 40 steps,
-never ending early, success judged at the last one.  the first-success
-protocol ends episodes at success (60 steps at most);
+never ending early, success judged at the last one (the first-success
+protocol ends episodes at success, 60 steps at most);
 the fixed-length task is the harder one, and the SAC and PPO runs of
 docs/PERFORMANCE.md (hours of CPU) were measured on it.  At every
 checkpoint (each ``--eval-every`` environment steps, and at the end) the greedy

@@ -2,7 +2,7 @@
 
 The tuning tool behind the tables in docs/action.md: one seed, any config
 overrides, greedy evaluation on fresh postures, and for every failed episode
-the reason the success test gave (SPEC 3)::
+the reason the success test gave (docs/action.md, "Success")::
 
     python benchmarks/cacla_probe.py --seed 0 --set cacla.gamma=0.9 --set env.action_base=target
 
@@ -25,7 +25,7 @@ from actionwords.cacla import CaclaAgent, run_episode, train, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import ACTIONS, N_SLOTS, SHAPES, all_scenes
 from actionwords.seeding import component_rng
-from actionwords.world.env import N_JOINTS, OBS_SIZE, ICubTableEnv
+from actionwords.world.env import N_JOINTS, ICubTableEnv
 
 
 def parse_value(text: str):
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     seed = config.seed
     scenes = all_scenes()
     env = ICubTableEnv(config.env)
-    agent = CaclaAgent(OBS_SIZE, N_JOINTS, config.cacla, component_rng(seed, "actor.init"))
+    agent = CaclaAgent(env.observation_space.shape[0], N_JOINTS, config.cacla, component_rng(seed, "actor.init"))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, "actor.plan"), n_scenes=len(scenes),
                          combos=[(a, s) for a in acts for s in range(N_SLOTS)], shares=config.cacla.action_shares)
     t0 = time.perf_counter()

@@ -32,6 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", help="config file (default: the default config)")
     ap.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = ap.parse_args(argv)
+    if args.seeds < 1 or args.first_seed < 0:
+        ap.error("--seeds must be >= 1 and --first-seed >= 0")
     try:
         base = load_config(args.config) if args.config else Config()
         overrides = {}
@@ -46,7 +48,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     rows, data, scenes_key = [], None, None
     for seed in range(args.first_seed, args.first_seed + args.seeds):
-        cfg = with_overrides(base, {"seed": seed})
+        try:
+            cfg = with_overrides(base, {"seed": seed})
+        except ValueError as exc:
+            print(f"localizer_seeds: error: {exc}", file=sys.stderr)
+            return 2
         scenes = cfg.scenes()
         if scenes != scenes_key:
             t = time.perf_counter()

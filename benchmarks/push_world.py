@@ -78,7 +78,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     print(json.dumps({
         "start_postures": {"default": start_postures(EnvConfig(), args.postures),
-                           "third_session": start_postures(EnvConfig(init_low_deg=OLD_BOX[0],
+                           "older_box": start_postures(EnvConfig(init_low_deg=OLD_BOX[0],
                                                                      init_high_deg=OLD_BOX[1]), args.postures)},
         "scripted_push_left_slot_cm": scripted_pushes(0),
     }, indent=1))

@@ -3,8 +3,9 @@
     python benchmarks/scaling_table.py "paper's world=runs/sweep10-stream-today:0-4" \
         "4 verbs=runs/sweep5-four-verbs:0-4"
 
-Each argument is LABEL=SWEEP_DIR[:FIRST-LAST] (the seeds to take; default all).  Prints the Markdown rows (the
-last cell: a run's training time in seconds, median and range, from timings.json) and, per row, the
+Each argument is LABEL=SWEEP_DIR[:FIRST-LAST] (the seeds to take; default all finished ones).  Prints the Markdown
+rows of docs/RESULTS.md's table (the seeds, then the measures; the last cell: a run's training time in seconds,
+median and range, from timings.json) and, per row, the
 localizer's epochs to its best test accuracy and the actor's training commands (from learning_curve.json).
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -31,31 +33,44 @@ def _get(d: dict, key: str):
 
 
 def _dirs(spec: str) -> list[Path]:
+    """The finished seed folders (``seedN`` with a ``COMPLETE`` marker) of ``SWEEP_DIR[:FIRST-LAST]``."""
     path, _, seeds = spec.partition(":")
-    dirs = sorted(Path(path).glob("seed*[0-9]"), key=lambda p: int(p.name[4:]))
+    dirs = sorted((p for p in Path(path).glob("seed*") if re.fullmatch(r"seed\d+", p.name) and (p / "COMPLETE").exists()),
+                  key=lambda p: int(p.name[4:]))
     if seeds:
-        lo, hi = (int(v) for v in seeds.split("-"))
+        m = re.fullmatch(r"(\d+)-(\d+)", seeds)
+        if not m:
+            raise ValueError(f"{spec!r}: the seeds must be FIRST-LAST, e.g. {path}:0-4")
+        lo, hi = int(m.group(1)), int(m.group(2))
         dirs = [d for d in dirs if lo <= int(d.name[4:]) <= hi]
     if not dirs:
-        raise ValueError(f"no seed folders in {path!r}")
+        raise ValueError(f"no finished seed folders in {path!r}")
     return dirs
+
+
+def _cell(values: list[float]) -> str:
+    ci = mean_ci(values)
+    if len(values) < 2:
+        return f"{ci['mean']:.3f}"
+    return f"{ci['mean']:.3f} ± {ci['mean'] - ci['ci95'][0]:.3f}"
 
 
 def row(label: str, spec: str) -> str:
     dirs = _dirs(spec)
     metrics = [json.loads((d / "metrics.json").read_text()) for d in dirs]
-    cells = []
+    first, last = dirs[0].name[4:], dirs[-1].name[4:]
+    cells = [first if first == last else f"{first}–{last}"] if len(dirs) == int(last) - int(first) + 1 else \
+        [", ".join(d.name[4:] for d in dirs)]
     for key in KEYS:
         values = [_get(m, key) for m in metrics]
         if any(v is None for v in values):
             cells.append("–")
             continue
-        ci = mean_ci(values)
-        cells.append(f"{ci['mean']:.3f} ± {ci['mean'] - ci['ci95'][0]:.3f}")
+        cells.append(_cell(values))
     seconds = [json.loads((d / "timings.json").read_text())["total"] for d in dirs]
     cells.append(f"{np.median(seconds):.0f} ({min(seconds):.0f}–{max(seconds):.0f})")
-    epochs = [int(np.argmax(json.loads((d / "learning_curve.json").read_text())["localizer"]["test_accuracy"]))
-              for d in dirs]
+    epochs = [1 + int(np.argmax(json.loads((d / "learning_curve.json").read_text())["localizer"]["test_accuracy"]))
+              for d in dirs]  # the curve has one value after each epoch
     sizes = {len(json.loads((d / "learning_curve.json").read_text())["action"]["success"]) for d in dirs}
     return (f"| {label} | " + " | ".join(cells) + " |\n"
             f"  ({label}: seeds {dirs[0].name[4:]}-{dirs[-1].name[4:]}, localizer epochs to its best test accuracy "
@@ -86,7 +101,7 @@ def plot(rows: list[tuple[str, str]], png: str) -> None:
             ci = mean_ci(values)
             xs.append(i - 0.4 + (k + 0.5) * width)
             means.append(ci["mean"])
-            errs.append(ci["mean"] - ci["ci95"][0])
+            errs.append(ci["mean"] - ci["ci95"][0] if len(values) > 1 else 0.0)
         ax.bar(xs, means, width, yerr=errs, capsize=2, label=label)
     ax.set_xticks(range(len(PLOTTED)), [name for _, name in PLOTTED])
     ax.set_ylim(0, 1.05)
@@ -113,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
             print(row(label, rest))
         if args.png:
             plot(rows, args.png)
-    except (ValueError, OSError, KeyError) as exc:
+    except (ValueError, OSError, KeyError, TypeError) as exc:
         print(f"scaling_table: error: {exc}", file=sys.stderr)
         return 2
     return 0

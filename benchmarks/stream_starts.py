@@ -24,7 +24,6 @@ from collections import Counter
 import numpy as np
 
 from actionwords.experiment.runs import load_run
-from actionwords.lexicon import ACTIONS, all_scenes
 from actionwords.stream import run_chains
 from actionwords.world.env import ICubTableEnv
 
@@ -36,22 +35,31 @@ LOW_START = 0.08  # m above the table
 CHAIN_LENGTH = 5
 
 
-def chain_plan(rng: np.random.Generator, chains: int, n_scenes: int, n_slots: int = 3):
+def chain_plan(rng: np.random.Generator, chains: int, n_scenes: int, n_actions: int = 3, n_slots: int = 3):
     """The commands (action, slot, scene index), drawn from ``rng`` as ``stream.run_chains`` reads them: a
     chain's scene, then each command's action and slot, ``run_chains`` drawing its reset seed in between."""
     for _ in range(chains):
         si = int(rng.integers(n_scenes))
         for _ in range(CHAIN_LENGTH):
-            yield int(rng.integers(len(ACTIONS))), int(rng.integers(n_slots)), si
+            yield int(rng.integers(n_actions)), int(rng.integers(n_slots)), si
 
 
 def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
     counts: Counter = Counter()
-    end_height: dict[str, list[float]] = {a: [] for a in ACTIONS}
+    actions: tuple[str, ...] | None = None
+    end_height: dict[str, list[float]] = {}
     for run_dir in run_dirs:
         run = load_run(run_dir)
-        env = ICubTableEnv(run.model.config.env)
-        scenes = all_scenes()
+        config = run.model.config
+        vocab = config.vocabulary
+        if actions is None:
+            actions = vocab.actions
+            end_height = {a: [] for a in actions}
+        elif vocab.actions != actions:
+            raise ValueError(f"{run_dir!r} has the verbs {', '.join(vocab.actions)}, the runs before it "
+                             f"{', '.join(actions)}: pool runs of one world only")
+        env = ICubTableEnv(config.env, vocab=vocab)
+        scenes = config.scenes()
         rng = np.random.default_rng(seed)
         knocks: set[int] = set()  # the commands (index in the plan) with an early knock
         height: dict[int, float] = {}  # each command's fingertip height above the table after its last step
@@ -65,19 +73,19 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
                 knocks.add(i)
             height[i] = float(w.hand_position()[2] - w.table_height)
 
-        results = run_chains(env, run.model.agent, chain_plan(rng, chains, len(scenes)), CHAIN_LENGTH, scenes,
+        results = run_chains(env, run.model.agent, chain_plan(rng, chains, len(scenes), vocab.n_actions, vocab.n_slots), CHAIN_LENGTH, scenes,
                              rng, run.model.config.protocol, record=True, on_step=on_step)
         env.close()
         for i, res in enumerate(results):
-            before = "start" if res["position"] == 0 else ACTIONS[results[i - 1]["action"]]
+            before = "start" if res["position"] == 0 else actions[results[i - 1]["action"]]
             knocked = i in knocks
-            end_height[ACTIONS[res["action"]]].append(height[i])
+            end_height[actions[res["action"]]].append(height[i])
             counts[(before, "n")] += 1
             counts[(before, "early")] += knocked
             counts[(before, "start_contact")] += res["start_contact"]
             counts[(before, "success")] += res["success"]
             counts[(before, "success_early")] += res["success"] and knocked
-            verb = ACTIONS[res["action"]]
+            verb = actions[res["action"]]
             start = "low" if res["hand"][0][2] - env.world.table_height < LOW_START else "high"
             counts[(verb, start, "n")] += 1
             counts[(verb, start, "success")] += res["success"]
@@ -85,7 +93,7 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
             counts[("target", where, "n")] += 1
             counts[("target", where, "success")] += res["success"]
     rows = {}
-    for before in ("start", *ACTIONS):
+    for before in ("start", *actions):
         n = counts[(before, "n")]
         if not n:
             continue
@@ -95,7 +103,7 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
                         "success_given_early_knock": counts[(before, "success_early")] / early if early else None}
     by_start = {verb: {start: {"commands": counts[(verb, start, "n")],
                                "success": counts[(verb, start, "success")] / counts[(verb, start, "n")]}
-                       for start in ("low", "high") if counts[(verb, start, "n")]} for verb in ACTIONS}
+                       for start in ("low", "high") if counts[(verb, start, "n")]} for verb in actions}
     target = {where: {"commands": counts[("target", where, "n")],
                       "success": counts[("target", where, "success")] / counts[("target", where, "n")]}
               for where in ("in", "off") if counts[("target", where, "n")]}

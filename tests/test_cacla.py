@@ -196,15 +196,17 @@ def test_weights_saved_with_a_retired_key_load_only_at_its_inert_value(tmp_path)
     agent.save(tmp_path / "ok.npz")
     with np.load(tmp_path / "ok.npz") as z:
         arrays = {k: z[k] for k in z.files}
-    for value, loads in (("output", True), ("preactivation", False)):
+    for key, value, loads in (("actor_error", "output", True), ("actor_error", "preactivation", False),
+                              ("critic_state", False, True), ("critic_state", True, False),
+                              ("noise_correlation", 0.0, True), ("noise_correlation", 0.5, False)):
         config = json.loads(str(arrays["config"]))
-        config["actor_error"] = value
+        config[key] = value
         np.savez(tmp_path / "old.npz", **{**arrays, "config": np.array(json.dumps(config))})
         if loads:
             x = np.array([0.3, 0.1, -0.4])
             np.testing.assert_array_equal(CaclaAgent.load(tmp_path / "old.npz").act(x), agent.act(x))
         else:
-            with pytest.raises(ValueError, match="actor_error"):
+            with pytest.raises(ValueError, match=key):
                 CaclaAgent.load(tmp_path / "old.npz")
 
 

@@ -20,7 +20,7 @@ from actionwords.experiment import train
 from actionwords.config import load_config
 from helpers import aw, console
 
-SPEC_KEYS = {
+METRIC_KEYS = {
     "localizer": {"train_accuracy", "test_accuracy", "n_train", "n_test"},
     "action": {"success_rate", "by_action", "by_position", "episodes_trained", "eval_episodes"},
     "naming": {"sentence_accuracy", "verb_accuracy", "object_accuracy", "indecisive_rate", "verb_onset_step",
@@ -49,7 +49,7 @@ def test_train_writes_a_complete_run_folder(quick_run):
     assert not [n for n in names if n.endswith(".tmp")]
     metrics = json.loads((quick_run / "metrics.json").read_text())
     assert metrics["seed"] == 3
-    for section, keys in SPEC_KEYS.items():
+    for section, keys in METRIC_KEYS.items():
         assert keys <= set(metrics[section]), section
     assert set(metrics["action"]["by_action"]) == {"point", "touch", "push"}
     assert set(metrics["action"]["by_position"]) == {"left", "middle", "right"}
@@ -203,7 +203,7 @@ def test_greedy_traces_reads_a_run_and_reports_each_episode(quick_run):
     assert len(rows) == 2
     for r in rows:
         assert 1 <= r["steps"] <= 60 and isinstance(r["success"], bool)
-        if r["success"]:  # push's success (SPEC 3), to the 0.1 cm the trace rounds to
+        if r["success"]:  # push's success (docs/action.md), to the 0.1 cm the trace rounds to
             assert r["target_moved_cm"] >= 4.95 and r["others_moved_cm"] <= 2.05 and not r["fell"]
         else:
             assert r["target_moved_cm"] < 5.05 or r["others_moved_cm"] > 1.95 or r["fell"]

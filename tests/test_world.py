@@ -247,28 +247,60 @@ def test_a_run_from_before_the_command_stream_loads_with_its_own_protocol(tmp_pa
 
 
 #: knobs measured on the command stream and not adopted, as a run written before their removal has them
-REJECTED_KNOBS = {"reward": {"push_path": False, "push_approach_back": 0.045, "push_slide": 0.08,
-                             "push_approach_radius": 0.02, "push_corridor": 0.04, "push_approach_cone": 2.0,
-                             "touch_goal_follows": False, "history_as_changes": False},
-                  "protocol": {"train_box_fraction": 0.0}}
+REJECTED_KNOBS = {"env.reward": {"push_path": False, "push_approach_back": 0.045, "push_slide": 0.08,
+                                 "push_approach_radius": 0.02, "push_corridor": 0.04, "push_approach_cone": 2.0,
+                                 "touch_goal_follows": False, "history_as_changes": False, "lift_weight": 0.0,
+                                 "lift_height": 0.06},
+                  "protocol": {"train_box_fraction": 0.0, "train_end_when_held": 0},
+                  "cacla": {"actor_error": "output", "preactivation_limit": 0.99, "critic_state": False,
+                            "noise_correlation": 0.0}}
 
 
-@pytest.mark.parametrize("section,key,used", [("reward", "push_path", True), ("reward", "touch_goal_follows", True),
-                                              ("reward", "history_as_changes", True),
-                                              ("reward", "push_slide", 0.1), ("protocol", "train_box_fraction", 0.5)])
-def test_a_run_with_the_rejected_knobs_off_loads_and_one_that_used_them_is_refused(tmp_path, section, key, used):
+def _old_config(changes: dict) -> dict:
+    from actionwords.config import Config
+
+    values = json.loads(Config().to_json())
+    for dotted, knobs in REJECTED_KNOBS.items():
+        section = values
+        for key in dotted.split("."):
+            section = section[key]
+        section.update(knobs)
+    values["lift"] = {"enabled": False, "height": 0.08, "episodes": 600}
+    for dotted, v in changes.items():
+        *head, last = dotted.split(".")
+        node = values
+        for key in head:
+            node = node[key]
+        node[last] = v
+    return values
+
+
+@pytest.mark.parametrize("key,used", [("env.reward.push_path", True), ("env.reward.touch_goal_follows", True),
+                                      ("env.reward.history_as_changes", True), ("protocol.train_box_fraction", 0.5),
+                                      ("cacla.actor_error", "preactivation"), ("cacla.critic_state", True),
+                                      ("cacla.noise_correlation", 0.5), ("protocol.train_end_when_held", 10),
+                                      ("env.reward.lift_weight", 3.0), ("lift.enabled", True)])
+def test_a_run_with_the_rejected_knobs_off_loads_and_one_that_used_them_is_refused(tmp_path, key, used):
     from actionwords.config import Config
     from actionwords.experiment.runs import load_config_file
 
-    values = json.loads(Config().to_json())
-    values["env"]["reward"].update(REJECTED_KNOBS["reward"])
-    values["protocol"].update(REJECTED_KNOBS["protocol"])
-    (tmp_path / "config.json").write_text(json.dumps(values))
+    (tmp_path / "config.json").write_text(json.dumps(_old_config({})))
     assert load_config_file(tmp_path / "config.json") == Config()
-    (values["env"]["reward"] if section == "reward" else values["protocol"])[key] = used
-    (tmp_path / "config.json").write_text(json.dumps(values))
+    (tmp_path / "config.json").write_text(json.dumps(_old_config({key: used})))
     with pytest.raises(ValueError, match=f"{key} = {used!r}, which no longer exists"):
         load_config_file(tmp_path / "config.json")
+
+
+@pytest.mark.parametrize("key,value", [("env.reward.push_slide", 0.1), ("cacla.preactivation_limit", 0.5),
+                                       ("env.reward.lift_height", 0.08), ("lift.episodes", 300)])
+def test_a_retired_setting_of_a_switch_that_was_off_loads_whatever_its_value(tmp_path, key, value):
+    """A retired parameter did nothing while its retired switch was off (push_path, actor_error, lift_weight, the
+    lift section's enabled), so an old run that set it otherwise loads as well."""
+    from actionwords.config import Config
+    from actionwords.experiment.runs import load_config_file
+
+    (tmp_path / "config.json").write_text(json.dumps(_old_config({key: value})))
+    assert load_config_file(tmp_path / "config.json") == Config()
 
 
 def test_an_old_run_config_keeps_its_rewards_and_training_goal(tmp_path):

@@ -12,7 +12,7 @@ information"), then the bitmap is zoomed out to 60 x 20 and rescaled to [0, 1].
 
 The paper says only "rescaled to the interval [0, 1]"; both readings are here.
 Over seeds 0-9 the localizer's test accuracy is 0.918 with "max" and 0.921
-with "none" (``python benchmarks/localizer_seeds.py --normalize none``).
+with "none" (``python benchmarks/localizer_seeds.py --config configs/localizer_unstretched.toml``).
 """
 
 from __future__ import annotations

@@ -108,30 +108,47 @@ LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
 #: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
 RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,
            ("protocol", "eval_chains"): 36,  # the chains' count follows experiment.eval_episodes_per_combo
-           # measured and not adopted (docs/action.md, "On the command stream: what was tried"); the push path's
-           # parameters at their old defaults, which they were in every run written with the path off
-           ("env", "reward", "push_path"): False, ("env", "reward", "push_approach_back"): 0.045,
-           ("env", "reward", "push_slide"): 0.08, ("env", "reward", "push_approach_radius"): 0.02,
-           ("env", "reward", "push_corridor"): 0.04, ("env", "reward", "push_approach_cone"): 2.0,
-           ("env", "reward", "touch_goal_follows"): False, ("protocol", "train_box_fraction"): 0.0,
-           ("env", "reward", "history_as_changes"): False,
-           ("cacla", "actor_error"): "output", ("cacla", "preactivation_limit"): 0.99,
-           ("cacla", "critic_state"): False, ("cacla", "noise_correlation"): 0.0,
+           # measured and not adopted (docs/action.md, "On the command stream: what was tried")
+           ("env", "reward", "push_path"): False, ("env", "reward", "touch_goal_follows"): False,
+           ("protocol", "train_box_fraction"): 0.0, ("env", "reward", "history_as_changes"): False,
+           ("cacla", "actor_error"): "output", ("cacla", "critic_state"): False, ("cacla", "noise_correlation"): 0.0,
            ("protocol", "train_end_when_held"): 0, ("env", "reward", "lift_weight"): 0.0,
-           ("env", "reward", "lift_height"): 0.06,
-           ("lift",): {"enabled": False, "height": 0.08, "margin": 0.02, "max_steps": 20,
-                       "actions": ["point", "touch", "push", "pull"], "episodes": 600, "sigma_start": 0.6,
-                       "sigma_end": 0.05}}
+           ("lift", "enabled"): False}
+
+#: retired keys that did nothing, whatever their value, while the retired switch they belong to was off
+RETIRED_WITH = {("env", "reward", k): ("env", "reward", "push_path")
+                for k in ("push_approach_back", "push_slide", "push_approach_radius", "push_corridor",
+                          "push_approach_cone")}
+RETIRED_WITH.update({("cacla", "preactivation_limit"): ("cacla", "actor_error"),
+                     ("env", "reward", "lift_height"): ("env", "reward", "lift_weight")})
+#: retired sections: the section goes when its switch (in ``RETIRED``) is off, whatever its other keys say
+RETIRED_SECTIONS = {("lift",): ("lift", "enabled")}
+
+
+def _node(values: dict, path: tuple[str, ...]):
+    node = values
+    for key in path[:-1]:
+        node = node.get(key) if isinstance(node, dict) else None
+    return node if isinstance(node, dict) and path[-1] in node else None
 
 
 def _without_retired(values: dict) -> dict:
+    """``values`` without the retired keys; ``ValueError`` naming the first one that was in use."""
     for path, inert in RETIRED.items():
-        node = values
-        for key in path[:-1]:
-            node = node.get(key) if isinstance(node, dict) else None
-        if isinstance(node, dict) and path[-1] in node:
-            if node[path[-1]] != inert:
-                raise ValueError(f"this run used {'.'.join(path)} = {node[path[-1]]!r}, which no longer exists")
+        node = _node(values, path)
+        if node is not None and node[path[-1]] != inert:
+            raise ValueError(f"this run used {'.'.join(path)} = {node[path[-1]]!r}, which no longer exists")
+    for path, switch in RETIRED_WITH.items():
+        node = _node(values, path)
+        if node is not None:
+            del node[path[-1]]  # its switch, checked above, was off (or missing: off by default)
+    for path in RETIRED:
+        node = _node(values, path)
+        if node is not None:
+            del node[path[-1]]
+    for path in RETIRED_SECTIONS:
+        node = _node(values, path)
+        if node is not None:
             del node[path[-1]]
     return values
 

@@ -114,9 +114,10 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
-    target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot, or the
-    # localizer's output: the paper's); "position", the table position the code points at (the slots' centres
-    # weighted by the code, x and y relative to the table's centre in units of 25 cm): 2 inputs for any table
+    target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot of the
+    # true slot or of the localizer's answer: the paper's); "position", the centre of the slot the code picks, x and
+    # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
+    # any table
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
     terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions (verbs of registered
