@@ -20,16 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from actionwords.analysis.stats import mean_ci
+from actionwords.jsonio import dig
 
 KEYS = ("localizer.test_accuracy", "action.success_rate", "action.by_action.point", "action.by_action.touch",
         "action.by_action.push", "action.by_action.pull", "generalisation.switch.success_rate",
         "generalisation.heldout.success_rate", "naming.sentence_accuracy", "naming.indecisive_rate")
-
-
-def _get(d: dict, key: str):
-    for k in key.split("."):
-        d = d.get(k) if isinstance(d, dict) else None
-    return d
 
 
 def _dirs(spec: str) -> list[Path]:
@@ -62,16 +57,16 @@ def row(label: str, spec: str) -> str:
     cells = [first if first == last else f"{first}–{last}"] if len(dirs) == int(last) - int(first) + 1 else \
         [", ".join(d.name[4:] for d in dirs)]
     for key in KEYS:
-        values = [_get(m, key) for m in metrics]
+        values = [dig(m, key) for m in metrics]
         if any(v is None for v in values):
             cells.append("–")
             continue
         cells.append(_cell(values))
     seconds = [json.loads((d / "timings.json").read_text())["total"] for d in dirs]
     cells.append(f"{np.median(seconds):.0f} ({min(seconds):.0f}–{max(seconds):.0f})")
-    epochs = [1 + int(np.argmax(json.loads((d / "learning_curve.json").read_text())["localizer"]["test_accuracy"]))
-              for d in dirs]  # the curve has one value after each epoch
-    sizes = {len(json.loads((d / "learning_curve.json").read_text())["action"]["success"]) for d in dirs}
+    curves = [json.loads((d / "learning_curve.json").read_text()) for d in dirs]
+    epochs = [1 + int(np.argmax(c["localizer"]["test_accuracy"])) for c in curves]  # one value after each epoch
+    sizes = {len(c["action"]["success"]) for c in curves}
     return (f"| {label} | " + " | ".join(cells) + " |\n"
             f"  ({label}: seeds {dirs[0].name[4:]}-{dirs[-1].name[4:]}, localizer epochs to its best test accuracy "
             f"{epochs}, mean {np.mean(epochs):.0f}; actor training commands {sorted(sizes)})")
@@ -95,7 +90,7 @@ def plot(rows: list[tuple[str, str]], png: str) -> None:
         metrics = [json.loads((d / "metrics.json").read_text()) for d in _dirs(spec)]
         means, errs, xs = [], [], []
         for i, (key, _) in enumerate(PLOTTED):
-            values = [_get(m, key) for m in metrics]
+            values = [dig(m, key) for m in metrics]
             if any(v is None for v in values):
                 continue
             ci = mean_ci(values)

@@ -73,8 +73,8 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
                 knocks.add(i)
             height[i] = float(w.hand_position()[2] - w.table_height)
 
-        results = run_chains(env, run.model.agent, chain_plan(rng, chains, len(scenes), vocab.n_actions, vocab.n_slots), CHAIN_LENGTH, scenes,
-                             rng, run.model.config.protocol, record=True, on_step=on_step)
+        plan = chain_plan(rng, chains, len(scenes), vocab.n_actions, vocab.n_slots)
+        results = run_chains(env, run.model.agent, plan, CHAIN_LENGTH, scenes, rng, config.protocol, on_step=on_step)
         env.close()
         for i, res in enumerate(results):
             before = "start" if res["position"] == 0 else actions[results[i - 1]["action"]]
@@ -86,7 +86,7 @@ def measure(run_dirs: list[str], chains: int, seed: int) -> dict:
             counts[(before, "success")] += res["success"]
             counts[(before, "success_early")] += res["success"] and knocked
             verb = actions[res["action"]]
-            start = "low" if res["hand"][0][2] - env.world.table_height < LOW_START else "high"
+            start = "low" if res["start_hand"][2] - env.world.table_height < LOW_START else "high"
             counts[(verb, start, "n")] += 1
             counts[(verb, start, "success")] += res["success"]
             where = "off" if i in off_slot else "in"

@@ -15,6 +15,13 @@ from actionwords.world.physics import TableWorld
 _STARTS_DEG = ([-40, 40, 20, 60], [-60, 20, 0, 90], [-20, 60, 40, 40], [-70, 50, 60, 30], [-50, 80, 70, 50])
 
 
+def saved_arrays(agent, path) -> dict[str, np.ndarray]:
+    """``agent`` saved to ``path`` and read back as its arrays (to write altered copies of the file)."""
+    agent.save(path)
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
 def solve_ik(world: TableWorld, goal: np.ndarray, iters: int = 200) -> tuple[np.ndarray, float]:
     """Joint angles within the limits that bring the fingertip nearest ``goal`` (damped least squares)."""
     m = world.model

@@ -7,6 +7,7 @@ import pytest
 
 import actionwords.cacla as cacla_module
 from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, train, training_plan
+from helpers import saved_arrays
 
 
 class PointMass1D:
@@ -178,10 +179,7 @@ def test_load_rejects_corrupt_and_wrong_files(tmp_path):
     bad.write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="cannot read"):
         CaclaAgent.load(bad)
-    agent = _agent()
-    agent.save(tmp_path / "ok.npz")
-    with np.load(tmp_path / "ok.npz") as z:
-        arrays = {k: z[k] for k in z.files}
+    arrays = saved_arrays(_agent(), tmp_path / "ok.npz")
     arrays["actor_W1"] = arrays["actor_W1"][:, :2]
     np.savez(tmp_path / "wrong.npz", **arrays)
     with pytest.raises(ValueError, match="actor_W1"):
@@ -193,9 +191,7 @@ def test_weights_saved_with_a_retired_key_load_only_at_its_inert_value(tmp_path)
     import json
 
     agent = _agent()
-    agent.save(tmp_path / "ok.npz")
-    with np.load(tmp_path / "ok.npz") as z:
-        arrays = {k: z[k] for k in z.files}
+    arrays = saved_arrays(agent, tmp_path / "ok.npz")
     for key, value, loads in (("actor_error", "output", True), ("actor_error", "preactivation", False),
                               ("critic_state", False, True), ("critic_state", True, False),
                               ("noise_correlation", 0.0, True), ("noise_correlation", 0.5, False)):

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from actionwords.cacla import MLP, CaclaAgent, CaclaConfig, evaluate, run_episode, train, training_plan
+from helpers import saved_arrays
 
 S = np.array([0.3, -0.5, 0.8])
 S2 = np.array([-0.2, 0.4, 0.1])
@@ -218,9 +219,7 @@ def test_save_and_load_keep_weights_and_variance_and_load_explores_at_sigma_end(
 def test_load_reads_an_old_file_without_variance_as_unit_variance_and_never_unpickles(tmp_path):
     a = agent()
     a.var = 0.3
-    a.save(tmp_path / "w.npz")
-    with np.load(tmp_path / "w.npz") as z:
-        arrays = {k: z[k] for k in z.files}
+    arrays = saved_arrays(a, tmp_path / "w.npz")
     np.savez(tmp_path / "old.npz", **{k: v for k, v in arrays.items() if k != "var"})
     assert CaclaAgent.load(tmp_path / "old.npz").var == 1.0
     arrays["config"] = np.array(str(arrays["config"]), dtype=object)  # readable only by unpickling
@@ -230,10 +229,8 @@ def test_load_reads_an_old_file_without_variance_as_unit_variance_and_never_unpi
 
 
 def test_load_names_a_missing_array(tmp_path):
-    a = agent()
-    a.save(tmp_path / "w.npz")
-    with np.load(tmp_path / "w.npz") as z:
-        arrays = {k: z[k] for k in z.files if k != "critic_b2"}
+    arrays = saved_arrays(agent(), tmp_path / "w.npz")
+    del arrays["critic_b2"]
     np.savez(tmp_path / "cut.npz", **arrays)
     with pytest.raises(ValueError, match="critic_b2 missing"):
         CaclaAgent.load(tmp_path / "cut.npz")

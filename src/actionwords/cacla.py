@@ -76,8 +76,18 @@ class CaclaConfig:
 
 
 #: config keys that no longer exist, with the value at which they did nothing (weights saved with them load)
-RETIRED_KEYS = {"actor_error": "output", "preactivation_limit": 0.99, "critic_state": False,
-                "noise_correlation": 0.0}
+RETIRED_KEYS = {"actor_error": "output", "critic_state": False, "noise_correlation": 0.0}
+#: retired keys that did nothing, whatever their value, while the retired switch they belong to was off
+RETIRED_WITH = {"preactivation_limit": "actor_error"}
+
+
+def without_retired(values: dict) -> dict:
+    """A CaclaConfig's settings without the retired keys; ``ValueError`` naming the first one that was in use
+    (a switch of ``RETIRED_KEYS`` away from its inert value)."""
+    for key, inert in RETIRED_KEYS.items():
+        if values.get(key, inert) != inert:
+            raise ValueError(f"cacla.{key} = {values[key]!r}, which no longer exists")
+    return {k: v for k, v in values.items() if k not in RETIRED_KEYS and k not in RETIRED_WITH}
 
 
 class MLP:
@@ -190,12 +200,7 @@ class CaclaAgent:
         try:
             with np.load(path, allow_pickle=False) as z:
                 data = {k: z[k] for k in z.files}
-            values = json.loads(str(data["config"]))
-            for key, inert in RETIRED_KEYS.items():  # weights written before these keys were removed
-                if values.get(key, inert) != inert:
-                    raise ValueError(f"they were trained with cacla.{key} = {values[key]!r}, which no longer exists")
-                values.pop(key, None)
-            cfg = CaclaConfig(**values)
+            cfg = CaclaConfig(**without_retired(json.loads(str(data["config"]))))  # older weights included
             n_obs, n_act = (int(v) for v in data["shape"])
         except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
             raise ValueError(f"cannot read action learner weights {os.fspath(path)!r}: {exc}") from None

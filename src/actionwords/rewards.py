@@ -31,6 +31,7 @@ the world and of the goal geometry fixed when the command is given.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -154,6 +155,7 @@ def judge(snap: Snapshot, memory: EpisodeMemory, goal: Goal, config: RewardConfi
     return get_task(goal.action).judge(snap, memory, goal, config, names or _names(len(snap.displacement)))
 
 
+@functools.lru_cache(maxsize=None)
 def _names(n: int) -> tuple[str, ...]:
     """Objects' names where none are given: the paper's shapes, or "object 1".. on another table."""
     return SHAPES if n == len(SHAPES) else tuple(f"object {i + 1}" for i in range(n))

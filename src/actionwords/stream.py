@@ -180,19 +180,22 @@ def run_chains(env, agent, plan: Iterable[tuple[int, int, int]], chain_length: i
 
     ``plan`` is read one command at a time, each just before its ``reset`` (a generator may draw it from
     ``rng`` as it goes).  ``on_step(i, t, obs, action, info)`` is ``rollout``'s per-step hook with the
-    command's index ``i`` in the plan (its chain is ``i // chain_length``)."""
+    command's index ``i`` in the plan (its chain is ``i // chain_length``).  Each result is ``rollout``'s
+    with the command, its place in its chain and how it started: ``from_rest``, ``start_contact`` (the arm
+    touching an object) and the fingertip's position ``start_hand``."""
     results = []
     for i, (a, s, si) in enumerate(plan):
         position = i % chain_length
         arm = start if position == 0 else "keep"
         options = _options(a, s, scenes[si], target_code, arm)
         env.reset(seed=int(rng.integers(2**31)), options=options)
-        from_rest = env.in_rest_region()
+        start_hand = env.world.hand_position()
+        from_rest = env.in_rest_region(start_hand)
         start_contact = bool(env.snapshot().arm_contacts.any())
         hook = None if on_step is None else functools.partial(on_step, i)
         res = rollout(env, agent, env.config.episode_steps, record=record, on_step=hook)
         res.update(action=a, slot=s, scene=si, chain=i // chain_length, position=position, from_rest=from_rest,
-                   start_contact=start_contact)
+                   start_contact=start_contact, start_hand=start_hand)
         results.append(res)
         if tick is not None:
             tick(1)

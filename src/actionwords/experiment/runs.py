@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from actionwords import dataset
-from actionwords.cacla import CaclaAgent
+from actionwords.cacla import RETIRED_KEYS as CACLA_RETIRED_KEYS, RETIRED_WITH as CACLA_RETIRED_WITH, CaclaAgent
 from actionwords.config import Config, from_dict
 from actionwords.experiment.folder import check_run_dir
 from actionwords.jsonio import read_json
@@ -111,16 +111,16 @@ RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"):
            # measured and not adopted (docs/action.md, "On the command stream: what was tried")
            ("env", "reward", "push_path"): False, ("env", "reward", "touch_goal_follows"): False,
            ("protocol", "train_box_fraction"): 0.0, ("env", "reward", "history_as_changes"): False,
-           ("cacla", "actor_error"): "output", ("cacla", "critic_state"): False, ("cacla", "noise_correlation"): 0.0,
            ("protocol", "train_end_when_held"): 0, ("env", "reward", "lift_weight"): 0.0,
-           ("lift", "enabled"): False}
+           ("lift", "enabled"): False,
+           **{("cacla", k): v for k, v in CACLA_RETIRED_KEYS.items()}}
 
 #: retired keys that did nothing, whatever their value, while the retired switch they belong to was off
 RETIRED_WITH = {("env", "reward", k): ("env", "reward", "push_path")
                 for k in ("push_approach_back", "push_slide", "push_approach_radius", "push_corridor",
                           "push_approach_cone")}
-RETIRED_WITH.update({("cacla", "preactivation_limit"): ("cacla", "actor_error"),
-                     ("env", "reward", "lift_height"): ("env", "reward", "lift_weight")})
+RETIRED_WITH.update({("cacla", k): ("cacla", switch) for k, switch in CACLA_RETIRED_WITH.items()})
+RETIRED_WITH[("env", "reward", "lift_height")] = ("env", "reward", "lift_weight")
 #: retired sections: the section goes when its switch (in ``RETIRED``) is off, whatever its other keys say
 RETIRED_SECTIONS = {("lift",): ("lift", "enabled")}
 
@@ -133,20 +133,13 @@ def _node(values: dict, path: tuple[str, ...]):
 
 
 def _without_retired(values: dict) -> dict:
-    """``values`` without the retired keys; ``ValueError`` naming the first one that was in use."""
+    """``values`` without the retired keys; ``ValueError`` naming the first switch that was in use (its
+    dependent keys and sections go with it, whatever they say, once every switch is known to be off)."""
     for path, inert in RETIRED.items():
         node = _node(values, path)
         if node is not None and node[path[-1]] != inert:
             raise ValueError(f"this run used {'.'.join(path)} = {node[path[-1]]!r}, which no longer exists")
-    for path, switch in RETIRED_WITH.items():
-        node = _node(values, path)
-        if node is not None:
-            del node[path[-1]]  # its switch, checked above, was off (or missing: off by default)
-    for path in RETIRED:
-        node = _node(values, path)
-        if node is not None:
-            del node[path[-1]]
-    for path in RETIRED_SECTIONS:
+    for path in (*RETIRED_WITH, *RETIRED, *RETIRED_SECTIONS):
         node = _node(values, path)
         if node is not None:
             del node[path[-1]]

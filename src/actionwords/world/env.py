@@ -189,6 +189,8 @@ class ICubTableEnv(gym.Env):
         self.action_index = 0
         self.slot = 0
         self.target_code = one_hot(0, self.vocab.n_slots)
+        self._target_obs = self.target_code  # the observation's target block for the command (set_command)
+        self._table_centre = np.array([*self.world.slot_xy.mean(axis=0), self.world.table_height])
         self.goal: Goal | None = None
         self.memory = EpisodeMemory(len(self.world.shapes))
         self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
@@ -275,6 +277,7 @@ class ICubTableEnv(gym.Env):
         if target_code.shape != (n_slots,):
             raise ValueError(f"target_code must have {n_slots} values, got shape {target_code.shape}")
         self.target_code = target_code
+        self._target_obs = target_code if self.config.target_input == "slot" else self._target_position()
         w = self.world
         w.mark_start()
         shape = w.shape_in_slot(self.slot)
@@ -364,13 +367,9 @@ class ICubTableEnv(gym.Env):
         action = obs[sl["action"]]
         action[:] = 0.0
         action[self.action_index] = 1.0
-        if self.config.target_input == "slot":
-            obs[sl["target"]] = self.target_code
-        else:
-            obs[sl["target"]] = self._target_position()
+        obs[sl["target"]] = self._target_obs
         if "hand" in sl:
-            centre = np.array([*self.world.slot_xy.mean(axis=0), self.world.table_height])
-            obs[sl["hand"]] = np.clip((snap.hand - centre) / 0.25, -1.0, 1.0)
+            obs[sl["hand"]] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
         return obs.copy()
 
     def _target_position(self) -> np.ndarray:
