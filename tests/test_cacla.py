@@ -194,7 +194,8 @@ def test_weights_saved_with_a_retired_key_load_only_at_its_inert_value(tmp_path)
     arrays = saved_arrays(agent, tmp_path / "ok.npz")
     for key, value, loads in (("actor_error", "output", True), ("actor_error", "preactivation", False),
                               ("critic_state", False, True), ("critic_state", True, False),
-                              ("noise_correlation", 0.0, True), ("noise_correlation", 0.5, False)):
+                              ("noise_correlation", 0.0, True), ("noise_correlation", 0.5, False),
+                              ("preactivation_limit", 0.5, True)):  # inert while actor_error was "output"
         config = json.loads(str(arrays["config"]))
         config[key] = value
         np.savez(tmp_path / "old.npz", **{**arrays, "config": np.array(json.dumps(config))})
