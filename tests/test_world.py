@@ -492,3 +492,41 @@ def test_the_target_as_a_position_is_the_slot_centre_its_code_points_at():
     assert not np.allclose(obs[-2:], ICubTableEnv(EnvConfig()).reset(seed=0)[0][-2:])
     with pytest.raises(ValueError, match="target_input"):
         EnvConfig(target_input="coordinates").validate()
+
+
+def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
+    """``env.max_hand_step``: a change that would carry the fingertip farther than the limit in one step is
+    scaled down to it (to first order), its direction kept and reported in ``applied_action``; a slow one
+    passes as commanded; 0 (the default) leaves every action alone."""
+    limit = 0.02
+    env = ICubTableEnv(first_success_env(max_hand_step=limit))
+    w = env.world
+    mid = (w.joint_low + w.joint_high) / 2
+    env.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
+    fast = np.array([1.0, -1.0, 1.0, 1.0])
+    reach = np.linalg.norm(w.fingertip_jacobian() @ (env._delta * fast))
+    assert reach > 2 * limit  # this change would move the fingertip more than twice the limit
+    *_, info = env.step(fast)
+    applied = info["applied_action"]
+    np.testing.assert_allclose(applied / np.linalg.norm(applied), fast / np.linalg.norm(fast), atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(applied), np.linalg.norm(fast) * limit / reach, rtol=1e-9)
+    slow = 0.05 * fast
+    assert np.linalg.norm(w.fingertip_jacobian() @ (env._delta * slow)) < limit
+    *_, info = env.step(slow)
+    np.testing.assert_allclose(info["applied_action"], slow, atol=1e-12)
+    free = ICubTableEnv(first_success_env())
+    free.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
+    *_, info = free.step(fast)
+    np.testing.assert_allclose(info["applied_action"], fast, atol=1e-12)
+    with pytest.raises(ValueError, match="max_hand_step"):
+        EnvConfig(max_hand_step=-0.01).validate()
+
+
+def test_the_fingertip_jacobian_predicts_a_small_joint_change():
+    w = TableWorld()
+    mid = (w.joint_low + w.joint_high) / 2
+    w.pose_arm(mid)
+    before, jac = w.hand_position(), w.fingertip_jacobian()
+    dq = np.radians([0.2, -0.1, 0.15, 0.1])
+    w.pose_arm(mid + dq)
+    np.testing.assert_allclose(w.hand_position() - before, jac @ dq, atol=2e-5)

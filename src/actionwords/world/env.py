@@ -55,6 +55,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from actionwords.checks import is_real
 from actionwords.lexicon import DEFAULT_VOCABULARY, N_ACTIONS, N_SLOTS, Vocabulary, one_hot
 from actionwords.rewards import (
     EpisodeMemory,
@@ -104,6 +105,8 @@ class EnvConfig:
     frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
     max_joint_delta_deg: float = 6.0  # largest joint change per step
     action_base: str = "position"  # "position" (the paper) or "target" (the previous joint targets)
+    max_hand_step: float = 0.0  # a speed governor: a joint change that would move the fingertip farther than this
+    # (m, to first order) in one step is scaled down, its direction kept (0: off, the paper's arm)
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
     init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
@@ -131,6 +134,8 @@ class EnvConfig:
             raise ValueError("env.frame_skip must be >= 1")
         if not 0 < self.max_joint_delta_deg <= 45:
             raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
+        if not (is_real(self.max_hand_step) and self.max_hand_step >= 0):
+            raise ValueError(f"env.max_hand_step must be a distance >= 0 (m), got {self.max_hand_step!r}")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
         if self.target_input not in TARGET_INPUTS:
@@ -231,6 +236,10 @@ class ICubTableEnv(gym.Env):
 
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
+        if self.config.max_hand_step > 0.0:
+            reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (self._delta * a)))
+            if reach > self.config.max_hand_step:
+                a = a * (self.config.max_hand_step / reach)
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
         sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied

@@ -265,6 +265,12 @@ class TableWorld:
         """World position of the index fingertip (the effector)."""
         return self.data.site_xpos[self._fingertip].copy()
 
+    def fingertip_jacobian(self) -> np.ndarray:
+        """(3, 4): how the fingertip's position changes with each arm joint angle, at the current posture."""
+        jacp = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, self.data, jacp, None, self._fingertip)
+        return jacp[:, self._arm_dof]
+
     def touch_force(self) -> float:
         return float(self.data.sensordata[self._touch_adr])
 
