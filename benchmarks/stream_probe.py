@@ -19,6 +19,8 @@ import json
 import sys
 import time
 
+import numpy as np
+
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -29,12 +31,54 @@ from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
 
 
-def probe(seed: int, overrides: dict) -> dict:
+class ActorPerVerb:
+    """One CACLA actor-critic of the configured sizes per verb, each acting and learning only while its verb is
+    commanded (chosen by the observation's action block).  A probe of whether the verbs interfere in the one
+    shared actor; measured and not adopted (docs/action.md), so it lives here and not in the package."""
+
+    def __init__(self, env, config, rng):
+        block = env._slices["action"]
+        self.block, self.config = block, config
+        n_obs, n_act = env.observation_space.shape[0], env.action_space.shape[0]
+        self.agents = [CaclaAgent(n_obs, n_act, config, rng) for _ in range(block.stop - block.start)]
+
+    def _agent(self, obs):
+        return self.agents[int(np.argmax(obs[self.block]))]
+
+    def act(self, obs):
+        return self._agent(obs).act(obs)
+
+    def explore(self, obs, rng):
+        return self._agent(obs).explore(obs, rng)
+
+    def hidden(self, obs):
+        return self._agent(obs).hidden(obs)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        return self._agent(obs).update(obs, action, reward, next_obs, terminated)
+
+    def schedule(self, frac):
+        for agent in self.agents:
+            agent.schedule(frac)
+
+    def __setattr__(self, name, value):
+        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
+            for agent in self.agents:
+                setattr(agent, name, value)
+        else:
+            object.__setattr__(self, name, value)
+
+
+def probe(seed: int, overrides: dict, per_verb: bool = False) -> dict:
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
     t0 = time.time()
-    agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, component_rng(seed, "cacla.init"))
+    if per_verb:
+        agent = ActorPerVerb(env, cfg.cacla, component_rng(seed, "cacla.init"))
+    else:
+        agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                           component_rng(seed, "cacla.init"))
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0
@@ -51,12 +95,14 @@ def probe(seed: int, overrides: dict) -> dict:
             "switch": S.switch_summary(switches)["success_rate"],
             "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
             "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
-            "over": overrides}
+            "over": {**overrides, **({"actor_per_verb": True} if per_verb else {})}}
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--actor-per-verb", action="store_true",
+                   help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     overrides = {}
@@ -69,7 +115,7 @@ def main(argv=None) -> int:
         except json.JSONDecodeError:
             p.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
     try:
-        print(json.dumps(probe(args.seed, overrides)))
+        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2

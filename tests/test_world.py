@@ -518,8 +518,17 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     free.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
     *_, info = free.step(fast)
     np.testing.assert_allclose(info["applied_action"], fast, atol=1e-12)
+    touch_only = ICubTableEnv(first_success_env(max_hand_step=limit, governed_actions=("touch",)))
+    touch_only.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
+    *_, info = touch_only.step(fast)  # pointing is not governed
+    np.testing.assert_allclose(info["applied_action"], fast, atol=1e-12)
+    touch_only.set_command("touch", "middle")
+    *_, info = touch_only.step(fast)
+    assert np.linalg.norm(info["applied_action"]) < np.linalg.norm(fast)
     with pytest.raises(ValueError, match="max_hand_step"):
         EnvConfig(max_hand_step=-0.01).validate()
+    with pytest.raises(ValueError, match="governed_actions: 'wave' is not a verb"):
+        ICubTableEnv(first_success_env(max_hand_step=limit, governed_actions=("wave",)))
 
 
 def test_the_fingertip_jacobian_predicts_a_small_joint_change():

@@ -107,6 +107,7 @@ class EnvConfig:
     action_base: str = "position"  # "position" (the paper) or "target" (the previous joint targets)
     max_hand_step: float = 0.0  # a speed governor: a joint change that would move the fingertip farther than this
     # (m, to first order) in one step is scaled down, its direction kept (0: off, the paper's arm)
+    governed_actions: tuple[str, ...] = ()  # ... while the command is one of these verbs (empty: every verb)
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
     init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
@@ -173,6 +174,10 @@ class ICubTableEnv(gym.Env):
         self.vocab = DEFAULT_VOCABULARY if vocab is None else vocab
         for verb in self.vocab.actions:
             get_task(verb)  # a verb without a task is refused here, not at its first command
+        unknown = [v for v in self.config.governed_actions if v not in self.vocab.actions]
+        if unknown:
+            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} is not a verb of this world "
+                             f"({', '.join(self.vocab.actions)})")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; use 'rgb_array' or None")
         self.render_mode = render_mode
@@ -187,6 +192,7 @@ class ICubTableEnv(gym.Env):
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
+        self._governed = True  # the speed governor applies to the command in force (set_command)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
         self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
         self._camera = None
@@ -236,7 +242,7 @@ class ICubTableEnv(gym.Env):
 
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
-        if self.config.max_hand_step > 0.0:
+        if self.config.max_hand_step > 0.0 and self._governed:
             reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (self._delta * a)))
             if reach > self.config.max_hand_step:
                 a = a * (self.config.max_hand_step / reach)
@@ -278,6 +284,8 @@ class ICubTableEnv(gym.Env):
     def set_command(self, action: int | str, slot: int | str, target_code: np.ndarray | None = None) -> None:
         """Give a (new) command; displacements and contacts are counted from now."""
         self.action_index = self.vocab.action_index(action)
+        governed = self.config.governed_actions
+        self._governed = not governed or self.vocab.actions[self.action_index] in governed
         self.slot = self.vocab.slot_index(slot)
         n_slots = self.vocab.n_slots
         if target_code is None:
