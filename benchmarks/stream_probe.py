@@ -69,9 +69,31 @@ class ActorPerVerb:
             object.__setattr__(self, name, value)
 
 
-def probe(seed: int, overrides: dict, per_verb: bool = False) -> dict:
+def learn_commanded(env) -> None:
+    """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
+    scaled it down, joint limits applied, so that the actor learns the movement it asked for and the governor
+    only slows it in the world.  A probe (docs/action.md), not an option of the package."""
+    step = env.step
+
+    def commanded_step(action):
+        a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
+        scale = 1.0
+        if env.config.max_hand_step > 0.0 and env._governed:
+            reach = float(np.linalg.norm(env.world.fingertip_jacobian() @ (env._delta * a)))
+            if reach > env.config.max_hand_step:
+                scale = env.config.max_hand_step / reach
+        out = step(action)
+        out[4]["applied_action"] = out[4]["applied_action"] / scale
+        return out
+
+    env.step = commanded_step
+
+
+def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False) -> dict:
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
+    if commanded:
+        learn_commanded(env)
     scenes, pr = all_scenes(), cfg.protocol
     t0 = time.time()
     if per_verb:
@@ -95,7 +117,8 @@ def probe(seed: int, overrides: dict, per_verb: bool = False) -> dict:
             "switch": S.switch_summary(switches)["success_rate"],
             "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
             "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
-            "over": {**overrides, **({"actor_per_verb": True} if per_verb else {})}}
+            "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
+                     **({"learn_commanded": True} if commanded else {})}}
 
 
 def main(argv=None) -> int:
@@ -103,6 +126,8 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--actor-per-verb", action="store_true",
                    help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
+    p.add_argument("--learn-commanded", action="store_true",
+                   help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     overrides = {}
@@ -115,7 +140,7 @@ def main(argv=None) -> int:
         except json.JSONDecodeError:
             p.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
     try:
-        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb)))
+        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
