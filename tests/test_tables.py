@@ -1,4 +1,4 @@
-"""benchmarks/pool_runs.py and benchmarks/probe_table.py: the commands behind docs' pooled and probe tables."""
+"""The benchmark scripts behind the docs' tables: pool_runs.py, probe_table.py, probe_failures.py, stream_probe.py's actors."""
 
 import json
 import subprocess
@@ -90,3 +90,54 @@ def test_cacla_probe_draws_the_same_balanced_episodes_and_runs_them_in_order():
     agent = CaclaAgent(OBS_SIZE, 4, CaclaConfig(), np.random.default_rng(0))
     results = greedy(ICubTableEnv(), agent, episodes[:2], all_scenes(), after=lambda env, r: seen.append(env.slot))
     assert [(r["action"], r["slot"]) for r in results] == [(0, 0), (0, 0)] and seen == [0, 0]
+
+
+def test_probe_failures_sums_each_probes_failures_over_its_seeds_and_refuses_an_unknown_probe(tmp_path):
+    lines = [
+        {"probe": "a", "seed": 0, "overall": 0.2, "point": 0.4, "touch": 0.1, "push": 0.1,
+         "fails": {"another object moved": 3, "push: target moved too little": 1}},
+        {"probe": "a", "seed": 1, "overall": 0.4, "point": 0.6, "touch": 0.3, "push": 0.3,
+         "fails": {"another object moved": 2}},
+        {"probe": "b", "seed": 0, "overall": 0.5, "point": 0.5, "touch": 0.5, "push": 0.5,
+         "fails": {"push: target moved too little": 7}},
+        {"probe": "c", "seed": 0, "overall": 0.0, "point": 0.0, "touch": 0.0, "push": 0.0, "fails": {"x": 99}},
+    ]
+    results = tmp_path / "probes.jsonl"
+    results.write_text("".join(json.dumps(ln) + "\n" for ln in lines))
+    proc = run("probe_failures.py", "a", "b", "--results", results, "--png", tmp_path / "f.png")
+    assert proc.returncode == 0, proc.stderr
+    head = table_row(proc.stdout, "probe")
+    assert head[-2:] == ["push: target moved too little", "another object moved"]  # most common first; c left out
+    assert table_row(proc.stdout, "a") == ["a", "2", "0.30", "0.50", "0.20", "0.20", "1", "5"]
+    assert table_row(proc.stdout, "b") == ["b", "1", "0.50", "0.50", "0.50", "0.50", "7", "0"]
+    assert (tmp_path / "f.png").stat().st_size > 0
+    proc = run("probe_failures.py", "a", "nope", "--results", results)
+    assert proc.returncode == 2 and "no probe named nope" in proc.stderr and proc.stdout == ""
+
+
+def test_the_per_verb_probe_actor_acts_and_learns_with_its_verbs_actor_only():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_probe import ActorPerVerb
+
+        from actionwords.cacla import CaclaConfig
+        from actionwords.world.env import EnvConfig, ICubTableEnv
+
+        env = ICubTableEnv(EnvConfig())
+        agent = ActorPerVerb(env, CaclaConfig(), np.random.default_rng(0))
+        assert len(agent.agents) == 3
+        obs, _ = env.reset(seed=0, options={"action": "touch", "slot": "left"})
+        touch = agent.agents[1]
+        np.testing.assert_array_equal(agent.act(obs), touch.act(obs))
+        assert not np.array_equal(agent.act(obs), agent.agents[0].act(obs))
+        before = [a.actor.W1.copy() for a in agent.agents]
+        for _ in range(20):  # large rewards: some TD error is positive, so the touch actor moves
+            agent.update(obs, np.ones(3 + 1), 50.0, obs, False)
+        changed = [not np.array_equal(b, a.actor.W1) for b, a in zip(before, agent.agents)]
+        assert changed == [False, True, False]
+        agent.schedule(1.0)
+        agent.sigma = 0.01
+        assert [a.sigma for a in agent.agents] == [0.01] * 3
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
