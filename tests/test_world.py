@@ -527,8 +527,16 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     assert np.linalg.norm(info["applied_action"]) < np.linalg.norm(fast)
     with pytest.raises(ValueError, match="max_hand_step"):
         EnvConfig(max_hand_step=-0.01).validate()
+    with pytest.raises(ValueError, match="governed_actions must be a list of verbs"):
+        EnvConfig(governed_actions="touch").validate()
     with pytest.raises(ValueError, match="governed_actions: 'wave' is not a verb"):
         ICubTableEnv(first_success_env(max_hand_step=limit, governed_actions=("wave",)))
+    from actionwords.config import Config
+
+    cfg = Config()
+    cfg.env.governed_actions = ("push", "wave")
+    with pytest.raises(ValueError, match=r"env.governed_actions: 'wave' is not a verb of world.actions"):
+        cfg.validate()  # at load time, before anything is trained
 
 
 def test_the_fingertip_jacobian_predicts_a_small_joint_change():

@@ -137,6 +137,8 @@ class EnvConfig:
             raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
         if not (is_real(self.max_hand_step) and self.max_hand_step >= 0):
             raise ValueError(f"env.max_hand_step must be a distance >= 0 (m), got {self.max_hand_step!r}")
+        if isinstance(self.governed_actions, str) or not all(isinstance(v, str) for v in self.governed_actions):
+            raise ValueError(f"env.governed_actions must be a list of verbs, got {self.governed_actions!r}")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
         if self.target_input not in TARGET_INPUTS:
