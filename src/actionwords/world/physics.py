@@ -121,8 +121,15 @@ class TableWorld:
         self._warmstart0 = np.empty((1, m.nv))
         self._state0_row, self._warmstart0_row = self._state0[0], self._warmstart0[0]
         self._warnings = self.data.warning.number  # a view of the warning counters (rollout clears them first)
+        # views of the data's arrays, taken once: MjData keeps its buffers for its lifetime, and reading through
+        # a view skips the bindings' attribute lookup, which costs more than the read on these few values
+        d = self.data
+        self._qpos, self._ctrl, self._xpos, self._site_xpos = d.qpos, d.ctrl, d.xpos, d.site_xpos
+        self._sensors, self._qacc_warmstart = d.sensordata, d.qacc_warmstart
+        self._found_now = self._sensors[self._contact]  # the contact sensors' block (a view)
         self._control: np.ndarray | None = None
         self._sensordata: np.ndarray | None = None
+        self._found_steps: np.ndarray | None = None
         # resting height of each shape's centre above the table
         self._rest_z = {s.name: s.half_height for s in layout.shapes}
         self._index = {s: i for i, s in enumerate(shapes)}
@@ -212,22 +219,21 @@ class TableWorld:
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
-        d = self.data
         sent = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
         control, sensordata = self._control, self._sensordata
         if control is None or control.shape[1] != n_substeps:
             control, sensordata = self._rollout_buffers(n_substeps)
         control[0] = sent  # the same targets at every physics step
-        mujoco.mj_getState(self.model, d, self._state0_row, _FULLPHYSICS)
-        self._warmstart0_row[:] = d.qacc_warmstart
+        mujoco.mj_getState(self.model, self.data, self._state0_row, _FULLPHYSICS)
+        self._warmstart0_row[:] = self._qacc_warmstart
         self._rollout.rollout(self._roll_models, self._roll_datas, self._state0, control, control_spec=_CTRL,
                               skip_checks=True, nstep=n_substeps, initial_warmstart=self._warmstart0,
                               sensordata=sensordata)
-        if self._warnings.any():
+        if np.count_nonzero(self._warnings):
             # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
             self._step_one_by_one(sent, n_substeps, sensordata)
-        found = sensordata[0, :, self._contact]  # (n_substeps, arm geoms x objects): contacts found
-        if found.any():
+        found = self._found_steps  # (n_substeps, arm geoms x objects): contacts found, a view of sensordata
+        if np.count_nonzero(found):
             self.step_contacts = np.logical_or.reduce(found.reshape(-1, self._n) > 0.0, axis=0)
         else:  # most steps touch nothing
             self.step_contacts = np.zeros(self._n, dtype=bool)
@@ -237,6 +243,7 @@ class TableWorld:
         if self._control is None or self._control.shape[1] != n:
             self._control = np.empty((1, n, self.model.nu))
             self._sensordata = np.empty((1, n, self.model.nsensordata))
+            self._found_steps = self._sensordata[0, :, self._contact]
         return self._control, self._sensordata
 
     def _step_one_by_one(self, sent: np.ndarray, n: int, sensordata: np.ndarray) -> None:
@@ -252,18 +259,18 @@ class TableWorld:
     # ------------------------------------------------------------ measurements
     def arm_angles(self) -> np.ndarray:
         """The four arm joint angles (radians)."""
-        return self.data.qpos[self._arm_q].copy()
+        return self._qpos[self._arm_q].copy()
 
     def joint_targets(self) -> np.ndarray:
-        return self.data.ctrl.copy()
+        return self._ctrl.copy()
 
     def scaled_arm_angles(self) -> np.ndarray:
         """Arm angles mapped linearly from the joint ranges onto [-1, 1]."""
-        return 2.0 * (self.data.qpos[self._arm_q] - self.joint_low) / self._joint_span - 1.0
+        return 2.0 * (self._qpos[self._arm_q] - self.joint_low) / self._joint_span - 1.0
 
     def hand_position(self) -> np.ndarray:
         """World position of the index fingertip (the effector)."""
-        return self.data.site_xpos[self._fingertip].copy()
+        return self._site_xpos[self._fingertip].copy()
 
     def fingertip_jacobian(self) -> np.ndarray:
         """(3, 4): how the fingertip's position changes with each arm joint angle, at the current posture."""
@@ -272,7 +279,7 @@ class TableWorld:
         return jacp[:, self._arm_dof]
 
     def touch_force(self) -> float:
-        return float(self.data.sensordata[self._touch_adr])
+        return float(self._sensors[self._touch_adr])
 
     def touch(self) -> float:
         """The touch sensor read as 0/1: normal force in the fingertip zone above the threshold."""
@@ -285,15 +292,15 @@ class TableWorld:
         Read from the contact sensors, i.e. from the contact list of the last
         ``mj_forward`` or (after ``step``) of its last physics step.
         """
-        found = self.data.sensordata[self._contact]
-        if not found.any():
+        found = self._found_now
+        if not np.count_nonzero(found):
             return np.zeros(self._n, dtype=bool), np.zeros(self._n, dtype=bool)
         found = found.reshape(len(ARM_GEOMS), self._n) > 0.0
         return np.logical_or.reduce(found, axis=0), np.logical_or.reduce(found[-self._n_hand:], axis=0)
 
     def object_positions(self) -> np.ndarray:
         """(n, 3) centre positions of the objects (``shapes`` order: block, cylinder, ball on the paper's table)."""
-        return self.data.xpos[self._obj_bodies].copy()
+        return self._xpos[self._obj_bodies].copy()
 
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(n,) distance each object moved along the table (x, y) since ``mark_start``."""
