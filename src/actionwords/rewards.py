@@ -131,11 +131,11 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     if config.w_approach > 0 and last_distance is not None:
         terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
     task.terms(terms, snap, goal, config, last_displacement)
-    terms["fallen"] = -config.fall_penalty * float(snap.fallen.any())
+    terms["fallen"] = -config.fall_penalty * float(np.count_nonzero(snap.fallen) > 0)
     if config.disturb_penalty > 0 and memory is not None:
         moved = np.maximum(memory.max_displacement, snap.displacement)
         if task.moves_target:  # point may not move even its target; the others may not move for anyone
-            moved = np.where(np.arange(len(moved)) == goal.target, 0.0, moved)
+            moved[goal.target] = 0.0  # (moved is np.maximum's new array)
         terms["disturbed"] = -config.disturb_penalty * min(float(moved.max()) / config.window_other_max_displacement,
                                                            2.0)
     if config.hold_bonus > 0 and memory is not None:

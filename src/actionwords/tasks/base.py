@@ -6,12 +6,21 @@ window-end judgement with a failure reason (the command-stream protocol).
 Adding an action is one module that subclasses :class:`Task` and calls
 :func:`register`, named in a run's config (``world.task_modules``), plus its
 word in ``world.actions`` (docs/world.md, "Adding an action").
+
+These run at every environment step on arrays of a few values, where a NumPy
+call's fixed cost outweighs its arithmetic: tests of "any" use
+``np.count_nonzero`` (a fraction of ``ndarray.any``'s cost, the same answer),
+and what several of a step's terms need is computed once per snapshot
+(``Goal.memo``: values of the objects' positions, which a ``Snapshot``, a
+measurement, keeps as they were measured).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
+
+import functools
 
 import numpy as np
 
@@ -49,16 +58,34 @@ class Goal:
     cone_radius: float = 0.0
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
     follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
+    # the snapshot the memo holds values of, and the memo (``memo``)
+    _memo_snap: Snapshot | None = field(default=None, init=False, repr=False, compare=False)
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def memo(self, snap: Snapshot) -> dict:
+        """A dict for values derived from ``snap`` and this goal, emptied when another snapshot comes.
+
+        A step's reward terms, success test and judgement ask for some of the same values (a following goal's
+        position, a slide's gain); each is computed at the first request and read back at the others.
+        """
+        if snap is not self._memo_snap:
+            self._memo_snap = snap
+            self._memo = {}
+        return self._memo
 
     def position(self, snap: Snapshot) -> np.ndarray:
         """Where the fingertip should be now."""
         if self.follows:
-            moved = snap.positions[self.target] - self.start
-            if self.follow_max > 0.0:
-                n = float(np.sqrt(moved @ moved))
-                if n > self.follow_max:
-                    moved = moved * (self.follow_max / n)
-            return self.point + moved
+            memo = self.memo(snap)
+            p = memo.get("position")
+            if p is None:
+                moved = snap.positions[self.target] - self.start
+                if self.follow_max > 0.0:
+                    n = float(np.sqrt(moved @ moved))
+                    if n > self.follow_max:
+                        moved = moved * (self.follow_max / n)
+                p = memo["position"] = self.point + moved
+            return p
         return self.point
 
     @classmethod
@@ -106,9 +133,12 @@ class Verdict:
     reason: str  # "" on success
 
 
+@functools.lru_cache(maxsize=None)
 def others_mask(n: int, target: int) -> np.ndarray:
-    """The mask of the objects that are not the target."""
-    return np.arange(n) != target
+    """The mask of the objects that are not the target (one array per ``n`` and ``target``, read-only)."""
+    mask = np.arange(n) != target
+    mask.flags.writeable = False
+    return mask
 
 
 def planar_distance(a: np.ndarray, b: np.ndarray) -> float:
@@ -124,7 +154,8 @@ def contacts_in_step(snap: Snapshot) -> np.ndarray:
 def wrong_object(snap: Snapshot, goal: Goal, limit: float) -> bool:
     """Another object than the target is touched in this step, or has moved more than ``limit``."""
     others = others_mask(len(snap.displacement), goal.target)
-    return bool(contacts_in_step(snap)[others].any() or (snap.displacement[others] > limit).any())
+    return bool(np.count_nonzero(contacts_in_step(snap)[others])
+                or np.count_nonzero(snap.displacement[others] > limit))
 
 
 def cm(metres: float, limit: float | None = None) -> str:

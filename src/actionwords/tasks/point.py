@@ -28,7 +28,7 @@ class Point(Task):
                     float(config.point_cone), float(config.cone_radius))
 
     def terms(self, terms, snap, goal, config, last_displacement):
-        terms["contact"] = -config.contact_penalty * float(contacts_in_step(snap).any())
+        terms["contact"] = -config.contact_penalty * float(np.count_nonzero(contacts_in_step(snap)) > 0)
 
     @staticmethod
     def miss(snap: Snapshot, goal: Goal) -> float:
@@ -36,7 +36,7 @@ class Point(Task):
         return float(np.sqrt(diff @ diff))
 
     def success(self, snap, memory: EpisodeMemory, goal, config):
-        return self.miss(snap, goal) <= config.point_tolerance and not memory.ever_touched.any()
+        return self.miss(snap, goal) <= config.point_tolerance and not np.count_nonzero(memory.ever_touched)
 
     def judge(self, snap, memory, goal, config, names):
         d = self.miss(snap, goal)

@@ -61,8 +61,15 @@ class Slide(Task):
                                                 config.push_height])
 
     def gain(self, snap, goal) -> float:
-        """How far the target went the right way: away from the shoulder for push, towards it for pull (m)."""
-        return self.sign * outward(snap, goal)
+        """How far the target went the right way: away from the shoulder for push, towards it for pull (m).
+
+        Asked for by the step's terms, success test and judgement: computed once per snapshot (``Goal.memo``).
+        """
+        memo = goal.memo(snap)
+        g = memo.get("gain")
+        if g is None:
+            g = memo["gain"] = self.sign * outward(snap, goal)
+        return g
 
     def progress(self, snap, goal, config) -> float:
         """The target's progress as the reward counts it (m)."""
@@ -89,18 +96,16 @@ class Slide(Task):
 
     def success(self, snap, memory, goal, config):
         t = goal.target
-        others = others_mask(len(snap.displacement), t)
-        return bool(
-            snap.displacement[t] >= config.push_min_displacement
-            and (not config.push_outward or self.gain(snap, goal) > 0.0)
-            and (snap.displacement[others] <= config.push_other_max_displacement).all()
-            and not snap.fallen.any()
-        )
+        if not (snap.displacement[t] >= config.push_min_displacement
+                and (not config.push_outward or self.gain(snap, goal) > 0.0)):
+            return False  # most steps: the others need not be looked at
+        near = snap.displacement[others_mask(len(snap.displacement), t)] <= config.push_other_max_displacement
+        return np.count_nonzero(near) == near.size and not np.count_nonzero(snap.fallen)
 
     def judge(self, snap, memory, goal, config, names):
         t = goal.target
         fell = snap.fallen & ~memory.fallen_at_start  # an object left on the floor by an earlier command does not count
-        if fell.any():
+        if np.count_nonzero(fell):
             return Verdict(False, f"the {names[int(np.flatnonzero(fell)[0])]} fell off the table")
         moved = float(snap.displacement[t])
         if moved < config.push_min_displacement:

@@ -38,13 +38,11 @@ class Touch(Task):
 
     def success(self, snap, memory, goal, config):
         t = goal.target
+        if not (snap.hand_contacts[t] and snap.displacement[t] < config.touch_max_displacement):
+            return False  # most steps: the others need not be looked at
         others = others_mask(len(snap.displacement), t)
-        return bool(
-            snap.hand_contacts[t]
-            and snap.displacement[t] < config.touch_max_displacement
-            and not memory.ever_touched[others].any()
-            and (snap.displacement[others] <= config.touch_other_max_displacement).all()
-        )
+        near = snap.displacement[others] <= config.touch_other_max_displacement
+        return not np.count_nonzero(memory.ever_touched[others]) and np.count_nonzero(near) == near.size
 
     def judge(self, snap, memory, goal, config, names):
         t = goal.target
