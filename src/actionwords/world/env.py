@@ -191,6 +191,14 @@ class ICubTableEnv(gym.Env):
         for name, n in self.blocks:
             self._slices[name] = slice(start, start + n)
             start += n
+        self._obs = np.zeros(start)
+        # views of the observation's blocks: the arm, touch and hand blocks change every step, the action and
+        # target blocks only with the command (written by set_command)
+        self._obs_arm = self._obs[self._slices["arm"]]
+        self._obs_touch = self._obs[self._slices["touch"]]
+        self._obs_action = self._obs[self._slices["action"]]
+        self._obs_target = self._obs[self._slices["target"]]
+        self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -207,7 +215,8 @@ class ICubTableEnv(gym.Env):
         self.goal: Goal | None = None
         self.memory = EpisodeMemory(len(self.world.shapes))
         self.allow_termination = True  # with terminate_on_success; the changed-command experiment holds it off
-        self._obs = np.zeros(start)
+        if self.config.target_input == "slot":  # (a position target block waits for the first command)
+            self._write_command_obs()
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -297,6 +306,7 @@ class ICubTableEnv(gym.Env):
             raise ValueError(f"target_code must have {n_slots} values, got shape {target_code.shape}")
         self.target_code = target_code
         self._target_obs = target_code if self.config.target_input == "slot" else self._target_position()
+        self._write_command_obs()
         w = self.world
         w.mark_start()
         shape = w.shape_in_slot(self.slot)
@@ -363,7 +373,8 @@ class ICubTableEnv(gym.Env):
             displacement=w.planar_displacements(positions),
             positions=positions,
             fallen=w.fallen(positions),
-            arm_contacts_step=w.step_contacts.copy(),
+            arm_contacts_step=w.step_contacts,  # not a copy: the world makes a new array at each step, never
+            # changing one it gave out
         )
 
     def is_success(self, snap: Snapshot | None = None) -> bool:
@@ -380,16 +391,17 @@ class ICubTableEnv(gym.Env):
         return tuple(f"{colour[shape]} {shape}" for shape in self.world.shapes)
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
-        obs, sl = self._obs, self._slices
-        obs[sl["arm"]] = np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0)
-        obs[sl["touch"]] = snap.touch
-        action = obs[sl["action"]]
-        action[:] = 0.0
-        action[self.action_index] = 1.0
-        obs[sl["target"]] = self._target_obs
-        if "hand" in sl:
-            obs[sl["hand"]] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
-        return obs.copy()
+        np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0, out=self._obs_arm)
+        self._obs_touch[0] = snap.touch
+        if self._obs_hand is not None:
+            self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
+        return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
+
+    def _write_command_obs(self) -> None:
+        """Write the command's blocks of the observation (action one-hot, target), which steps do not change."""
+        self._obs_action[:] = 0.0
+        self._obs_action[self.action_index] = 1.0
+        self._obs_target[:] = self._target_obs
 
     def _target_position(self) -> np.ndarray:
         """The table position the target code points at: the slots' centres weighted by the code (its
