@@ -17,10 +17,10 @@ measurement, keeps as they were measured).
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
-
-import functools
 
 import numpy as np
 
@@ -81,7 +81,7 @@ class Goal:
             if p is None:
                 moved = snap.positions[self.target] - self.start
                 if self.follow_max > 0.0:
-                    n = float(np.sqrt(moved @ moved))
+                    n = math.sqrt(moved @ moved)
                     if n > self.follow_max:
                         moved = moved * (self.follow_max / n)
                 p = memo["position"] = self.point + moved
@@ -143,7 +143,7 @@ def others_mask(n: int, target: int) -> np.ndarray:
 
 def planar_distance(a: np.ndarray, b: np.ndarray) -> float:
     d = np.asarray(a, float)[:2] - np.asarray(b, float)[:2]
-    return float(np.sqrt(d @ d))
+    return math.sqrt(d @ d)
 
 
 def contacts_in_step(snap: Snapshot) -> np.ndarray:
@@ -153,9 +153,12 @@ def contacts_in_step(snap: Snapshot) -> np.ndarray:
 
 def wrong_object(snap: Snapshot, goal: Goal, limit: float) -> bool:
     """Another object than the target is touched in this step, or has moved more than ``limit``."""
-    others = others_mask(len(snap.displacement), goal.target)
-    return bool(np.count_nonzero(contacts_in_step(snap)[others])
-                or np.count_nonzero(snap.displacement[others] > limit))
+    t = goal.target  # counted over all objects, less the target's own: no masked copies
+    touched = contacts_in_step(snap)
+    if np.count_nonzero(touched) > touched[t]:
+        return True
+    moved = snap.displacement > limit
+    return bool(np.count_nonzero(moved) > moved[t])
 
 
 def cm(metres: float, limit: float | None = None) -> str:
@@ -183,14 +186,14 @@ class Task:
     def offset(self, diff: np.ndarray, goal: Goal) -> np.ndarray:
         """The hand-minus-goal vector as the distance sees it (a funnel reshapes it); ``diff`` may be changed."""
         if goal.cone > 0.0:  # the goal rises with the horizontal distance beyond the funnel's flat centre
-            diff[2] -= goal.cone * max(0.0, float(np.sqrt(diff[0] ** 2 + diff[1] ** 2)) - goal.cone_radius)
+            diff[2] -= goal.cone * max(0.0, math.sqrt(diff[0] ** 2 + diff[1] ** 2) - goal.cone_radius)
         return diff
 
     def distance(self, snap: Snapshot, goal: Goal) -> float:
         diff = self.offset(snap.hand - goal.position(snap), goal)
         if self.manhattan:
             return float(np.abs(diff).sum())
-        return float(np.sqrt(diff @ diff))
+        return math.sqrt(diff @ diff)
 
     def terms(self, terms: dict[str, float], snap: Snapshot, goal: Goal, config: "RewardConfig",
               last_displacement: np.ndarray | None) -> None:

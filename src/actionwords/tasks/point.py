@@ -13,6 +13,7 @@ moved more than ``window_other_max_displacement`` during the window.
 
 from __future__ import annotations
 
+import math
 import numpy as np
 
 from actionwords.tasks.base import EpisodeMemory, Goal, Snapshot, Task, Verdict, cm, contacts_in_step, register
@@ -33,7 +34,7 @@ class Point(Task):
     @staticmethod
     def miss(snap: Snapshot, goal: Goal) -> float:
         diff = snap.hand - goal.position(snap)
-        return float(np.sqrt(diff @ diff))
+        return math.sqrt(diff @ diff)
 
     def success(self, snap, memory: EpisodeMemory, goal, config):
         return self.miss(snap, goal) <= config.point_tolerance and not np.count_nonzero(memory.ever_touched)

@@ -93,6 +93,9 @@ def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int
     return sum(n for _, n in observation_blocks(config, vocab))
 
 
+#: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
+_INFO_KEYS: dict[str, str] = {}
+
 #: how the actor sees the target (``EnvConfig.target_input``)
 TARGET_INPUTS = ("slot", "position")
 #: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
@@ -414,7 +417,8 @@ class ICubTableEnv(gym.Env):
 
     def _info(self, snap: Snapshot, terms: dict[str, float], distance: float | None = None,
               succeeded: bool | None = None) -> dict[str, Any]:
-        info = {f"reward_{k}": v for k, v in terms.items()}
+        keys = _INFO_KEYS
+        info = {keys.get(k) or keys.setdefault(k, "reward_" + k): v for k, v in terms.items()}
         info["is_success"] = self.is_success(snap) if succeeded is None else succeeded
         info["hand_to_goal"] = hand_to_goal(snap, self.goal) if distance is None else distance
         info["action"] = self.vocab.actions[self.action_index]

@@ -18,6 +18,8 @@ step is seen without a Python loop over the steps.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import mujoco.rollout
 import numpy as np
@@ -134,9 +136,12 @@ class TableWorld:
         self._rest_z = {s.name: s.half_height for s in layout.shapes}
         self._index = {s: i for i, s in enumerate(shapes)}
         self._n = len(shapes)
+        # "no object touched", the answer of most steps: one read-only array, given out instead of new zeros
+        self._untouched = np.zeros(self._n, dtype=bool)
+        self._untouched.flags.writeable = False
         self.scene: Scene | None = None
         self.start_positions = np.zeros((len(shapes), 3))
-        self.step_contacts = np.zeros(len(shapes), dtype=bool)  # objects the arm touched during the last step
+        self.step_contacts = self._untouched  # objects the arm touched during the last step
         mujoco.mj_forward(m, self.data)
         #: the shoulder's centre (where the roll and yaw axes meet); no arm joint moves it (the torso is fixed)
         self.shoulder = self.data.xpos[m.body("r_shoulder_roll_link").id].copy()
@@ -156,7 +161,7 @@ class TableWorld:
         d.qpos[self._arm_qpos] = arm_qpos
         d.ctrl[:] = arm_qpos
         mujoco.mj_forward(m, d)
-        self.step_contacts = np.zeros(self._n, dtype=bool)
+        self.step_contacts = self._untouched
         self.mark_start()
 
     def tidy(self, max_offset: float = 0.01) -> list[str]:
@@ -187,7 +192,7 @@ class TableWorld:
         d.qvel[self._arm_dof] = 0.0
         d.ctrl[:] = self.arm_angles()
         mujoco.mj_forward(m, d)
-        self.step_contacts = np.zeros(self._n, dtype=bool)
+        self.step_contacts = self._untouched
         self.mark_start()
         return left
 
@@ -201,6 +206,17 @@ class TableWorld:
     def mark_start(self) -> None:
         """Take the objects' current positions as the origin of their displacements."""
         self.start_positions = self.object_positions().copy()
+
+    @property
+    def start_positions(self) -> np.ndarray:
+        """(n, 3) the objects' positions at ``mark_start``, the origin of their displacements (replaced by
+        ``mark_start``, not changed in place: ``planar_displacements`` reads a copy of their x and y)."""
+        return self._start_positions
+
+    @start_positions.setter
+    def start_positions(self, positions: np.ndarray) -> None:
+        self._start_positions = positions
+        self._start_xy = [(float(x), float(y)) for x, y, _ in positions]  # for planar_displacements
 
     def step(self, joint_targets: np.ndarray, n_substeps: int) -> np.ndarray:
         """Set the position actuators' targets and advance ``n_substeps`` physics steps.
@@ -236,7 +252,7 @@ class TableWorld:
         if np.count_nonzero(found):
             self.step_contacts = np.logical_or.reduce(found.reshape(-1, self._n) > 0.0, axis=0)
         else:  # most steps touch nothing
-            self.step_contacts = np.zeros(self._n, dtype=bool)
+            self.step_contacts = self._untouched
         return sent
 
     def _rollout_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -290,11 +306,12 @@ class TableWorld:
         the hand.
 
         Read from the contact sensors, i.e. from the contact list of the last
-        ``mj_forward`` or (after ``step``) of its last physics step.
+        ``mj_forward`` or (after ``step``) of its last physics step.  When nothing is touched, both are one
+        read-only array (as is ``step_contacts`` after such a step).
         """
         found = self._found_now
         if not np.count_nonzero(found):
-            return np.zeros(self._n, dtype=bool), np.zeros(self._n, dtype=bool)
+            return self._untouched, self._untouched
         found = found.reshape(len(ARM_GEOMS), self._n) > 0.0
         return np.logical_or.reduce(found, axis=0), np.logical_or.reduce(found[-self._n_hand:], axis=0)
 
@@ -305,8 +322,13 @@ class TableWorld:
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(n,) distance each object moved along the table (x, y) since ``mark_start``."""
         p = self.object_positions() if positions is None else positions
-        d = p[:, :2] - self.start_positions[:, :2]
-        return np.sqrt(np.add.reduce(d * d, axis=1))
+        # on Python floats: the same operations, each correctly rounded as NumPy's are, so the same values,
+        # in a fraction of the time NumPy's calls take on three objects
+        out = []
+        for (x, y, _), (x0, y0) in zip(p.tolist(), self._start_xy):
+            dx, dy = x - x0, y - y0
+            out.append(math.sqrt(dx * dx + dy * dy))
+        return np.array(out)
 
     def fallen(self, positions: np.ndarray | None = None) -> np.ndarray:
         """Boolean (n,): objects whose centre is below the table top by more than the margin."""
