@@ -136,8 +136,8 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
         moved = np.maximum(memory.max_displacement, snap.displacement)
         if task.moves_target:  # point may not move even its target; the others may not move for anyone
             moved[goal.target] = 0.0  # (moved is np.maximum's new array)
-        terms["disturbed"] = -config.disturb_penalty * min(float(moved.max()) / config.window_other_max_displacement,
-                                                           2.0)
+        worst = float(np.maximum.reduce(moved))  # what .max() calls, without its Python wrapper
+        terms["disturbed"] = -config.disturb_penalty * min(worst / config.window_other_max_displacement, 2.0)
     if config.hold_bonus > 0 and memory is not None:
         terms["hold"] = config.hold_bonus * float(task.judge(snap, memory, goal, config,
                                                              _names(len(snap.displacement))).success)

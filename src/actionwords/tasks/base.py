@@ -192,7 +192,7 @@ class Task:
     def distance(self, snap: Snapshot, goal: Goal) -> float:
         diff = self.offset(snap.hand - goal.position(snap), goal)
         if self.manhattan:
-            return float(np.abs(diff).sum())
+            return float(np.add.reduce(np.abs(diff)))  # what .sum() calls, without its Python wrapper
         return math.sqrt(diff @ diff)
 
     def terms(self, terms: dict[str, float], snap: Snapshot, goal: Goal, config: "RewardConfig",

@@ -33,8 +33,14 @@ class Point(Task):
 
     @staticmethod
     def miss(snap: Snapshot, goal: Goal) -> float:
-        diff = snap.hand - goal.position(snap)
-        return math.sqrt(diff @ diff)
+        """The fingertip's distance to the spot; asked for by the success test and the judgement of a step, so
+        computed once per snapshot and hand (``Goal.memo``)."""
+        memo = goal.memo(snap)
+        kept = memo.get("miss")
+        if kept is None or kept[0] is not snap.hand:
+            diff = snap.hand - goal.position(snap)
+            kept = memo["miss"] = (snap.hand, math.sqrt(diff @ diff))
+        return kept[1]
 
     def success(self, snap, memory: EpisodeMemory, goal, config):
         return self.miss(snap, goal) <= config.point_tolerance and not np.count_nonzero(memory.ever_touched)

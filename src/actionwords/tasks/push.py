@@ -40,7 +40,19 @@ from actionwords.tasks.base import (
 
 def outward(snap, goal) -> float:
     """How much farther from the shoulder the target is now than when the command was given (m)."""
-    return planar_distance(snap.positions[goal.target], goal.shoulder) - planar_distance(goal.start, goal.shoulder)
+    return planar_distance(snap.positions[goal.target], goal.shoulder) - start_distance(goal)
+
+
+def start_distance(goal) -> float:
+    """The target's distance from the shoulder on the table plane when the command was given (m).
+
+    The same for every step of a command: kept on the goal with the arrays it was computed from, and computed
+    again if either is replaced.
+    """
+    kept = goal.__dict__.get("_start_distance")
+    if kept is None or kept[0] is not goal.start or kept[1] is not goal.shoulder:
+        kept = goal._start_distance = (goal.start, goal.shoulder, planar_distance(goal.start, goal.shoulder))
+    return kept[2]
 
 
 class Slide(Task):
