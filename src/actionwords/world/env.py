@@ -368,14 +368,15 @@ class ICubTableEnv(gym.Env):
         w = self.world
         positions = w.object_positions()
         arm, hand = w.contacts()
+        displacement, fallen = w.displacements_and_fallen(positions)
         return Snapshot(
             hand=w.hand_position(),
             touch=w.touch(),
             arm_contacts=arm,
             hand_contacts=hand,
-            displacement=w.planar_displacements(positions),
+            displacement=displacement,
             positions=positions,
-            fallen=w.fallen(positions),
+            fallen=fallen,
             arm_contacts_step=w.step_contacts,  # not a copy: the world makes a new array at each step, never
             # changing one it gave out
         )

@@ -321,19 +321,27 @@ class TableWorld:
 
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(n,) distance each object moved along the table (x, y) since ``mark_start``."""
-        p = self.object_positions() if positions is None else positions
-        # on Python floats: the same operations, each correctly rounded as NumPy's are, so the same values,
-        # in a fraction of the time NumPy's calls take on three objects
-        out = []
-        for (x, y, _), (x0, y0) in zip(p.tolist(), self._start_xy):
-            dx, dy = x - x0, y - y0
-            out.append(math.sqrt(dx * dx + dy * dy))
-        return np.array(out)
+        return self.displacements_and_fallen(positions)[0]
 
     def fallen(self, positions: np.ndarray | None = None) -> np.ndarray:
         """Boolean (n,): objects whose centre is below the table top by more than the margin."""
         p = self.object_positions() if positions is None else positions
         return p[:, 2] < self.table_height - self.table_margin
+
+    def displacements_and_fallen(self, positions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``planar_displacements`` and ``fallen`` in one pass over the objects (what a snapshot reads).
+
+        On Python floats: the same operations, each correctly rounded as NumPy's are, so the same values, in a
+        fraction of the time NumPy's calls take on three objects.
+        """
+        p = self.object_positions() if positions is None else positions
+        low = self.table_height - self.table_margin
+        moved, fallen = [], []
+        for (x, y, z), (x0, y0) in zip(p.tolist(), self._start_xy):
+            dx, dy = x - x0, y - y0
+            moved.append(math.sqrt(dx * dx + dy * dy))
+            fallen.append(z < low)
+        return np.array(moved), np.array(fallen)
 
     # -------------------------------------------------------- scene geometry
     def shape_in_slot(self, slot: int | str) -> str:
