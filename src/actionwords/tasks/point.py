@@ -13,6 +13,7 @@ moved more than ``window_other_max_displacement`` during the window.
 
 from __future__ import annotations
 
+import math
 import numpy as np
 
 from actionwords.tasks.base import EpisodeMemory, Goal, Snapshot, Task, Verdict, cm, contacts_in_step, register
@@ -28,15 +29,21 @@ class Point(Task):
                     float(config.point_cone), float(config.cone_radius))
 
     def terms(self, terms, snap, goal, config, last_displacement):
-        terms["contact"] = -config.contact_penalty * float(contacts_in_step(snap).any())
+        terms["contact"] = -config.contact_penalty * float(np.count_nonzero(contacts_in_step(snap)) > 0)
 
     @staticmethod
     def miss(snap: Snapshot, goal: Goal) -> float:
-        diff = snap.hand - goal.position(snap)
-        return float(np.sqrt(diff @ diff))
+        """The fingertip's distance to the spot; asked for by the success test and the judgement of a step, so
+        computed once per snapshot and hand (``Goal.memo``)."""
+        memo = goal.memo(snap)
+        kept = memo.get("miss")
+        if kept is None or kept[0] is not snap.hand:
+            diff = snap.hand - goal.position(snap)
+            kept = memo["miss"] = (snap.hand, math.sqrt(diff @ diff))
+        return kept[1]
 
     def success(self, snap, memory: EpisodeMemory, goal, config):
-        return self.miss(snap, goal) <= config.point_tolerance and not memory.ever_touched.any()
+        return self.miss(snap, goal) <= config.point_tolerance and not np.count_nonzero(memory.ever_touched)
 
     def judge(self, snap, memory, goal, config, names):
         d = self.miss(snap, goal)

@@ -23,6 +23,7 @@ window, and nothing fell.
 
 from __future__ import annotations
 
+import math
 import numpy as np
 
 from actionwords.tasks.base import (
@@ -39,7 +40,19 @@ from actionwords.tasks.base import (
 
 def outward(snap, goal) -> float:
     """How much farther from the shoulder the target is now than when the command was given (m)."""
-    return planar_distance(snap.positions[goal.target], goal.shoulder) - planar_distance(goal.start, goal.shoulder)
+    return planar_distance(snap.positions[goal.target], goal.shoulder) - start_distance(goal)
+
+
+def start_distance(goal) -> float:
+    """The target's distance from the shoulder on the table plane when the command was given (m).
+
+    The same for every step of a command: kept on the goal with the arrays it was computed from, and computed
+    again if either is replaced.
+    """
+    kept = goal.__dict__.get("_start_distance")
+    if kept is None or kept[0] is not goal.start or kept[1] is not goal.shoulder:
+        kept = goal._start_distance = (goal.start, goal.shoulder, planar_distance(goal.start, goal.shoulder))
+    return kept[2]
 
 
 class Slide(Task):
@@ -61,8 +74,15 @@ class Slide(Task):
                                                 config.push_height])
 
     def gain(self, snap, goal) -> float:
-        """How far the target went the right way: away from the shoulder for push, towards it for pull (m)."""
-        return self.sign * outward(snap, goal)
+        """How far the target went the right way: away from the shoulder for push, towards it for pull (m).
+
+        Asked for by the step's terms, success test and judgement: computed once per snapshot (``Goal.memo``).
+        """
+        memo = goal.memo(snap)
+        g = memo.get("gain")
+        if g is None:
+            g = memo["gain"] = self.sign * outward(snap, goal)
+        return g
 
     def progress(self, snap, goal, config) -> float:
         """The target's progress as the reward counts it (m)."""
@@ -80,7 +100,7 @@ class Slide(Task):
             terms["progress"] = config.push_progress_weight * min(progress, 2.0 * config.push_min_displacement)
         pushed = moved >= config.push_min_displacement and (not config.push_outward or progress > 0.0)
         diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself
-        reached = float(np.sqrt(diff @ diff)) < config.push_reach_radius
+        reached = math.sqrt(diff @ diff) < config.push_reach_radius
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         stuck = snap.arm_contacts[t] and not pushed
         if stuck and config.push_stuck_step > 0 and last_displacement is not None:
@@ -89,18 +109,16 @@ class Slide(Task):
 
     def success(self, snap, memory, goal, config):
         t = goal.target
-        others = others_mask(len(snap.displacement), t)
-        return bool(
-            snap.displacement[t] >= config.push_min_displacement
-            and (not config.push_outward or self.gain(snap, goal) > 0.0)
-            and (snap.displacement[others] <= config.push_other_max_displacement).all()
-            and not snap.fallen.any()
-        )
+        if not (snap.displacement[t] >= config.push_min_displacement
+                and (not config.push_outward or self.gain(snap, goal) > 0.0)):
+            return False  # most steps: the others need not be looked at
+        near = snap.displacement[others_mask(len(snap.displacement), t)] <= config.push_other_max_displacement
+        return np.count_nonzero(near) == near.size and not np.count_nonzero(snap.fallen)
 
     def judge(self, snap, memory, goal, config, names):
         t = goal.target
         fell = snap.fallen & ~memory.fallen_at_start  # an object left on the floor by an earlier command does not count
-        if fell.any():
+        if np.count_nonzero(fell):
             return Verdict(False, f"the {names[int(np.flatnonzero(fell)[0])]} fell off the table")
         moved = float(snap.displacement[t])
         if moved < config.push_min_displacement:

@@ -18,6 +18,8 @@ step is seen without a Python loop over the steps.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import mujoco.rollout
 import numpy as np
@@ -121,15 +123,25 @@ class TableWorld:
         self._warmstart0 = np.empty((1, m.nv))
         self._state0_row, self._warmstart0_row = self._state0[0], self._warmstart0[0]
         self._warnings = self.data.warning.number  # a view of the warning counters (rollout clears them first)
+        # views of the data's arrays, taken once: MjData keeps its buffers for its lifetime, and reading through
+        # a view skips the bindings' attribute lookup, which costs more than the read on these few values
+        d = self.data
+        self._qpos, self._ctrl, self._xpos, self._site_xpos = d.qpos, d.ctrl, d.xpos, d.site_xpos
+        self._sensors, self._qacc_warmstart = d.sensordata, d.qacc_warmstart
+        self._found_now = self._sensors[self._contact]  # the contact sensors' block (a view)
         self._control: np.ndarray | None = None
         self._sensordata: np.ndarray | None = None
+        self._found_steps: np.ndarray | None = None
         # resting height of each shape's centre above the table
         self._rest_z = {s.name: s.half_height for s in layout.shapes}
         self._index = {s: i for i, s in enumerate(shapes)}
         self._n = len(shapes)
+        # "no object touched", the answer of most steps: one read-only array, given out instead of new zeros
+        self._untouched = np.zeros(self._n, dtype=bool)
+        self._untouched.flags.writeable = False
         self.scene: Scene | None = None
         self.start_positions = np.zeros((len(shapes), 3))
-        self.step_contacts = np.zeros(len(shapes), dtype=bool)  # objects the arm touched during the last step
+        self.step_contacts = self._untouched  # objects the arm touched during the last step
         mujoco.mj_forward(m, self.data)
         #: the shoulder's centre (where the roll and yaw axes meet); no arm joint moves it (the torso is fixed)
         self.shoulder = self.data.xpos[m.body("r_shoulder_roll_link").id].copy()
@@ -149,7 +161,7 @@ class TableWorld:
         d.qpos[self._arm_qpos] = arm_qpos
         d.ctrl[:] = arm_qpos
         mujoco.mj_forward(m, d)
-        self.step_contacts = np.zeros(self._n, dtype=bool)
+        self.step_contacts = self._untouched
         self.mark_start()
 
     def tidy(self, max_offset: float = 0.01) -> list[str]:
@@ -180,7 +192,7 @@ class TableWorld:
         d.qvel[self._arm_dof] = 0.0
         d.ctrl[:] = self.arm_angles()
         mujoco.mj_forward(m, d)
-        self.step_contacts = np.zeros(self._n, dtype=bool)
+        self.step_contacts = self._untouched
         self.mark_start()
         return left
 
@@ -194,6 +206,17 @@ class TableWorld:
     def mark_start(self) -> None:
         """Take the objects' current positions as the origin of their displacements."""
         self.start_positions = self.object_positions().copy()
+
+    @property
+    def start_positions(self) -> np.ndarray:
+        """(n, 3) the objects' positions at ``mark_start``, the origin of their displacements (replaced by
+        ``mark_start``, not changed in place: ``planar_displacements`` reads a copy of their x and y)."""
+        return self._start_positions
+
+    @start_positions.setter
+    def start_positions(self, positions: np.ndarray) -> None:
+        self._start_positions = positions
+        self._start_xy = [(float(x), float(y)) for x, y, _ in positions]  # for planar_displacements
 
     def step(self, joint_targets: np.ndarray, n_substeps: int) -> np.ndarray:
         """Set the position actuators' targets and advance ``n_substeps`` physics steps.
@@ -212,31 +235,31 @@ class TableWorld:
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
-        d = self.data
         sent = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
         control, sensordata = self._control, self._sensordata
         if control is None or control.shape[1] != n_substeps:
             control, sensordata = self._rollout_buffers(n_substeps)
         control[0] = sent  # the same targets at every physics step
-        mujoco.mj_getState(self.model, d, self._state0_row, _FULLPHYSICS)
-        self._warmstart0_row[:] = d.qacc_warmstart
+        mujoco.mj_getState(self.model, self.data, self._state0_row, _FULLPHYSICS)
+        self._warmstart0_row[:] = self._qacc_warmstart
         self._rollout.rollout(self._roll_models, self._roll_datas, self._state0, control, control_spec=_CTRL,
                               skip_checks=True, nstep=n_substeps, initial_warmstart=self._warmstart0,
                               sensordata=sensordata)
-        if self._warnings.any():
+        if np.count_nonzero(self._warnings):
             # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
             self._step_one_by_one(sent, n_substeps, sensordata)
-        found = sensordata[0, :, self._contact]  # (n_substeps, arm geoms x objects): contacts found
-        if found.any():
+        found = self._found_steps  # (n_substeps, arm geoms x objects): contacts found, a view of sensordata
+        if np.count_nonzero(found):
             self.step_contacts = np.logical_or.reduce(found.reshape(-1, self._n) > 0.0, axis=0)
         else:  # most steps touch nothing
-            self.step_contacts = np.zeros(self._n, dtype=bool)
+            self.step_contacts = self._untouched
         return sent
 
     def _rollout_buffers(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         if self._control is None or self._control.shape[1] != n:
             self._control = np.empty((1, n, self.model.nu))
             self._sensordata = np.empty((1, n, self.model.nsensordata))
+            self._found_steps = self._sensordata[0, :, self._contact]
         return self._control, self._sensordata
 
     def _step_one_by_one(self, sent: np.ndarray, n: int, sensordata: np.ndarray) -> None:
@@ -252,18 +275,18 @@ class TableWorld:
     # ------------------------------------------------------------ measurements
     def arm_angles(self) -> np.ndarray:
         """The four arm joint angles (radians)."""
-        return self.data.qpos[self._arm_q].copy()
+        return self._qpos[self._arm_q].copy()
 
     def joint_targets(self) -> np.ndarray:
-        return self.data.ctrl.copy()
+        return self._ctrl.copy()
 
     def scaled_arm_angles(self) -> np.ndarray:
         """Arm angles mapped linearly from the joint ranges onto [-1, 1]."""
-        return 2.0 * (self.data.qpos[self._arm_q] - self.joint_low) / self._joint_span - 1.0
+        return 2.0 * (self._qpos[self._arm_q] - self.joint_low) / self._joint_span - 1.0
 
     def hand_position(self) -> np.ndarray:
         """World position of the index fingertip (the effector)."""
-        return self.data.site_xpos[self._fingertip].copy()
+        return self._site_xpos[self._fingertip].copy()
 
     def fingertip_jacobian(self) -> np.ndarray:
         """(3, 4): how the fingertip's position changes with each arm joint angle, at the current posture."""
@@ -272,7 +295,7 @@ class TableWorld:
         return jacp[:, self._arm_dof]
 
     def touch_force(self) -> float:
-        return float(self.data.sensordata[self._touch_adr])
+        return float(self._sensors[self._touch_adr])
 
     def touch(self) -> float:
         """The touch sensor read as 0/1: normal force in the fingertip zone above the threshold."""
@@ -283,28 +306,42 @@ class TableWorld:
         the hand.
 
         Read from the contact sensors, i.e. from the contact list of the last
-        ``mj_forward`` or (after ``step``) of its last physics step.
+        ``mj_forward`` or (after ``step``) of its last physics step.  When nothing is touched, both are one
+        read-only array (as is ``step_contacts`` after such a step).
         """
-        found = self.data.sensordata[self._contact]
-        if not found.any():
-            return np.zeros(self._n, dtype=bool), np.zeros(self._n, dtype=bool)
+        found = self._found_now
+        if not np.count_nonzero(found):
+            return self._untouched, self._untouched
         found = found.reshape(len(ARM_GEOMS), self._n) > 0.0
         return np.logical_or.reduce(found, axis=0), np.logical_or.reduce(found[-self._n_hand:], axis=0)
 
     def object_positions(self) -> np.ndarray:
         """(n, 3) centre positions of the objects (``shapes`` order: block, cylinder, ball on the paper's table)."""
-        return self.data.xpos[self._obj_bodies].copy()
+        return self._xpos[self._obj_bodies].copy()
 
     def planar_displacements(self, positions: np.ndarray | None = None) -> np.ndarray:
         """(n,) distance each object moved along the table (x, y) since ``mark_start``."""
-        p = self.object_positions() if positions is None else positions
-        d = p[:, :2] - self.start_positions[:, :2]
-        return np.sqrt(np.add.reduce(d * d, axis=1))
+        return self.displacements_and_fallen(positions)[0]
 
     def fallen(self, positions: np.ndarray | None = None) -> np.ndarray:
         """Boolean (n,): objects whose centre is below the table top by more than the margin."""
         p = self.object_positions() if positions is None else positions
         return p[:, 2] < self.table_height - self.table_margin
+
+    def displacements_and_fallen(self, positions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``planar_displacements`` and ``fallen`` in one pass over the objects (what a snapshot reads).
+
+        On Python floats: the same operations, each correctly rounded as NumPy's are, so the same values, in a
+        fraction of the time NumPy's calls take on three objects.
+        """
+        p = self.object_positions() if positions is None else positions
+        low = self.table_height - self.table_margin
+        moved, fallen = [], []
+        for (x, y, z), (x0, y0) in zip(p.tolist(), self._start_xy):
+            dx, dy = x - x0, y - y0
+            moved.append(math.sqrt(dx * dx + dy * dy))
+            fallen.append(z < low)
+        return np.array(moved), np.array(fallen)
 
     # -------------------------------------------------------- scene geometry
     def shape_in_slot(self, slot: int | str) -> str:
