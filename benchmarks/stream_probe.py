@@ -69,6 +69,32 @@ class ActorPerVerb:
             object.__setattr__(self, name, value)
 
 
+class CriticReplay(CaclaAgent):
+    """CACLA whose critic also learns from a replay buffer: after each online step, ``k`` TD(0) updates of V on
+    transitions drawn uniformly from the last ``capacity`` (the actor learns online only, as in CACLA).  A probe
+    of the critic's accuracy as the limit (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, k: int, capacity: int = 20000):
+        super().__init__(n_obs, n_act, config, rng)
+        self.k, self.capacity = int(k), int(capacity)
+        self.buffer: list[tuple] = []
+        self._replay_rng = np.random.default_rng(rng.integers(2**32))
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        out = super().update(obs, action, reward, next_obs, terminated)
+        if len(self.buffer) < self.capacity:
+            self.buffer.append((obs.copy(), float(reward), next_obs.copy(), bool(terminated)))
+        else:
+            self.buffer[int(self._replay_rng.integers(self.capacity))] = (obs.copy(), float(reward), next_obs.copy(),
+                                                                          bool(terminated))
+        c = self.config
+        for i in self._replay_rng.integers(len(self.buffer), size=self.k):
+            o, r, o2, term = self.buffer[i]
+            delta = r + (0.0 if term else c.gamma * self.value(o2)) - self.value(o)
+            self.critic.step(o, np.array([delta]), c.critic_lr * self.lr_scale)
+        return out
+
+
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
     scaled it down, joint limits applied, so that the actor learns the movement it asked for and the governor
@@ -89,7 +115,7 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False) -> dict:
+def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0) -> dict:
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     if commanded:
@@ -98,6 +124,9 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
     t0 = time.time()
     if per_verb:
         agent = ActorPerVerb(env, cfg.cacla, component_rng(seed, "cacla.init"))
+    elif critic_replay:
+        agent = CriticReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                             component_rng(seed, "cacla.init"), critic_replay)
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                            component_rng(seed, "cacla.init"))
@@ -118,7 +147,8 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
             "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
             "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
-                     **({"learn_commanded": True} if commanded else {})}}
+                     **({"learn_commanded": True} if commanded else {}),
+                     **({"critic_replay": critic_replay} if critic_replay else {})}}
 
 
 def main(argv=None) -> int:
@@ -128,6 +158,8 @@ def main(argv=None) -> int:
                    help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
     p.add_argument("--learn-commanded", action="store_true",
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
+    p.add_argument("--critic-replay", type=int, default=0, metavar="K",
+                   help="K extra critic updates a step on replayed transitions (a probe; 0: off)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     overrides = {}
@@ -140,7 +172,8 @@ def main(argv=None) -> int:
         except json.JSONDecodeError:
             p.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
     try:
-        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded)))
+        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
+                                args.critic_replay)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
