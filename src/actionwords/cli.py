@@ -1,6 +1,6 @@
 """The ``actionwords`` command.
 
-    actionwords train [--config FILE] [--seed N] [--out DIR] [--quick] [--no-progress]
+    actionwords train [--config FILE] [--seed N] [--out DIR] [--quick] [--no-progress] [--jobs J]
     actionwords evaluate DIR [--seed N] [--json] [--no-progress]
     actionwords act DIR "COMMAND" [--then COMMAND ...] [--switch-at K] [--scene SCENE] [--seed N]
                     [--video FILE] [--json] [--verbose] [--no-progress]
@@ -66,6 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", metavar="DIR", help="run folder to create (default: runs/seed<N>-<time>)")
     t.add_argument("--quick", action="store_true", help="tiny budget for smoke tests (well under a minute)")
     t.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
+    t.add_argument("--jobs", type=_positive, help="processes for the stages that can run side by side (default 2, 1 "
+                                                 "on a one-CPU machine; the files are the same for any value)")
 
     e = sub.add_parser("evaluate", help="re-run every evaluation of a trained run")
     e.add_argument("run_dir", metavar="DIR")
@@ -133,6 +135,7 @@ def cmd_train(args) -> int:
     from pathlib import Path
 
     from actionwords.config import load_config
+    from actionwords.experiment.jobs import default_jobs
     from actionwords.experiment.train import default_run_dir, train_run
     from actionwords.fileio import claim_path, release_claim
 
@@ -141,7 +144,7 @@ def cmd_train(args) -> int:
     marker = _claim_out(out, claim_path)
     restore = _terminate_as_interrupt()
     try:
-        out = train_run(config, out, progress=_progress(args))
+        out = train_run(config, out, progress=_progress(args), jobs=args.jobs or default_jobs())
     finally:
         restore()
         release_claim(marker)

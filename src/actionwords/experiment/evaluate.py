@@ -3,7 +3,8 @@
 ``measure`` runs, from unseen initial postures (streams of the evaluation seed),
 the greedy actor told the true and the localizer's target position, the same
 episodes held to the time limit, the held-out-pairs actor, the changed-command
-experiment and the namers on new episodes.  ``evaluate_run`` does it again on a
+experiment and the namers on new episodes, each part in an env of its own (so the
+parts may run side by side, ``jobs``).  ``evaluate_run`` does it again on a
 run folder; with the run's own seed it reproduces ``metrics.json``.
 """
 
@@ -20,6 +21,7 @@ from actionwords.analysis.stats import PAPER, _rate, summarize
 from actionwords.cacla import CaclaAgent, evaluate
 from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
+from actionwords.experiment.jobs import Jobs, resolve, worker_progress
 from actionwords.experiment.records import trajectory_records
 from actionwords.experiment.runs import Model, load_run
 from actionwords.experiment.stream_eval import heldout_pairs, measure_stream
@@ -58,77 +60,98 @@ def localizer_metrics(model: Model, data: dataset.LocalizerData, split) -> dict:
 
 
 def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, progress: Progress,
-            training: dict | None = None) -> tuple[dict, dict]:
-    """Every evaluation of the three modules; returns (metrics, records for the plots)."""
+            training: dict | None = None, jobs: Jobs | None = None) -> tuple[dict, dict]:
+    """Every evaluation of the three modules; returns (metrics, records for the plots).
+
+    Each part runs in a fresh env as a job of ``jobs`` (default: here, one after another); ``model.agent``,
+    ``model.agent_heldout``, ``model.namers`` and ``training`` may be jobs still running."""
     cfg, ex = model.config, model.config.experiment
     if cfg.protocol.name == "stream":
-        return measure_stream(model, data, split, eval_seed, progress, training, localizer_metrics)
+        return measure_stream(model, data, split, eval_seed, progress, training, localizer_metrics, jobs)
+    jobs = jobs if jobs is not None else Jobs(1)
     scenes = list(data.scenes)
     table = LocalizerTable.build(model.localizer, data)
-    env = ICubTableEnv(cfg.env, vocab=model.vocab)
+    wp = worker_progress(progress, jobs)
+    common = (table, scenes, eval_seed, wp)
+    # the same postures and scenes with the true and with the localizer's target
+    plan = combo_plan(model.vocab.pairs, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"),
+                      len(scenes))
+    parts = {source: jobs.submit(condition_part, cfg, model.agent, *common, plan, source)
+             for source in ("truth", "localizer")}
+    if cfg.env.terminate_on_success and cfg.env.terminate_actions:
+        parts["held_to_end"] = jobs.submit(held_to_end_part, cfg, model.agent, *common, plan)
+    heldout = ex.heldout and model.agent_heldout is not None
+    if heldout:
+        parts["heldout"] = jobs.submit(heldout_part, cfg, model.agent_heldout, *common)
+    if ex.switch:
+        parts["switch"] = jobs.submit(switch_part, cfg, model.agent, *common)
+    parts["namer"] = jobs.submit(namer_part, cfg, model.agent, model.namers, *common)
+
     records: dict[str, Any] = {}
-    try:
-        metrics: dict[str, Any] = {"seed": cfg.seed, "eval_seed": int(eval_seed), "quick": ex.quick,
-                                   "target_source": ex.target_source}
-        metrics["localizer"] = localizer_metrics(model, data, split)
+    metrics: dict[str, Any] = {"seed": cfg.seed, "eval_seed": int(eval_seed), "quick": ex.quick,
+                               "target_source": ex.target_source}
+    metrics["localizer"] = localizer_metrics(model, data, split)
+    conditions = {source: parts[source].result()[0] for source in ("truth", "localizer")}
+    records["trajectories"] = parts[ex.target_source].result()[1]
+    held_to_end = parts["held_to_end"].result() if "held_to_end" in parts else None
+    metrics["action"] = action_metrics(cfg, conditions, held_to_end, resolve(training))
 
-        # -- action learner: the same postures and scenes with the true and with the localizer's target
-        plan = combo_plan(model.vocab.pairs, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.plan"),
-                          len(scenes))
-        conditions, records["trajectories"] = measure_conditions(model, env, table, scenes, plan, eval_seed, progress)
-        held_to_end = measure_held_to_end(model, table, scenes, plan, eval_seed, progress)
-        metrics["action"] = action_metrics(cfg, conditions, held_to_end, training)
+    # -- generalisation
+    head = conditions[ex.target_source]
+    gen: dict[str, Any] = {"novel_postures": {"success_rate": head["success_rate"],
+                                              "eval_episodes": head["eval_episodes"]}}
+    if heldout:
+        gen["heldout"] = heldout_summary(cfg, *parts["heldout"].result(), head)
+    if ex.switch:
+        gen["switch"] = parts["switch"].result()
+    metrics["generalisation"] = gen
 
-        # -- generalisation
-        head = conditions[ex.target_source]
-        gen: dict[str, Any] = {"novel_postures": {"success_rate": head["success_rate"],
-                                                  "eval_episodes": head["eval_episodes"]}}
-        if ex.heldout and model.agent_heldout is not None:
-            gen["heldout"] = measure_heldout(model, env, table, scenes, head, eval_seed, progress)
-        if ex.switch:
-            gen["switch"] = measure_switch(model, env, table, scenes, eval_seed, progress)
-        metrics["generalisation"] = gen
-
-        # -- namer, on new episodes
-        metrics["naming"], metrics["naming_comparison"], records["namer"] = measure_namer(
-            model, env, table, scenes, eval_seed, progress)
-        metrics["paper"] = PAPER
-    finally:
-        env.close()
+    # -- namer, on new episodes
+    metrics["naming"], metrics["naming_comparison"], records["namer"] = parts["namer"].result()
+    metrics["paper"] = PAPER
     return jsonable(metrics), records
 
 
-def measure_conditions(model: Model, env, table: LocalizerTable, scenes, plan, eval_seed: int,
-                       progress: Progress) -> tuple[dict, dict]:
-    """The actor on ``plan`` told the true and the localizer's target position (the same postures, scenes and
-    words); returns (the summary of each, the trajectories of the headline one for the plots)."""
-    ex = model.config.experiment
-    conditions, trajectories = {}, {}
-    for source in ("truth", "localizer"):
-        words = CommandWords(table, source, component_rng(eval_seed, "eval.words"))
-        headline = source == ex.target_source
+def fresh_env(config: Config, **changes) -> ICubTableEnv:
+    """A new env for one part of an evaluation (each episode starts from ``mj_resetData``, so a part gives
+    the same numbers in its own env as after another part)."""
+    env_config = dataclasses.replace(config.env, **changes) if changes else config.env
+    return ICubTableEnv(env_config, vocab=config.vocabulary)
+
+
+def condition_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+                   progress: Progress, plan, source: str) -> tuple[dict, dict | None]:
+    """The actor on ``plan`` told the ``source`` target position; returns (the summary, and for the headline
+    source the trajectories for the plots, else None)."""
+    ex = cfg.experiment
+    words = CommandWords(table, source, component_rng(eval_seed, "eval.words"))
+    headline = source == ex.target_source
+    env = fresh_env(cfg)
+    try:
         with progress.bar(len(plan), f"evaluate actor ({source} target)") as bar:
-            results = run_greedy(env, model.agent, plan, scenes, component_rng(eval_seed, "eval.postures"),
+            results = run_greedy(env, agent, plan, scenes, component_rng(eval_seed, "eval.postures"),
                                  words, bar, record=headline)
-        conditions[source] = summarize(results, model.vocab)
-        conditions[source]["localizer_correct_rate"] = _rate(words.correct)
-        if headline:
-            trajectories = trajectory_records(results, words.words, ex.trajectories_per_action, env, scenes)
-    return conditions, trajectories
+        summary = summarize(results, cfg.vocabulary)
+        summary["localizer_correct_rate"] = _rate(words.correct)
+        trajectories = (trajectory_records(results, words.words, ex.trajectories_per_action, env, scenes)
+                        if headline else None)
+    finally:
+        env.close()
+    return summary, trajectories
 
 
-def measure_held_to_end(model: Model, table: LocalizerTable, scenes, plan, eval_seed: int,
-                        progress: Progress) -> dict | None:
-    """Where episodes end at success, the same episodes run to the time limit (else None)."""
-    cfg, ex = model.config, model.config.experiment
-    if not (cfg.env.terminate_on_success and cfg.env.terminate_actions):
-        return None
-    hold_env = ICubTableEnv(dataclasses.replace(cfg.env, terminate_on_success=False), vocab=model.vocab)
+def held_to_end_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+                     progress: Progress, plan) -> dict:
+    """Where episodes end at success, the same episodes run to the time limit."""
+    ex = cfg.experiment
+    hold_env = fresh_env(cfg, terminate_on_success=False)
     words = CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.words"))
-    with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
-        hres = summarize(run_greedy(hold_env, model.agent, plan, scenes,
-                                    component_rng(eval_seed, "eval.postures"), words, bar), model.vocab)
-    hold_env.close()
+    try:
+        with progress.bar(len(plan), "evaluate actor (held to the time limit)") as bar:
+            hres = summarize(run_greedy(hold_env, agent, plan, scenes,
+                                        component_rng(eval_seed, "eval.postures"), words, bar), cfg.vocabulary)
+    finally:
+        hold_env.close()
     return {key: hres[key] for key in ("success_rate", "by_action", "by_position")}
 
 
@@ -152,52 +175,68 @@ def action_metrics(cfg: Config, conditions: dict, held_to_end: dict | None, trai
     return action
 
 
-def measure_heldout(model: Model, env, table: LocalizerTable, scenes, head: dict, eval_seed: int,
-                    progress: Progress) -> dict:
-    """The held-out-pairs actor on the pairs it never trained on and on those it did (``head``: the full
-    actor's summary, for comparison)."""
-    ex, vocab = model.config.experiment, model.vocab
-    held = heldout_pairs(model.config)
+def heldout_part(cfg: Config, agent_heldout: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+                 progress: Progress) -> tuple[dict, dict]:
+    """The held-out-pairs actor on the pairs it never trained on and on those it did; returns the summary of
+    each."""
+    ex, vocab = cfg.experiment, cfg.vocabulary
+    held = heldout_pairs(cfg)
     kept = [c for c in vocab.pairs if c not in held]
     hplan = combo_plan(held, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.plan"),
                        len(scenes))
     kplan = combo_plan(kept, ex.eval_episodes_per_combo, component_rng(eval_seed, "eval.heldout.kept"),
                        len(scenes))
-    with progress.bar(len(hplan) + len(kplan), "evaluate held-out actor") as bar:
-        hres = run_greedy(env, model.agent_heldout, hplan, scenes,
-                          component_rng(eval_seed, "eval.heldout.postures"),
-                          CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.words")),
-                          bar)
-        kres = run_greedy(env, model.agent_heldout, kplan, scenes,
-                          component_rng(eval_seed, "eval.heldout.kept_postures"),
-                          CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
-                          bar)
-    hs = summarize(hres, vocab)
+    env = fresh_env(cfg)
+    try:
+        with progress.bar(len(hplan) + len(kplan), "evaluate held-out actor") as bar:
+            hres = run_greedy(env, agent_heldout, hplan, scenes,
+                              component_rng(eval_seed, "eval.heldout.postures"),
+                              CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.words")),
+                              bar)
+            kres = run_greedy(env, agent_heldout, kplan, scenes,
+                              component_rng(eval_seed, "eval.heldout.kept_postures"),
+                              CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.heldout.kwords")),
+                              bar)
+    finally:
+        env.close()
+    return summarize(hres, vocab), summarize(kres, vocab)
+
+
+def heldout_summary(cfg: Config, hs: dict, ks: dict, head: dict) -> dict:
+    """``generalisation.heldout`` from ``heldout_part``'s summaries (``head``: the full actor's, for
+    comparison)."""
+    vocab = cfg.vocabulary
+    held = heldout_pairs(cfg)
     full = [head["by_pair"].get(f"{vocab.actions[a]} {vocab.slots[s]}") for a, s in held]
     return {
         "pairs": [f"{vocab.actions[a]} {vocab.slots[s]}" for a, s in held],
         "success_rate": hs["success_rate"],
         "by_pair": hs["by_pair"],
-        "trained_pairs_success_rate": summarize(kres, vocab)["success_rate"],
+        "trained_pairs_success_rate": ks["success_rate"],
         "full_actor_success_rate": _rate([f for f in full if f is not None]) if all(
             f is not None for f in full) else None,
         "eval_episodes": hs["eval_episodes"],
     }
 
 
-def measure_switch(model: Model, env, table: LocalizerTable, scenes, eval_seed: int, progress: Progress) -> dict:
+def switch_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+                progress: Progress) -> dict:
     """The changed-command experiment: half way through an episode the command becomes another pair's."""
-    ex, vocab = model.config.experiment, model.vocab
+    ex, vocab = cfg.experiment, cfg.vocabulary
     srng = component_rng(eval_seed, "eval.switch.plan")
     splan = combo_plan(vocab.pairs, ex.eval_episodes_per_combo, srng, len(scenes))
     switch = []
     for a, s, _ in splan:
         others = [c for c in vocab.pairs if c != (a, s)]
         switch.append(others[int(srng.integers(len(others)))])
-    with progress.bar(len(splan), "evaluate changed commands") as bar:
-        sres = run_greedy(env, model.agent, splan, scenes, component_rng(eval_seed, "eval.switch.postures"),
-                          CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.switch.words")),
-                          bar, switch=switch)
+    env = fresh_env(cfg)
+    try:
+        with progress.bar(len(splan), "evaluate changed commands") as bar:
+            sres = run_greedy(env, agent, splan, scenes, component_rng(eval_seed, "eval.switch.postures"),
+                              CommandWords(table, ex.target_source, component_rng(eval_seed, "eval.switch.words")),
+                              bar, switch=switch)
+    finally:
+        env.close()
     kinds = {"action": [], "slot": [], "both": []}
     for r in sres:
         same_a, same_s = r["new_action"] == r["action"], r["new_slot"] == r["slot"]
@@ -211,28 +250,32 @@ def measure_switch(model: Model, env, table: LocalizerTable, scenes, eval_seed: 
     }
 
 
-def measure_namer(model: Model, env, table: LocalizerTable, scenes, eval_seed: int,
-                  progress: Progress) -> tuple[dict, dict, dict]:
+def namer_part(cfg: Config, agent: CaclaAgent, namers: dict[str, ActionNamer], table: LocalizerTable, scenes,
+               eval_seed: int, progress: Progress) -> tuple[dict, dict, dict]:
     """The namers on new episodes of the trained actor; returns (naming, the comparison of the namers'
     activations, records for the plots)."""
-    cfg, ex = model.config, model.config.experiment
+    ex = cfg.experiment
     nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes,
-                               vocab=model.vocab)
-    with progress.bar(len(nplan), "evaluate namer") as bar:
-        nres = run_greedy(env, model.agent, nplan, scenes, component_rng(eval_seed, "eval.namer.postures"),
-                          CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
-    inputs, commands = namer_inputs(nres, nwords, table, scenes, model.vocab)
-    naming = naming_metrics(model.namer, inputs, commands)
+                               vocab=cfg.vocabulary)
+    env = fresh_env(cfg)
+    try:
+        with progress.bar(len(nplan), "evaluate namer") as bar:
+            nres = run_greedy(env, agent, nplan, scenes, component_rng(eval_seed, "eval.namer.postures"),
+                              CommandWords(table, ex.target_source, planned=nwords), bar, record=True)
+    finally:
+        env.close()
+    inputs, commands = namer_inputs(nres, nwords, table, scenes, cfg.vocabulary)
+    naming = naming_metrics(namers[cfg.namer.activation], inputs, commands)
     naming["n_train_episodes"] = ex.namer_train_episodes
     naming["n_test_episodes"] = len(inputs)
     naming["actor_success_rate"] = _rate([r["success"] for r in nres])
     naming["activation"] = cfg.namer.activation
     comparison = {}
-    for act, namer in model.namers.items():
+    for act, namer in namers.items():
         m = naming if act == cfg.namer.activation else naming_metrics(namer, inputs, commands)
         comparison[act] = {k: m[k] for k in ("sentence_accuracy", "verb_accuracy", "object_accuracy",
                                              "indecisive_rate", "verb_onset_step", "object_onset_step")}
-    return naming, comparison, namer_records(model.namers, nres, inputs, commands, scenes)
+    return naming, comparison, namer_records(namers, nres, inputs, commands, scenes)
 
 
 def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, scenes) -> dict:

@@ -130,9 +130,10 @@ def sweep(n_seeds: int, jobs: int | None = None, out_dir: str | os.PathLike | No
 
 def train_command(seed: int, run_dir: str | os.PathLike, quick: bool, config_file: str | os.PathLike | None,
                   python: str | None = None) -> list[str]:
-    """The child ``actionwords train`` of one seed (the same on both backends)."""
+    """The child ``actionwords train`` of one seed (the same on both backends), in one process: the sweep
+    runs its seeds side by side already."""
     cmd = [python or sys.executable, "-m", "actionwords", "train", "--seed", str(seed), "--out", str(run_dir),
-           "--no-progress"]
+           "--no-progress", "--jobs", "1"]
     if quick:
         cmd.append("--quick")
     if config_file is not None:
