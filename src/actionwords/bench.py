@@ -12,8 +12,9 @@ Figures (keys carry their units):
 - ``train_steps_per_s``: environment steps per second while CACLA explores and learns;
 - ``render_dataset_s``, ``localizer_train_s``, ``namer_fit_s``: the data set, 600 localizer epochs,
   one namer readout fit on 1000 episodes x 40 steps;
-- with ``--train``: ``train_seconds``, ``train_cpu_s`` (user + system) and each stage's seconds of a
-  default ``actionwords train`` run in a child process, and ``peak_rss_mb`` of that process;
+- with ``--train``: ``train_seconds``, ``train_cpu_s`` (user + system, its worker processes included) and
+  each stage's seconds of a default ``actionwords train`` run in a child process (``train_jobs``: its
+  ``--jobs``), and ``peak_rss_mb``, the largest resident set of that process and its workers;
 - ``loadavg_1min_start`` / ``loadavg_1min_end``: the machine's load when the benchmark began and ended
   (on a shared machine wall-clock figures move with it).
 """
@@ -168,7 +169,7 @@ def bench_train(extra_args: list[str] | None = None) -> dict:
         if os.path.exists(timings):
             with open(timings) as f:
                 for k, v in json.load(f).items():
-                    result[f"stage_{k}_s"] = v
+                    result["train_jobs" if k == "jobs" else f"stage_{k}_s"] = v
     return result
 
 
