@@ -359,8 +359,8 @@ def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(train, "train_actor", interrupt)
-    assert cli.main(["train", "--quick", "--no-progress", "--out", str(tmp_path / "run")]) == 130
+    monkeypatch.setattr(train, "train_actor", interrupt)  # --jobs 1: the actor trains in this process
+    assert cli.main(["train", "--quick", "--no-progress", "--jobs", "1", "--out", str(tmp_path / "run")]) == 130
     assert list(tmp_path.iterdir()) == []  # the claim on --out is given back too
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == "actionwords: interrupted"
@@ -384,6 +384,58 @@ def test_ctrl_c_during_train_leaves_nothing_that_looks_finished(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err.decode()[-1000:]
     assert b"Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux's /proc)."""
+    kids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                kids.append(int(entry))
+    return kids
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("whom", ["parent", "group"])
+def test_ctrl_c_while_workers_train_ends_them_and_leaves_nothing(tmp_path, whom):
+    """--jobs 2, interrupted while its worker processes train the actors: Ctrl-C to the train alone, or (as a
+    terminal sends it) to its whole process group."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen(console() + ["train", "--quick", "--no-progress", "--jobs", "2", "--out",
+                                         str(tmp_path / "run")], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    err = ""
+    while "train localizer" not in err and proc.poll() is None:
+        err += proc.stderr.readline()
+    time.sleep(0.3)  # the actors are training in the workers
+    workers = _children(proc.pid)
+    assert len(workers) >= 2, err
+    if whom == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=60)
+    err += rest
+    assert proc.returncode == 130, err[-1000:]
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "actionwords: interrupted"
+    deadline = time.time() + 10
+    while time.time() < deadline and any(_running(p) for p in workers):
+        time.sleep(0.1)
+    assert not any(_running(p) for p in workers)
     assert list(tmp_path.iterdir()) == []
 
 

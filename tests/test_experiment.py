@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
+import operator
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +17,9 @@ from actionwords import config as C
 from actionwords.analysis import stats
 from actionwords.experiment import commands, train
 from actionwords.experiment.act import act
+from actionwords.experiment import jobs as jobs_mod
 from actionwords.experiment.folder import COMPLETE
+from actionwords.experiment.jobs import Jobs, resolve
 from actionwords.experiment.runs import load_run
 from actionwords.jsonio import dumps
 from actionwords.lexicon import Scene, all_commands, all_scenes
@@ -311,3 +316,66 @@ def test_trajectory_legend_is_one_solid_entry_per_action_and_one_for_failures(mo
     legend = saved["fig"].axes[0].get_legend()
     assert [t.get_text() for t in legend.get_texts()] == ["point", "push"]
     plots.plt.close(saved["fig"])
+
+
+# ---------------------------------------------------------------------------- --jobs: worker processes
+
+RUN_FILES = ("metrics.json", "learning_curve.json", "localizer.npz", "actor_critic.npz", "actor_critic_heldout.npz",
+             "namer.npz", "namer_tanh.npz", "trajectories.npz", "namer_outputs.npz")
+FIRST_SUCCESS = Path(__file__).resolve().parents[1] / "configs" / "first_success.toml"
+
+
+@pytest.mark.parametrize("protocol", ["stream", "first_success"])
+def test_two_jobs_write_the_files_of_one(tmp_path, protocol):
+    """The stages run side by side in worker processes compute the very bits they compute one after another."""
+    config = tiny_config(seed=1)
+    if protocol == "first_success":
+        config = C.with_overrides(C.load_config(FIRST_SUCCESS, seed=1, quick_budget=True),
+                                  {"localizer.epochs": 3, "cacla.episodes_per_slot": 3,
+                                   "experiment.eval_episodes_per_combo": 1, "experiment.namer_train_episodes": 18,
+                                   "experiment.namer_test_episodes": 6})
+    assert config.experiment.heldout and config.experiment.switch
+    one = train.train_run(config, tmp_path / "one", progress=False, jobs=1)
+    two = train.train_run(config, tmp_path / "two", progress=False, jobs=2)
+    for name in RUN_FILES:
+        assert (one / name).read_bytes() == (two / name).read_bytes(), name
+    assert json.loads((two / "timings.json").read_text())["jobs"] == 2
+    assert not multiprocessing.active_children()  # the workers are gone
+
+
+def test_interrupted_parallel_train_leaves_no_folder_and_no_workers(tmp_path, monkeypatch):
+    seen = {}
+
+    def interrupt(*args, **kwargs):  # here, while the workers train the actors
+        seen["workers"] = multiprocessing.active_children()
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(train, "measure", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        train.train_run(tiny_config(), tmp_path / "run", progress=False, jobs=2)
+    assert len(seen["workers"]) == 2
+    assert not any(p.is_alive() for p in seen["workers"]) and not multiprocessing.active_children()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_jobs_graph_here_and_in_workers():
+    for n in (1, 2):
+        with Jobs(n) as pool:
+            a = pool.submit(operator.add, 2, 3)
+            b = pool.submit(operator.mul, a, 4)  # starts once a is done
+            c = b.then(lambda v: v + 1)
+            assert (resolve(c), b.result(), resolve(7)) == (21, 20, 7)
+            if n == 1:
+                with pytest.raises(ValueError, match="math domain error"):
+                    pool.submit(math.sqrt, -1.0)  # here: the error comes at once, as without jobs
+            else:
+                bad = pool.submit(math.sqrt, -1.0)  # in a worker
+                after = pool.submit(operator.neg, bad)
+                with pytest.raises(ValueError, match="math domain error"):
+                    after.result()  # a job whose input failed fails with its error
+            assert pool.submit(operator.add, a, a).result() == 10
+    assert not multiprocessing.active_children()
+
+
+def test_default_jobs_is_two_or_the_cpus():
+    assert jobs_mod.default_jobs() == min(2, jobs_mod.usable_cpus()) >= 1
