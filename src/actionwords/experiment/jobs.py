@@ -96,10 +96,12 @@ def resolve(value: Any) -> Any:
 class Jobs:
     """Runs jobs here (``n == 1``) or in ``n`` spawned worker processes; use as a context manager."""
 
-    def __init__(self, n: int = 1):
+    def __init__(self, n: int = 1, imports: tuple[str, ...] = ()):
+        """``imports``: modules each worker imports before its first job (a config's ``world.task_modules``,
+        which register tasks in the registry a job's env looks its verbs up in)."""
         if n < 1:
             raise ValueError(f"jobs must be >= 1, got {n}")
-        self.n = n
+        self.n, self.imports = n, tuple(imports)
         self._waiting: list[Job] = []  # submitted, their inputs not all done
         self._running: set[Future] = set()
         self._executor: ProcessPoolExecutor | None = None
@@ -119,7 +121,7 @@ class Jobs:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
         try:
             self._executor = ProcessPoolExecutor(self.n, mp_context=ctx, initializer=_worker_init,
-                                                 initargs=(os.getpid(),))
+                                                 initargs=(os.getpid(), self.imports))
             # one warm-up job per worker: each submit with no idle worker starts one, so all n start now
             warm = [self._executor.submit(_warm_up) for _ in range(self.n)]
         finally:
@@ -215,7 +217,7 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _worker_init(parent: int) -> None:
+def _worker_init(parent: int, imports: tuple[str, ...]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends the workers (Ctrl-C reaches them too)
     if sys.platform.startswith("linux"):
         try:
@@ -226,6 +228,10 @@ def _worker_init(parent: int) -> None:
             pass
     if os.getppid() != parent:  # the parent died before the line above
         os._exit(1)
+    import importlib
+
+    for name in imports:
+        importlib.import_module(name)
 
 
 def _warm_up() -> None:

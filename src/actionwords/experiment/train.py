@@ -144,7 +144,8 @@ def train_run(config: Config, out_dir: str | os.PathLike | None = None, progress
     t_start = time.time()
     timings: dict[str, float] = {}
     try:
-        with Jobs(jobs) as pool:  # the workers start now, importing while the localizer trains
+        # the workers start now, importing while the localizer trains (the run's task modules too)
+        with Jobs(jobs, imports=config.world.task_modules) as pool:
             if pool.parallel:
                 prog.note(f"{jobs} worker processes (--jobs {jobs}): a line for each stage a worker ends")
             seed, ex, vocab = config.seed, config.experiment, config.vocabulary
