@@ -43,5 +43,7 @@ The stages, one module each:
   command), named step by step; ``video``: its video over the robot's shoulder;
 - ``runs``: the trained networks of a run folder (``load_run``), old run configs;
 - ``folder``: what a finished run folder is (read by ``report`` too, without the world);
+- ``jobs``: the stages that do not wait on each other (the two actors, the parts of the
+  evaluation, the namer beside them) in worker processes, ``train --jobs``;
 - ``sweep``: many seeds in parallel processes, and their summary.
 """
