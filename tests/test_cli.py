@@ -368,6 +368,20 @@ def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch
     assert [line.split(":")[0] for line in err[:-1]] == ["render scenes", "train localizer"]
 
 
+def test_a_worker_that_dies_is_one_line_and_exit_1_and_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    from concurrent.futures.process import BrokenProcessPool
+
+    def die(*args, **kwargs):  # what train_run sees when a worker of --jobs 2 is killed
+        raise BrokenProcessPool("A process in the process pool was terminated abruptly")
+
+    monkeypatch.setattr(train, "train_actor", die)
+    assert cli.main(["train", "--quick", "--no-progress", "--jobs", "1", "--out", str(tmp_path / "run")]) == 1
+    assert list(tmp_path.iterdir()) == []
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == ("actionwords: error: a worker process died (A process in the process pool was terminated "
+                       "abruptly); rerun with --jobs 1 to see where")
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_ctrl_c_during_train_leaves_nothing_that_looks_finished(tmp_path):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")

@@ -534,9 +534,15 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     from actionwords.config import Config
 
     cfg = Config()
+    cfg.env.max_hand_step = limit
     cfg.env.governed_actions = ("push", "wave")
     with pytest.raises(ValueError, match=r"env.governed_actions: 'wave' is not a verb of world.actions"):
         cfg.validate()  # at load time, before anything is trained
+    cfg.env.governed_actions = ("poke", "wave")
+    with pytest.raises(ValueError, match=r"'poke', 'wave' are not verbs of world.actions"):
+        cfg.validate()
+    with pytest.raises(ValueError, match="the speed governor is off"):
+        EnvConfig(governed_actions=("touch",)).validate()
 
 
 def test_the_fingertip_jacobian_predicts_a_small_joint_change():

@@ -365,6 +365,8 @@ COMMANDS = {"train": cmd_train, "evaluate": cmd_evaluate, "act": cmd_act, "repor
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from concurrent.futures import BrokenExecutor
+
     from actionwords.checks import one_line
     from actionwords.experiment.sweep import SweepFailed
 
@@ -379,6 +381,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except SweepFailed as exc:
         print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
+        return 1
+    except BrokenExecutor as exc:  # a worker of train --jobs died (killed, out of memory, a crash in C)
+        print(f"{PROG}: error: a worker process died ({one_line(exc) or type(exc).__name__}); "
+              f"rerun with --jobs 1 to see where", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

@@ -244,7 +244,8 @@ class Config:
                              f"words), got {self.experiment.n_train!r}")
         unknown = [v for v in self.env.governed_actions if v not in vocab.actions]
         if unknown:
-            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} is not a verb of world.actions "
+            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} "
+                             f"{'is not a verb' if len(unknown) == 1 else 'are not verbs'} of world.actions "
                              f"({', '.join(vocab.actions)})")
         if len(self.cacla.action_shares) != vocab.n_actions:
             raise ValueError(f"cacla.action_shares must have one weight per verb of world.actions "

@@ -107,7 +107,11 @@ class Jobs:
         self._executor: ProcessPoolExecutor | None = None
         self._workers: list[multiprocessing.Process] = []
         if n > 1:
-            self._start()
+            try:
+                self._start()
+            except BaseException:
+                self.close(stop=True)  # no worker outlives a pool that failed to start
+                raise
 
     @property
     def parallel(self) -> bool:

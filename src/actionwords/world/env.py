@@ -142,6 +142,9 @@ class EnvConfig:
             raise ValueError(f"env.max_hand_step must be a distance >= 0 (m), got {self.max_hand_step!r}")
         if isinstance(self.governed_actions, str) or not all(isinstance(v, str) for v in self.governed_actions):
             raise ValueError(f"env.governed_actions must be a list of verbs, got {self.governed_actions!r}")
+        if self.governed_actions and self.max_hand_step == 0:
+            raise ValueError("env.governed_actions names verbs to slow, but the speed governor is off "
+                             "(env.max_hand_step = 0)")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
         if self.target_input not in TARGET_INPUTS:
@@ -181,7 +184,8 @@ class ICubTableEnv(gym.Env):
             get_task(verb)  # a verb without a task is refused here, not at its first command
         unknown = [v for v in self.config.governed_actions if v not in self.vocab.actions]
         if unknown:
-            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} is not a verb of this world "
+            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} "
+                             f"{'is not a verb' if len(unknown) == 1 else 'are not verbs'} of this world "
                              f"({', '.join(self.vocab.actions)})")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; use 'rgb_array' or None")
