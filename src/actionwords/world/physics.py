@@ -289,7 +289,10 @@ class TableWorld:
         return self._site_xpos[self._fingertip].copy()
 
     def fingertip_jacobian(self) -> np.ndarray:
-        """(3, 4): how the fingertip's position changes with each arm joint angle, at the current posture."""
+        """(3, 4): how the fingertip's position changes with each arm joint angle.
+
+        At the posture MuJoCo last computed positions for: after a step, the start of its last 5 ms physics
+        step (``mj_step`` computes positions, then integrates), which is close enough for a first-order bound."""
         jacp = np.zeros((3, self.model.nv))
         mujoco.mj_jacSite(self.model, self.data, jacp, None, self._fingertip)
         return jacp[:, self._arm_dof]
