@@ -97,19 +97,15 @@ class CriticReplay(CaclaAgent):
 
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
-    scaled it down, joint limits applied, so that the actor learns the movement it asked for and the governor
-    only slows it in the world.  A probe (docs/action.md), not an option of the package."""
+    scaled it down (``info["governor_scale"]``), joint limits applied, so that the actor learns the movement it
+    asked for and the governor only slows it in the world.  A probe (docs/action.md), not an option of the
+    package."""
     step = env.step
 
     def commanded_step(action):
-        a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
-        scale = 1.0
-        if env.config.max_hand_step > 0.0 and env._governed:
-            reach = float(np.linalg.norm(env.world.fingertip_jacobian() @ (env._delta * a)))
-            if reach > env.config.max_hand_step:
-                scale = env.config.max_hand_step / reach
         out = step(action)
-        out[4]["applied_action"] = out[4]["applied_action"] / scale
+        info = out[4]
+        info["applied_action"] = info["applied_action"] / info.get("governor_scale", 1.0)
         return out
 
     env.step = commanded_step

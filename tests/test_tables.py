@@ -141,3 +141,22 @@ def test_the_per_verb_probe_actor_acts_and_learns_with_its_verbs_actor_only():
         assert [a.sigma for a in agent.agents] == [0.01] * 3
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_commanded_change_probe_undoes_the_governors_scaling_only():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_probe import learn_commanded
+
+        from actionwords.world.env import EnvConfig, ICubTableEnv
+
+        env = ICubTableEnv(EnvConfig(max_hand_step=0.01))
+        learn_commanded(env)
+        env.reset(seed=0, options={"action": "point", "slot": "middle"})
+        fast = np.array([0.9, -0.9, 0.9, 0.9])
+        *_, info = env.step(fast)
+        assert info["governor_scale"] < 0.5  # the governor slowed it
+        np.testing.assert_allclose(info["applied_action"], fast, atol=1e-9)  # the actor learns what it asked for
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))

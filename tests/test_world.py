@@ -510,14 +510,17 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     applied = info["applied_action"]
     np.testing.assert_allclose(applied / np.linalg.norm(applied), fast / np.linalg.norm(fast), atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(applied), np.linalg.norm(fast) * limit / reach, rtol=1e-9)
+    assert info["governor_scale"] == pytest.approx(limit / reach, rel=1e-12)
     slow = 0.05 * fast
     assert np.linalg.norm(w.fingertip_jacobian() @ (env._delta * slow)) < limit
     *_, info = env.step(slow)
     np.testing.assert_allclose(info["applied_action"], slow, atol=1e-12)
+    assert info["governor_scale"] == 1.0
     free = ICubTableEnv(first_success_env())
     free.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
     *_, info = free.step(fast)
     np.testing.assert_allclose(info["applied_action"], fast, atol=1e-12)
+    assert "governor_scale" not in info  # the paper's arm reports no governor
     touch_only = ICubTableEnv(first_success_env(max_hand_step=limit, governed_actions=("touch",)))
     touch_only.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
     *_, info = touch_only.step(fast)  # pointing is not governed

@@ -260,10 +260,12 @@ class ICubTableEnv(gym.Env):
 
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
+        scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
             reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (self._delta * a)))
             if reach > self.config.max_hand_step:
-                a = a * (self.config.max_hand_step / reach)
+                scale = self.config.max_hand_step / reach
+                a = a * scale
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
         sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
@@ -283,6 +285,8 @@ class ICubTableEnv(gym.Env):
         truncated = self.steps >= self.config.episode_steps and not terminated
         info = self._info(snap, terms, d, ok)
         info["applied_action"] = applied
+        if self.config.max_hand_step > 0.0:
+            info["governor_scale"] = scale
         if truncated and self.steps == self.config.episode_steps:  # the end of the window (once, not after it)
             verdict = self.judge(snap)
             info["window_success"], info["reason"] = verdict.success, verdict.reason
