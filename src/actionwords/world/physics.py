@@ -98,6 +98,7 @@ class TableWorld:
         self._joint_span = self.joint_high - self.joint_low
         self._arm_q = _as_slice(self._arm_qpos)  # a slice where the addresses run on (cheaper than an index array)
         self._fingertip = m.site("r_fingertip").id
+        self._jacp = np.zeros((3, m.nv))  # fingertip_jacobian's buffer (mj_jacSite fills every entry)
         self._touch_adr = m.sensor_adr[m.sensor("r_touch").id]
         self._obj_body = {s: m.body(s).id for s in shapes}
         self._obj_body_ids = np.array([self._obj_body[s] for s in shapes])
@@ -293,9 +294,8 @@ class TableWorld:
 
         At the posture MuJoCo last computed positions for: after a step, the start of its last 5 ms physics
         step (``mj_step`` computes positions, then integrates), which is close enough for a first-order bound."""
-        jacp = np.zeros((3, self.model.nv))
-        mujoco.mj_jacSite(self.model, self.data, jacp, None, self._fingertip)
-        return jacp[:, self._arm_dof]
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self._fingertip)
+        return self._jacp[:, self._arm_dof]  # a copy (index array): the buffer is overwritten next call
 
     def touch_force(self) -> float:
         return float(self._sensors[self._touch_adr])
