@@ -111,7 +111,8 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0) -> dict:
+def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0):
+    """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     if commanded:
@@ -128,7 +129,12 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
                            component_rng(seed, "cacla.init"))
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
-    train_s = time.time() - t0
+    return cfg, env, agent, time.time() - t0
+
+
+def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay)
+    scenes, pr = all_scenes(), cfg.protocol
     chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 20, component_rng(seed, "e1"), 36, pr.chain_length),
                           pr.chain_length, scenes, component_rng(seed, "e2"), pr)
     rest = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 5, component_rng(seed, "e3"), 36), 1, scenes,

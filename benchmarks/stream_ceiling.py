@@ -1,0 +1,153 @@
+"""How well a scripted arm does on the command stream: a ceiling for the learner, set by the world and the judge.
+
+No learner sees this controller; it is a measuring stick.  It reads the world (where the fingertip is, where
+the commanded object is) and moves the fingertip through Cartesian waypoints by resolved rate control: each
+step, the joint change ``J⁺ v`` for a fingertip velocity ``v`` towards the next waypoint, scaled into the
+env's action range, so it moves no faster than the learner's arm may (``env.max_joint_delta_deg`` a step).
+
+- point: rise to a safe height (6 cm above the target's top), go over the target, come down to the
+  pointing spot, hold;
+- touch: rise, go over the target, come down onto its top, hold;
+- push: rise, go over a point 3 cm behind the target's centre on the line from the shoulder, come down to
+  1 cm above the centre, slide through to 7 cm beyond the target's start, hold.
+
+It is a lower bound on what the world and the judge allow, not an optimum: the waypoints are the first that
+worked, with no search over them.
+
+It then runs the very evaluation of ``benchmarks/stream_probe.py`` (36 chains of 5 commands, 45 first commands
+from the rest region, 90 changed commands, true targets, the same judge at the end of each 60-step window),
+so its line compares with the probes' lines of docs/action.md, and adds the mean return of a window by verb
+(``returns``: does the reward pay the scripted arm's successes more than the learner's failures?).  With
+``--against-learner`` a second line measures the probe's CACLA actor, trained as ``stream_probe.py`` trains it,
+on the same commands:
+
+    python benchmarks/stream_ceiling.py --seed 0 [--against-learner] [KEY=VALUE ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from actionwords import stream as S
+from actionwords.analysis.stats import ALL_COMBOS
+from actionwords.config import Config, with_overrides
+from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.seeding import component_rng
+from actionwords.world.env import ICubTableEnv
+
+SAFE = 0.06  # m above the target's top while travelling
+BEHIND = 0.03  # push: come down this far behind the target's centre, on the line from the shoulder (the arm
+# cannot bring the fingertip lower nearer the body: its elbow is at its 106 deg limit)
+PUSH_LIFT = 0.01  # push: slide with the fingertip this far above the target's centre
+THROUGH = 0.07  # push: end this far beyond the target's start
+REACHED = 0.012  # a waypoint counts as reached within this distance (m)
+GAIN = 0.5  # fraction of the remaining distance asked for in one step
+
+
+class ScriptedArm:
+    """A waypoint follower with the interface ``rollout`` asks of an agent (``act``, ``hidden``)."""
+
+    config = None  # rollout reads agent.config only when learning
+
+    def __init__(self, env: ICubTableEnv):
+        self.env = env
+        self.waypoints: list[np.ndarray] = []
+        self._memory = None  # the env's memory of the command planned for (a new one at every command)
+
+    def hidden(self, obs):
+        return np.zeros(1)
+
+    def _plan(self) -> list[np.ndarray]:
+        env, w = self.env, self.env.world
+        g = env.goal
+        hand = w.hand_position()
+        centre = w.object_positions()[g.target].copy()
+        top = float(w.object_top(w.shapes[g.target])[2])
+        safe = top + SAFE
+        up = [np.array([hand[0], hand[1], max(hand[2], safe)])]
+        if g.action == "push":
+            d = centre[:2] - g.shoulder
+            d /= np.linalg.norm(d)
+            behind = centre[:2] - BEHIND * d
+            end = centre[:2] + THROUGH * d
+            low = centre[2] + PUSH_LIFT
+            return up + [np.array([*behind, safe]), np.array([*behind, low]), np.array([*end, low])]
+        over = np.array([g.point[0], g.point[1], max(safe, g.point[2])])
+        return up + [over, g.point.copy()]
+
+    def act(self, obs):
+        env, w = self.env, self.env.world
+        if env.memory is not self._memory:  # a new command (or a changed one): plan from here
+            self._memory, self.waypoints = env.memory, self._plan()
+        hand = w.hand_position()
+        while len(self.waypoints) > 1 and np.linalg.norm(self.waypoints[0] - hand) < REACHED:
+            self.waypoints.pop(0)
+        v = GAIN * (self.waypoints[0] - hand)
+        J = w.fingertip_jacobian()
+        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), v)
+        a = dq / env._delta
+        peak = np.max(np.abs(a))
+        return a / peak if peak > 1.0 else a  # the direction kept at the arm's top speed
+
+
+def returns_by_verb(results: list[dict]) -> dict:
+    """The mean return of a window (the sum of its rewards) by verb, over its successes and its failures."""
+    out = {}
+    for a, verb in enumerate(ACTIONS):
+        rows = [r for r in results if r["action"] == a]
+        out[verb] = {kind: (round(float(np.mean([r["return"] for r in sel])), 1) if sel else None)
+                     for kind, sel in (("all", rows), ("succeeded", [r for r in rows if r["success"]]),
+                                       ("failed", [r for r in rows if not r["success"]]))}
+    return out
+
+
+def measure(env, agent, seed: int, protocol, name: str, overrides: dict) -> dict:
+    """``benchmarks/stream_probe.py``'s greedy evaluation of ``agent``, with the windows' returns."""
+    scenes, pr = all_scenes(), protocol
+    chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 20, component_rng(seed, "e1"), 36, pr.chain_length),
+                          pr.chain_length, scenes, component_rng(seed, "e2"), pr)
+    rest = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 5, component_rng(seed, "e3"), 36), 1, scenes,
+                        component_rng(seed, "e4"), pr, start="rest")
+    switches = S.run_switches(env, agent, S.stream_plan(ALL_COMBOS, 10, component_rng(seed, "e5"), 36), ALL_COMBOS,
+                              scenes, component_rng(seed, "e6"), pr)
+    m = S.summarize_commands(chains)
+    return {"probe": name, "seed": seed, "overall": m["success_rate"],
+            **{a: m["by_action"][a] for a in ACTIONS}, "rest": S.summarize_commands(rest)["success_rate"],
+            "switch": S.switch_summary(switches)["success_rate"],
+            "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
+            "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
+            "returns": returns_by_verb(chains), "over": overrides}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--against-learner", action="store_true",
+                   help="also train the probe's CACLA actor (stream_probe.py) and measure it on the same commands")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    args = p.parse_args(argv)
+    overrides = {}
+    for kv in args.overrides:
+        key, sep, value = kv.partition("=")
+        if not sep:
+            p.error(f"{kv!r} is not KEY=VALUE")
+        overrides[key] = json.loads(value)
+    cfg = with_overrides(Config(), {"seed": args.seed, **overrides})
+    env = ICubTableEnv(cfg.env)
+    print(json.dumps(measure(env, ScriptedArm(env), args.seed, cfg.protocol, "scripted", overrides)))
+    env.close()
+    if args.against_learner:
+        from stream_probe import train_agent  # this folder
+
+        cfg, env, agent, _ = train_agent(args.seed, overrides)
+        print(json.dumps(measure(env, agent, args.seed, cfg.protocol, "learner", overrides)))
+        env.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
