@@ -160,3 +160,30 @@ def test_the_commanded_change_probe_undoes_the_governors_scaling_only():
         np.testing.assert_allclose(info["applied_action"], fast, atol=1e-9)  # the actor learns what it asked for
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_actor_is():
+    """The measuring stick of benchmarks/stream_ceiling.py: from postures above the objects its point and touch
+    succeed at the end of the window, no faster than the actor's arm; a command changed mid-way is re-planned."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_ceiling import ScriptedArm
+
+        from actionwords.rollout import Switch, rollout
+        from actionwords.world.env import ICubTableEnv
+
+        env = ICubTableEnv()
+        arm = ScriptedArm(env)
+        ok = []
+        for k, verb in enumerate(["point", "touch"] * 3):
+            env.reset(seed=k, options={"action": verb, "slot": k % 3, "arm": "box"})
+            res = rollout(env, arm, env.config.episode_steps)
+            ok.append(res["success"])
+            assert np.max(np.abs(arm.act(env.observe()))) <= 1.0 + 1e-12
+        assert sum(ok) >= 5, ok
+        env.reset(seed=7, options={"action": "point", "slot": "left", "arm": "box"})
+        res = rollout(env, arm, env.config.episode_steps, switch=Switch(10, 1, 2, None))  # touch right
+        assert (env.vocab.actions[env.action_index], env.slot) == ("touch", 2) and res["success"]
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))

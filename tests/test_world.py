@@ -250,8 +250,11 @@ def test_a_run_from_before_the_command_stream_loads_with_its_own_protocol(tmp_pa
 REJECTED_KNOBS = {"env.reward": {"push_path": False, "push_approach_back": 0.045, "push_slide": 0.08,
                                  "push_approach_radius": 0.02, "push_corridor": 0.04, "push_approach_cone": 2.0,
                                  "touch_goal_follows": False, "history_as_changes": False, "lift_weight": 0.0,
-                                 "lift_height": 0.06},
-                  "protocol": {"train_box_fraction": 0.0, "train_end_when_held": 0},
+                                 "lift_height": 0.06, "w_effort": 0.0},
+                  "env": {"observe_target": False, "observe_phase": False, "action_exponent": 1.0,
+                          "governor_radius": 0.0},
+                  "protocol": {"train_box_fraction": 0.0, "train_end_when_held": 0, "train_near_share": 0.0,
+                               "train_near_radius": [0.05, 0.05]},
                   "cacla": {"actor_error": "output", "preactivation_limit": 0.99, "critic_state": False,
                             "noise_correlation": 0.0}}
 
@@ -279,7 +282,10 @@ def _old_config(changes: dict) -> dict:
                                       ("env.reward.history_as_changes", True), ("protocol.train_box_fraction", 0.5),
                                       ("cacla.actor_error", "preactivation"), ("cacla.critic_state", True),
                                       ("cacla.noise_correlation", 0.5), ("protocol.train_end_when_held", 10),
-                                      ("env.reward.lift_weight", 3.0), ("lift.enabled", True)])
+                                      ("env.reward.lift_weight", 3.0), ("lift.enabled", True),
+                                      ("env.observe_target", True), ("env.observe_phase", True),
+                                      ("env.action_exponent", 2.0), ("env.governor_radius", 0.06),
+                                      ("env.reward.w_effort", 3.0), ("protocol.train_near_share", 0.3)])
 def test_a_run_with_the_rejected_knobs_off_loads_and_one_that_used_them_is_refused(tmp_path, key, used):
     from actionwords.config import Config
     from actionwords.experiment.runs import load_config_file
@@ -292,7 +298,8 @@ def test_a_run_with_the_rejected_knobs_off_loads_and_one_that_used_them_is_refus
 
 
 @pytest.mark.parametrize("key,value", [("env.reward.push_slide", 0.1), ("cacla.preactivation_limit", 0.5),
-                                       ("env.reward.lift_height", 0.08), ("lift.episodes", 300)])
+                                       ("env.reward.lift_height", 0.08), ("lift.episodes", 300),
+                                       ("protocol.train_near_radius", [0.04, 0.2])])
 def test_a_retired_setting_of_a_switch_that_was_off_loads_whatever_its_value(tmp_path, key, value):
     """A retired parameter did nothing while its retired switch was off (push_path, actor_error, lift_weight, the
     lift section's enabled), so an old run that set it otherwise loads as well."""

@@ -84,8 +84,6 @@ class RewardConfig:
     # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     fall_penalty: float = 2.0  # any object fell off the table
-    w_effort: float = 0.0  # a control cost: this times the mean square of the step's joint changes in action units
-    # (a change at full speed on every joint costs w_effort; 0: none, the paper's reward)
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
     disturb_penalty: float = 3.0  # per step, per window_other_max_displacement the most-moved object that may not

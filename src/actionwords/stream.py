@@ -52,12 +52,6 @@ class ProtocolConfig:
     command per episode from the posture box, ended at the first step at which it succeeds."""
     train_restart_share: float = 0.2
     """training: share of commands that start a new stream from a random workspace posture."""
-    train_near_share: float = 0.0
-    """training: share of commands that start a new stream from a posture with the fingertip near the
-    command's goal (a start curriculum; 0: off)."""
-    train_near_radius: tuple[float, float] = (0.05, 0.05)
-    """training: ... within this distance of the goal (m), growing linearly from the first value at the
-    plan's start to the second at its end."""
     train_switch_share: float = 0.25
     """training: share of commands that change to another command in mid-window."""
     switch_first_step: int = 5
@@ -78,11 +72,6 @@ class ProtocolConfig:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
         if not 0 <= self.switch_first_step <= self.switch_last_step:
             raise ValueError("protocol.switch_first_step <= protocol.switch_last_step needed, both >= 0")
-        if not 0.0 <= self.train_near_share <= 1.0:
-            raise ValueError(f"protocol.train_near_share must be in [0, 1], got {self.train_near_share!r}")
-        if len(self.train_near_radius) != 2 or not all(0.0 < r <= 0.5 for r in self.train_near_radius):
-            raise ValueError("protocol.train_near_radius needs two distances in (0, 0.5] m (start, end), got "
-                             f"{self.train_near_radius!r}")
         for key in ("chain_length", "rest_episodes_per_combo"):
             if getattr(self, key) < 1:
                 raise ValueError(f"protocol.{key} must be >= 1, got {getattr(self, key)!r}")
@@ -133,15 +122,10 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
     for i, (a, s, si) in enumerate(plan):
         agent.schedule(i / max(1, n - 1))
         restart = i == 0 or rng.random() < protocol.train_restart_share
-        near = protocol.train_near_share > 0 and rng.random() < protocol.train_near_share
-        restart = restart or near
         if restart:
             scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
         si = scene_index
         options = _options(a, s, scenes[si], target_code, None if restart else "keep")
-        if near:
-            r0, r1 = protocol.train_near_radius
-            options["near"] = r0 + (r1 - r0) * i / max(1, n - 1)
         goal_slot = s
         if attend and target_code is not None:
             goal_slot = int(np.argmax(options["target_code"]))

@@ -79,10 +79,6 @@ OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", N_JOINTS), ("touch", 1), ("ac
                                            ("target", N_SLOTS))
 #: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
 HAND_BLOCK = ("hand", 3)
-#: with ``observe_target``: the fingertip's position relative to the target object's centre, in units of 20 cm
-TARGET_OFFSET_BLOCK = ("offset", 3)
-#: with ``observe_phase``: the steps since the command came, as a share of the window, from -1 to 1
-PHASE_BLOCK = ("phase", 1)
 OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
 
 
@@ -90,8 +86,7 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
     n_target = vocab.n_slots if config.target_input == "slot" else 2
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
-    return (blocks + ((HAND_BLOCK,) if config.observe_hand else ())
-            + ((TARGET_OFFSET_BLOCK,) if config.observe_target else ()) + ((PHASE_BLOCK,) if config.observe_phase else ()))
+    return blocks + ((HAND_BLOCK,) if config.observe_hand else ())
 
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
@@ -116,10 +111,6 @@ class EnvConfig:
     max_hand_step: float = 0.0  # a speed governor: a joint change that would move the fingertip farther than this
     # (m, to first order) in one step is scaled down, its direction kept (0: off, the paper's arm)
     governed_actions: tuple[str, ...] = ()  # ... while the command is one of these verbs (empty: every verb)
-    governor_radius: float = 0.0  # ... and only while the fingertip is within this distance (m) of an object's top
-    # (speed and separation monitoring: slow near objects, free elsewhere; 0: everywhere)
-    action_exponent: float = 1.0  # an action value a moves its joint by sign(a) |a|^action_exponent of the
-    # largest change: 1, in proportion (the paper); above 1, finer steps near stillness, the same top speed
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
     init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
@@ -130,9 +121,6 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
-    observe_target: bool = False  # add the fingertip's position relative to the centre of the object the target
-    # code picks (its slot's object, where it is now: what a tracking eye would see), 3 more inputs
-    observe_phase: bool = False  # add how long ago the command came (steps / episode_steps, 0..1 as -1..1), 1 input
     target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot of the
     # true slot or of the localizer's answer: the paper's); "position", the centre of the slot the code picks, x and
     # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
@@ -150,8 +138,6 @@ class EnvConfig:
             raise ValueError("env.frame_skip must be >= 1")
         if not 0 < self.max_joint_delta_deg <= 45:
             raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
-        if not (is_real(self.action_exponent) and 1.0 <= self.action_exponent <= 5.0):
-            raise ValueError(f"env.action_exponent must be a number in [1, 5], got {self.action_exponent!r}")
         if not (is_real(self.max_hand_step) and self.max_hand_step >= 0):
             raise ValueError(f"env.max_hand_step must be a distance >= 0 (m), got {self.max_hand_step!r}")
         if isinstance(self.governed_actions, str) or not all(isinstance(v, str) for v in self.governed_actions):
@@ -220,10 +206,6 @@ class ICubTableEnv(gym.Env):
         self._obs_action = self._obs[self._slices["action"]]
         self._obs_target = self._obs[self._slices["target"]]
         self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
-        self._obs_offset = self._obs[self._slices["offset"]] if "offset" in self._slices else None
-        self._obs_phase = self._obs[self._slices["phase"]] if "phase" in self._slices else None
-        self._command_steps = 0  # steps since the command came (set_command)
-        self._seen_object = 0  # the object the target code picks (observe_target)
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -236,7 +218,6 @@ class ICubTableEnv(gym.Env):
         self.slot = 0
         self.target_code = one_hot(0, self.vocab.n_slots)
         self._target_obs = self.target_code  # the observation's target block for the command (set_command)
-        self._top_offsets = np.array([[0.0, 0.0, self.world._rest_z[s]] for s in self.world.shapes])
         self._table_centre = np.array([*self.world.slot_xy.mean(axis=0), self.world.table_height])
         self.goal: Goal | None = None
         self.memory = EpisodeMemory(len(self.world.shapes))
@@ -260,11 +241,6 @@ class ICubTableEnv(gym.Env):
         slot = options.get("slot")
         slot = int(rng.integers(self.vocab.n_slots)) if slot is None else self.vocab.slot_index(slot)
         arm = options.get("arm")
-        near = options.get("near")
-        if near is not None and arm is None:  # a posture with the fingertip near this command's goal
-            self.world.reset(scene, self._init_low)
-            self.set_command(action, slot, options.get("target_code"))
-            arm = self.sample_posture_near(rng, self.goal.point, float(near))
         keep = isinstance(arm, str) and arm == "keep"
         if keep:  # objects back to their slots, the arm where it is
             arm = self.world.arm_angles()
@@ -284,11 +260,8 @@ class ICubTableEnv(gym.Env):
 
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
-        p = self.config.action_exponent
-        if p != 1.0:
-            a = np.sign(a) * np.abs(a) ** p
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
-        if self.config.max_hand_step > 0.0 and self._governed and self._near_objects():
+        if self.config.max_hand_step > 0.0 and self._governed:
             reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (self._delta * a)))
             if reach > self.config.max_hand_step:
                 scale = self.config.max_hand_step / reach
@@ -296,16 +269,11 @@ class ICubTableEnv(gym.Env):
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
         sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
-        if p != 1.0:  # ... in the actor's units
-            applied = np.sign(applied) * np.abs(applied) ** (1.0 / p)
         self.steps += 1
-        self._command_steps += 1
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)
         terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
                              self.memory.last_displacement, self.memory)
-        if self.config.reward.w_effort > 0.0:
-            terms["effort"] = -self.config.reward.w_effort * float(a @ a) / len(a)
         self.memory.update(snap)
         self.memory.last_distance = d
         ok = self.is_success(snap)
@@ -361,8 +329,6 @@ class ICubTableEnv(gym.Env):
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
-        self._command_steps = 0
-        self._seen_object = w.shapes.index(w.shape_in_slot(int(np.argmax(target_code))))
 
     def sample_posture(self, rng: np.random.Generator, region: str = "box", max_tries: int = 20000) -> np.ndarray:
         """A random posture of ``region`` (``INIT_REGIONS``) with the arm clear of the table and the objects.
@@ -385,31 +351,6 @@ class ICubTableEnv(gym.Env):
                 return q
         raise ValueError(f"no posture of region {region!r} keeps the arm clear of everything ({max_tries} tries); "
                          f"check env.init_low_deg/init_high_deg, env.workspace_low/high and env.rest_max_x")
-
-    def sample_posture_near(self, rng: np.random.Generator, point: np.ndarray, radius: float,
-                            max_tries: int = 50000) -> np.ndarray:
-        """A random posture (joint angles uniform over their ranges) with the fingertip within ``radius`` of
-        ``point`` and the arm clear of the table and the objects (a training curriculum's start: no joint
-        angles are computed for the point, postures are drawn and kept or not).  ``ValueError`` if none is
-        found."""
-        w = self.world
-        for _ in range(max_tries):
-            q = rng.uniform(w.joint_low, w.joint_high)
-            w.pose_arm(q)
-            d = w.hand_position() - point
-            if float(d @ d) <= radius * radius and not w.arm_in_collision():
-                return q
-        raise ValueError(f"no posture puts the fingertip within {radius} m of {np.round(point, 3).tolist()} with "
-                         f"the arm clear of everything ({max_tries} tries)")
-
-    def _near_objects(self) -> bool:
-        """Whether the speed governor holds here: everywhere, or within ``governor_radius`` of an object's top."""
-        r = self.config.governor_radius
-        if r <= 0.0:
-            return True
-        w = self.world
-        d = w.object_positions() + self._top_offsets - w.hand_position()
-        return bool(np.min(np.einsum("ij,ij->i", d, d)) <= r * r)
 
     def _in_region(self, hand: np.ndarray, region: str) -> bool:
         w, c = self.world, self.config
@@ -466,10 +407,6 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
-        if self._obs_offset is not None:
-            self._obs_offset[:] = np.clip((snap.hand - snap.positions[self._seen_object]) / 0.2, -1.0, 1.0)
-        if self._obs_phase is not None:
-            self._obs_phase[0] = 2.0 * min(self._command_steps / self.config.episode_steps, 1.0) - 1.0
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:
