@@ -154,10 +154,11 @@ def test_act_refuses_a_switch_it_cannot_make(quick_run, tmp_path, main):
     assert "first-success protocol" in proc.stderr
 
 
-def test_evaluate_json_reproduces_metrics(quick_run):
-    proc = aw("evaluate", quick_run, "--json")
-    assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout) == json.loads((quick_run / "metrics.json").read_text())
+def test_evaluate_json_reproduces_metrics_with_any_number_of_jobs(quick_run):
+    for jobs in ("1", "2"):
+        proc = aw("evaluate", quick_run, "--json", "--jobs", jobs)
+        assert proc.returncode == 0, proc.stderr
+        assert json.loads(proc.stdout) == json.loads((quick_run / "metrics.json").read_text())
     proc = aw("evaluate", quick_run, "--seed", 9)
     assert proc.returncode == 0 and "localizer" in proc.stdout and "(seed 9)" in proc.stdout
 

@@ -1,7 +1,7 @@
 """The ``actionwords`` command.
 
     actionwords train [--config FILE] [--seed N] [--out DIR] [--quick] [--no-progress] [--jobs J]
-    actionwords evaluate DIR [--seed N] [--json] [--no-progress]
+    actionwords evaluate DIR [--seed N] [--json] [--no-progress] [--jobs J]
     actionwords act DIR "COMMAND" [--then COMMAND ...] [--switch-at K] [--scene SCENE] [--seed N]
                     [--video FILE] [--json] [--verbose] [--no-progress]
     actionwords report DIR
@@ -75,6 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
                                               "metrics.json)")
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     e.add_argument("--no-progress", action="store_true", help="one line per finished stage instead of progress bars")
+    e.add_argument("--jobs", type=_positive, help="processes for the evaluations that can run side by side (default "
+                                                 "as for train; the metrics are the same for any value)")
 
     a = sub.add_parser("act", help="give the robot commands in one scene; the namer names them step by step")
     a.add_argument("run_dir", metavar="DIR")
@@ -244,7 +246,10 @@ def cmd_evaluate(args) -> int:
     from actionwords.experiment.evaluate import evaluate_run
     from actionwords.jsonio import dumps
 
-    metrics = evaluate_run(args.run_dir, seed=args.seed, progress=_progress(args, default=not args.json))
+    from actionwords.experiment.jobs import default_jobs
+
+    metrics = evaluate_run(args.run_dir, seed=args.seed, progress=_progress(args, default=not args.json),
+                           jobs=args.jobs or default_jobs())
     if args.json:
         sys.stdout.write(dumps(metrics))
     else:

@@ -301,9 +301,10 @@ def namer_records(namers: dict[str, ActionNamer], results, inputs, commands, sce
     return rec
 
 
-def evaluate_run(run_dir: str | os.PathLike, seed: int | None = None, progress: bool = False) -> dict:
+def evaluate_run(run_dir: str | os.PathLike, seed: int | None = None, progress: bool = False, jobs: int = 1) -> dict:
     """Every evaluation again on a trained run (postures from ``seed``; default the run's, which reproduces
-    ``metrics.json``).  Writes nothing."""
+    ``metrics.json``), its parts in ``jobs`` processes side by side (the same metrics for any value).  Writes
+    nothing."""
     run = load_run(run_dir)
     cfg = run.config
     eval_seed = cfg.seed if seed is None else int(seed)
@@ -317,5 +318,6 @@ def evaluate_run(run_dir: str | os.PathLike, seed: int | None = None, progress: 
     training = {"episodes_trained": dig(run.metrics, "action.episodes_trained")}
     if isinstance(dig(run.metrics, "action.training"), dict):
         training["training"] = run.metrics["action"]["training"]
-    metrics, _ = measure(run.model, data, split, eval_seed, prog, training)
+    with Jobs(jobs, imports=cfg.world.task_modules) as pool:
+        metrics, _ = measure(run.model, data, split, eval_seed, prog, training, jobs=pool)
     return metrics
