@@ -115,6 +115,7 @@ RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"):
            ("lift", "enabled"): False,
            ("env", "observe_target"): False, ("env", "observe_phase"): False, ("env", "action_exponent"): 1.0,
            ("env", "governor_radius"): 0.0, ("env", "reward", "w_effort"): 0.0, ("protocol", "train_near_share"): 0.0,
+           ("env", "touch_input"): "binary",
            **{("cacla", k): v for k, v in CACLA_RETIRED_KEYS.items()}}
 
 #: retired keys that did nothing, whatever their value, while the retired switch they belong to was off
@@ -124,6 +125,7 @@ RETIRED_WITH = {("env", "reward", k): ("env", "reward", "push_path")
 RETIRED_WITH.update({("cacla", k): ("cacla", switch) for k, switch in CACLA_RETIRED_WITH.items()})
 RETIRED_WITH[("env", "reward", "lift_height")] = ("env", "reward", "lift_weight")
 RETIRED_WITH[("protocol", "train_near_radius")] = ("protocol", "train_near_share")
+RETIRED_WITH[("env", "touch_scale")] = ("env", "touch_input")
 #: retired sections: the section goes when its switch (in ``RETIRED``) is off, whatever its other keys say
 RETIRED_SECTIONS = {("lift",): ("lift", "enabled")}
 

@@ -126,9 +126,6 @@ class EnvConfig:
     # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
     # any table
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
-    touch_input: str = "binary"  # the actor's touch input: "binary", the sensor's 0/1 (the paper); "graded",
-    # 1 - exp(-force / touch_scale), which grows with the contact force instead of switching
-    touch_scale: float = 0.5  # newtons, for touch_input = "graded"
     terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions (verbs of registered
     # tasks; those the run does not have never occur)
@@ -150,9 +147,6 @@ class EnvConfig:
                              "(env.max_hand_step = 0)")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
-        if self.touch_input not in ("binary", "graded") or not self.touch_scale > 0:
-            raise ValueError(f"env.touch_input must be 'binary' or 'graded' (env.touch_scale > 0), got "
-                             f"{self.touch_input!r}")
         if self.target_input not in TARGET_INPUTS:
             raise ValueError(f"env.target_input must be one of {', '.join(TARGET_INPUTS)}, got {self.target_input!r}")
         if len(self.init_low_deg) != N_JOINTS or len(self.init_high_deg) != N_JOINTS:
@@ -215,7 +209,6 @@ class ICubTableEnv(gym.Env):
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
-        self._graded_touch = self.config.touch_input == "graded"
         self._governed = True  # the speed governor applies to the command in force (set_command)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
         self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
@@ -411,10 +404,7 @@ class ICubTableEnv(gym.Env):
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
         np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0, out=self._obs_arm)
-        if self._graded_touch:
-            self._obs_touch[0] = 1.0 - np.exp(-self.world.touch_force() / self.config.touch_scale)
-        else:
-            self._obs_touch[0] = snap.touch
+        self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
