@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 
@@ -95,6 +96,46 @@ class CriticReplay(CaclaAgent):
         return out
 
 
+class CriticTraces(CaclaAgent):
+    """CACLA whose critic learns by TD(lambda) with accumulating eligibility traces over all its weights; the
+    actor's rule is CACLA's, on the same one-step TD error.  The traces are cleared wherever the stream jumps (a
+    new command, a restart: the observation is not the last step's next one).  A probe (docs/action.md), not an
+    option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, lam: float):
+        super().__init__(n_obs, n_act, config, rng)
+        self.lam = float(lam)
+        self.traces = {k: np.zeros_like(v) for k, v in self.critic.params().items()}
+        self._last_next = None
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c, net = self.config, self.critic
+        if self._last_next is None or not np.array_equal(obs, self._last_next):
+            for e in self.traces.values():
+                e[...] = 0.0
+        h = np.tanh(net.W1 @ obs + net.b1)
+        v = float((net.W2 @ h + net.b2)[0])
+        v_next = 0.0 if terminated else self.value(next_obs)
+        delta = reward + c.gamma * v_next - v
+        dh = net.W2[0] * (1.0 - h * h)  # dV/d(hidden pre-activation)
+        grads = {"W2": h[None, :], "b2": np.ones(1), "W1": np.outer(dh, obs), "b1": dh}
+        lr = c.critic_lr * self.lr_scale
+        for k, param in net.params().items():
+            e = self.traces[k]
+            e *= c.gamma * self.lam
+            e += grads[k]
+            param += lr * delta * e
+        self._last_next = None if terminated else next_obs.copy()
+        n_updates = 0
+        if delta > 0.0:
+            n_updates = int(math.ceil(delta / math.sqrt(self.var))) if c.variance_scaled else 1
+            for _ in range(n_updates):
+                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
+        if c.variance_scaled:
+            self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
+        return delta, n_updates
+
+
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
     scaled it down (``info["governor_scale"]``), joint limits applied, so that the actor learns the movement it
@@ -111,7 +152,8 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0):
+def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
+                critic_lambda: float = 0.0):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
@@ -121,6 +163,9 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     t0 = time.time()
     if per_verb:
         agent = ActorPerVerb(env, cfg.cacla, component_rng(seed, "cacla.init"))
+    elif critic_lambda:
+        agent = CriticTraces(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                             component_rng(seed, "cacla.init"), critic_lambda)
     elif critic_replay:
         agent = CriticReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                              component_rng(seed, "cacla.init"), critic_replay)
@@ -132,8 +177,9 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     return cfg, env, agent, time.time() - t0
 
 
-def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0) -> dict:
-    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay)
+def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
+          critic_lambda: float = 0.0) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda)
     scenes, pr = all_scenes(), cfg.protocol
     chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 20, component_rng(seed, "e1"), 36, pr.chain_length),
                           pr.chain_length, scenes, component_rng(seed, "e2"), pr)
@@ -150,7 +196,8 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
             "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
-                     **({"critic_replay": critic_replay} if critic_replay else {})}}
+                     **({"critic_replay": critic_replay} if critic_replay else {}),
+                     **({"critic_lambda": critic_lambda} if critic_lambda else {})}}
 
 
 def main(argv=None) -> int:
@@ -162,8 +209,12 @@ def main(argv=None) -> int:
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
     p.add_argument("--critic-replay", type=int, default=0, metavar="K",
                    help="K extra critic updates a step on replayed transitions (a probe; 0: off)")
+    p.add_argument("--critic-lambda", type=float, default=0.0, metavar="L",
+                   help="the critic learns by TD(L) with eligibility traces (a probe; 0: TD(0), CACLA's)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
+    if not 0.0 <= args.critic_lambda < 1.0:
+        p.error("--critic-lambda must be in [0, 1)")
     overrides = {}
     for kv in args.overrides:
         key, sep, value = kv.partition("=")
@@ -175,7 +226,7 @@ def main(argv=None) -> int:
             p.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
     try:
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
-                                args.critic_replay)))
+                                args.critic_replay, args.critic_lambda)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
