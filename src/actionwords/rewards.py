@@ -64,8 +64,6 @@ class RewardConfig:
     # shaping
     w_distance: float = 0.5
     w_approach: float = 20.0  # weight of the step's decrease of the distance (potential-style shaping)
-    approach_cap: float = 0.0  # the approach term pays for at most this much progress in one step (m; 0: no
-    # cap), so that a faster arrival pays no more than one at this speed
     w_near: float = 1.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
     near_scale: float = 0.02
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
@@ -131,10 +129,7 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     if config.w_near > 0:
         terms["near"] = config.w_near * float(np.exp(-((d / config.near_scale) ** 2)))
     if config.w_approach > 0 and last_distance is not None:
-        progress = last_distance - d
-        if config.approach_cap > 0.0 and progress > config.approach_cap:
-            progress = config.approach_cap
-        terms["approach"] = config.w_approach * progress / config.distance_scale
+        terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
     task.terms(terms, snap, goal, config, last_displacement)
     terms["fallen"] = -config.fall_penalty * float(np.count_nonzero(snap.fallen) > 0)
     if config.disturb_penalty > 0 and memory is not None:
