@@ -187,3 +187,39 @@ def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_act
         assert (env.vocab.actions[env.action_index], env.slot) == ("touch", 2) and res["success"]
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_td_lambda_probe_critic_is_cacla_at_lambda_0_and_carries_credit_back_above_it():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_probe import CriticTraces
+
+        from actionwords.cacla import CaclaAgent, CaclaConfig
+
+        def run(agent, rng):
+            obs = rng.uniform(-1, 1, 11)
+            for _ in range(100):
+                nxt = rng.uniform(-1, 1, 11) if rng.random() < 0.1 else np.clip(obs + rng.normal(0, 0.05, 11), -1, 1)
+                agent.update(obs, rng.uniform(-1, 1, 4), float(rng.normal()), nxt, False)
+                obs = nxt
+            return agent
+
+        plain = run(CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0)), np.random.default_rng(1))
+        zero = run(CriticTraces(11, 4, CaclaConfig(), np.random.default_rng(0), 0.0), np.random.default_rng(1))
+        for a, b in ((plain.critic, zero.critic), (plain.actor, zero.actor)):
+            for k, v in a.params().items():
+                np.testing.assert_allclose(b.params()[k], v, atol=1e-9)
+        # a chain of five states with its one reward at the end: the traces carry it back to the first faster
+        states = [np.eye(11)[i] for i in range(6)]
+        gains = {}
+        for lam in (0.0, 0.9):
+            agent = CriticTraces(11, 4, CaclaConfig(), np.random.default_rng(0), lam)
+            before = agent.value(states[0])
+            for _ in range(3):
+                for i in range(5):
+                    agent.update(states[i], np.zeros(4), float(i == 4), states[i + 1], i == 4)
+            gains[lam] = agent.value(states[0]) - before
+        assert gains[0.9] > 2 * gains[0.0] > 0
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))

@@ -244,9 +244,8 @@ def summary_lines(m: dict) -> str:
 
 def cmd_evaluate(args) -> int:
     from actionwords.experiment.evaluate import evaluate_run
-    from actionwords.jsonio import dumps
-
     from actionwords.experiment.jobs import default_jobs
+    from actionwords.jsonio import dumps
 
     metrics = evaluate_run(args.run_dir, seed=args.seed, progress=_progress(args, default=not args.json),
                            jobs=args.jobs or default_jobs())
