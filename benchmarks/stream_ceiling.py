@@ -22,6 +22,9 @@ so its line compares with the probes' lines of docs/action.md, and adds the mean
 on the same commands:
 
     python benchmarks/stream_ceiling.py --seed 0 [--against-learner] [KEY=VALUE ...]
+    python benchmarks/stream_ceiling.py --seed 0 --config configs/scaled.toml    # a configured world
+
+- pull (a configured world's verb): push's slide from the far side, towards the shoulder.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import numpy as np
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.config import Config, with_overrides
+from actionwords.config import Config, load_config, with_overrides
 from actionwords.lexicon import ACTIONS, all_scenes
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
@@ -69,9 +72,11 @@ class ScriptedArm:
         top = float(w.object_top(w.shapes[g.target])[2])
         safe = top + SAFE
         up = [np.array([hand[0], hand[1], max(hand[2], safe)])]
-        if g.action == "push":
+        if g.action in ("push", "pull"):  # pull: the same slide from the far side, towards the shoulder
             d = centre[:2] - g.shoulder
             d /= np.linalg.norm(d)
+            if g.action == "pull":
+                d = -d
             behind = centre[:2] - BEHIND * d
             end = centre[:2] + THROUGH * d
             low = centre[2] + PUSH_LIFT
@@ -94,10 +99,10 @@ class ScriptedArm:
         return a / peak if peak > 1.0 else a  # the direction kept at the arm's top speed
 
 
-def returns_by_verb(results: list[dict]) -> dict:
+def returns_by_verb(results: list[dict], verbs=ACTIONS) -> dict:
     """The mean return of a window (the sum of its rewards) by verb, over its successes and its failures."""
     out = {}
-    for a, verb in enumerate(ACTIONS):
+    for a, verb in enumerate(verbs):
         rows = [r for r in results if r["action"] == a]
         out[verb] = {kind: (round(float(np.mean([r["return"] for r in sel])), 1) if sel else None)
                      for kind, sel in (("all", rows), ("succeeded", [r for r in rows if r["success"]]),
@@ -105,27 +110,34 @@ def returns_by_verb(results: list[dict]) -> dict:
     return out
 
 
-def measure(env, agent, seed: int, protocol, name: str, overrides: dict) -> dict:
-    """``benchmarks/stream_probe.py``'s greedy evaluation of ``agent``, with the windows' returns."""
-    scenes, pr = all_scenes(), protocol
-    chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 20, component_rng(seed, "e1"), 36, pr.chain_length),
+def measure(env, agent, seed: int, protocol, name: str, overrides: dict, scenes=None) -> dict:
+    """``benchmarks/stream_probe.py``'s greedy evaluation of ``agent``, with the windows' returns: the paper's
+    pairs and scenes, or, with ``scenes``, every (verb, slot) pair of the env's vocabulary on those scenes."""
+    vocab, pr = env.vocab, protocol
+    combos = ALL_COMBOS if scenes is None else [(a, s) for a in range(vocab.n_actions) for s in range(vocab.n_slots)]
+    scenes = all_scenes() if scenes is None else scenes
+    n = len(scenes)
+    chains = S.run_chains(env, agent, S.stream_plan(combos, 20, component_rng(seed, "e1"), n, pr.chain_length),
                           pr.chain_length, scenes, component_rng(seed, "e2"), pr)
-    rest = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 5, component_rng(seed, "e3"), 36), 1, scenes,
+    rest = S.run_chains(env, agent, S.stream_plan(combos, 5, component_rng(seed, "e3"), n), 1, scenes,
                         component_rng(seed, "e4"), pr, start="rest")
-    switches = S.run_switches(env, agent, S.stream_plan(ALL_COMBOS, 10, component_rng(seed, "e5"), 36), ALL_COMBOS,
+    switches = S.run_switches(env, agent, S.stream_plan(combos, 10, component_rng(seed, "e5"), n), combos,
                               scenes, component_rng(seed, "e6"), pr)
-    m = S.summarize_commands(chains)
+    m = S.summarize_commands(chains, vocab)
     return {"probe": name, "seed": seed, "overall": m["success_rate"],
-            **{a: m["by_action"][a] for a in ACTIONS}, "rest": S.summarize_commands(rest)["success_rate"],
-            "switch": S.switch_summary(switches)["success_rate"],
+            **{a: m["by_action"][a] for a in vocab.actions},
+            "rest": S.summarize_commands(rest, vocab)["success_rate"],
+            "switch": S.switch_summary(switches, vocab)["success_rate"],
             "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
             "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
-            "returns": returns_by_verb(chains), "over": overrides}
+            "returns": returns_by_verb(chains, vocab.actions), "over": overrides}
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--config", metavar="FILE", help="a world config (e.g. configs/scaled.toml): every (verb, slot) "
+                                                   "pair of its table on its scenes, the scripted arm only")
     p.add_argument("--against-learner", action="store_true",
                    help="also train the probe's CACLA actor (stream_probe.py) and measure it on the same commands")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
@@ -136,9 +148,14 @@ def main(argv=None) -> int:
         if not sep:
             p.error(f"{kv!r} is not KEY=VALUE")
         overrides[key] = json.loads(value)
-    cfg = with_overrides(Config(), {"seed": args.seed, **overrides})
-    env = ICubTableEnv(cfg.env)
-    print(json.dumps(measure(env, ScriptedArm(env), args.seed, cfg.protocol, "scripted", overrides)))
+    if args.config and args.against_learner:
+        p.error("--against-learner measures the paper's world only; leave out --config")
+    base = load_config(args.config) if args.config else Config()
+    cfg = with_overrides(base, {"seed": args.seed, **overrides})
+    env = ICubTableEnv(cfg.env, vocab=cfg.vocabulary)
+    over = {**({"config": args.config} if args.config else {}), **overrides}
+    print(json.dumps(measure(env, ScriptedArm(env), args.seed, cfg.protocol, "scripted", over,
+                             cfg.scenes() if args.config else None)))
     env.close()
     if args.against_learner:
         from stream_probe import train_agent  # this folder
