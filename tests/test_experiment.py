@@ -377,5 +377,18 @@ def test_jobs_graph_here_and_in_workers():
     assert not multiprocessing.active_children()
 
 
-def test_default_jobs_is_two_or_the_cpus():
-    assert jobs_mod.default_jobs() == min(2, jobs_mod.usable_cpus()) >= 1
+@pytest.mark.parametrize("cpus,expected", [({0}, 1), ({0, 1}, 2), (set(range(16)), 2)])
+def test_default_jobs_is_two_or_one_on_a_single_cpu(monkeypatch, cpus, expected):
+    monkeypatch.setattr(jobs_mod.os, "sched_getaffinity", lambda pid: cpus, raising=False)
+    assert jobs_mod.default_jobs() == expected
+
+
+def test_usable_cpus_falls_back_to_the_cpu_count_without_affinity(monkeypatch):
+    def no_affinity(pid):
+        raise OSError("not supported")
+
+    monkeypatch.setattr(jobs_mod.os, "sched_getaffinity", no_affinity, raising=False)
+    monkeypatch.setattr(jobs_mod.os, "cpu_count", lambda: None)
+    assert jobs_mod.usable_cpus() == 1
+    monkeypatch.setattr(jobs_mod.os, "cpu_count", lambda: 6)
+    assert jobs_mod.usable_cpus() == 6
