@@ -223,3 +223,20 @@ def test_the_td_lambda_probe_critic_is_cacla_at_lambda_0_and_carries_credit_back
         assert gains[0.9] > 2 * gains[0.0] > 0
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_paired_against_summary_matches_seeds_by_number_and_refuses_no_common_seed():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        from paired_against_summary import paired
+
+        summary = {"seeds": [3, 5, 7], "metrics": {"action.success_rate": {"values": [0.2, 0.4, 0.3]}}}
+        runs = {7: {"action": {"success_rate": 0.5}}, 3: {"action": {"success_rate": 0.1}}}
+        r = paired(runs, summary)["action.success_rate"]
+        assert r["seeds"] == 2 and r["better"] == 1 and r["worse"] == 1
+        assert abs(r["difference"] - 0.05) < 1e-12 and abs(r["summary"] - 0.25) < 1e-12
+        assert abs(r["ci95_half"] - 12.706 * 0.15) < 1e-3  # t(1) x sd / sqrt(2), sd = 0.15 sqrt(2)
+        with pytest.raises(ValueError, match="no seed in common"):
+            paired({1: {}}, summary)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
