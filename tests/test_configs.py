@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from actionwords.config import Config, load_config, read_file
+from actionwords.config import QUICK_OVERRIDES, Config, load_config, read_file
 from actionwords.experiment.train import train_run
 
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"))
@@ -21,6 +21,11 @@ def test_there_are_named_configs():
 def test_each_config_trains_with_the_quick_budget(path, tmp_path):
     assert load_config(path, seed=1) != load_config(None, seed=1), "a named config must change something"
     config = load_config(path, seed=1, quick_budget=True)
+    if config == load_config(None, seed=1, quick_budget=True):
+        # a budget config (configs/budget400.toml): --quick overrides all it sets, so its quick run is the
+        # default's, which other tests train; check that this is why
+        assert set(_flat(read_file(path))) <= set(QUICK_OVERRIDES)
+        return
     out = train_run(config, tmp_path / "run", progress=False)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["quick"] is True and metrics["seed"] == 1
