@@ -27,28 +27,19 @@ import time
 import mujoco
 import numpy as np
 
+from actionwords.bench import replay_data
 from actionwords.world.env import ICubTableEnv
 from actionwords.world.physics import scene_xml_path
 
 
 def breakdown(n_steps: int, block: int) -> dict:
-    envs = [ICubTableEnv() for _ in range(3)]
-    for env in envs:
-        env.reset(seed=0)
-    env, world = envs[0], envs[1].world
-    frame_skip = env.config.frame_skip
-    full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty(mujoco.mj_stateSize(env.world.model, full))
-    mujoco.mj_getState(env.world.model, env.world.data, state, full)
-    sensed_m = envs[2].world.model
+    env, replay = ICubTableEnv(), ICubTableEnv()
+    for e in (env, replay):
+        e.reset(seed=0)
+    world, frame_skip = replay.world, env.config.frame_skip
+    sensed_m = world.model  # a second MjData of the world's own model, its contact sensors included
     bare_m = mujoco.MjModel.from_xml_path(scene_xml_path())
-    datas = []
-    for m in (sensed_m, bare_m):
-        d = mujoco.MjData(m)
-        mujoco.mj_setState(m, d, state, full)
-        d.qacc_warmstart[:] = env.world.data.qacc_warmstart
-        d.ctrl[:] = env.world.data.ctrl
-        datas.append(d)
+    datas = [replay_data(env.world, m) for m in (sensed_m, bare_m)]
     actions = np.random.default_rng(0).uniform(-1, 1, (n_steps, env.action_space.shape[0]))
     sent = np.empty((n_steps, env.world.model.nu))
     spent = dict.fromkeys(("env", "world", "sensed", "bare"), 0.0)

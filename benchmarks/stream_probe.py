@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 
@@ -126,14 +125,7 @@ class CriticTraces(CaclaAgent):
             e += grads[k]
             param += lr * delta * e
         self._last_next = None if terminated else next_obs.copy()
-        n_updates = 0
-        if delta > 0.0:
-            n_updates = int(math.ceil(delta / math.sqrt(self.var))) if c.variance_scaled else 1
-            for _ in range(n_updates):
-                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
-        if c.variance_scaled:
-            self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
-        return delta, n_updates
+        return delta, self.actor_update(obs, action, delta)
 
 
 def learn_commanded(env) -> None:

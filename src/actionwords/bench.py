@@ -40,6 +40,21 @@ def _timeit(fn, n: int) -> float:
     return (time.perf_counter() - t) / n
 
 
+def replay_data(world, model):
+    """A new ``MjData`` of ``model`` in ``world``'s state, warm start and controls: stepping it with the targets
+    the world is sent replays the world's substeps (``model`` the world's own, or the scene file's)."""
+    import mujoco
+
+    full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state = np.empty(mujoco.mj_stateSize(world.model, full))
+    mujoco.mj_getState(world.model, world.data, state, full)
+    d = mujoco.MjData(model)
+    mujoco.mj_setState(model, d, state, full)
+    d.qacc_warmstart[:] = world.data.qacc_warmstart
+    d.ctrl[:] = world.data.ctrl
+    return d
+
+
 def bench_env(n_steps: int = 2000, block: int = 50) -> dict:
     """One timing of the environment step against the bare physics of the same substeps.
 
@@ -60,14 +75,8 @@ def bench_env(n_steps: int = 2000, block: int = 50) -> dict:
     actions = rng.uniform(-1, 1, (n_steps, env.action_space.shape[0]))
     env.reset(seed=0)
     w = env.world
-    full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty(mujoco.mj_stateSize(w.model, full))
-    mujoco.mj_getState(w.model, w.data, state, full)
     bare_m = mujoco.MjModel.from_xml_path(scene_xml_path())
-    bare_d = mujoco.MjData(bare_m)
-    mujoco.mj_setState(bare_m, bare_d, state, full)
-    bare_d.qacc_warmstart[:] = w.data.qacc_warmstart
-    bare_d.ctrl[:] = w.data.ctrl
+    bare_d = replay_data(w, bare_m)
     frame_skip = env.config.frame_skip
     sent = np.empty((n_steps, w.model.nu))
     ctrl = w.data.ctrl

@@ -173,6 +173,12 @@ class CaclaAgent:
         v_next = 0.0 if terminated else self.value(next_obs)
         delta = reward + c.gamma * v_next - v
         self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+        return delta, self.actor_update(obs, action, delta)
+
+    def actor_update(self, obs, action, delta: float) -> int:
+        """CACLA's actor rule for the TD error ``delta`` (CACLA+Var: ceil(delta / sqrt(var)) steps towards
+        ``action``, only where delta > 0; then the running variance of delta); returns the steps made."""
+        c = self.config
         n_updates = 0
         if delta > 0.0:
             if c.variance_scaled:
@@ -183,7 +189,7 @@ class CaclaAgent:
                 self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
         if c.variance_scaled:
             self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
-        return delta, n_updates
+        return n_updates
 
     # -------------------------------------------------------------- save/load
     def save(self, path: str | os.PathLike) -> None:
