@@ -3,7 +3,7 @@
 For comparing a new sweep with one whose run folders are not at hand, only its ``summary.json`` (as
 docs/results/ keeps them: each metric's ``values`` in the order of its ``seeds``).  Prints, per metric, the
 summary's mean and the new runs' over the seeds both have, the mean paired difference (new - summary) with
-its 95% t interval (``analysis.stats.t_quantile``, sd with ddof 1), and the seeds better and worse.
+its 95% t interval (``analysis.stats.mean_ci``), and the seeds better and worse.
 
     python benchmarks/paired_against_summary.py runs/sweep10-budget400-slow --against docs/results/sweep10-stream-today.json
 """
@@ -11,13 +11,12 @@ its 95% t interval (``analysis.stats.t_quantile``, sd with ddof 1), and the seed
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from actionwords.analysis.stats import t_quantile
+from actionwords.analysis.stats import mean_ci
 from actionwords.jsonio import dig, read_json
 
 KEYS = ("action.success_rate", "action.by_action.point", "action.by_action.touch", "action.by_action.push",
@@ -39,9 +38,10 @@ def paired(runs: dict[int, dict], summary: dict, keys=KEYS) -> dict[str, dict]:
         old = np.array([values[base_seeds.index(s)] for s in seeds], dtype=float)
         new = np.array([dig(runs[s], key) for s in seeds], dtype=float)
         d = new - old
-        half = t_quantile(len(d) - 1) * float(d.std(ddof=1)) / math.sqrt(len(d)) if len(d) > 1 else float("nan")
+        ci = mean_ci(d.tolist())
+        half = ci["ci95"][1] - ci["mean"] if ci["ci95"][1] is not None else float("nan")
         out[key] = {"seeds": len(d), "summary": float(old.mean()), "new": float(new.mean()),
-                    "difference": float(d.mean()), "ci95_half": half, "better": int((d > 0).sum()),
+                    "difference": ci["mean"], "ci95_half": half, "better": int((d > 0).sum()),
                     "worse": int((d < 0).sum())}
     return out
 

@@ -35,11 +35,10 @@ import sys
 
 import numpy as np
 
-from actionwords import stream as S
-from actionwords.analysis.stats import ALL_COMBOS
+from stream_probe import evaluate, parse_overrides, train_agent  # this folder
+
 from actionwords.config import Config, load_config, with_overrides
-from actionwords.lexicon import ACTIONS, all_scenes
-from actionwords.seeding import component_rng
+from actionwords.lexicon import ACTIONS
 from actionwords.world.env import ICubTableEnv
 
 SAFE = 0.06  # m above the target's top while travelling
@@ -111,26 +110,12 @@ def returns_by_verb(results: list[dict], verbs=ACTIONS) -> dict:
 
 
 def measure(env, agent, seed: int, protocol, name: str, overrides: dict, scenes=None) -> dict:
-    """``benchmarks/stream_probe.py``'s greedy evaluation of ``agent``, with the windows' returns: the paper's
-    pairs and scenes, or, with ``scenes``, every (verb, slot) pair of the env's vocabulary on those scenes."""
-    vocab, pr = env.vocab, protocol
-    combos = ALL_COMBOS if scenes is None else [(a, s) for a in range(vocab.n_actions) for s in range(vocab.n_slots)]
-    scenes = all_scenes() if scenes is None else scenes
-    n = len(scenes)
-    chains = S.run_chains(env, agent, S.stream_plan(combos, 20, component_rng(seed, "e1"), n, pr.chain_length),
-                          pr.chain_length, scenes, component_rng(seed, "e2"), pr)
-    rest = S.run_chains(env, agent, S.stream_plan(combos, 5, component_rng(seed, "e3"), n), 1, scenes,
-                        component_rng(seed, "e4"), pr, start="rest")
-    switches = S.run_switches(env, agent, S.stream_plan(combos, 10, component_rng(seed, "e5"), n), combos,
-                              scenes, component_rng(seed, "e6"), pr)
-    m = S.summarize_commands(chains, vocab)
-    return {"probe": name, "seed": seed, "overall": m["success_rate"],
-            **{a: m["by_action"][a] for a in vocab.actions},
-            "rest": S.summarize_commands(rest, vocab)["success_rate"],
-            "switch": S.switch_summary(switches, vocab)["success_rate"],
-            "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
-            "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
-            "returns": returns_by_verb(chains, vocab.actions), "over": overrides}
+    """``stream_probe.evaluate`` of ``agent`` (``scenes``: see there) as a results line, with the windows'
+    returns by verb."""
+    metrics = evaluate(env, agent, seed, protocol, scenes)
+    chains = metrics.pop("chain_results")
+    return {"probe": name, "seed": seed, **metrics, "returns": returns_by_verb(chains, env.vocab.actions),
+            "over": overrides}
 
 
 def main(argv=None) -> int:
@@ -142,12 +127,7 @@ def main(argv=None) -> int:
                    help="also train the probe's CACLA actor (stream_probe.py) and measure it on the same commands")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
-    overrides = {}
-    for kv in args.overrides:
-        key, sep, value = kv.partition("=")
-        if not sep:
-            p.error(f"{kv!r} is not KEY=VALUE")
-        overrides[key] = json.loads(value)
+    overrides = parse_overrides(p, args.overrides)
     if args.config and args.against_learner:
         p.error("--against-learner measures the paper's world only; leave out --config")
     base = load_config(args.config) if args.config else Config()
@@ -158,8 +138,6 @@ def main(argv=None) -> int:
                              cfg.scenes() if args.config else None)))
     env.close()
     if args.against_learner:
-        from stream_probe import train_agent  # this folder
-
         cfg, env, agent, _ = train_agent(args.seed, overrides)
         print(json.dumps(measure(env, agent, args.seed, cfg.protocol, "learner", overrides)))
         env.close()

@@ -26,7 +26,7 @@ from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
 from actionwords.cacla import CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
-from actionwords.lexicon import ACTIONS, all_scenes
+from actionwords.lexicon import all_scenes
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
 
@@ -169,23 +169,51 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     return cfg, env, agent, time.time() - t0
 
 
+def evaluate(env, agent, seed: int, protocol, scenes=None) -> dict:
+    """The probe's greedy evaluation: 36 chains of 5 commands (20 per pair), 45 first commands from the rest region,
+    90 changed commands, true targets; the paper's pairs and scenes, or, with ``scenes``, every (verb, slot) pair
+    of the env's vocabulary on those.  The figures of a results line, and ``chain_results`` (the chains'
+    commands as ``rollout`` returns them)."""
+    vocab, pr = env.vocab, protocol
+    combos = ALL_COMBOS if scenes is None else [(a, s) for a in range(vocab.n_actions) for s in range(vocab.n_slots)]
+    scenes = all_scenes() if scenes is None else scenes
+    n = len(scenes)
+    chains = S.run_chains(env, agent, S.stream_plan(combos, 20, component_rng(seed, "e1"), n, pr.chain_length),
+                          pr.chain_length, scenes, component_rng(seed, "e2"), pr)
+    rest = S.run_chains(env, agent, S.stream_plan(combos, 5, component_rng(seed, "e3"), n), 1, scenes,
+                        component_rng(seed, "e4"), pr, start="rest")
+    switches = S.run_switches(env, agent, S.stream_plan(combos, 10, component_rng(seed, "e5"), n), combos,
+                              scenes, component_rng(seed, "e6"), pr)
+    m = S.summarize_commands(chains, vocab)
+    return {"overall": m["success_rate"], **{a: m["by_action"][a] for a in vocab.actions},
+            "rest": S.summarize_commands(rest, vocab)["success_rate"],
+            "switch": S.switch_summary(switches, vocab)["success_rate"],
+            "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
+            "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
+            "chain_results": chains}
+
+
+def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
+    """``KEY=VALUE`` arguments (VALUE in JSON) as a dict; a bad one is the parser's one-line error."""
+    overrides = {}
+    for kv in items:
+        key, sep, value = kv.partition("=")
+        if not sep:
+            parser.error(f"{kv!r} is not KEY=VALUE")
+        try:
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            parser.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
+    return overrides
+
+
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
           critic_lambda: float = 0.0) -> dict:
     cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda)
-    scenes, pr = all_scenes(), cfg.protocol
-    chains = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 20, component_rng(seed, "e1"), 36, pr.chain_length),
-                          pr.chain_length, scenes, component_rng(seed, "e2"), pr)
-    rest = S.run_chains(env, agent, S.stream_plan(ALL_COMBOS, 5, component_rng(seed, "e3"), 36), 1, scenes,
-                        component_rng(seed, "e4"), pr, start="rest")
-    switches = S.run_switches(env, agent, S.stream_plan(ALL_COMBOS, 10, component_rng(seed, "e5"), 36), ALL_COMBOS,
-                              scenes, component_rng(seed, "e6"), pr)
+    metrics = evaluate(env, agent, seed, cfg.protocol)
     env.close()
-    m = S.summarize_commands(chains)
-    return {"seed": seed, "train_s": round(train_s, 1), "overall": m["success_rate"],
-            **{a: m["by_action"][a] for a in ACTIONS}, "rest": S.summarize_commands(rest)["success_rate"],
-            "switch": S.switch_summary(switches)["success_rate"],
-            "chains": S.chain_summary(chains, pr.chain_length)["mean_completed"],
-            "toward": m["push_toward_robot_rate"], "pairs": m["by_pair"], "fails": m["failures_by_reason"],
+    metrics.pop("chain_results")
+    return {"seed": seed, "train_s": round(train_s, 1), **metrics,
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
                      **({"critic_replay": critic_replay} if critic_replay else {}),
@@ -207,15 +235,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
-    overrides = {}
-    for kv in args.overrides:
-        key, sep, value = kv.partition("=")
-        if not sep:
-            p.error(f"{kv!r} is not KEY=VALUE")
-        try:
-            overrides[key] = json.loads(value)
-        except json.JSONDecodeError:
-            p.error(f"{kv!r}: the value must be JSON (a number, true/false, \"text\")")
+    overrides = parse_overrides(p, args.overrides)
     try:
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
                                 args.critic_replay, args.critic_lambda)))

@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import train_agent  # this folder
+from stream_probe import parse_overrides, train_agent  # this folder
 
 from actionwords.lexicon import all_scenes
 
@@ -34,11 +34,11 @@ def traces(env, agent, commands: list[tuple[int, int, int]], scenes) -> list[dic
         for _ in range(env.config.episode_steps):
             _, _, _, _, info = env.step(agent.act(env.observe()))
             off = env.world.hand_position() - top
-            rows.append((info["touch"], float(np.hypot(off[0], off[1])), off[2], info["target_displacement"]))
-        touch, lateral, height, moved = map(np.array, zip(*rows))
+            rows.append((info["touch"], float(np.hypot(off[0], off[1])), info["target_displacement"]))
+        touch, lateral, moved = map(np.array, zip(*rows))
         half = len(touch) // 2
-        out.append({"success": bool(env.judge().success), "touch": touch, "lateral": lateral, "height": height,
-                    "moved": moved, "switches": int(np.count_nonzero(np.diff(touch[half:])))})
+        out.append({"success": bool(env.judge().success), "touch": touch, "lateral": lateral, "moved": moved,
+                    "switches": int(np.count_nonzero(np.diff(touch[half:])))})
     return out
 
 
@@ -49,8 +49,8 @@ def main(argv=None) -> int:
     p.add_argument("--png", help="draw the traces of the first 6 commands here")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
-    overrides = {k: json.loads(v) for k, _, v in (kv.partition("=") for kv in args.overrides)}
-    cfg, env, agent, _ = train_agent(args.seed, overrides)
+    overrides = parse_overrides(p, args.overrides)
+    _, env, agent, _ = train_agent(args.seed, overrides)
     scenes = all_scenes()
     rng = np.random.default_rng(args.seed + 1000)
     commands = [(int(rng.integers(2**31)), k % env.vocab.n_slots, int(rng.integers(len(scenes))))
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
 
         fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
         for col, (name, rs) in enumerate(runs.items()):
-            for k, r in enumerate(rs[:6]):
+            for r in rs[:6]:
                 steps = np.arange(1, len(r["touch"]) + 1)
                 line, = axes[0, col].plot(steps, 100 * r["lateral"], lw=1)
                 on = r["touch"] > 0
