@@ -95,6 +95,31 @@ class CriticReplay(CaclaAgent):
         return out
 
 
+class FullReplay(CriticReplay):
+    """CACLA whose actor and critic both learn from a replay buffer (in the manner of neural fitted actor-critic,
+    Zimmer et al. 2016): after each online step, ``k`` transitions drawn uniformly from the last ``capacity``,
+    each giving a TD(0) step of V and, where its TD error under the current critic is positive, one actor step
+    towards the change the arm was sent then.  A probe of sample efficiency as the limit (docs/action.md), not an
+    option of the package."""
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        out = CaclaAgent.update(self, obs, action, reward, next_obs, terminated)
+        item = (obs.copy(), np.array(action, dtype=float), float(reward), next_obs.copy(), bool(terminated))
+        if len(self.buffer) < self.capacity:
+            self.buffer.append(item)
+        else:
+            self.buffer[int(self._replay_rng.integers(self.capacity))] = item
+        c = self.config
+        lr = self.lr_scale
+        for i in self._replay_rng.integers(len(self.buffer), size=self.k):
+            o, a, r, o2, term = self.buffer[i]
+            delta = r + (0.0 if term else c.gamma * self.value(o2)) - self.value(o)
+            self.critic.step(o, np.array([delta]), c.critic_lr * lr)
+            if delta > 0.0:
+                self.actor.step(o, a - self.actor.forward(o), c.actor_lr * lr)
+        return out
+
+
 class CriticTraces(CaclaAgent):
     """CACLA whose critic learns by TD(lambda) with accumulating eligibility traces over all its weights; the
     actor's rule is CACLA's, on the same one-step TD error.  The traces are cleared wherever the stream jumps (a
@@ -145,7 +170,7 @@ def learn_commanded(env) -> None:
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-                critic_lambda: float = 0.0):
+                critic_lambda: float = 0.0, replay: int = 0):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
@@ -158,6 +183,9 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     elif critic_lambda:
         agent = CriticTraces(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                              component_rng(seed, "cacla.init"), critic_lambda)
+    elif replay:
+        agent = FullReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                           component_rng(seed, "cacla.init"), replay)
     elif critic_replay:
         agent = CriticReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                              component_rng(seed, "cacla.init"), critic_replay)
@@ -208,8 +236,9 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
 
 
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-          critic_lambda: float = 0.0) -> dict:
-    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda)
+          critic_lambda: float = 0.0, replay: int = 0) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda,
+                                           replay)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     env.close()
     metrics.pop("chain_results")
@@ -217,7 +246,8 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
                      **({"critic_replay": critic_replay} if critic_replay else {}),
-                     **({"critic_lambda": critic_lambda} if critic_lambda else {})}}
+                     **({"critic_lambda": critic_lambda} if critic_lambda else {}),
+                     **({"replay": replay} if replay else {})}}
 
 
 def main(argv=None) -> int:
@@ -231,14 +261,18 @@ def main(argv=None) -> int:
                    help="K extra critic updates a step on replayed transitions (a probe; 0: off)")
     p.add_argument("--critic-lambda", type=float, default=0.0, metavar="L",
                    help="the critic learns by TD(L) with eligibility traces (a probe; 0: TD(0), CACLA's)")
+    p.add_argument("--replay", type=int, default=0, metavar="K",
+                   help="K extra updates a step of the actor and the critic on replayed transitions (a probe; 0: off)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
+    if args.replay < 0 or args.critic_replay < 0:
+        p.error("--replay and --critic-replay must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
-                                args.critic_replay, args.critic_lambda)))
+                                args.critic_replay, args.critic_lambda, args.replay)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
