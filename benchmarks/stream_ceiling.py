@@ -8,11 +8,17 @@ env's action range, so it moves no faster than the learner's arm may (``env.max_
 - point: rise to a safe height (6 cm above the target's top), go over the target, come down to the
   pointing spot, hold;
 - touch: rise, go over the target, come down onto its top, hold;
-- push: rise, go over a point 3 cm behind the target's centre on the line from the shoulder, come down to
-  1 cm above the centre, slide through to 7 cm beyond the target's start, hold.
+- push: rise, go over the target, come down to a point 3 cm behind the target's centre on the line from the
+  shoulder, 3 cm above the target's top, then to 2.5 cm above the centre, slide through to 7 cm beyond the
+  target's start, hold.
 
-It is a lower bound on what the world and the judge allow, not an optimum: the waypoints are the first that
-worked, with no search over them.
+A waypoint the arm cannot reach (the hand moved less than 2 mm in each of 3 steps: a joint at its limit) is
+passed over for the next; the last is held.  In front of the shoulder the arm cannot lift the fingertip far
+(its shoulder pitch and elbow reach their limits about 9 cm above the table), so the push comes down behind
+the target from over it and as high as the arm gets.
+
+It is a lower bound on what the world and the judge allow, not an optimum: the waypoints were chosen from a
+handful of heights and distances tried on first commands, with no search beyond them.
 
 It then runs the very evaluation of ``benchmarks/stream_probe.py`` (36 chains of 5 commands, 45 first commands
 from the rest region, 90 changed commands, true targets, the same judge at the end of each 60-step window),
@@ -42,11 +48,13 @@ from actionwords.lexicon import ACTIONS
 from actionwords.world.env import ICubTableEnv
 
 SAFE = 0.06  # m above the target's top while travelling
-BEHIND = 0.03  # push: come down this far behind the target's centre, on the line from the shoulder (the arm
-# cannot bring the fingertip lower nearer the body: its elbow is at its 106 deg limit)
-PUSH_LIFT = 0.01  # push: slide with the fingertip this far above the target's centre
+BEHIND = 0.03  # push: come down this far behind the target's centre, on the line from the shoulder
+PUSH_TRAVEL = 0.03  # push: first come down behind the target to this far above its top
+PUSH_LIFT = 0.025  # push: slide with the fingertip this far above the target's centre
 THROUGH = 0.07  # push: end this far beyond the target's start
 REACHED = 0.012  # a waypoint counts as reached within this distance (m)
+STALLED = 0.002  # ... and is passed over when the hand moves less than this (m) ...
+STALL_STEPS = 3  # ... in each of this many steps in a row
 GAIN = 0.5  # fraction of the remaining distance asked for in one step
 
 
@@ -59,6 +67,9 @@ class ScriptedArm:
         self.env = env
         self.waypoints: list[np.ndarray] = []
         self._memory = None  # the env's memory of the command planned for (a new one at every command)
+        self._step = np.radians(env.config.max_joint_delta_deg)  # the joint change of an action value 1 (rad)
+        self._last_hand: np.ndarray | None = None
+        self._still = 0  # steps in a row the hand moved less than STALLED
 
     def hidden(self, obs):
         return np.zeros(1)
@@ -79,21 +90,29 @@ class ScriptedArm:
             behind = centre[:2] - BEHIND * d
             end = centre[:2] + THROUGH * d
             low = centre[2] + PUSH_LIFT
-            return up + [np.array([*behind, safe]), np.array([*behind, low]), np.array([*end, low])]
+            return up + [np.array([*centre[:2], safe]), np.array([*behind, top + PUSH_TRAVEL]),
+                         np.array([*behind, low]), np.array([*end, low])]
         over = np.array([g.point[0], g.point[1], max(safe, g.point[2])])
         return up + [over, g.point.copy()]
 
     def act(self, obs):
         env, w = self.env, self.env.world
+        hand = w.hand_position()
         if env.memory is not self._memory:  # a new command (or a changed one): plan from here
             self._memory, self.waypoints = env.memory, self._plan()
-        hand = w.hand_position()
+            self._last_hand, self._still = None, 0
+        moved = np.inf if self._last_hand is None else np.linalg.norm(hand - self._last_hand)
+        self._still = self._still + 1 if moved < STALLED else 0
+        self._last_hand = hand
         while len(self.waypoints) > 1 and np.linalg.norm(self.waypoints[0] - hand) < REACHED:
             self.waypoints.pop(0)
+        if self._still >= STALL_STEPS and len(self.waypoints) > 1:  # out of the arm's reach: on to the next
+            self.waypoints.pop(0)
+            self._still = 0
         v = GAIN * (self.waypoints[0] - hand)
         J = w.fingertip_jacobian()
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), v)
-        a = dq / env._delta
+        a = dq / self._step
         peak = np.max(np.abs(a))
         return a / peak if peak > 1.0 else a  # the direction kept at the arm's top speed
 
