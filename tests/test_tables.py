@@ -163,8 +163,9 @@ def test_the_commanded_change_probe_undoes_the_governors_scaling_only():
 
 
 def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_actor_is():
-    """The measuring stick of benchmarks/stream_ceiling.py: from postures above the objects its point and touch
-    succeed at the end of the window, no faster than the actor's arm; a command changed mid-way is re-planned."""
+    """The measuring stick of benchmarks/stream_ceiling.py: from postures above the objects its point, touch and
+    push succeed at the end of the window, no faster than the actor's arm; a command changed mid-way is
+    re-planned."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
         import numpy as np
@@ -185,6 +186,13 @@ def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_act
         env.reset(seed=7, options={"action": "point", "slot": "left", "arm": "box"})
         res = rollout(env, arm, env.config.episode_steps, switch=Switch(10, 1, 2, None))  # touch right
         assert (env.vocab.actions[env.action_index], env.slot) == ("touch", 2) and res["success"]
+        # push at every slot, the middle one too, where the spot above and behind the target is out of reach
+        pushed = []
+        for k in range(6):
+            env.reset(seed=k, options={"action": "push", "slot": k % 3, "arm": "box"})
+            res = rollout(env, arm, env.config.episode_steps)
+            pushed.append(res["success"] and res["target_outward"] >= 0.05)
+        assert pushed[1] and pushed[4] and sum(pushed) >= 5, pushed
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
 
