@@ -30,7 +30,8 @@ on the same commands:
     python benchmarks/stream_ceiling.py --seed 0 [--against-learner] [KEY=VALUE ...]
     python benchmarks/stream_ceiling.py --seed 0 --config configs/scaled.toml    # a configured world
 
-- pull (a configured world's verb): push's slide from the far side, towards the shoulder.
+- pull (a configured world's verb): come down over and then beyond the target on its far side, 4 cm from its
+  centre and 1 cm below it, and drag it 7 cm straight towards the body.
 """
 
 from __future__ import annotations
@@ -51,7 +52,9 @@ SAFE = 0.06  # m above the target's top while travelling
 BEHIND = 0.03  # push: come down this far behind the target's centre, on the line from the shoulder
 PUSH_TRAVEL = 0.03  # push: first come down behind the target to this far above its top
 PUSH_LIFT = 0.025  # push: slide with the fingertip this far above the target's centre
-THROUGH = 0.07  # push: end this far beyond the target's start
+THROUGH = 0.07  # push and pull: end this far beyond the target's start
+PULL_BEYOND = 0.04  # pull: come down this far beyond the target's centre, on its far side
+PULL_LIFT = -0.01  # pull: drag with the fingertip this far above the target's centre (below it)
 REACHED = 0.012  # a waypoint counts as reached within this distance (m)
 STALLED = 0.002  # ... and is passed over when the hand moves less than this (m) ...
 STALL_STEPS = 3  # ... in each of this many steps in a row
@@ -82,14 +85,16 @@ class ScriptedArm:
         top = float(w.object_top(w.shapes[g.target])[2])
         safe = top + SAFE
         up = [np.array([hand[0], hand[1], max(hand[2], safe)])]
-        if g.action in ("push", "pull"):  # pull: the same slide from the far side, towards the shoulder
-            d = centre[:2] - g.shoulder
-            d /= np.linalg.norm(d)
-            if g.action == "pull":
-                d = -d
-            behind = centre[:2] - BEHIND * d
+        if g.action in ("push", "pull"):
+            if g.action == "push":  # away from the shoulder, on the line from it
+                d = centre[:2] - g.shoulder
+                d /= np.linalg.norm(d)
+                behind, low = centre[:2] - BEHIND * d, centre[2] + PUSH_LIFT
+            else:  # pull: from the far side straight towards the body (the line to the shoulder would drag the
+                # outer slots' objects into their neighbours' and the fingertip to where the elbow cannot bring it)
+                d = np.array([-1.0, 0.0])
+                behind, low = centre[:2] - PULL_BEYOND * d, centre[2] + PULL_LIFT
             end = centre[:2] + THROUGH * d
-            low = centre[2] + PUSH_LIFT
             return up + [np.array([*centre[:2], safe]), np.array([*behind, top + PUSH_TRAVEL]),
                          np.array([*behind, low]), np.array([*end, low])]
         over = np.array([g.point[0], g.point[1], max(safe, g.point[2])])

@@ -248,3 +248,28 @@ def test_paired_against_summary_matches_seeds_by_number_and_refuses_no_common_se
             paired({1: {}}, summary)
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_replay_probe_is_cacla_without_replays_and_moves_the_actor_further_towards_a_paid_action():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_probe import FullReplay
+
+        from actionwords.cacla import CaclaAgent, CaclaConfig
+
+        obs, nxt, action = np.full(11, 0.2), np.full(11, 0.3), np.array([0.9, -0.9, 0.5, -0.5])
+        plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
+        none = FullReplay(11, 4, CaclaConfig(), np.random.default_rng(0), 0)
+        replayed = FullReplay(11, 4, CaclaConfig(), np.random.default_rng(0), 4)
+        before = np.linalg.norm(plain.actor.forward(obs) - action)
+        for agent in (plain, none, replayed):
+            agent.update(obs, action, 5.0, nxt, False)  # a paid step: its TD error stays > 0 under the critic
+        for k, v in plain.actor.params().items():
+            np.testing.assert_array_equal(none.actor.params()[k], v)
+        gap_plain = np.linalg.norm(plain.actor.forward(obs) - action)
+        gap_replayed = np.linalg.norm(replayed.actor.forward(obs) - action)
+        assert gap_replayed < gap_plain < before
+        assert len(replayed.buffer) == 1
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
