@@ -126,8 +126,6 @@ class EnvConfig:
     # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
     # any table
     touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
-    hold_gate: bool = False  # one more action value, a stop: where it is > 0 the arm is sent no joint change this
-    # step (holding still is then one unit's sign, not four values at exactly 0); learned like the other values
     terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
     terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions (verbs of registered
     # tasks; those the run does not have never occur)
@@ -209,8 +207,7 @@ class ICubTableEnv(gym.Env):
         self._obs_target = self._obs[self._slices["target"]]
         self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
-        n_act = len(self.world.joint_low) + (1 if self.config.hold_gate else 0)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
         self._governed = True  # the speed governor applies to the command in force (set_command)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
@@ -263,11 +260,6 @@ class ICubTableEnv(gym.Env):
 
     def step(self, action):
         a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
-        gate = None
-        if self.config.hold_gate:  # the last value is the stop: > 0 holds the arm still this step
-            a, gate = a[:-1], float(a[-1])
-            if gate > 0.0:
-                a = np.zeros_like(a)
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
             reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (self._delta * a)))
@@ -277,8 +269,6 @@ class ICubTableEnv(gym.Env):
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
         sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
-        if gate is not None:
-            applied = np.append(applied, gate)
         self.steps += 1
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)
