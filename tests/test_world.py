@@ -252,7 +252,8 @@ REJECTED_KNOBS = {"env.reward": {"push_path": False, "push_approach_back": 0.045
                                  "touch_goal_follows": False, "history_as_changes": False, "lift_weight": 0.0,
                                  "lift_height": 0.06, "w_effort": 0.0, "approach_cap": 0.0},
                   "env": {"observe_target": False, "observe_phase": False, "action_exponent": 1.0,
-                          "governor_radius": 0.0, "touch_input": "binary", "touch_scale": 0.5, "hold_gate": False},
+                          "governor_radius": 0.0, "touch_input": "binary", "touch_scale": 0.5, "hold_gate": False,
+                          "observe_last_action": False},
                   "protocol": {"train_box_fraction": 0.0, "train_end_when_held": 0, "train_near_share": 0.0,
                                "train_near_radius": [0.05, 0.05]},
                   "cacla": {"actor_error": "output", "preactivation_limit": 0.99, "critic_state": False,
@@ -287,7 +288,7 @@ def _old_config(changes: dict) -> dict:
                                       ("env.action_exponent", 2.0), ("env.governor_radius", 0.06),
                                       ("env.reward.w_effort", 3.0), ("protocol.train_near_share", 0.3),
                                       ("env.touch_input", "graded"), ("env.reward.approach_cap", 0.02),
-                                      ("env.hold_gate", True)])
+                                      ("env.hold_gate", True), ("env.observe_last_action", True)])
 def test_a_run_with_the_rejected_knobs_off_loads_and_one_that_used_them_is_refused(tmp_path, key, used):
     from actionwords.config import Config
     from actionwords.experiment.runs import load_config_file

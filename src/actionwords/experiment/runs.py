@@ -116,6 +116,7 @@ RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"):
            ("env", "observe_target"): False, ("env", "observe_phase"): False, ("env", "action_exponent"): 1.0,
            ("env", "governor_radius"): 0.0, ("env", "reward", "w_effort"): 0.0, ("protocol", "train_near_share"): 0.0,
            ("env", "touch_input"): "binary", ("env", "reward", "approach_cap"): 0.0, ("env", "hold_gate"): False,
+           ("env", "observe_last_action"): False,
            **{("cacla", k): v for k, v in CACLA_RETIRED_KEYS.items()}}
 
 #: retired keys that did nothing, whatever their value, while the retired switch they belong to was off

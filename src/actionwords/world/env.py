@@ -79,8 +79,6 @@ OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", N_JOINTS), ("touch", 1), ("ac
                                            ("target", N_SLOTS))
 #: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
 HAND_BLOCK = ("hand", 3)
-#: with ``observe_last_action``: the change the arm was sent at the last step (in action units)
-LAST_BLOCK = ("last", N_JOINTS)
 OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
 
 
@@ -88,8 +86,7 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
     n_target = vocab.n_slots if config.target_input == "slot" else 2
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
-    blocks += (HAND_BLOCK,) if config.observe_hand else ()
-    return blocks + ((LAST_BLOCK,) if config.observe_last_action else ())
+    return blocks + ((HAND_BLOCK,) if config.observe_hand else ())
 
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
@@ -124,8 +121,6 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
-    observe_last_action: bool = False  # add the change the arm was sent at the last step (4 more inputs; 0 at the
-    # start of a stream): how the arm is moving, which the joint angles alone do not say
     target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot of the
     # true slot or of the localizer's answer: the paper's); "position", the centre of the slot the code picks, x and
     # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
@@ -211,7 +206,6 @@ class ICubTableEnv(gym.Env):
         self._obs_action = self._obs[self._slices["action"]]
         self._obs_target = self._obs[self._slices["target"]]
         self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
-        self._obs_last = self._obs[self._slices["last"]] if "last" in self._slices else None
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -258,8 +252,6 @@ class ICubTableEnv(gym.Env):
             self.world.tidy()
         else:
             self.world.reset(scene, np.asarray(arm, dtype=float))
-        if self._obs_last is not None:
-            self._obs_last[:] = 0.0  # the arm starts a command at rest (tidying stops it too)
         self.steps = 0
         self.allow_termination = True
         self.set_command(action, slot, options.get("target_code"))
@@ -277,8 +269,6 @@ class ICubTableEnv(gym.Env):
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
         sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
-        if self._obs_last is not None:
-            self._obs_last[:] = applied
         self.steps += 1
         snap = self.snapshot()
         d = hand_to_goal(snap, self.goal)
