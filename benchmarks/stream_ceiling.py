@@ -12,10 +12,11 @@ env's action range, so it moves no faster than the learner's arm may (``env.max_
   shoulder, 3 cm above the target's top, then to 2.5 cm above the centre, slide through to 7 cm beyond the
   target's start, hold.
 
-A waypoint the arm cannot reach (the hand moved less than 2 mm in each of 3 steps: a joint at its limit) is
-passed over for the next; the last is held.  In front of the shoulder the arm cannot lift the fingertip far
-(its shoulder pitch and elbow reach their limits about 9 cm above the table), so the push comes down behind
-the target from over it and as high as the arm gets.
+A waypoint the script cannot reach (the hand moved less than 2 mm in each of 3 steps: joints at their limits)
+is passed over for the next; the last is held.  Resolved-rate steps only follow the Jacobian from the posture
+they start in: in front of the shoulder, coming over the objects, they run the shoulder pitch and the elbow
+into their limits below a spot 6 cm above the tops behind the target (another posture reaches it, but the
+steps do not find it), so the push comes down behind the target from over it.
 
 It is a lower bound on what the world and the judge allow, not an optimum: the waypoints were chosen from a
 handful of heights and distances tried on first commands, with no search beyond them.
