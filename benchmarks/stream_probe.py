@@ -120,6 +120,68 @@ class FullReplay(CriticReplay):
         return out
 
 
+class ExternalMemory:
+    """CACLA with an external memory (Peshkin, Meuleau & Kaelbling 1999): the actor has ``k`` more outputs, a
+    register it writes each step and reads back as ``k`` more inputs at the next; the register is 0 when a command
+    is given (``new_command``, hooked to the env's ``set_command``).  CACLA explores and learns the register's
+    values as it does the joint changes, so what the actor keeps there is what the reward paid for, a phase of
+    the movement if that pays.  The critic reads the register too.  A probe (docs/action.md), not an option of
+    the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, k: int):
+        self.k, self.n_joint = int(k), int(n_act)
+        self.agent = CaclaAgent(n_obs + self.k, n_act + self.k, config, rng)
+        self.config = config
+        self.memory = np.zeros(self.k)
+        self._x = self._written = None
+
+    def new_command(self) -> None:
+        self.memory = np.zeros(self.k)
+
+    def _inputs(self, obs):
+        return np.concatenate([obs, self.memory])
+
+    def act(self, obs):
+        out = self.agent.act(self._inputs(obs))
+        self.memory = out[self.n_joint:].copy()
+        return out[:self.n_joint]
+
+    def explore(self, obs, rng):
+        self._x = self._inputs(obs)
+        out = self.agent.explore(self._x, rng)
+        self._written = out[self.n_joint:].copy()
+        return out[:self.n_joint]
+
+    def hidden(self, obs):
+        return self.agent.hidden(self._inputs(obs))
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        x_next = np.concatenate([next_obs, self._written])
+        out = self.agent.update(self._x, np.concatenate([action, self._written]), reward, x_next, terminated)
+        self.memory = self._written
+        return out
+
+    def schedule(self, frac):
+        self.agent.schedule(frac)
+
+    def __setattr__(self, name, value):
+        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
+            setattr(self.agent, name, value)
+        else:
+            object.__setattr__(self, name, value)
+
+
+def hook_new_command(env, agent) -> None:
+    """Call ``agent.new_command()`` whenever ``env`` is given a command (at a reset and at a change)."""
+    set_command = env.set_command
+
+    def hooked(*args, **kwargs):
+        set_command(*args, **kwargs)
+        agent.new_command()
+
+    env.set_command = hooked
+
+
 class CriticTraces(CaclaAgent):
     """CACLA whose critic learns by TD(lambda) with accumulating eligibility traces over all its weights; the
     actor's rule is CACLA's, on the same one-step TD error.  The traces are cleared wherever the stream jumps (a
@@ -170,7 +232,7 @@ def learn_commanded(env) -> None:
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-                critic_lambda: float = 0.0, replay: int = 0):
+                critic_lambda: float = 0.0, replay: int = 0, memory: int = 0):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
@@ -183,6 +245,10 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     elif critic_lambda:
         agent = CriticTraces(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                              component_rng(seed, "cacla.init"), critic_lambda)
+    elif memory:
+        agent = ExternalMemory(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                               component_rng(seed, "cacla.init"), memory)
+        hook_new_command(env, agent)
     elif replay:
         agent = FullReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                            component_rng(seed, "cacla.init"), replay)
@@ -236,9 +302,9 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
 
 
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-          critic_lambda: float = 0.0, replay: int = 0) -> dict:
+          critic_lambda: float = 0.0, replay: int = 0, memory: int = 0) -> dict:
     cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda,
-                                           replay)
+                                           replay, memory)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     env.close()
     metrics.pop("chain_results")
@@ -247,7 +313,7 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
                      **({"learn_commanded": True} if commanded else {}),
                      **({"critic_replay": critic_replay} if critic_replay else {}),
                      **({"critic_lambda": critic_lambda} if critic_lambda else {}),
-                     **({"replay": replay} if replay else {})}}
+                     **({"replay": replay} if replay else {}), **({"memory": memory} if memory else {})}}
 
 
 def main(argv=None) -> int:
@@ -263,16 +329,18 @@ def main(argv=None) -> int:
                    help="the critic learns by TD(L) with eligibility traces (a probe; 0: TD(0), CACLA's)")
     p.add_argument("--replay", type=int, default=0, metavar="K",
                    help="K extra updates a step of the actor and the critic on replayed transitions (a probe; 0: off)")
+    p.add_argument("--memory", type=int, default=0, metavar="K",
+                   help="K memory outputs the actor writes and reads back at the next step (a probe; 0: off)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
-    if args.replay < 0 or args.critic_replay < 0:
-        p.error("--replay and --critic-replay must be >= 0")
+    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0:
+        p.error("--replay, --critic-replay and --memory must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
-                                args.critic_replay, args.critic_lambda, args.replay)))
+                                args.critic_replay, args.critic_lambda, args.replay, args.memory)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2

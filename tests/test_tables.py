@@ -273,3 +273,34 @@ def test_the_replay_probe_is_cacla_without_replays_and_moves_the_actor_further_t
         assert len(replayed.buffer) == 1
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from imitation_probe import Labeller, extra_inputs, fit
+
+        from actionwords.cacla import MLP
+        from actionwords.rollout import rollout
+        from actionwords.world.env import ICubTableEnv
+
+        rng = np.random.default_rng(0)
+        X = rng.uniform(-1, 1, (2000, 5))
+        Y = np.tanh(X @ rng.uniform(-1, 1, (5, 2)))
+        net = MLP(5, 16, 2, np.random.default_rng(1), bounded=True, init_scale=0.3)
+        before = float(np.mean((net.forward(X) - Y) ** 2))
+        after = fit(net, X, Y, np.random.default_rng(2), epochs=30)
+        assert after < 0.1 * before and after < 0.01
+
+        env = ICubTableEnv()
+        first, _ = env.reset(seed=3, options={"action": "push", "slot": 1, "arm": "box"})
+        labeller = Labeller(env, None, ("target", "phase"))
+        rollout(env, labeller, 10)
+        states, labels = np.array(labeller.states), np.array(labeller.labels)
+        assert states.shape == (10, 11 + 3 + 6) and labels.shape == (10, 4) and np.all(np.abs(labels) <= 1.0)
+        np.testing.assert_array_equal(states[0, :11], first)  # the states it acted in, the first the reset's
+        assert extra_inputs(env, labeller.script, ()).size == 0
+        assert states[:, -6:].sum(axis=1).tolist() == [1.0] * 10  # one waypoint of the plan at a time
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))

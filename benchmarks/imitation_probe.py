@@ -1,0 +1,179 @@
+"""Can the paper's actor network hold the behaviour the command stream asks for?  A diagnostic, not a learner.
+
+The scripted arm of ``stream_ceiling.py`` meets nearly every bar of the stream; CACLA's actor, trained by
+reward, succeeds on under a third of the commands.  That gap is either the network (11 inputs, 40 hidden
+units, a reactive map from the state to a joint change: can it express the script's behaviour at all?) or
+the learning (CACLA does not find a behaviour the network could express).  This probe tells them apart: it
+fits an actor of the paper's shape (``CaclaConfig.actor_hidden`` tanh units, tanh outputs, the same inputs)
+to the scripted arm's joint changes by supervised regression, with DAgger (Ross et al. 2011: each round runs
+the network fitted so far, the script labels the states it visits, and the network is refitted on all the
+labels), then measures it with ``stream_probe.evaluate``, the probes' evaluation, on the same commands.
+
+Nothing here is a way to train the model: the package's actor learns from reward alone, and no learner of
+it sees the script.  Commands for the labels come from chains of 5 on the probe's pairs and scenes, drawn
+from their own seeds, apart from the evaluation's.
+
+    python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--extra target]
+
+Prints one JSON line: the evaluation's figures, and each round's labels and fit error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from stream_ceiling import ScriptedArm  # this folder
+from stream_probe import evaluate
+
+from actionwords import stream as S
+from actionwords.analysis.stats import ALL_COMBOS
+from actionwords.cacla import MLP
+from actionwords.config import Config, with_overrides
+from actionwords.lexicon import all_scenes
+from actionwords.seeding import component_rng
+from actionwords.world.env import ICubTableEnv
+
+
+#: what ``--extra`` may add to the network's inputs, beyond the actor's: what the script steers by
+EXTRAS = ("target", "phase")
+MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
+
+
+def extra_inputs(env, script: ScriptedArm, extras: tuple[str, ...]) -> np.ndarray:
+    """``target``: the fingertip relative to the commanded object's centre where it is now, in units of 25 cm
+    (3 values); ``phase``: which waypoint of its plan the script is heading for, counted from the last, one-hot."""
+    out = []
+    if "target" in extras:
+        w = env.world
+        out.append(np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0))
+    if "phase" in extras:
+        out.append(np.eye(MAX_WAYPOINTS)[min(len(script.waypoints), MAX_WAYPOINTS) - 1])
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+class Labeller:
+    """An agent for ``rollout``: it acts with the fitted network (or, before any fit, the script) and records
+    each state with the script's action there."""
+
+    config = None  # rollout reads agent.config only when learning
+
+    def __init__(self, env, net: MLP | None, extras: tuple[str, ...] = ()):
+        self.env, self.script, self.net, self.extras = env, ScriptedArm(env), net, extras
+        self.states: list[np.ndarray] = []
+        self.labels: list[np.ndarray] = []
+
+    def act(self, obs):
+        label = self.script.act(obs)  # the script keeps its own plan of the command, whoever acts
+        x = np.concatenate([obs, extra_inputs(self.env, self.script, self.extras)])
+        self.states.append(x)
+        self.labels.append(np.clip(label, -1.0, 1.0))
+        return label if self.net is None else self.net.forward(x)
+
+    def hidden(self, obs):
+        return np.zeros(1)
+
+
+class Fitted:
+    """The fitted network as an agent for ``stream_probe.evaluate`` (with ``extras``, a script runs beside it
+    only to say where its plan is; its actions are not used)."""
+
+    config = None
+
+    def __init__(self, env, net: MLP, extras: tuple[str, ...] = ()):
+        self.env, self.net, self.extras = env, net, extras
+        self.script = ScriptedArm(env)
+
+    def _inputs(self, obs):
+        if not self.extras:
+            return obs
+        self.script.act(obs)
+        return np.concatenate([obs, extra_inputs(self.env, self.script, self.extras)])
+
+    def act(self, obs):
+        return self.net.forward(self._inputs(obs))
+
+    def hidden(self, obs):
+        return np.zeros(1)
+
+
+def fit(net: MLP, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs: int, batch: int = 128,
+        lr: float = 3e-3) -> float:
+    """Minibatch Adam on 0.5 |Y - net(X)|^2, in place; returns the last epoch's mean squared error."""
+    params = net.params()
+    m = {k: np.zeros_like(v) for k, v in params.items()}
+    v = {k: np.zeros_like(p) for k, p in params.items()}
+    t, mse = 0, float("nan")
+    for _ in range(epochs):
+        order = rng.permutation(len(X))
+        errs = []
+        for start in range(0, len(X), batch):
+            idx = order[start:start + batch]
+            x, y = X[idx], Y[idx]
+            h = np.tanh(x @ net.W1.T + net.b1)
+            out = np.tanh(h @ net.W2.T + net.b2)
+            err = out - y
+            errs.append(float(np.mean(err * err)))
+            dz = err * (1.0 - out * out) / len(idx)
+            dh = (dz @ net.W2) * (1.0 - h * h)
+            grads = {"W2": dz.T @ h, "b2": dz.sum(0), "W1": dh.T @ x, "b1": dh.sum(0)}
+            t += 1
+            for k, g in grads.items():
+                m[k] = 0.9 * m[k] + 0.1 * g
+                v[k] = 0.999 * v[k] + 0.001 * g * g
+                params[k] -= lr * (m[k] / (1 - 0.9 ** t)) / (np.sqrt(v[k] / (1 - 0.999 ** t)) + 1e-8)
+        mse = float(np.mean(errs))
+    return mse
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the script's own (default 4)")
+    p.add_argument("--commands", type=int, default=600, help="commands labelled a round (default 600)")
+    p.add_argument("--epochs", type=int, default=20, help="epochs of each fit (default 20)")
+    p.add_argument("--hidden", type=int, default=None, help="hidden units (default: the actor's, 40)")
+    p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
+                   help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
+                        "where it is now) and/or 'phase' (the script's waypoint); repeatable")
+    args = p.parse_args(argv)
+    if args.rounds < 0 or args.commands < 5 or args.epochs < 1 or (args.hidden is not None and args.hidden < 1):
+        p.error("--rounds must be >= 0, --commands >= 5, --epochs and --hidden >= 1")
+    extras = tuple(e for e in EXTRAS if e in args.extra)
+    cfg = with_overrides(Config(), {"seed": args.seed})
+    env = ICubTableEnv(cfg.env)
+    scenes, pr = all_scenes(), cfg.protocol
+    n_act = env.action_space.shape[0]
+    n_obs = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+    net = MLP(n_obs, args.hidden or cfg.cacla.actor_hidden, n_act, component_rng(args.seed, "imitation.init"),
+              bounded=True, init_scale=cfg.cacla.init_scale)
+    fit_rng = component_rng(args.seed, "imitation.fit")
+    X, Y, rounds, t0 = [], [], [], time.time()
+    per_combo = max(1, args.commands // len(ALL_COMBOS))
+    for r in range(args.rounds + 1):
+        labeller = Labeller(env, None if r == 0 else net, extras)
+        plan = S.stream_plan(ALL_COMBOS, per_combo, component_rng(args.seed, f"imitation.plan{r}"), len(scenes),
+                             pr.chain_length)
+        S.run_chains(env, labeller, plan, pr.chain_length, scenes, component_rng(args.seed, f"imitation.starts{r}"),
+                     pr)
+        X.append(np.array(labeller.states))
+        Y.append(np.array(labeller.labels))
+        mse = fit(net, np.concatenate(X), np.concatenate(Y), fit_rng, args.epochs)
+        rounds.append({"round": r, "labels": int(sum(len(x) for x in X)), "fit_mse": round(mse, 4)})
+    fit_s = time.time() - t0
+    metrics = evaluate(env, Fitted(env, net, extras), args.seed, pr)
+    metrics.pop("chain_results")
+    env.close()
+    print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
+                      "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
+                                                 "epochs": args.epochs, "hidden": net.W1.shape[0],
+                                                 **({"extra": list(extras)} if extras else {})}}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
