@@ -14,6 +14,7 @@ it sees the script.  Commands for the labels come from chains of 5 on the probe'
 from their own seeds, apart from the evaluation's.
 
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--extra target]
+    python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
 
 Prints one JSON line: the evaluation's figures, and each round's labels and fit error.
 """
@@ -32,7 +33,7 @@ from stream_probe import evaluate
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.cacla import MLP
+from actionwords.cacla import MLP, CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.seeding import component_rng
@@ -101,6 +102,51 @@ class Fitted:
         return np.zeros(1)
 
 
+class ScriptInputs:
+    """A CACLA actor-critic of the configured sizes that reads ``extras`` (what the script steers by) beyond the
+    actor's inputs, learning by reward alone as the package's actor does (``--learner cacla``): does CACLA learn
+    the stream once it is told where the target is and which phase of the movement it is in?  The script runs
+    beside it only to say where its plan is; its actions are not used."""
+
+    def __init__(self, env, config, rng, extras: tuple[str, ...]):
+        self.env, self.extras, self.config = env, extras, config
+        n_extra = 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+        self.agent = CaclaAgent(env.observation_space.shape[0] + n_extra, env.action_space.shape[0], config, rng)
+        self.script = ScriptedArm(env)
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None  # (obs, its inputs), computed once per state
+
+    def _inputs(self, obs):
+        if self._cache is not None and np.array_equal(self._cache[0], obs):
+            return self._cache[1]
+        self.script.act(obs)  # the script's plan follows the arm, whoever acts
+        x = np.concatenate([obs, extra_inputs(self.env, self.script, self.extras)])
+        self._cache = (obs.copy(), x)
+        return x
+
+    def act(self, obs):
+        return self.agent.act(self._inputs(obs))
+
+    def explore(self, obs, rng):
+        return self.agent.explore(self._inputs(obs), rng)
+
+    def hidden(self, obs):
+        return self.agent.hidden(self._inputs(obs))
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        x = self._inputs(obs)
+        self._cache = None
+        return self.agent.update(x, action, reward, self._inputs(next_obs), terminated)
+
+    def schedule(self, frac):
+        self.agent.schedule(frac)
+
+    def __setattr__(self, name, value):
+        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
+            setattr(self.agent, name, value)
+        else:
+            object.__setattr__(self, name, value)
+
+
 def fit(net: MLP, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs: int, batch: int = 128,
         lr: float = 3e-3) -> float:
     """Minibatch Adam on 0.5 |Y - net(X)|^2, in place; returns the last epoch's mean squared error."""
@@ -137,6 +183,9 @@ def main(argv=None) -> int:
     p.add_argument("--commands", type=int, default=600, help="commands labelled a round (default 600)")
     p.add_argument("--epochs", type=int, default=20, help="epochs of each fit (default 20)")
     p.add_argument("--hidden", type=int, default=None, help="hidden units (default: the actor's, 40)")
+    p.add_argument("--learner", choices=("dagger", "cacla"), default="dagger",
+                   help="dagger: fit the network to the script (default); cacla: train the probe's CACLA actor "
+                        "by reward on the actor's inputs plus --extra, on the default plan")
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -144,6 +193,8 @@ def main(argv=None) -> int:
     if args.rounds < 0 or args.commands < 5 or args.epochs < 1 or (args.hidden is not None and args.hidden < 1):
         p.error("--rounds must be >= 0, --commands >= 5, --epochs and --hidden >= 1")
     extras = tuple(e for e in EXTRAS if e in args.extra)
+    if args.learner == "cacla":
+        return learn_by_reward(args.seed, extras)
     cfg = with_overrides(Config(), {"seed": args.seed})
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
@@ -172,6 +223,23 @@ def main(argv=None) -> int:
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
                                                  "epochs": args.epochs, "hidden": net.W1.shape[0],
                                                  **({"extra": list(extras)} if extras else {})}}))
+    return 0
+
+
+def learn_by_reward(seed: int, extras: tuple[str, ...]) -> int:
+    """``--learner cacla``: the probe's actor (``stream_probe.py``'s plan and stream) with the extra inputs."""
+    cfg = with_overrides(Config(), {"seed": seed})
+    env = ICubTableEnv(cfg.env)
+    scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
+    plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
+    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
+    train_s = time.time() - t0
+    metrics = evaluate(env, agent, seed, pr)
+    metrics.pop("chain_results")
+    env.close()
+    print(json.dumps({"probe": "cacla with script inputs", "seed": seed, "train_s": round(train_s, 1), **metrics,
+                      "over": {"learner": "cacla", "extra": list(extras)}}))
     return 0
 
 
