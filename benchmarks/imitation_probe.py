@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import evaluate
+from stream_probe import evaluate, parse_overrides
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -189,13 +189,16 @@ def main(argv=None) -> int:
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides (JSON values), as for "
+                                                                       "stream_probe.py")
     args = p.parse_args(argv)
+    overrides = parse_overrides(p, args.overrides)
     if args.rounds < 0 or args.commands < 5 or args.epochs < 1 or (args.hidden is not None and args.hidden < 1):
         p.error("--rounds must be >= 0, --commands >= 5, --epochs and --hidden >= 1")
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.learner == "cacla":
-        return learn_by_reward(args.seed, extras)
-    cfg = with_overrides(Config(), {"seed": args.seed})
+        return learn_by_reward(args.seed, extras, overrides)
+    cfg = with_overrides(Config(), {"seed": args.seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
     n_act = env.action_space.shape[0]
@@ -221,14 +224,14 @@ def main(argv=None) -> int:
     env.close()
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
-                                                 "epochs": args.epochs, "hidden": net.W1.shape[0],
+                                                 "epochs": args.epochs, "hidden": net.W1.shape[0], **overrides,
                                                  **({"extra": list(extras)} if extras else {})}}))
     return 0
 
 
-def learn_by_reward(seed: int, extras: tuple[str, ...]) -> int:
+def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict) -> int:
     """``--learner cacla``: the probe's actor (``stream_probe.py``'s plan and stream) with the extra inputs."""
-    cfg = with_overrides(Config(), {"seed": seed})
+    cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
     agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
@@ -239,7 +242,7 @@ def learn_by_reward(seed: int, extras: tuple[str, ...]) -> int:
     metrics.pop("chain_results")
     env.close()
     print(json.dumps({"probe": "cacla with script inputs", "seed": seed, "train_s": round(train_s, 1), **metrics,
-                      "over": {"learner": "cacla", "extra": list(extras)}}))
+                      "over": {**overrides, "learner": "cacla", "extra": list(extras)}}))
     return 0
 
 
