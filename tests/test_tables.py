@@ -304,3 +304,57 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script():
         assert states[:, -6:].sum(axis=1).tolist() == [1.0] * 10  # one waypoint of the plan at a time
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_command():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_probe import ExternalMemory, hook_new_command
+
+        from actionwords.cacla import CaclaConfig
+        from actionwords.world.env import ICubTableEnv
+
+        env = ICubTableEnv()
+        agent = ExternalMemory(11, 4, CaclaConfig(), np.random.default_rng(0), 2)
+        hook_new_command(env, agent)
+        obs, _ = env.reset(seed=1, options={"action": "point", "slot": 0, "arm": "box"})
+        assert agent.memory.tolist() == [0.0, 0.0] and agent.act(obs).shape == (4,)
+        written = agent.memory.copy()
+        full = agent.agent.act(np.concatenate([obs, [0.0, 0.0]]))
+        np.testing.assert_array_equal(written, full[4:])  # the register holds the actor's last two outputs
+        inputs_seen = []
+        agent.agent.actor.forward = lambda x: inputs_seen.append(x.copy()) or full
+        agent.act(obs)
+        np.testing.assert_array_equal(inputs_seen[-1][-2:], written)  # ... read back at the next step
+        env.set_command("touch", 1)
+        assert agent.memory.tolist() == [0.0, 0.0]
+        rng = np.random.default_rng(2)
+        a = agent.explore(obs, rng)
+        nxt, r, *_ = env.step(a)
+        delta, _ = agent.update(obs, a, r, nxt, False)
+        assert np.isfinite(delta) and agent.memory.shape == (2,)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_cacla_with_the_scripts_inputs_reads_20_values_and_learns_from_them():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from imitation_probe import ScriptInputs
+
+        from actionwords.cacla import CaclaConfig
+        from actionwords.rollout import rollout
+        from actionwords.world.env import ICubTableEnv
+
+        env = ICubTableEnv()
+        agent = ScriptInputs(env, CaclaConfig(), np.random.default_rng(0), ("target", "phase"))
+        env.reset(seed=1, options={"action": "push", "slot": 2, "arm": "box"})
+        before = agent.agent.actor.W1.copy()
+        res = rollout(env, agent, 8, rng=np.random.default_rng(3), learn=True)
+        assert agent.agent.actor.W1.shape == (40, 20) and res["steps"] == 8
+        assert not np.array_equal(before, agent.agent.actor.W1)
+        assert len(agent.script.waypoints) >= 1  # the script follows the arm for the phase input
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
