@@ -113,28 +113,30 @@ class ScriptInputs:
         n_extra = 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
         self.agent = CaclaAgent(env.observation_space.shape[0] + n_extra, env.action_space.shape[0], config, rng)
         self.script = ScriptedArm(env)
-        self._cache: tuple[np.ndarray, np.ndarray] | None = None  # (obs, its inputs), computed once per state
+        self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 
     def _inputs(self, obs):
-        if self._cache is not None and np.array_equal(self._cache[0], obs):
-            return self._cache[1]
-        self.script.act(obs)  # the script's plan follows the arm, whoever acts
-        x = np.concatenate([obs, extra_inputs(self.env, self.script, self.extras)])
-        self._cache = (obs.copy(), x)
+        env = self.env
+        c = self._cache
+        if c is not None and c[0] is env.memory and c[1] == env.steps:  # asked again in the same state
+            return c[2]
+        self.script.act(obs)  # the script's plan follows the arm, whoever acts (once a step)
+        x = np.concatenate([obs, extra_inputs(env, self.script, self.extras)])
+        self._cache = (env.memory, env.steps, x)
         return x
 
     def act(self, obs):
         return self.agent.act(self._inputs(obs))
 
     def explore(self, obs, rng):
-        return self.agent.explore(self._inputs(obs), rng)
+        self._explored = self._inputs(obs)
+        return self.agent.explore(self._explored, rng)
 
     def hidden(self, obs):
         return self.agent.hidden(self._inputs(obs))
 
     def update(self, obs, action, reward, next_obs, terminated):
-        x = self._inputs(obs)
-        self._cache = None
+        x = self._explored  # the inputs the action was explored at (the env has stepped since)
         return self.agent.update(x, action, reward, self._inputs(next_obs), terminated)
 
     def schedule(self, frac):
@@ -180,7 +182,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the script's own (default 4)")
-    p.add_argument("--commands", type=int, default=600, help="commands labelled a round (default 600)")
+    p.add_argument("--commands", type=int, default=600,
+                   help="commands labelled a round, rounded down to a whole number per (verb, slot) pair (default 600: "
+                        "594)")
     p.add_argument("--epochs", type=int, default=20, help="epochs of each fit (default 20)")
     p.add_argument("--hidden", type=int, default=None, help="hidden units (default: the actor's, 40)")
     p.add_argument("--learner", choices=("dagger", "cacla"), default="dagger",
@@ -197,6 +201,11 @@ def main(argv=None) -> int:
         p.error("--rounds must be >= 0, --commands >= 5, --epochs and --hidden >= 1")
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.learner == "cacla":
+        fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden")
+                   if getattr(args, k) != p.get_default(k)]
+        if fitting:
+            p.error(f"{', '.join(fitting)} set how the network is fitted to the script; --learner cacla fits none "
+                    f"(set the actor's size with cacla.actor_hidden=H)")
         return learn_by_reward(args.seed, extras, overrides)
     cfg = with_overrides(Config(), {"seed": args.seed, **overrides})
     env = ICubTableEnv(cfg.env)

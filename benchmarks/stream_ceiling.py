@@ -14,9 +14,9 @@ env's action range, so it moves no faster than the learner's arm may (``env.max_
 
 A waypoint the script cannot reach (the hand moved less than 2 mm in each of 3 steps: joints at their limits)
 is passed over for the next; the last is held.  Resolved-rate steps only follow the Jacobian from the posture
-they start in: in front of the shoulder, coming over the objects, they run the shoulder pitch and the elbow
-into their limits below a spot 6 cm above the tops behind the target (another posture reaches it, but the
-steps do not find it), so the push comes down behind the target from over it.
+they start in: in front of the shoulder, coming over the objects, they ran the shoulder pitch and the elbow
+into their limits below a spot 6 cm above the tops behind the target, so the push comes down behind the
+target from over it.
 
 It is a lower bound on what the world and the judge allow, not an optimum: the waypoints were chosen from a
 handful of heights and distances tried on first commands, with no search beyond them.
@@ -91,8 +91,8 @@ class ScriptedArm:
                 d = centre[:2] - g.shoulder
                 d /= np.linalg.norm(d)
                 behind, low = centre[:2] - BEHIND * d, centre[2] + PUSH_LIFT
-            else:  # pull: from the far side straight towards the body (the line to the shoulder would drag the
-                # outer slots' objects into their neighbours' and the fingertip to where the elbow cannot bring it)
+            else:  # pull: from the far side straight towards the body (on a few first commands of the scaled
+                # world this did better than the line to the shoulder)
                 d = np.array([-1.0, 0.0])
                 behind, low = centre[:2] - PULL_BEYOND * d, centre[2] + PULL_LIFT
             end = centre[:2] + THROUGH * d

@@ -295,13 +295,17 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script():
 
         env = ICubTableEnv()
         first, _ = env.reset(seed=3, options={"action": "push", "slot": 1, "arm": "box"})
+        w = env.world
+        expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
         labeller = Labeller(env, None, ("target", "phase"))
         rollout(env, labeller, 10)
         states, labels = np.array(labeller.states), np.array(labeller.labels)
-        assert states.shape == (10, 11 + 3 + 6) and labels.shape == (10, 4) and np.all(np.abs(labels) <= 1.0)
+        assert states.shape == (10, 11 + 3 + 6) and labels.shape == (10, 4)
         np.testing.assert_array_equal(states[0, :11], first)  # the states it acted in, the first the reset's
         assert extra_inputs(env, labeller.script, ()).size == 0
-        assert states[:, -6:].sum(axis=1).tolist() == [1.0] * 10  # one waypoint of the plan at a time
+        phase = states[:, -6:].argmax(axis=1)  # waypoints left - 1: a push plans 5, passed one after another
+        assert phase[0] >= 3 and np.all(np.diff(phase) <= 0) and phase[-1] == len(labeller.script.waypoints) - 1
+        np.testing.assert_array_equal(states[0, 11:14], expected)  # the fingertip from the target, in 25 cm
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
 
@@ -321,6 +325,7 @@ def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_co
         obs, _ = env.reset(seed=1, options={"action": "point", "slot": 0, "arm": "box"})
         assert agent.memory.tolist() == [0.0, 0.0] and agent.act(obs).shape == (4,)
         written = agent.memory.copy()
+        assert np.count_nonzero(written) == 2
         full = agent.agent.act(np.concatenate([obs, [0.0, 0.0]]))
         np.testing.assert_array_equal(written, full[4:])  # the register holds the actor's last two outputs
         inputs_seen = []
@@ -355,6 +360,8 @@ def test_cacla_with_the_scripts_inputs_reads_20_values_and_learns_from_them():
         res = rollout(env, agent, 8, rng=np.random.default_rng(3), learn=True)
         assert agent.agent.actor.W1.shape == (40, 20) and res["steps"] == 8
         assert not np.array_equal(before, agent.agent.actor.W1)
-        assert len(agent.script.waypoints) >= 1  # the script follows the arm for the phase input
+        assert agent.script._memory is env.memory  # the script follows this command for the phase input
+        x = agent._inputs(env.observe())  # asked again in the same state: the script is not stepped twice
+        assert agent._inputs(env.observe()) is x
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
