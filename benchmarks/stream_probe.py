@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.cacla import CaclaAgent, training_plan
+from actionwords.cacla import MLP, CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.seeding import component_rng
@@ -171,6 +172,95 @@ class ExternalMemory:
             object.__setattr__(self, name, value)
 
 
+class RecurrentActor:
+    """CACLA with a recurrent actor (an Elman network: its hidden units also read their own values of the step
+    before, h_t = tanh(W1 x_t + U h_{t-1} + b1)), trained by CACLA's rule through time: where the TD error is
+    positive, the output is moved towards the explored change by backpropagation through the last ``window``
+    steps of the command.  The hidden state is 0 when a command is given (``new_command``), so the actor may keep a
+    phase of the movement it learns to need.  The critic, of the configured size, reads the observation and the
+    actor's hidden state before the step (what the actor's choice depends on).  CACLA+Var's number of steps and
+    variance as in the package.  A probe (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, window: int = 8, recurrent_scale: float = 0.1):
+        config.validate()
+        self.config, self.window = config, int(window)
+        H, s = config.actor_hidden, config.init_scale
+        self.W1 = rng.uniform(-s, s, (H, n_obs))
+        self.U = rng.uniform(-recurrent_scale, recurrent_scale, (H, H))
+        self.b1 = np.zeros(H)
+        self.W2 = rng.uniform(-s, s, (n_act, H))
+        self.b2 = np.zeros(n_act)
+        self.critic = MLP(n_obs + H, config.critic_hidden, 1, rng, bounded=False, init_scale=s)
+        self.var, self.sigma, self.lr_scale = 1.0, config.sigma_start, 1.0
+        self.new_command()
+
+    def new_command(self) -> None:
+        self.h = np.zeros(self.b1.size)
+        self.inputs: list[np.ndarray] = []  # this command's inputs so far (the last ``window`` + 1 kept)
+        self.starts: list[np.ndarray] = []  # ... and the hidden state each of them met
+
+    def _step(self, x, h_prev):
+        h = np.tanh(self.W1 @ x + self.U @ h_prev + self.b1)
+        return h, np.tanh(self.W2 @ h + self.b2)
+
+    def act(self, obs):
+        self.inputs.append(obs.copy())
+        self.starts.append(self.h)
+        del self.inputs[:-self.window - 1], self.starts[:-self.window - 1]
+        self.h, y = self._step(obs, self.h)
+        return y
+
+    def explore(self, obs, rng):
+        y = self.act(obs)
+        return np.clip(y + self.sigma * rng.standard_normal(y.size), -1.0, 1.0)
+
+    def hidden(self, obs):
+        return self._step(obs, self.h)[0]
+
+    def schedule(self, frac):
+        c = self.config
+        self.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
+        self.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+
+    def _towards(self, action, lr):
+        """One step of 0.5 |action - y_t|^2 by backpropagation through the kept steps (from the hidden state the
+        first of them met)."""
+        xs = self.inputs[-self.window:]
+        hs = [self.starts[-len(xs)]]
+        for x in xs:
+            hs.append(self._step(x, hs[-1])[0])
+        y = np.tanh(self.W2 @ hs[-1] + self.b2)
+        dz = (action - y) * (1.0 - y * y)
+        gW2, gb2 = np.outer(dz, hs[-1]), dz
+        gW1, gU, gb1 = np.zeros_like(self.W1), np.zeros_like(self.U), np.zeros_like(self.b1)
+        dh = (self.W2.T @ dz) * (1.0 - hs[-1] ** 2)
+        for j in range(len(xs) - 1, -1, -1):
+            gW1 += np.outer(dh, xs[j])
+            gU += np.outer(dh, hs[j])
+            gb1 += dh
+            dh = (self.U.T @ dh) * (1.0 - hs[j] ** 2)
+        for param, g in ((self.W2, gW2), (self.b2, gb2), (self.W1, gW1), (self.U, gU), (self.b1, gb1)):
+            param += lr * g
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c = self.config
+        before = self.starts[-1]  # the hidden state the step's input met
+        v = float(self.critic.forward(np.concatenate([obs, before]))[0])
+        v_next = 0.0 if terminated else float(self.critic.forward(np.concatenate([next_obs, self.h]))[0])
+        delta = reward + c.gamma * v_next - v
+        self.critic.step(np.concatenate([obs, before]), np.array([delta]), c.critic_lr * self.lr_scale)
+        n = 0
+        if delta > 0.0:
+            n = int(math.ceil(delta / math.sqrt(self.var))) if c.variance_scaled else 1
+            for _ in range(n):
+                self._towards(np.asarray(action, dtype=float), c.actor_lr * self.lr_scale)
+        if c.variance_scaled:
+            self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
+        # the hidden state after the step, with the weights just learned, for the next input
+        self.h = self._step(obs, before)[0]
+        return delta, n
+
+
 def hook_new_command(env, agent) -> None:
     """Call ``agent.new_command()`` whenever ``env`` is given a command (at a reset and at a change)."""
     set_command = env.set_command
@@ -232,7 +322,7 @@ def learn_commanded(env) -> None:
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-                critic_lambda: float = 0.0, replay: int = 0, memory: int = 0):
+                critic_lambda: float = 0.0, replay: int = 0, memory: int = 0, recurrent: int = 0):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
@@ -245,6 +335,10 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     elif critic_lambda:
         agent = CriticTraces(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                              component_rng(seed, "cacla.init"), critic_lambda)
+    elif recurrent:
+        agent = RecurrentActor(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
+                               component_rng(seed, "cacla.init"), recurrent)
+        hook_new_command(env, agent)
     elif memory:
         agent = ExternalMemory(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
                                component_rng(seed, "cacla.init"), memory)
@@ -302,9 +396,9 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
 
 
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-          critic_lambda: float = 0.0, replay: int = 0, memory: int = 0) -> dict:
+          critic_lambda: float = 0.0, replay: int = 0, memory: int = 0, recurrent: int = 0) -> dict:
     cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda,
-                                           replay, memory)
+                                           replay, memory, recurrent)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     env.close()
     metrics.pop("chain_results")
@@ -313,7 +407,8 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
                      **({"learn_commanded": True} if commanded else {}),
                      **({"critic_replay": critic_replay} if critic_replay else {}),
                      **({"critic_lambda": critic_lambda} if critic_lambda else {}),
-                     **({"replay": replay} if replay else {}), **({"memory": memory} if memory else {})}}
+                     **({"replay": replay} if replay else {}), **({"memory": memory} if memory else {}),
+                     **({"recurrent": recurrent} if recurrent else {})}}
 
 
 def main(argv=None) -> int:
@@ -331,16 +426,19 @@ def main(argv=None) -> int:
                    help="K extra updates a step of the actor and the critic on replayed transitions (a probe; 0: off)")
     p.add_argument("--memory", type=int, default=0, metavar="K",
                    help="K memory outputs the actor writes and reads back at the next step (a probe; 0: off)")
+    p.add_argument("--recurrent", type=int, default=0, metavar="K",
+                   help="a recurrent actor trained by CACLA's rule through the last K steps (a probe; 0: off)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
-    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0:
-        p.error("--replay, --critic-replay and --memory must be >= 0")
+    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0:
+        p.error("--replay, --critic-replay, --memory and --recurrent must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
-                                args.critic_replay, args.critic_lambda, args.replay, args.memory)))
+                                args.critic_replay, args.critic_lambda, args.replay, args.memory,
+                                args.recurrent)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
