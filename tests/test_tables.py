@@ -365,3 +365,37 @@ def test_cacla_with_the_scripts_inputs_reads_20_values_and_learns_from_them():
         assert agent._inputs(env.observe()) is x
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_recurrent_probe_learns_through_time_and_starts_each_command_afresh():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        from stream_probe import RecurrentActor
+
+        from actionwords.cacla import CaclaConfig
+
+        rng = np.random.default_rng(0)
+        agent = RecurrentActor(6, 2, CaclaConfig(actor_hidden=5, critic_hidden=3), np.random.default_rng(1), 3)
+        xs = [rng.uniform(-1, 1, 6) for _ in range(4)]
+        for x in xs:
+            y = agent.act(x)
+        target = np.array([0.8, -0.8])
+        U, W1 = agent.U.copy(), agent.W1.copy()
+        before = np.linalg.norm(target - y)
+        agent._towards(target, 0.05)
+        h = agent.starts[-3]  # the window's first step met this state; the step recomputes the last 3
+        for x in xs[-3:]:
+            h, y = agent._step(x, h)
+        assert np.linalg.norm(target - y) < before  # the output moved towards the target
+        assert not np.array_equal(U, agent.U) and not np.array_equal(W1, agent.W1)
+        one = RecurrentActor(6, 2, CaclaConfig(actor_hidden=5, critic_hidden=3), np.random.default_rng(1), 1)
+        for x in xs:
+            one.act(x)
+        one._towards(target, 0.05)
+        assert not np.allclose(one.W1, agent.W1)  # three steps back pass gradient to the inputs one step does not
+        assert len(agent.inputs) == 4  # the window (3) and the step before it
+        agent.new_command()
+        assert agent.inputs == [] and not np.count_nonzero(agent.h)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
