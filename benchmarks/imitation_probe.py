@@ -57,23 +57,80 @@ def extra_inputs(env, script: ScriptedArm, extras: tuple[str, ...]) -> np.ndarra
     return np.concatenate(out) if out else np.zeros(0)
 
 
+class Recurrent:
+    """An Elman network of the actor's shape: h_t = tanh(W1 x_t + U h_{t-1} + b1), y_t = tanh(W2 h_t + b2), its
+    state 0 at each command (``reset``)."""
+
+    def __init__(self, n_in: int, n_hidden: int, n_out: int, rng: np.random.Generator, init_scale: float):
+        self.W1 = rng.uniform(-init_scale, init_scale, (n_hidden, n_in))
+        self.U = rng.uniform(-0.1, 0.1, (n_hidden, n_hidden))
+        self.b1 = np.zeros(n_hidden)
+        self.W2 = rng.uniform(-init_scale, init_scale, (n_out, n_hidden))
+        self.b2 = np.zeros(n_out)
+        self.reset()
+
+    def params(self) -> dict[str, np.ndarray]:
+        return {"W1": self.W1, "U": self.U, "b1": self.b1, "W2": self.W2, "b2": self.b2}
+
+    def reset(self) -> None:
+        self.h = np.zeros(self.b1.size)
+
+    def __call__(self, x):
+        self.h = np.tanh(self.W1 @ x + self.U @ self.h + self.b1)
+        return np.tanh(self.W2 @ self.h + self.b2)
+
+
+class Feedforward:
+    """The actor's own shape (an ``MLP``) behind the same interface: no state."""
+
+    def __init__(self, net: MLP):
+        self.net = net
+        self.W1 = net.W1
+
+    def params(self) -> dict[str, np.ndarray]:
+        return self.net.params()
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, x):
+        return self.net.forward(x)
+
+
 class Labeller:
     """An agent for ``rollout``: it acts with the fitted network (or, before any fit, the script) and records
-    each state with the script's action there."""
+    each state with the script's action there, one sequence a command."""
 
     config = None  # rollout reads agent.config only when learning
 
-    def __init__(self, env, net: MLP | None, extras: tuple[str, ...] = ()):
+    def __init__(self, env, net: "Recurrent | Feedforward | None", extras: tuple[str, ...] = ()):
         self.env, self.script, self.net, self.extras = env, ScriptedArm(env), net, extras
         self.states: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
+        self.starts: list[int] = []  # where each command's states begin
+        self._memory = None
 
     def act(self, obs):
+        if self.env.memory is not self._memory:  # a new command
+            self._memory = self.env.memory
+            self.starts.append(len(self.states))
+            if self.net is not None:
+                self.net.reset()
         label = self.script.act(obs)  # the script keeps its own plan of the command, whoever acts
         x = np.concatenate([obs, extra_inputs(self.env, self.script, self.extras)])
         self.states.append(x)
         self.labels.append(np.clip(label, -1.0, 1.0))
-        return label if self.net is None else self.net.forward(x)
+        return label if self.net is None else self.net(x)
+
+    def sequences(self) -> tuple[np.ndarray, np.ndarray]:
+        """(commands, steps, inputs) and (commands, steps, 4): the states and labels by command."""
+        bounds = self.starts + [len(self.states)]
+        lengths = {b - a for a, b in zip(bounds, bounds[1:])}
+        if len(lengths) != 1:
+            raise RuntimeError(f"commands of different lengths {sorted(lengths)}")  # pragma: no cover
+        n = lengths.pop()
+        return (np.array(self.states).reshape(len(self.starts), n, -1),
+                np.array(self.labels).reshape(len(self.starts), n, -1))
 
     def hidden(self, obs):
         return np.zeros(1)
@@ -85,18 +142,22 @@ class Fitted:
 
     config = None
 
-    def __init__(self, env, net: MLP, extras: tuple[str, ...] = ()):
+    def __init__(self, env, net: "Recurrent | Feedforward", extras: tuple[str, ...] = ()):
         self.env, self.net, self.extras = env, net, extras
         self.script = ScriptedArm(env)
+        self._memory = None
 
     def _inputs(self, obs):
+        if self.env.memory is not self._memory:  # a new command: a recurrent network starts afresh
+            self._memory = self.env.memory
+            self.net.reset()
         if not self.extras:
             return obs
         self.script.act(obs)
         return np.concatenate([obs, extra_inputs(self.env, self.script, self.extras)])
 
     def act(self, obs):
-        return self.net.forward(self._inputs(obs))
+        return self.net(self._inputs(obs))
 
     def hidden(self, obs):
         return np.zeros(1)
@@ -178,6 +239,52 @@ def fit(net: MLP, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs
     return mse
 
 
+def _adam(params: dict, grads: dict, state: dict, lr: float) -> None:
+    state["t"] = t = state.get("t", 0) + 1
+    for k, g in grads.items():
+        m = state.setdefault("m" + k, np.zeros_like(g))
+        v = state.setdefault("v" + k, np.zeros_like(g))
+        m *= 0.9
+        m += 0.1 * g
+        v *= 0.999
+        v += 0.001 * g * g
+        params[k] -= lr * (m / (1 - 0.9 ** t)) / (np.sqrt(v / (1 - 0.999 ** t)) + 1e-8)
+
+
+def fit_recurrent(net: Recurrent, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs: int,
+                  batch: int = 32, lr: float = 3e-3) -> float:
+    """Minibatch Adam on 0.5 |Y - net(X)|^2 over whole commands (X: commands x steps x inputs), by
+    backpropagation through all of a command's steps, each command from the state 0; returns the last epoch's
+    mean squared error."""
+    params, state, mse = net.params(), {}, float("nan")
+    T = X.shape[1]
+    for _ in range(epochs):
+        errs = []
+        order = rng.permutation(len(X))
+        for start in range(0, len(X), batch):
+            x, y = X[order[start:start + batch]], Y[order[start:start + batch]]
+            hs = [np.zeros((len(x), net.b1.size))]
+            for t in range(T):
+                hs.append(np.tanh(x[:, t] @ net.W1.T + hs[-1] @ net.U.T + net.b1))
+            H = np.stack(hs[1:], axis=1)  # (B, T, hidden)
+            out = np.tanh(H @ net.W2.T + net.b2)
+            err = out - y
+            errs.append(float(np.mean(err * err)))
+            dz = err * (1.0 - out * out) / (len(x) * T)
+            grads = {"W2": np.einsum("bto,bth->oh", dz, H), "b2": dz.sum((0, 1)),
+                     "W1": np.zeros_like(net.W1), "U": np.zeros_like(net.U), "b1": np.zeros_like(net.b1)}
+            dh_next = np.zeros((len(x), net.b1.size))
+            for t in range(T - 1, -1, -1):
+                dh = (dz[:, t] @ net.W2 + dh_next) * (1.0 - H[:, t] ** 2)
+                grads["W1"] += dh.T @ x[:, t]
+                grads["U"] += dh.T @ hs[t]
+                grads["b1"] += dh.sum(0)
+                dh_next = dh @ net.U
+            _adam(params, grads, state, lr)
+        mse = float(np.mean(errs))
+    return mse
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
@@ -187,6 +294,9 @@ def main(argv=None) -> int:
                         "594)")
     p.add_argument("--epochs", type=int, default=20, help="epochs of each fit (default 20)")
     p.add_argument("--hidden", type=int, default=None, help="hidden units (default: the actor's, 40)")
+    p.add_argument("--recurrent", action="store_true",
+                   help="a recurrent network (Elman: the hidden units also read their own values of the step before, "
+                        "0 at each command), fitted through whole commands, instead of the actor's feedforward one")
     p.add_argument("--learner", choices=("dagger", "cacla"), default="dagger",
                    help="dagger: fit the network to the script (default); cacla: train the probe's CACLA actor "
                         "by reward on the actor's inputs plus --extra, on the default plan")
@@ -201,7 +311,7 @@ def main(argv=None) -> int:
         p.error("--rounds must be >= 0, --commands >= 5, --epochs and --hidden >= 1")
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.learner == "cacla":
-        fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden")
+        fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
                    if getattr(args, k) != p.get_default(k)]
         if fitting:
             p.error(f"{', '.join(fitting)} set how the network is fitted to the script; --learner cacla fits none "
@@ -212,8 +322,10 @@ def main(argv=None) -> int:
     scenes, pr = all_scenes(), cfg.protocol
     n_act = env.action_space.shape[0]
     n_obs = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
-    net = MLP(n_obs, args.hidden or cfg.cacla.actor_hidden, n_act, component_rng(args.seed, "imitation.init"),
-              bounded=True, init_scale=cfg.cacla.init_scale)
+    init = component_rng(args.seed, "imitation.init")
+    hidden = args.hidden or cfg.cacla.actor_hidden
+    net = (Recurrent(n_obs, hidden, n_act, init, cfg.cacla.init_scale) if args.recurrent
+           else Feedforward(MLP(n_obs, hidden, n_act, init, bounded=True, init_scale=cfg.cacla.init_scale)))
     fit_rng = component_rng(args.seed, "imitation.fit")
     X, Y, rounds, t0 = [], [], [], time.time()
     per_combo = max(1, args.commands // len(ALL_COMBOS))
@@ -223,10 +335,17 @@ def main(argv=None) -> int:
                              pr.chain_length)
         S.run_chains(env, labeller, plan, pr.chain_length, scenes, component_rng(args.seed, f"imitation.starts{r}"),
                      pr)
-        X.append(np.array(labeller.states))
-        Y.append(np.array(labeller.labels))
-        mse = fit(net, np.concatenate(X), np.concatenate(Y), fit_rng, args.epochs)
-        rounds.append({"round": r, "labels": int(sum(len(x) for x in X)), "fit_mse": round(mse, 4)})
+        if args.recurrent:
+            xs, ys = labeller.sequences()
+            X.append(xs)
+            Y.append(ys)
+            mse = fit_recurrent(net, np.concatenate(X), np.concatenate(Y), fit_rng, args.epochs)
+        else:
+            X.append(np.array(labeller.states))
+            Y.append(np.array(labeller.labels))
+            mse = fit(net.net, np.concatenate(X), np.concatenate(Y), fit_rng, args.epochs)
+        rounds.append({"round": r, "labels": int(sum(x.shape[0] * (x.shape[1] if x.ndim == 3 else 1) for x in X)),
+                       "fit_mse": round(mse, 4)})
     fit_s = time.time() - t0
     metrics = evaluate(env, Fitted(env, net, extras), args.seed, pr)
     metrics.pop("chain_results")
@@ -234,6 +353,7 @@ def main(argv=None) -> int:
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
                                                  "epochs": args.epochs, "hidden": net.W1.shape[0], **overrides,
+                                                 **({"recurrent": True} if args.recurrent else {}),
                                                  **({"extra": list(extras)} if extras else {})}}))
     return 0
 
