@@ -399,3 +399,46 @@ def test_the_recurrent_probe_learns_through_time_and_starts_each_command_afresh(
         assert agent.inputs == [] and not np.count_nonzero(agent.h)
     finally:
         sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def test_the_recurrent_fit_follows_the_gradient_through_time_and_fits_a_sequence_only_memory_can():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import numpy as np
+        import imitation_probe as ip
+
+        # a target that depends on the first input of the sequence only: a feedforward map cannot hold it
+        rng = np.random.default_rng(0)
+        X = np.zeros((64, 5, 2))
+        X[:, 0, 0] = rng.choice([-1.0, 1.0], 64)
+        X[:, :, 1] = 1.0
+        Y = np.repeat(0.6 * X[:, :1, :1], 5, axis=1)
+        net = ip.Recurrent(2, 8, 1, np.random.default_rng(1), 0.3)
+
+        def loss():
+            h, total = np.zeros((64, 8)), 0.0
+            for t in range(5):
+                h = np.tanh(X[:, t] @ net.W1.T + h @ net.U.T + net.b1)
+                total += 0.5 * np.sum((np.tanh(h @ net.W2.T + net.b2) - Y[:, t]) ** 2)
+            return total / (64 * 5)
+
+        captured = {}
+        ip._adam, real = (lambda params, grads, state, lr: captured.update(grads)), ip._adam
+        try:
+            ip.fit_recurrent(net, X, Y, np.random.default_rng(2), epochs=1, batch=64)
+        finally:
+            ip._adam = real
+        for k in ("U", "W1"):  # the analytic gradient against a finite difference, entry by entry
+            p = net.params()[k]
+            for idx in [(0, 0), (3, 1), (7, 0)]:
+                old = p[idx]
+                p[idx] = old + 1e-6
+                up = loss()
+                p[idx] = old - 1e-6
+                down = loss()
+                p[idx] = old
+                assert abs((up - down) / 2e-6 - captured[k][idx]) < 1e-6
+        mse = ip.fit_recurrent(net, X, Y, np.random.default_rng(3), epochs=300, batch=16)
+        assert mse < 0.01  # the memory holds the first input to the end
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
