@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import evaluate, parse_overrides
+from stream_probe import WrappedAgent, evaluate, parse_overrides
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -163,7 +163,7 @@ class Fitted:
         return np.zeros(1)
 
 
-class ScriptInputs:
+class ScriptInputs(WrappedAgent):
     """A CACLA actor-critic of the configured sizes that reads ``extras`` (what the script steers by) beyond the
     actor's inputs, learning by reward alone as the package's actor does (``--learner cacla``): does CACLA learn
     the stream once it is told where the target is and which phase of the movement it is in?  The script runs
@@ -199,15 +199,6 @@ class ScriptInputs:
     def update(self, obs, action, reward, next_obs, terminated):
         x = self._explored  # the inputs the action was explored at (the env has stepped since)
         return self.agent.update(x, action, reward, self._inputs(next_obs), terminated)
-
-    def schedule(self, frac):
-        self.agent.schedule(frac)
-
-    def __setattr__(self, name, value):
-        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
-            setattr(self.agent, name, value)
-        else:
-            object.__setattr__(self, name, value)
 
 
 def fit(net: MLP, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs: int, batch: int = 128,

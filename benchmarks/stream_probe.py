@@ -121,7 +121,20 @@ class FullReplay(CriticReplay):
         return out
 
 
-class ExternalMemory:
+class WrappedAgent:
+    """A probe agent around a ``CaclaAgent`` (``self.agent``) that the training schedule sets through it."""
+
+    def schedule(self, frac):
+        self.agent.schedule(frac)
+
+    def __setattr__(self, name, value):
+        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
+            setattr(self.agent, name, value)
+        else:
+            object.__setattr__(self, name, value)
+
+
+class ExternalMemory(WrappedAgent):
     """CACLA with an external memory (Peshkin, Meuleau & Kaelbling 1999): the actor has ``k`` more outputs, a
     register it writes each step and reads back as ``k`` more inputs at the next; the register is 0 when a command
     is given (``new_command``, hooked to the env's ``set_command``).  CACLA explores and learns the register's
@@ -161,15 +174,6 @@ class ExternalMemory:
         out = self.agent.update(self._x, np.concatenate([action, self._written]), reward, x_next, terminated)
         self.memory = self._written
         return out
-
-    def schedule(self, frac):
-        self.agent.schedule(frac)
-
-    def __setattr__(self, name, value):
-        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
-            setattr(self.agent, name, value)
-        else:
-            object.__setattr__(self, name, value)
 
 
 class RecurrentActor:

@@ -1,4 +1,5 @@
-"""The benchmark scripts behind the docs' tables: pool_runs.py, probe_table.py, probe_failures.py, stream_probe.py's actors."""
+"""The benchmark scripts behind the docs' tables: pool_runs.py, probe_table.py, probe_failures.py, stream_probe.py's
+actors, stream_ceiling.py's scripted arm and imitation_probe.py's fits."""
 
 import json
 import subprocess
@@ -8,6 +9,16 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def benchmarks_on_path():
+    """The benchmarks folder on sys.path for the test, as its scripts import each other by name."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    yield
+    sys.path.remove(str(ROOT / "benchmarks"))
+
+
 PAIRS = [f"{a} {s}" for a in ("point", "touch", "push") for s in ("left", "middle", "right")]
 
 
@@ -115,330 +126,286 @@ def test_probe_failures_sums_each_probes_failures_over_its_seeds_and_refuses_an_
     assert proc.returncode == 2 and "no probe named nope" in proc.stderr and proc.stdout == ""
 
 
-def test_the_per_verb_probe_actor_acts_and_learns_with_its_verbs_actor_only():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from stream_probe import ActorPerVerb
+def test_the_per_verb_probe_actor_acts_and_learns_with_its_verbs_actor_only(benchmarks_on_path):
+    import numpy as np
+    from stream_probe import ActorPerVerb
 
-        from actionwords.cacla import CaclaConfig
-        from actionwords.world.env import EnvConfig, ICubTableEnv
+    from actionwords.cacla import CaclaConfig
+    from actionwords.world.env import EnvConfig, ICubTableEnv
 
-        env = ICubTableEnv(EnvConfig())
-        agent = ActorPerVerb(env, CaclaConfig(), np.random.default_rng(0))
-        assert len(agent.agents) == 3
-        obs, _ = env.reset(seed=0, options={"action": "touch", "slot": "left"})
-        touch = agent.agents[1]
-        np.testing.assert_array_equal(agent.act(obs), touch.act(obs))
-        assert not np.array_equal(agent.act(obs), agent.agents[0].act(obs))
-        before = [a.actor.W1.copy() for a in agent.agents]
-        for _ in range(20):  # large rewards: some TD error is positive, so the touch actor moves
-            agent.update(obs, np.ones(3 + 1), 50.0, obs, False)
-        changed = [not np.array_equal(b, a.actor.W1) for b, a in zip(before, agent.agents)]
-        assert changed == [False, True, False]
-        agent.schedule(1.0)
-        agent.sigma = 0.01
-        assert [a.sigma for a in agent.agents] == [0.01] * 3
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+    env = ICubTableEnv(EnvConfig())
+    agent = ActorPerVerb(env, CaclaConfig(), np.random.default_rng(0))
+    assert len(agent.agents) == 3
+    obs, _ = env.reset(seed=0, options={"action": "touch", "slot": "left"})
+    touch = agent.agents[1]
+    np.testing.assert_array_equal(agent.act(obs), touch.act(obs))
+    assert not np.array_equal(agent.act(obs), agent.agents[0].act(obs))
+    before = [a.actor.W1.copy() for a in agent.agents]
+    for _ in range(20):  # large rewards: some TD error is positive, so the touch actor moves
+        agent.update(obs, np.ones(3 + 1), 50.0, obs, False)
+    changed = [not np.array_equal(b, a.actor.W1) for b, a in zip(before, agent.agents)]
+    assert changed == [False, True, False]
+    agent.schedule(1.0)
+    agent.sigma = 0.01
+    assert [a.sigma for a in agent.agents] == [0.01] * 3
 
 
-def test_the_commanded_change_probe_undoes_the_governors_scaling_only():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from stream_probe import learn_commanded
+def test_the_commanded_change_probe_undoes_the_governors_scaling_only(benchmarks_on_path):
+    import numpy as np
+    from stream_probe import learn_commanded
 
-        from actionwords.world.env import EnvConfig, ICubTableEnv
+    from actionwords.world.env import EnvConfig, ICubTableEnv
 
-        env = ICubTableEnv(EnvConfig(max_hand_step=0.01))
-        learn_commanded(env)
-        env.reset(seed=0, options={"action": "point", "slot": "middle"})
-        fast = np.array([0.9, -0.9, 0.9, 0.9])
-        *_, info = env.step(fast)
-        assert info["governor_scale"] < 0.5  # the governor slowed it
-        np.testing.assert_allclose(info["applied_action"], fast, atol=1e-9)  # the actor learns what it asked for
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+    env = ICubTableEnv(EnvConfig(max_hand_step=0.01))
+    learn_commanded(env)
+    env.reset(seed=0, options={"action": "point", "slot": "middle"})
+    fast = np.array([0.9, -0.9, 0.9, 0.9])
+    *_, info = env.step(fast)
+    assert info["governor_scale"] < 0.5  # the governor slowed it
+    np.testing.assert_allclose(info["applied_action"], fast, atol=1e-9)  # the actor learns what it asked for
 
 
-def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_actor_is():
+def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_actor_is(benchmarks_on_path):
     """The measuring stick of benchmarks/stream_ceiling.py: from postures above the objects its point, touch and
     push succeed at the end of the window, no faster than the actor's arm; a command changed mid-way is
     re-planned."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import numpy as np
+    from stream_ceiling import ScriptedArm
+
+    from actionwords.rollout import Switch, rollout
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    arm = ScriptedArm(env)
+    ok = []
+    for k, verb in enumerate(["point", "touch"] * 3):
+        env.reset(seed=k, options={"action": verb, "slot": k % 3, "arm": "box"})
+        res = rollout(env, arm, env.config.episode_steps)
+        ok.append(res["success"])
+        assert np.max(np.abs(arm.act(env.observe()))) <= 1.0 + 1e-12
+    assert sum(ok) >= 5, ok
+    env.reset(seed=7, options={"action": "point", "slot": "left", "arm": "box"})
+    res = rollout(env, arm, env.config.episode_steps, switch=Switch(10, 1, 2, None))  # touch right
+    assert (env.vocab.actions[env.action_index], env.slot) == ("touch", 2) and res["success"]
+    # push at every slot, the middle one too, where a way down aimed above and behind the target stalls
+    pushed = []
+    for k in range(6):
+        env.reset(seed=k, options={"action": "push", "slot": k % 3, "arm": "box"})
+        res = rollout(env, arm, env.config.episode_steps)
+        pushed.append(res["success"] and res["target_outward"] >= 0.05)
+    assert pushed[1] and pushed[4] and sum(pushed) >= 5, pushed
+
+
+def test_the_td_lambda_probe_critic_is_cacla_at_lambda_0_and_carries_credit_back_above_it(benchmarks_on_path):
+    import numpy as np
+    from stream_probe import CriticTraces
+
+    from actionwords.cacla import CaclaAgent, CaclaConfig
+
+    def run(agent, rng):
+        obs = rng.uniform(-1, 1, 11)
+        for _ in range(100):
+            nxt = rng.uniform(-1, 1, 11) if rng.random() < 0.1 else np.clip(obs + rng.normal(0, 0.05, 11), -1, 1)
+            agent.update(obs, rng.uniform(-1, 1, 4), float(rng.normal()), nxt, False)
+            obs = nxt
+        return agent
+
+    plain = run(CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0)), np.random.default_rng(1))
+    zero = run(CriticTraces(11, 4, CaclaConfig(), np.random.default_rng(0), 0.0), np.random.default_rng(1))
+    for a, b in ((plain.critic, zero.critic), (plain.actor, zero.actor)):
+        for k, v in a.params().items():
+            np.testing.assert_allclose(b.params()[k], v, atol=1e-9)
+    # a chain of five states with its one reward at the end: the traces carry it back to the first faster
+    states = [np.eye(11)[i] for i in range(6)]
+    gains = {}
+    for lam in (0.0, 0.9):
+        agent = CriticTraces(11, 4, CaclaConfig(), np.random.default_rng(0), lam)
+        before = agent.value(states[0])
+        for _ in range(3):
+            for i in range(5):
+                agent.update(states[i], np.zeros(4), float(i == 4), states[i + 1], i == 4)
+        gains[lam] = agent.value(states[0]) - before
+    assert gains[0.9] > 2 * gains[0.0] > 0
+
+
+def test_paired_against_summary_matches_seeds_by_number_and_refuses_no_common_seed(benchmarks_on_path):
+    from paired_against_summary import paired
+
+    summary = {"seeds": [3, 5, 7], "metrics": {"action.success_rate": {"values": [0.2, 0.4, 0.3]}}}
+    runs = {7: {"action": {"success_rate": 0.5}}, 3: {"action": {"success_rate": 0.1}}}
+    r = paired(runs, summary)["action.success_rate"]
+    assert r["seeds"] == 2 and r["better"] == 1 and r["worse"] == 1
+    assert abs(r["difference"] - 0.05) < 1e-12 and abs(r["summary"] - 0.25) < 1e-12
+    assert abs(r["ci95_half"] - 12.706 * 0.15) < 1e-3  # t(1) x sd / sqrt(2), sd = 0.15 sqrt(2)
+    with pytest.raises(ValueError, match="no seed in common"):
+        paired({1: {}}, summary)
+
+
+def test_the_replay_probe_is_cacla_without_replays_and_moves_further_towards_a_paid_action(benchmarks_on_path):
+    import numpy as np
+    from stream_probe import FullReplay
+
+    from actionwords.cacla import CaclaAgent, CaclaConfig
+
+    obs, nxt, action = np.full(11, 0.2), np.full(11, 0.3), np.array([0.9, -0.9, 0.5, -0.5])
+    plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
+    none = FullReplay(11, 4, CaclaConfig(), np.random.default_rng(0), 0)
+    replayed = FullReplay(11, 4, CaclaConfig(), np.random.default_rng(0), 4)
+    before = np.linalg.norm(plain.actor.forward(obs) - action)
+    for agent in (plain, none, replayed):
+        agent.update(obs, action, 5.0, nxt, False)  # a paid step: its TD error stays > 0 under the critic
+    for k, v in plain.actor.params().items():
+        np.testing.assert_array_equal(none.actor.params()[k], v)
+    gap_plain = np.linalg.norm(plain.actor.forward(obs) - action)
+    gap_replayed = np.linalg.norm(replayed.actor.forward(obs) - action)
+    assert gap_replayed < gap_plain < before
+    assert len(replayed.buffer) == 1
+
+
+def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script(benchmarks_on_path):
+    import numpy as np
+    from imitation_probe import Labeller, extra_inputs, fit
+
+    from actionwords.cacla import MLP
+    from actionwords.rollout import rollout
+    from actionwords.world.env import ICubTableEnv
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (2000, 5))
+    Y = np.tanh(X @ rng.uniform(-1, 1, (5, 2)))
+    net = MLP(5, 16, 2, np.random.default_rng(1), bounded=True, init_scale=0.3)
+    before = float(np.mean((net.forward(X) - Y) ** 2))
+    after = fit(net, X, Y, np.random.default_rng(2), epochs=30)
+    assert after < 0.1 * before and after < 0.01
+
+    env = ICubTableEnv()
+    first, _ = env.reset(seed=3, options={"action": "push", "slot": 1, "arm": "box"})
+    w = env.world
+    expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
+    labeller = Labeller(env, None, ("target", "phase"))
+    rollout(env, labeller, 10)
+    states, labels = np.array(labeller.states), np.array(labeller.labels)
+    assert states.shape == (10, 11 + 3 + 6) and labels.shape == (10, 4)
+    np.testing.assert_array_equal(states[0, :11], first)  # the states it acted in, the first the reset's
+    assert extra_inputs(env, labeller.script, ()).size == 0
+    phase = states[:, -6:].argmax(axis=1)  # waypoints left - 1: a push plans 5, passed one after another
+    assert phase[0] >= 3 and np.all(np.diff(phase) <= 0) and phase[-1] == len(labeller.script.waypoints) - 1
+    np.testing.assert_array_equal(states[0, 11:14], expected)  # the fingertip from the target, in 25 cm
+
+
+def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_command(benchmarks_on_path):
+    import numpy as np
+    from stream_probe import ExternalMemory, hook_new_command
+
+    from actionwords.cacla import CaclaConfig
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    agent = ExternalMemory(11, 4, CaclaConfig(), np.random.default_rng(0), 2)
+    hook_new_command(env, agent)
+    obs, _ = env.reset(seed=1, options={"action": "point", "slot": 0, "arm": "box"})
+    assert agent.memory.tolist() == [0.0, 0.0] and agent.act(obs).shape == (4,)
+    written = agent.memory.copy()
+    assert np.count_nonzero(written) == 2
+    full = agent.agent.act(np.concatenate([obs, [0.0, 0.0]]))
+    np.testing.assert_array_equal(written, full[4:])  # the register holds the actor's last two outputs
+    inputs_seen = []
+    agent.agent.actor.forward = lambda x: inputs_seen.append(x.copy()) or full
+    agent.act(obs)
+    np.testing.assert_array_equal(inputs_seen[-1][-2:], written)  # ... read back at the next step
+    env.set_command("touch", 1)
+    assert agent.memory.tolist() == [0.0, 0.0]
+    rng = np.random.default_rng(2)
+    a = agent.explore(obs, rng)
+    nxt, r, *_ = env.step(a)
+    delta, _ = agent.update(obs, a, r, nxt, False)
+    assert np.isfinite(delta) and agent.memory.shape == (2,)
+
+
+def test_cacla_with_the_scripts_inputs_reads_20_values_and_learns_from_them(benchmarks_on_path):
+    import numpy as np
+    from imitation_probe import ScriptInputs
+
+    from actionwords.cacla import CaclaConfig
+    from actionwords.rollout import rollout
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    agent = ScriptInputs(env, CaclaConfig(), np.random.default_rng(0), ("target", "phase"))
+    env.reset(seed=1, options={"action": "push", "slot": 2, "arm": "box"})
+    before = agent.agent.actor.W1.copy()
+    res = rollout(env, agent, 8, rng=np.random.default_rng(3), learn=True)
+    assert agent.agent.actor.W1.shape == (40, 20) and res["steps"] == 8
+    assert not np.array_equal(before, agent.agent.actor.W1)
+    assert agent.script._memory is env.memory  # the script follows this command for the phase input
+    x = agent._inputs(env.observe())  # asked again in the same state: the script is not stepped twice
+    assert agent._inputs(env.observe()) is x
+
+
+def test_the_recurrent_probe_learns_through_time_and_starts_each_command_afresh(benchmarks_on_path):
+    import numpy as np
+    from stream_probe import RecurrentActor
+
+    from actionwords.cacla import CaclaConfig
+
+    rng = np.random.default_rng(0)
+    agent = RecurrentActor(6, 2, CaclaConfig(actor_hidden=5, critic_hidden=3), np.random.default_rng(1), 3)
+    xs = [rng.uniform(-1, 1, 6) for _ in range(4)]
+    for x in xs:
+        y = agent.act(x)
+    target = np.array([0.8, -0.8])
+    U, W1 = agent.U.copy(), agent.W1.copy()
+    before = np.linalg.norm(target - y)
+    agent._towards(target, 0.05)
+    h = agent.starts[-3]  # the window's first step met this state; the step recomputes the last 3
+    for x in xs[-3:]:
+        h, y = agent._step(x, h)
+    assert np.linalg.norm(target - y) < before  # the output moved towards the target
+    assert not np.array_equal(U, agent.U) and not np.array_equal(W1, agent.W1)
+    one = RecurrentActor(6, 2, CaclaConfig(actor_hidden=5, critic_hidden=3), np.random.default_rng(1), 1)
+    for x in xs:
+        one.act(x)
+    one._towards(target, 0.05)
+    assert not np.allclose(one.W1, agent.W1)  # three steps back pass gradient to the inputs one step does not
+    assert len(agent.inputs) == 4  # the window (3) and the step before it
+    agent.new_command()
+    assert agent.inputs == [] and not np.count_nonzero(agent.h)
+
+
+def test_the_recurrent_fit_follows_the_gradient_through_time_and_fits_a_sequence_only_memory_can(benchmarks_on_path):
+    import numpy as np
+    import imitation_probe as ip
+
+    # a target that depends on the first input of the sequence only: a feedforward map cannot hold it
+    rng = np.random.default_rng(0)
+    X = np.zeros((64, 5, 2))
+    X[:, 0, 0] = rng.choice([-1.0, 1.0], 64)
+    X[:, :, 1] = 1.0
+    Y = np.repeat(0.6 * X[:, :1, :1], 5, axis=1)
+    net = ip.Recurrent(2, 8, 1, np.random.default_rng(1), 0.3)
+
+    def loss():
+        h, total = np.zeros((64, 8)), 0.0
+        for t in range(5):
+            h = np.tanh(X[:, t] @ net.W1.T + h @ net.U.T + net.b1)
+            total += 0.5 * np.sum((np.tanh(h @ net.W2.T + net.b2) - Y[:, t]) ** 2)
+        return total / (64 * 5)
+
+    captured = {}
+    ip._adam, real = (lambda params, grads, state, lr: captured.update(grads)), ip._adam
     try:
-        import numpy as np
-        from stream_ceiling import ScriptedArm
-
-        from actionwords.rollout import Switch, rollout
-        from actionwords.world.env import ICubTableEnv
-
-        env = ICubTableEnv()
-        arm = ScriptedArm(env)
-        ok = []
-        for k, verb in enumerate(["point", "touch"] * 3):
-            env.reset(seed=k, options={"action": verb, "slot": k % 3, "arm": "box"})
-            res = rollout(env, arm, env.config.episode_steps)
-            ok.append(res["success"])
-            assert np.max(np.abs(arm.act(env.observe()))) <= 1.0 + 1e-12
-        assert sum(ok) >= 5, ok
-        env.reset(seed=7, options={"action": "point", "slot": "left", "arm": "box"})
-        res = rollout(env, arm, env.config.episode_steps, switch=Switch(10, 1, 2, None))  # touch right
-        assert (env.vocab.actions[env.action_index], env.slot) == ("touch", 2) and res["success"]
-        # push at every slot, the middle one too, where the spot above and behind the target is out of reach
-        pushed = []
-        for k in range(6):
-            env.reset(seed=k, options={"action": "push", "slot": k % 3, "arm": "box"})
-            res = rollout(env, arm, env.config.episode_steps)
-            pushed.append(res["success"] and res["target_outward"] >= 0.05)
-        assert pushed[1] and pushed[4] and sum(pushed) >= 5, pushed
+        ip.fit_recurrent(net, X, Y, np.random.default_rng(2), epochs=1, batch=64)
     finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_the_td_lambda_probe_critic_is_cacla_at_lambda_0_and_carries_credit_back_above_it():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from stream_probe import CriticTraces
-
-        from actionwords.cacla import CaclaAgent, CaclaConfig
-
-        def run(agent, rng):
-            obs = rng.uniform(-1, 1, 11)
-            for _ in range(100):
-                nxt = rng.uniform(-1, 1, 11) if rng.random() < 0.1 else np.clip(obs + rng.normal(0, 0.05, 11), -1, 1)
-                agent.update(obs, rng.uniform(-1, 1, 4), float(rng.normal()), nxt, False)
-                obs = nxt
-            return agent
-
-        plain = run(CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0)), np.random.default_rng(1))
-        zero = run(CriticTraces(11, 4, CaclaConfig(), np.random.default_rng(0), 0.0), np.random.default_rng(1))
-        for a, b in ((plain.critic, zero.critic), (plain.actor, zero.actor)):
-            for k, v in a.params().items():
-                np.testing.assert_allclose(b.params()[k], v, atol=1e-9)
-        # a chain of five states with its one reward at the end: the traces carry it back to the first faster
-        states = [np.eye(11)[i] for i in range(6)]
-        gains = {}
-        for lam in (0.0, 0.9):
-            agent = CriticTraces(11, 4, CaclaConfig(), np.random.default_rng(0), lam)
-            before = agent.value(states[0])
-            for _ in range(3):
-                for i in range(5):
-                    agent.update(states[i], np.zeros(4), float(i == 4), states[i + 1], i == 4)
-            gains[lam] = agent.value(states[0]) - before
-        assert gains[0.9] > 2 * gains[0.0] > 0
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_paired_against_summary_matches_seeds_by_number_and_refuses_no_common_seed():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        from paired_against_summary import paired
-
-        summary = {"seeds": [3, 5, 7], "metrics": {"action.success_rate": {"values": [0.2, 0.4, 0.3]}}}
-        runs = {7: {"action": {"success_rate": 0.5}}, 3: {"action": {"success_rate": 0.1}}}
-        r = paired(runs, summary)["action.success_rate"]
-        assert r["seeds"] == 2 and r["better"] == 1 and r["worse"] == 1
-        assert abs(r["difference"] - 0.05) < 1e-12 and abs(r["summary"] - 0.25) < 1e-12
-        assert abs(r["ci95_half"] - 12.706 * 0.15) < 1e-3  # t(1) x sd / sqrt(2), sd = 0.15 sqrt(2)
-        with pytest.raises(ValueError, match="no seed in common"):
-            paired({1: {}}, summary)
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_the_replay_probe_is_cacla_without_replays_and_moves_the_actor_further_towards_a_paid_action():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from stream_probe import FullReplay
-
-        from actionwords.cacla import CaclaAgent, CaclaConfig
-
-        obs, nxt, action = np.full(11, 0.2), np.full(11, 0.3), np.array([0.9, -0.9, 0.5, -0.5])
-        plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
-        none = FullReplay(11, 4, CaclaConfig(), np.random.default_rng(0), 0)
-        replayed = FullReplay(11, 4, CaclaConfig(), np.random.default_rng(0), 4)
-        before = np.linalg.norm(plain.actor.forward(obs) - action)
-        for agent in (plain, none, replayed):
-            agent.update(obs, action, 5.0, nxt, False)  # a paid step: its TD error stays > 0 under the critic
-        for k, v in plain.actor.params().items():
-            np.testing.assert_array_equal(none.actor.params()[k], v)
-        gap_plain = np.linalg.norm(plain.actor.forward(obs) - action)
-        gap_replayed = np.linalg.norm(replayed.actor.forward(obs) - action)
-        assert gap_replayed < gap_plain < before
-        assert len(replayed.buffer) == 1
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from imitation_probe import Labeller, extra_inputs, fit
-
-        from actionwords.cacla import MLP
-        from actionwords.rollout import rollout
-        from actionwords.world.env import ICubTableEnv
-
-        rng = np.random.default_rng(0)
-        X = rng.uniform(-1, 1, (2000, 5))
-        Y = np.tanh(X @ rng.uniform(-1, 1, (5, 2)))
-        net = MLP(5, 16, 2, np.random.default_rng(1), bounded=True, init_scale=0.3)
-        before = float(np.mean((net.forward(X) - Y) ** 2))
-        after = fit(net, X, Y, np.random.default_rng(2), epochs=30)
-        assert after < 0.1 * before and after < 0.01
-
-        env = ICubTableEnv()
-        first, _ = env.reset(seed=3, options={"action": "push", "slot": 1, "arm": "box"})
-        w = env.world
-        expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
-        labeller = Labeller(env, None, ("target", "phase"))
-        rollout(env, labeller, 10)
-        states, labels = np.array(labeller.states), np.array(labeller.labels)
-        assert states.shape == (10, 11 + 3 + 6) and labels.shape == (10, 4)
-        np.testing.assert_array_equal(states[0, :11], first)  # the states it acted in, the first the reset's
-        assert extra_inputs(env, labeller.script, ()).size == 0
-        phase = states[:, -6:].argmax(axis=1)  # waypoints left - 1: a push plans 5, passed one after another
-        assert phase[0] >= 3 and np.all(np.diff(phase) <= 0) and phase[-1] == len(labeller.script.waypoints) - 1
-        np.testing.assert_array_equal(states[0, 11:14], expected)  # the fingertip from the target, in 25 cm
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_command():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from stream_probe import ExternalMemory, hook_new_command
-
-        from actionwords.cacla import CaclaConfig
-        from actionwords.world.env import ICubTableEnv
-
-        env = ICubTableEnv()
-        agent = ExternalMemory(11, 4, CaclaConfig(), np.random.default_rng(0), 2)
-        hook_new_command(env, agent)
-        obs, _ = env.reset(seed=1, options={"action": "point", "slot": 0, "arm": "box"})
-        assert agent.memory.tolist() == [0.0, 0.0] and agent.act(obs).shape == (4,)
-        written = agent.memory.copy()
-        assert np.count_nonzero(written) == 2
-        full = agent.agent.act(np.concatenate([obs, [0.0, 0.0]]))
-        np.testing.assert_array_equal(written, full[4:])  # the register holds the actor's last two outputs
-        inputs_seen = []
-        agent.agent.actor.forward = lambda x: inputs_seen.append(x.copy()) or full
-        agent.act(obs)
-        np.testing.assert_array_equal(inputs_seen[-1][-2:], written)  # ... read back at the next step
-        env.set_command("touch", 1)
-        assert agent.memory.tolist() == [0.0, 0.0]
-        rng = np.random.default_rng(2)
-        a = agent.explore(obs, rng)
-        nxt, r, *_ = env.step(a)
-        delta, _ = agent.update(obs, a, r, nxt, False)
-        assert np.isfinite(delta) and agent.memory.shape == (2,)
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_cacla_with_the_scripts_inputs_reads_20_values_and_learns_from_them():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from imitation_probe import ScriptInputs
-
-        from actionwords.cacla import CaclaConfig
-        from actionwords.rollout import rollout
-        from actionwords.world.env import ICubTableEnv
-
-        env = ICubTableEnv()
-        agent = ScriptInputs(env, CaclaConfig(), np.random.default_rng(0), ("target", "phase"))
-        env.reset(seed=1, options={"action": "push", "slot": 2, "arm": "box"})
-        before = agent.agent.actor.W1.copy()
-        res = rollout(env, agent, 8, rng=np.random.default_rng(3), learn=True)
-        assert agent.agent.actor.W1.shape == (40, 20) and res["steps"] == 8
-        assert not np.array_equal(before, agent.agent.actor.W1)
-        assert agent.script._memory is env.memory  # the script follows this command for the phase input
-        x = agent._inputs(env.observe())  # asked again in the same state: the script is not stepped twice
-        assert agent._inputs(env.observe()) is x
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_the_recurrent_probe_learns_through_time_and_starts_each_command_afresh():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        from stream_probe import RecurrentActor
-
-        from actionwords.cacla import CaclaConfig
-
-        rng = np.random.default_rng(0)
-        agent = RecurrentActor(6, 2, CaclaConfig(actor_hidden=5, critic_hidden=3), np.random.default_rng(1), 3)
-        xs = [rng.uniform(-1, 1, 6) for _ in range(4)]
-        for x in xs:
-            y = agent.act(x)
-        target = np.array([0.8, -0.8])
-        U, W1 = agent.U.copy(), agent.W1.copy()
-        before = np.linalg.norm(target - y)
-        agent._towards(target, 0.05)
-        h = agent.starts[-3]  # the window's first step met this state; the step recomputes the last 3
-        for x in xs[-3:]:
-            h, y = agent._step(x, h)
-        assert np.linalg.norm(target - y) < before  # the output moved towards the target
-        assert not np.array_equal(U, agent.U) and not np.array_equal(W1, agent.W1)
-        one = RecurrentActor(6, 2, CaclaConfig(actor_hidden=5, critic_hidden=3), np.random.default_rng(1), 1)
-        for x in xs:
-            one.act(x)
-        one._towards(target, 0.05)
-        assert not np.allclose(one.W1, agent.W1)  # three steps back pass gradient to the inputs one step does not
-        assert len(agent.inputs) == 4  # the window (3) and the step before it
-        agent.new_command()
-        assert agent.inputs == [] and not np.count_nonzero(agent.h)
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-
-
-def test_the_recurrent_fit_follows_the_gradient_through_time_and_fits_a_sequence_only_memory_can():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import numpy as np
-        import imitation_probe as ip
-
-        # a target that depends on the first input of the sequence only: a feedforward map cannot hold it
-        rng = np.random.default_rng(0)
-        X = np.zeros((64, 5, 2))
-        X[:, 0, 0] = rng.choice([-1.0, 1.0], 64)
-        X[:, :, 1] = 1.0
-        Y = np.repeat(0.6 * X[:, :1, :1], 5, axis=1)
-        net = ip.Recurrent(2, 8, 1, np.random.default_rng(1), 0.3)
-
-        def loss():
-            h, total = np.zeros((64, 8)), 0.0
-            for t in range(5):
-                h = np.tanh(X[:, t] @ net.W1.T + h @ net.U.T + net.b1)
-                total += 0.5 * np.sum((np.tanh(h @ net.W2.T + net.b2) - Y[:, t]) ** 2)
-            return total / (64 * 5)
-
-        captured = {}
-        ip._adam, real = (lambda params, grads, state, lr: captured.update(grads)), ip._adam
-        try:
-            ip.fit_recurrent(net, X, Y, np.random.default_rng(2), epochs=1, batch=64)
-        finally:
-            ip._adam = real
-        for k in ("U", "W1"):  # the analytic gradient against a finite difference, entry by entry
-            p = net.params()[k]
-            for idx in [(0, 0), (3, 1), (7, 0)]:
-                old = p[idx]
-                p[idx] = old + 1e-6
-                up = loss()
-                p[idx] = old - 1e-6
-                down = loss()
-                p[idx] = old
-                assert abs((up - down) / 2e-6 - captured[k][idx]) < 1e-6
-        mse = ip.fit_recurrent(net, X, Y, np.random.default_rng(3), epochs=300, batch=16)
-        assert mse < 0.01  # the memory holds the first input to the end
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+        ip._adam = real
+    for k in ("U", "W1"):  # the analytic gradient against a finite difference, entry by entry
+        p = net.params()[k]
+        for idx in [(0, 0), (3, 1), (7, 0)]:
+            old = p[idx]
+            p[idx] = old + 1e-6
+            up = loss()
+            p[idx] = old - 1e-6
+            down = loss()
+            p[idx] = old
+            assert abs((up - down) / 2e-6 - captured[k][idx]) < 1e-6
+    mse = ip.fit_recurrent(net, X, Y, np.random.default_rng(3), epochs=300, batch=16)
+    assert mse < 0.01  # the memory holds the first input to the end
