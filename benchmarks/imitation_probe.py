@@ -15,6 +15,7 @@ from their own seeds, apart from the evaluation's.
 
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--extra target]
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla --extra target --extra phase  # fit, then reward
 
 Prints one JSON line: the evaluation's figures, and each round's labels and fit error.
 """
@@ -288,9 +289,11 @@ def main(argv=None) -> int:
     p.add_argument("--recurrent", action="store_true",
                    help="a recurrent network (Elman: the hidden units also read their own values of the step before, "
                         "0 at each command), fitted through whole commands, instead of the actor's feedforward one")
-    p.add_argument("--learner", choices=("dagger", "cacla"), default="dagger",
+    p.add_argument("--learner", choices=("dagger", "cacla", "dagger+cacla"), default="dagger",
                    help="dagger: fit the network to the script (default); cacla: train the probe's CACLA actor "
-                        "by reward on the actor's inputs plus --extra, on the default plan")
+                        "by reward on the actor's inputs plus --extra, on the default plan; dagger+cacla: fit, "
+                        "then go on training the fitted network as CACLA's actor by reward (does CACLA keep what "
+                        "it is given?)")
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -340,13 +343,34 @@ def main(argv=None) -> int:
     fit_s = time.time() - t0
     metrics = evaluate(env, Fitted(env, net, extras), args.seed, pr)
     metrics.pop("chain_results")
+    if args.learner == "dagger+cacla":
+        if args.recurrent:
+            p.error("--learner dagger+cacla takes the feedforward network (leave out --recurrent)")
+        metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed)}
     env.close()
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
                                                  "epochs": args.epochs, "hidden": net.W1.shape[0], **overrides,
                                                  **({"recurrent": True} if args.recurrent else {}),
+                                                 **({"learner": args.learner} if args.learner != "dagger" else {}),
                                                  **({"extra": list(extras)} if extras else {})}}))
     return 0
+
+
+def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int) -> dict:
+    """The fitted network as the actor of a CACLA agent (a fresh critic), trained by reward on the probe's default
+    plan and stream, then evaluated as the probe evaluates."""
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
+    if agent.agent.actor.W1.shape != net.W1.shape:
+        raise ValueError("the fitted network must have the actor's size (cacla.actor_hidden)")  # pragma: no cover
+    for k, v in net.params().items():
+        agent.agent.actor.params()[k][...] = v
+    scenes = all_scenes()
+    plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
+    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol)
+    metrics = evaluate(env, agent, seed, cfg.protocol)
+    metrics.pop("chain_results")
+    return metrics
 
 
 def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict) -> int:
