@@ -23,6 +23,7 @@ Prints one JSON line: the evaluation's figures, and each round's labels and fit 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -294,6 +295,8 @@ def main(argv=None) -> int:
                         "by reward on the actor's inputs plus --extra, on the default plan; dagger+cacla: fit, "
                         "then go on training the fitted network as CACLA's actor by reward (does CACLA keep what "
                         "it is given?)")
+    p.add_argument("--critic-first", action="store_true",
+                   help="dagger+cacla: the critic first learns the fitted actor's values, the actor held still")
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -304,6 +307,8 @@ def main(argv=None) -> int:
     if args.rounds < 0 or args.commands < 5 or args.epochs < 1 or (args.hidden is not None and args.hidden < 1):
         p.error("--rounds must be >= 0, --commands >= 5, --epochs and --hidden >= 1")
     extras = tuple(e for e in EXTRAS if e in args.extra)
+    if args.critic_first and args.learner != "dagger+cacla":
+        p.error("--critic-first goes with --learner dagger+cacla")
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
                    if getattr(args, k) != p.get_default(k)]
@@ -346,26 +351,33 @@ def main(argv=None) -> int:
     if args.learner == "dagger+cacla":
         if args.recurrent:
             p.error("--learner dagger+cacla takes the feedforward network (leave out --recurrent)")
-        metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed)}
+        metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed, args.critic_first)}
     env.close()
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
                                                  "epochs": args.epochs, "hidden": net.W1.shape[0], **overrides,
                                                  **({"recurrent": True} if args.recurrent else {}),
                                                  **({"learner": args.learner} if args.learner != "dagger" else {}),
+                                                 **({"critic_first": True} if args.critic_first else {}),
                                                  **({"extra": list(extras)} if extras else {})}}))
     return 0
 
 
-def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int) -> dict:
+def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, critic_first: bool = False) -> dict:
     """The fitted network as the actor of a CACLA agent (a fresh critic), trained by reward on the probe's default
-    plan and stream, then evaluated as the probe evaluates."""
+    plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
+    fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
     agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
     if agent.agent.actor.W1.shape != net.W1.shape:
         raise ValueError("the fitted network must have the actor's size (cacla.actor_hidden)")  # pragma: no cover
     for k, v in net.params().items():
         agent.agent.actor.params()[k][...] = v
     scenes = all_scenes()
+    if critic_first:
+        agent.agent.config = dataclasses.replace(cfg.cacla, actor_lr=0.0)
+        plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "critic.plan"), n_scenes=len(scenes))
+        S.train_stream(env, agent, plan, scenes, component_rng(seed, "critic.train"), cfg.protocol)
+        agent.agent.config = cfg.cacla
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol)
     metrics = evaluate(env, agent, seed, cfg.protocol)
