@@ -363,15 +363,21 @@ def main(argv=None) -> int:
     return 0
 
 
+def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int) -> ScriptInputs:
+    """A CACLA agent reading ``extras`` whose actor is a copy of ``net`` (its critic fresh)."""
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
+    if agent.agent.actor.W1.shape != net.W1.shape:
+        raise ValueError("the fitted network must have the actor's size (cacla.actor_hidden)")
+    for k, v in net.params().items():
+        agent.agent.actor.params()[k][...] = v
+    return agent
+
+
 def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, critic_first: bool = False) -> dict:
     """The fitted network as the actor of a CACLA agent (a fresh critic), trained by reward on the probe's default
     plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
     fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
-    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
-    if agent.agent.actor.W1.shape != net.W1.shape:
-        raise ValueError("the fitted network must have the actor's size (cacla.actor_hidden)")  # pragma: no cover
-    for k, v in net.params().items():
-        agent.agent.actor.params()[k][...] = v
+    agent = as_cacla_actor(env, cfg, net, extras, seed)
     scenes = all_scenes()
     if critic_first:
         agent.agent.config = dataclasses.replace(cfg.cacla, actor_lr=0.0)

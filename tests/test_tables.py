@@ -409,3 +409,23 @@ def test_the_recurrent_fit_follows_the_gradient_through_time_and_fits_a_sequence
             assert abs((up - down) / 2e-6 - captured[k][idx]) < 1e-6
     mse = ip.fit_recurrent(net, X, Y, np.random.default_rng(3), epochs=300, batch=16)
     assert mse < 0.01  # the memory holds the first input to the end
+
+
+def test_the_fitted_network_goes_on_as_cacla_actor_as_it_is(benchmarks_on_path):
+    import numpy as np
+    from imitation_probe import as_cacla_actor
+
+    from actionwords.cacla import MLP
+    from actionwords.config import Config
+    from actionwords.world.env import ICubTableEnv
+
+    env, cfg = ICubTableEnv(), Config()
+    net = MLP(17, 40, 4, np.random.default_rng(5), bounded=True, init_scale=0.3)
+    agent = as_cacla_actor(env, cfg, net, ("phase",), 0)
+    obs, _ = env.reset(seed=2, options={"action": "touch", "slot": 0, "arm": "box"})
+    x = agent._inputs(obs)
+    np.testing.assert_array_equal(agent.act(obs), net.forward(x))  # the same outputs: a copy of its weights
+    agent.agent.actor.W1[0, 0] += 1.0
+    assert net.W1[0, 0] != agent.agent.actor.W1[0, 0]  # ... not the fitted network itself
+    with pytest.raises(ValueError, match="actor's size"):
+        as_cacla_actor(env, cfg, MLP(17, 8, 4, np.random.default_rng(5), bounded=True, init_scale=0.3), ("phase",), 0)
