@@ -13,11 +13,14 @@ Nothing here is a way to train the model: the package's actor learns from reward
 it sees the script.  Commands for the labels come from chains of 5 on the probe's pairs and scenes, drawn
 from their own seeds, apart from the evaluation's.
 
-    python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--extra target]
+    python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
+                                         [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla --extra target --extra phase  # fit, then reward
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
 
-Prints one JSON line: the evaluation's figures, and each round's labels and fit error.
+The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
+Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
+each round's labels and fit error.
 """
 
 from __future__ import annotations
