@@ -209,10 +209,7 @@ class ScriptInputs(WrappedAgent):
 def fit(net: MLP, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs: int, batch: int = 128,
         lr: float = 3e-3) -> float:
     """Minibatch Adam on 0.5 |Y - net(X)|^2, in place; returns the last epoch's mean squared error."""
-    params = net.params()
-    m = {k: np.zeros_like(v) for k, v in params.items()}
-    v = {k: np.zeros_like(p) for k, p in params.items()}
-    t, mse = 0, float("nan")
+    params, state, mse = net.params(), {}, float("nan")
     for _ in range(epochs):
         order = rng.permutation(len(X))
         errs = []
@@ -225,17 +222,13 @@ def fit(net: MLP, X: np.ndarray, Y: np.ndarray, rng: np.random.Generator, epochs
             errs.append(float(np.mean(err * err)))
             dz = err * (1.0 - out * out) / len(idx)
             dh = (dz @ net.W2) * (1.0 - h * h)
-            grads = {"W2": dz.T @ h, "b2": dz.sum(0), "W1": dh.T @ x, "b1": dh.sum(0)}
-            t += 1
-            for k, g in grads.items():
-                m[k] = 0.9 * m[k] + 0.1 * g
-                v[k] = 0.999 * v[k] + 0.001 * g * g
-                params[k] -= lr * (m[k] / (1 - 0.9 ** t)) / (np.sqrt(v[k] / (1 - 0.999 ** t)) + 1e-8)
+            _adam(params, {"W2": dz.T @ h, "b2": dz.sum(0), "W1": dh.T @ x, "b1": dh.sum(0)}, state, lr)
         mse = float(np.mean(errs))
     return mse
 
 
 def _adam(params: dict, grads: dict, state: dict, lr: float) -> None:
+    """One Adam step (Kingma & Ba; beta 0.9 and 0.999) of ``params`` in place; ``state`` keeps its moments."""
     state["t"] = t = state.get("t", 0) + 1
     for k, g in grads.items():
         m = state.setdefault("m" + k, np.zeros_like(g))
@@ -346,8 +339,7 @@ def main(argv=None) -> int:
             X.append(np.array(labeller.states))
             Y.append(np.array(labeller.labels))
             mse = fit(net.net, np.concatenate(X), np.concatenate(Y), fit_rng, args.epochs)
-        rounds.append({"round": r, "labels": int(sum(x.shape[0] * (x.shape[1] if x.ndim == 3 else 1) for x in X)),
-                       "fit_mse": round(mse, 4)})
+        rounds.append({"round": r, "labels": sum(x.size // x.shape[-1] for x in X), "fit_mse": round(mse, 4)})
     fit_s = time.time() - t0
     metrics = evaluate(env, Fitted(env, net, extras), args.seed, pr)
     metrics.pop("chain_results")

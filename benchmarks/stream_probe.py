@@ -81,13 +81,16 @@ class CriticReplay(CaclaAgent):
         self.buffer: list[tuple] = []
         self._replay_rng = np.random.default_rng(rng.integers(2**32))
 
+    def remember(self, item: tuple) -> None:
+        """Keep a transition: appended while the buffer has room, then in place of one drawn at random."""
+        if len(self.buffer) < self.capacity:
+            self.buffer.append(item)
+        else:
+            self.buffer[int(self._replay_rng.integers(self.capacity))] = item
+
     def update(self, obs, action, reward, next_obs, terminated):
         out = super().update(obs, action, reward, next_obs, terminated)
-        if len(self.buffer) < self.capacity:
-            self.buffer.append((obs.copy(), float(reward), next_obs.copy(), bool(terminated)))
-        else:
-            self.buffer[int(self._replay_rng.integers(self.capacity))] = (obs.copy(), float(reward), next_obs.copy(),
-                                                                          bool(terminated))
+        self.remember((obs.copy(), float(reward), next_obs.copy(), bool(terminated)))
         c = self.config
         for i in self._replay_rng.integers(len(self.buffer), size=self.k):
             o, r, o2, term = self.buffer[i]
@@ -105,11 +108,7 @@ class FullReplay(CriticReplay):
 
     def update(self, obs, action, reward, next_obs, terminated):
         out = CaclaAgent.update(self, obs, action, reward, next_obs, terminated)
-        item = (obs.copy(), np.array(action, dtype=float), float(reward), next_obs.copy(), bool(terminated))
-        if len(self.buffer) < self.capacity:
-            self.buffer.append(item)
-        else:
-            self.buffer[int(self._replay_rng.integers(self.capacity))] = item
+        self.remember((obs.copy(), np.array(action, dtype=float), float(reward), next_obs.copy(), bool(terminated)))
         c = self.config
         lr = self.lr_scale
         for i in self._replay_rng.integers(len(self.buffer), size=self.k):
@@ -221,10 +220,7 @@ class RecurrentActor:
     def hidden(self, obs):
         return self._step(obs, self.h)[0]
 
-    def schedule(self, frac):
-        c = self.config
-        self.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
-        self.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+    schedule = CaclaAgent.schedule  # exploration and learning rates decayed as the package's agent decays them
 
     def _towards(self, action, lr):
         """One step of 0.5 |action - y_t|^2 by backpropagation through the kept steps (from the hidden state the
@@ -249,10 +245,11 @@ class RecurrentActor:
     def update(self, obs, action, reward, next_obs, terminated):
         c = self.config
         before = self.starts[-1]  # the hidden state the step's input met
-        v = float(self.critic.forward(np.concatenate([obs, before]))[0])
+        state = np.concatenate([obs, before])
+        v = float(self.critic.forward(state)[0])
         v_next = 0.0 if terminated else float(self.critic.forward(np.concatenate([next_obs, self.h]))[0])
         delta = reward + c.gamma * v_next - v
-        self.critic.step(np.concatenate([obs, before]), np.array([delta]), c.critic_lr * self.lr_scale)
+        self.critic.step(state, np.array([delta]), c.critic_lr * self.lr_scale)
         n = 0
         if delta > 0.0:
             n = int(math.ceil(delta / math.sqrt(self.var))) if c.variance_scaled else 1
@@ -325,37 +322,34 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-                critic_lambda: float = 0.0, replay: int = 0, memory: int = 0, recurrent: int = 0):
-    """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``."""
+#: the probe's learner variants by option, in the order of precedence: each is built as
+#: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
+VARIANTS = {"critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
+            "replay": FullReplay, "critic_replay": CriticReplay}
+
+
+def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant):
+    """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
+    at most one of ``VARIANTS``'s options, non-zero (the first of them in their order if several are)."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     if commanded:
         learn_commanded(env)
     scenes, pr = all_scenes(), cfg.protocol
     t0 = time.time()
+    if set(variant) - set(VARIANTS):
+        raise TypeError(f"unknown learner variants {sorted(set(variant) - set(VARIANTS))}")
+    rng = component_rng(seed, "cacla.init")
+    chosen = next(((VARIANTS[k], variant[k]) for k in VARIANTS if variant.get(k)), None)
     if per_verb:
-        agent = ActorPerVerb(env, cfg.cacla, component_rng(seed, "cacla.init"))
-    elif critic_lambda:
-        agent = CriticTraces(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
-                             component_rng(seed, "cacla.init"), critic_lambda)
-    elif recurrent:
-        agent = RecurrentActor(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
-                               component_rng(seed, "cacla.init"), recurrent)
-        hook_new_command(env, agent)
-    elif memory:
-        agent = ExternalMemory(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
-                               component_rng(seed, "cacla.init"), memory)
-        hook_new_command(env, agent)
-    elif replay:
-        agent = FullReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
-                           component_rng(seed, "cacla.init"), replay)
-    elif critic_replay:
-        agent = CriticReplay(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
-                             component_rng(seed, "cacla.init"), critic_replay)
+        agent = ActorPerVerb(env, cfg.cacla, rng)
+    elif chosen is not None:
+        cls, value = chosen
+        agent = cls(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng, value)
+        if hasattr(agent, "new_command"):  # an agent that keeps a state through a command
+            hook_new_command(env, agent)
     else:
-        agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla,
-                           component_rng(seed, "cacla.init"))
+        agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     return cfg, env, agent, time.time() - t0
@@ -399,20 +393,15 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
     return overrides
 
 
-def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, critic_replay: int = 0,
-          critic_lambda: float = 0.0, replay: int = 0, memory: int = 0, recurrent: int = 0) -> dict:
-    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, critic_replay, critic_lambda,
-                                           replay, memory, recurrent)
+def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, **variant)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     env.close()
     metrics.pop("chain_results")
     return {"seed": seed, "train_s": round(train_s, 1), **metrics,
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
-                     **({"critic_replay": critic_replay} if critic_replay else {}),
-                     **({"critic_lambda": critic_lambda} if critic_lambda else {}),
-                     **({"replay": replay} if replay else {}), **({"memory": memory} if memory else {}),
-                     **({"recurrent": recurrent} if recurrent else {})}}
+                     **{k: v for k, v in variant.items() if v}}}
 
 
 def main(argv=None) -> int:
@@ -440,9 +429,8 @@ def main(argv=None) -> int:
         p.error("--replay, --critic-replay, --memory and --recurrent must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
-        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded,
-                                args.critic_replay, args.critic_lambda, args.replay, args.memory,
-                                args.recurrent)))
+        variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent")}
+        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
