@@ -16,7 +16,7 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
                                          [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N] --extra target --extra phase
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import WrappedAgent, evaluate, parse_overrides
+from stream_probe import NStepCacla, WrappedAgent, evaluate, parse_overrides
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -174,10 +174,12 @@ class ScriptInputs(WrappedAgent):
     the stream once it is told where the target is and which phase of the movement it is in?  The script runs
     beside it only to say where its plan is; its actions are not used."""
 
-    def __init__(self, env, config, rng, extras: tuple[str, ...]):
+    def __init__(self, env, config, rng, extras: tuple[str, ...], nstep: int = 0):
         self.env, self.extras, self.config = env, extras, config
-        n_extra = 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
-        self.agent = CaclaAgent(env.observation_space.shape[0] + n_extra, env.action_space.shape[0], config, rng)
+        n_in = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+        n_act = env.action_space.shape[0]
+        self.agent = (NStepCacla(n_in, n_act, config, rng, nstep) if nstep
+                      else CaclaAgent(n_in, n_act, config, rng))
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 
@@ -293,6 +295,8 @@ def main(argv=None) -> int:
                         "it is given?)")
     p.add_argument("--critic-first", action="store_true",
                    help="dagger+cacla: the critic first learns the fitted actor's values, the actor held still")
+    p.add_argument("--nstep", type=int, default=0, metavar="N",
+                   help="cacla, dagger+cacla: CACLA's TD errors n-step ones (stream_probe.NStepCacla; 0: one-step)")
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -305,13 +309,15 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
+    if args.nstep < 0 or (args.nstep and args.learner == "dagger"):
+        p.error("--nstep must be >= 0 and goes with --learner cacla or dagger+cacla")
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
                    if getattr(args, k) != p.get_default(k)]
         if fitting:
             p.error(f"{', '.join(fitting)} set how the network is fitted to the script; --learner cacla fits none "
                     f"(set the actor's size with cacla.actor_hidden=H)")
-        return learn_by_reward(args.seed, extras, overrides)
+        return learn_by_reward(args.seed, extras, overrides, args.nstep)
     cfg = with_overrides(Config(), {"seed": args.seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
@@ -346,7 +352,8 @@ def main(argv=None) -> int:
     if args.learner == "dagger+cacla":
         if args.recurrent:
             p.error("--learner dagger+cacla takes the feedforward network (leave out --recurrent)")
-        metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed, args.critic_first)}
+        metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed, args.critic_first,
+                                                             args.nstep)}
     env.close()
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
@@ -354,13 +361,15 @@ def main(argv=None) -> int:
                                                  **({"recurrent": True} if args.recurrent else {}),
                                                  **({"learner": args.learner} if args.learner != "dagger" else {}),
                                                  **({"critic_first": True} if args.critic_first else {}),
+                                                 **({"nstep": args.nstep} if args.nstep else {}),
                                                  **({"extra": list(extras)} if extras else {})}}))
     return 0
 
 
-def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int) -> ScriptInputs:
-    """A CACLA agent reading ``extras`` whose actor is a copy of ``net`` (its critic fresh)."""
-    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
+def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, nstep: int = 0) -> ScriptInputs:
+    """A CACLA agent reading ``extras`` whose actor is a copy of ``net`` (its critic fresh); ``nstep``: its TD
+    errors n-step ones (``stream_probe.NStepCacla``)."""
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, nstep)
     if agent.agent.actor.W1.shape != net.W1.shape:
         raise ValueError("the fitted network must have the actor's size (cacla.actor_hidden)")
     for k, v in net.params().items():
@@ -368,11 +377,12 @@ def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int) -> Sc
     return agent
 
 
-def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, critic_first: bool = False) -> dict:
+def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, critic_first: bool = False,
+                    nstep: int = 0) -> dict:
     """The fitted network as the actor of a CACLA agent (a fresh critic), trained by reward on the probe's default
     plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
     fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
-    agent = as_cacla_actor(env, cfg, net, extras, seed)
+    agent = as_cacla_actor(env, cfg, net, extras, seed, nstep)
     scenes = all_scenes()
     if critic_first:
         agent.agent.config = dataclasses.replace(cfg.cacla, actor_lr=0.0)
@@ -386,12 +396,12 @@ def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, crit
     return metrics
 
 
-def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict) -> int:
+def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict, nstep: int = 0) -> int:
     """``--learner cacla``: the probe's actor (``stream_probe.py``'s plan and stream) with the extra inputs."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
-    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras)
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, nstep)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0
@@ -399,7 +409,8 @@ def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict) -> int:
     metrics.pop("chain_results")
     env.close()
     print(json.dumps({"probe": "cacla with script inputs", "seed": seed, "train_s": round(train_s, 1), **metrics,
-                      "over": {**overrides, "learner": "cacla", "extra": list(extras)}}))
+                      "over": {**overrides, "learner": "cacla", "extra": list(extras),
+                               **({"nstep": nstep} if nstep else {})}}))
     return 0
 
 

@@ -306,6 +306,49 @@ class CriticTraces(CaclaAgent):
         return delta, self.actor_update(obs, action, delta)
 
 
+class NStepCacla(CaclaAgent):
+    """CACLA whose TD error is an n-step one, for the actor and the critic alike: the step at time t learns,
+    ``n`` steps later, from delta_t = r_t + gamma r_(t+1) + ... + gamma^(n-1) r_(t+n-1) + gamma^n V(s_(t+n)) - V(s_t),
+    with the critic of that time.  The error of V at the next state, which drives CACLA's one-step rule wherever the
+    critic is wrong, then enters only as gamma^n of it.  Where the stream jumps (a new command, a restart: the
+    observation is not the last step's next one) the steps still waiting learn from the returns they have,
+    bootstrapped at the last next state.  A probe (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, n: int):
+        super().__init__(n_obs, n_act, config, rng)
+        self.n = int(n)
+        self.pending: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self._last_next = None
+
+    def _learn_first(self, v_end: float) -> tuple[float, int]:
+        """The oldest waiting step learns from its return up to now, bootstrapped with ``v_end``."""
+        c = self.config
+        ret = v_end
+        for _, _, r in reversed(self.pending):
+            ret = r + c.gamma * ret
+        o, a, _ = self.pending.pop(0)
+        delta = ret - self.value(o)
+        self.critic.step(o, np.array([delta]), c.critic_lr * self.lr_scale)
+        return delta, self.actor_update(o, a, delta)
+
+    def flush(self, v_end: float) -> None:
+        while self.pending:
+            self._learn_first(v_end)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        if self._last_next is not None and not np.array_equal(obs, self._last_next):
+            self.flush(self.value(self._last_next))
+        self.pending.append((obs.copy(), np.array(action, dtype=float), float(reward)))
+        if terminated:
+            self.flush(0.0)
+            self._last_next = None
+            return 0.0, 0
+        self._last_next = next_obs.copy()
+        if len(self.pending) >= self.n:
+            return self._learn_first(self.value(next_obs))
+        return 0.0, 0
+
+
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
     scaled it down (``info["governor_scale"]``), joint limits applied, so that the actor learns the movement it
@@ -324,7 +367,7 @@ def learn_commanded(env) -> None:
 
 #: the probe's learner variants by option, in the order of precedence: each is built as
 #: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
+VARIANTS = {"nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
             "replay": FullReplay, "critic_replay": CriticReplay}
 
 
@@ -421,15 +464,18 @@ def main(argv=None) -> int:
                    help="K memory outputs the actor writes and reads back at the next step (a probe; 0: off)")
     p.add_argument("--recurrent", type=int, default=0, metavar="K",
                    help="a recurrent actor trained by CACLA's rule through the last K steps (a probe; 0: off)")
+    p.add_argument("--nstep", type=int, default=0, metavar="N",
+                   help="actor and critic learn from n-step TD errors (a probe; 0: off, 1: CACLA's one-step rule)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
-    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0:
-        p.error("--replay, --critic-replay, --memory and --recurrent must be >= 0")
+    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0 or args.nstep < 0:
+        p.error("--replay, --critic-replay, --memory, --recurrent and --nstep must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
-        variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent")}
+        variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent",
+                                               "nstep")}
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
