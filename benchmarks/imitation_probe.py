@@ -16,7 +16,7 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
                                          [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N] --extra target --extra phase
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin] --extra target --extra phase
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import NStepCacla, WrappedAgent, evaluate, parse_overrides
+from stream_probe import VARIANTS, WrappedAgent, evaluate, parse_overrides
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -174,11 +174,11 @@ class ScriptInputs(WrappedAgent):
     the stream once it is told where the target is and which phase of the movement it is in?  The script runs
     beside it only to say where its plan is; its actions are not used."""
 
-    def __init__(self, env, config, rng, extras: tuple[str, ...], nstep: int = 0):
+    def __init__(self, env, config, rng, extras: tuple[str, ...], variant: tuple[str, object] | None = None):
         self.env, self.extras, self.config = env, extras, config
         n_in = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
         n_act = env.action_space.shape[0]
-        self.agent = (NStepCacla(n_in, n_act, config, rng, nstep) if nstep
+        self.agent = (VARIANTS[variant[0]](n_in, n_act, config, rng, variant[1]) if variant
                       else CaclaAgent(n_in, n_act, config, rng))
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
@@ -297,6 +297,10 @@ def main(argv=None) -> int:
                    help="dagger+cacla: the critic first learns the fitted actor's values, the actor held still")
     p.add_argument("--nstep", type=int, default=0, metavar="N",
                    help="cacla, dagger+cacla: CACLA's TD errors n-step ones (stream_probe.NStepCacla; 0: one-step)")
+    p.add_argument("--actor-threshold", type=float, default=0.0, metavar="K",
+                   help="cacla, dagger+cacla: the actor learns only where delta > K sqrt(var) (stream_probe.ThresholdCacla)")
+    p.add_argument("--coin", action="store_true",
+                   help="cacla, dagger+cacla: a control, the actor steps where a fair coin says (stream_probe.CoinCacla)")
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -309,15 +313,17 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
-    if args.nstep < 0 or (args.nstep and args.learner == "dagger"):
-        p.error("--nstep must be >= 0 and goes with --learner cacla or dagger+cacla")
+    chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin") if getattr(args, k)]
+    if args.nstep < 0 or args.actor_threshold < 0 or len(chosen) > 1 or (chosen and args.learner == "dagger"):
+        p.error("--nstep, --actor-threshold (>= 0) and --coin go one at a time with --learner cacla or dagger+cacla")
+    variant = chosen[0] if chosen else None
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
                    if getattr(args, k) != p.get_default(k)]
         if fitting:
             p.error(f"{', '.join(fitting)} set how the network is fitted to the script; --learner cacla fits none "
                     f"(set the actor's size with cacla.actor_hidden=H)")
-        return learn_by_reward(args.seed, extras, overrides, args.nstep)
+        return learn_by_reward(args.seed, extras, overrides, variant)
     cfg = with_overrides(Config(), {"seed": args.seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
@@ -353,7 +359,7 @@ def main(argv=None) -> int:
         if args.recurrent:
             p.error("--learner dagger+cacla takes the feedforward network (leave out --recurrent)")
         metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed, args.critic_first,
-                                                             args.nstep)}
+                                                             variant)}
     env.close()
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
@@ -361,15 +367,16 @@ def main(argv=None) -> int:
                                                  **({"recurrent": True} if args.recurrent else {}),
                                                  **({"learner": args.learner} if args.learner != "dagger" else {}),
                                                  **({"critic_first": True} if args.critic_first else {}),
-                                                 **({"nstep": args.nstep} if args.nstep else {}),
+                                                 **(dict([variant]) if variant else {}),
                                                  **({"extra": list(extras)} if extras else {})}}))
     return 0
 
 
-def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, nstep: int = 0) -> ScriptInputs:
-    """A CACLA agent reading ``extras`` whose actor is a copy of ``net`` (its critic fresh); ``nstep``: its TD
-    errors n-step ones (``stream_probe.NStepCacla``)."""
-    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, nstep)
+def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int,
+                   variant: tuple[str, object] | None = None) -> ScriptInputs:
+    """A CACLA agent reading ``extras`` whose actor is a copy of ``net`` (its critic fresh); ``variant``: one of
+    ``stream_probe.VARIANTS`` and its value, for another rule than CACLA's."""
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, variant)
     if agent.agent.actor.W1.shape != net.W1.shape:
         raise ValueError("the fitted network must have the actor's size (cacla.actor_hidden)")
     for k, v in net.params().items():
@@ -378,11 +385,11 @@ def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, nstep
 
 
 def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, critic_first: bool = False,
-                    nstep: int = 0) -> dict:
+                    variant: tuple[str, object] | None = None) -> dict:
     """The fitted network as the actor of a CACLA agent (a fresh critic), trained by reward on the probe's default
     plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
     fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
-    agent = as_cacla_actor(env, cfg, net, extras, seed, nstep)
+    agent = as_cacla_actor(env, cfg, net, extras, seed, variant)
     scenes = all_scenes()
     if critic_first:
         agent.agent.config = dataclasses.replace(cfg.cacla, actor_lr=0.0)
@@ -396,12 +403,13 @@ def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, crit
     return metrics
 
 
-def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict, nstep: int = 0) -> int:
+def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict,
+                    variant: tuple[str, object] | None = None) -> int:
     """``--learner cacla``: the probe's actor (``stream_probe.py``'s plan and stream) with the extra inputs."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
-    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, nstep)
+    agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, variant)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0
@@ -410,7 +418,7 @@ def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict, nstep: 
     env.close()
     print(json.dumps({"probe": "cacla with script inputs", "seed": seed, "train_s": round(train_s, 1), **metrics,
                       "over": {**overrides, "learner": "cacla", "extra": list(extras),
-                               **({"nstep": nstep} if nstep else {})}}))
+                               **(dict([variant]) if variant else {})}}))
     return 0
 
 

@@ -52,7 +52,8 @@ from actionwords.world.env import ICubTableEnv
 SAFE = 0.06  # m above the target's top while travelling
 BEHIND = 0.03  # push: come down this far behind the target's centre, on the line from the shoulder
 PUSH_TRAVEL = 0.03  # push: first come down behind the target to this far above its top
-PUSH_LIFT = 0.025  # push: slide with the fingertip this far above the target's centre
+PUSH_LIFT = 0.025  # push: slide with the fingertip this far above the target's centre ...
+PUSH_UNDER_TOP = 0.005  # ... and at least this far below its top (a low shape: the scaled world's capsule)
 THROUGH = 0.07  # push and pull: end this far beyond the target's start
 PULL_BEYOND = 0.04  # pull: come down this far beyond the target's centre, on its far side
 PULL_LIFT = -0.01  # pull: drag with the fingertip this far above the target's centre (below it)
@@ -60,6 +61,11 @@ REACHED = 0.012  # a waypoint counts as reached within this distance (m)
 STALLED = 0.002  # ... and is passed over when the hand moves less than this (m) ...
 STALL_STEPS = 3  # ... in each of this many steps in a row
 GAIN = 0.5  # fraction of the remaining distance asked for in one step
+#: pull: the posture the arm's one spare degree of freedom (the elbow's swivel about the shoulder-fingertip line)
+#: is drawn towards, in degrees (shoulder pitch, roll, yaw, elbow): the upper arm turned out (yaw high), so the
+#: finger points down and forward and reaches over the far side of the target without the palm landing on it
+PULL_POSTURE = (-30.0, 50.0, 65.0, 65.0)
+POSTURE_GAIN = 0.3  # ... this fraction of the arm's top speed a step per 30 degrees away from it, in the null space
 
 
 class ScriptedArm:
@@ -90,7 +96,7 @@ class ScriptedArm:
             if g.action == "push":  # away from the shoulder, on the line from it
                 d = centre[:2] - g.shoulder
                 d /= np.linalg.norm(d)
-                behind, low = centre[:2] - BEHIND * d, centre[2] + PUSH_LIFT
+                behind, low = centre[:2] - BEHIND * d, centre[2] + min(PUSH_LIFT, top - centre[2] - PUSH_UNDER_TOP)
             else:  # pull: from the far side straight towards the body (on a few first commands of the scaled
                 # world this did better than the line to the shoulder)
                 d = np.array([-1.0, 0.0])
@@ -117,7 +123,29 @@ class ScriptedArm:
             self._still = 0
         v = GAIN * (self.waypoints[0] - hand)
         J = w.fingertip_jacobian()
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), v)
+        q = w.arm_angles()
+        posture = np.radians(PULL_POSTURE) if env.goal.action == "pull" else None
+        free = np.ones(len(q), dtype=bool)  # the joints the step may move
+        while True:
+            a = self._joint_step(J, v, free, q, posture)
+            # a joint the step would drive past its limit is clipped there by the env, which bends the hand's
+            # path away from v (into more limits): hold it and ask the others for v
+            nxt = q + self._step * a
+            hit = free & (((nxt > w.joint_high) & (a > 0)) | ((nxt < w.joint_low) & (a < 0)))
+            if not hit.any() or np.count_nonzero(free & ~hit) < 2:
+                return a
+            free &= ~hit
+
+    def _joint_step(self, J, v, free, q, posture) -> np.ndarray:
+        """The action asking for the fingertip velocity ``v`` of the joints ``free`` (damped least squares), plus,
+        with a ``posture``, a move towards it in the null space of their Jacobian; at most the arm's top speed."""
+        Jf = J[:, free]
+        JJ = Jf @ Jf.T
+        dq = np.zeros(len(q))
+        dq[free] = Jf.T @ np.linalg.solve(JJ + 1e-4 * np.eye(3), v)
+        if posture is not None:
+            z = POSTURE_GAIN * self._step * (posture - q)[free] / np.radians(30.0)
+            dq[free] += z - Jf.T @ np.linalg.solve(JJ + 1e-6 * np.eye(3), Jf @ z)
         a = dq / self._step
         peak = np.max(np.abs(a))
         return a / peak if peak > 1.0 else a  # the direction kept at the arm's top speed

@@ -349,6 +349,39 @@ class NStepCacla(CaclaAgent):
         return 0.0, 0
 
 
+class ThresholdCacla(CaclaAgent):
+    """CACLA+Var whose actor learns only where the TD error stands out from its own spread: delta > k sqrt(var)
+    instead of delta > 0 (then ceil(delta / sqrt(var)) steps, as CACLA+Var makes them).  Where the critic cannot
+    tell an explored action from the actor's own, the sign of delta is a coin, and every step towards a coin's
+    choice moves the actor at random; a threshold keeps the steps the critic is surest of.  A probe
+    (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, k: float):
+        super().__init__(n_obs, n_act, config, rng)
+        self.k = float(k)
+
+    def actor_update(self, obs, action, delta: float) -> int:
+        if delta > self.k * math.sqrt(self.var):
+            return super().actor_update(obs, action, delta)
+        if self.config.variance_scaled:
+            self.var = (1.0 - self.config.var_beta) * self.var + self.config.var_beta * delta * delta
+        return 0
+
+
+class CoinCacla(CaclaAgent):
+    """A control, not a learner: CACLA+Var whose actor steps towards the explored action where a fair coin says so
+    (as often as delta > 0 would, about half the steps; ceil(|delta| / sqrt(var)) steps), whatever the action
+    earned.  How far the actor drifts from what it knows when its steps carry no information (docs/action.md)."""
+
+    def __init__(self, n_obs, n_act, config, rng, on: bool):
+        super().__init__(n_obs, n_act, config, rng)
+        self._coin = np.random.default_rng(rng.integers(2**32))
+
+    def actor_update(self, obs, action, delta: float) -> int:
+        heads = self._coin.random() < 0.5
+        return super().actor_update(obs, action, abs(delta) if heads else -abs(delta))
+
+
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
     scaled it down (``info["governor_scale"]``), joint limits applied, so that the actor learns the movement it
@@ -367,7 +400,7 @@ def learn_commanded(env) -> None:
 
 #: the probe's learner variants by option, in the order of precedence: each is built as
 #: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
+VARIANTS = {"coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
             "replay": FullReplay, "critic_replay": CriticReplay}
 
 
@@ -466,16 +499,21 @@ def main(argv=None) -> int:
                    help="a recurrent actor trained by CACLA's rule through the last K steps (a probe; 0: off)")
     p.add_argument("--nstep", type=int, default=0, metavar="N",
                    help="actor and critic learn from n-step TD errors (a probe; 0: off, 1: CACLA's one-step rule)")
+    p.add_argument("--actor-threshold", type=float, default=0.0, metavar="K",
+                   help="the actor learns only where delta > K sqrt(var) (a probe; 0: delta > 0, CACLA's)")
+    p.add_argument("--coin", action="store_true",
+                   help="a control: the actor steps where a fair coin says, not where delta > 0")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
-    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0 or args.nstep < 0:
-        p.error("--replay, --critic-replay, --memory, --recurrent and --nstep must be >= 0")
+    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0 or args.nstep < 0 \
+            or args.actor_threshold < 0:
+        p.error("--replay, --critic-replay, --memory, --recurrent, --nstep and --actor-threshold must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
         variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent",
-                                               "nstep")}
+                                               "nstep", "actor_threshold", "coin")}
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
