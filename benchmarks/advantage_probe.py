@@ -1,0 +1,192 @@
+"""Does CACLA's TD error tell a better joint change from a worse one?  A diagnostic, not a learner.
+
+CACLA moves the actor towards an explored action wherever the one-step TD error
+delta = r + gamma V(s') - V(s) is positive.  That is a step towards a better action only as far as the sign of
+delta follows the sign of the action's true advantage.  This probe measures both on the scripted arm's own
+behaviour (``stream_ceiling.ScriptedArm``, the policy that meets the stream's bars, so the states are those a
+good actor would pass through):
+
+1. a critic of the paper's shape (``CaclaConfig.critic_hidden`` tanh units) learns the value of the script
+   exploring as CACLA explores (Gaussian noise on its action, the width decaying as in training) by CACLA's own
+   TD(0) rule, on the probe's default plan and stream (``stream.train_stream``);
+2. at sampled states of fresh commands (a random posture from the workspace, a random pair and scene, a random
+   step of the window), ``K`` perturbed actions a = script + N(0, sigma^2) are each taken in a twin of the env that
+   has taken the script's actions so far (the physics is deterministic, so the twins are in the same state), and
+   every twin, with one that takes the script's own action, then follows the script for ``horizon`` steps.  The
+   true advantage of a perturbation is the difference of the twins' discounted returns (gamma^horizon cuts the
+   rest); the critic's view of it is delta;
+3. figures: how often a perturbation is truly better than the script (is the script locally improvable on this
+   reward, and by which reward terms?), how often delta > 0, how often the two signs agree, and their
+   correlation; by verb.
+
+Nothing here trains the model; no learner of the package sees the script.
+
+    python benchmarks/advantage_probe.py --seed 0 [--samples 600] [--perturbations 3] [--sigma 0.3] [--horizon 15]
+
+Prints one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from stream_ceiling import ScriptedArm  # this folder
+from stream_probe import parse_overrides
+
+from actionwords import stream as S
+from actionwords.analysis.stats import ALL_COMBOS
+from actionwords.cacla import MLP, training_plan
+from actionwords.config import Config, with_overrides
+from actionwords.lexicon import all_scenes
+from actionwords.seeding import component_rng
+from actionwords.world.env import ICubTableEnv
+
+
+class NoisyScript:
+    """The scripted arm exploring as CACLA does (its action plus Gaussian noise of the schedule's width, clipped),
+    with a critic of CACLA's shape that learns its values by CACLA's TD(0) rule; the script's actions are not
+    learned."""
+
+    def __init__(self, env, config, rng):
+        self.env, self.config, self.script = env, config, ScriptedArm(env)
+        self.critic = MLP(env.observation_space.shape[0], config.critic_hidden, 1, rng, bounded=False,
+                          init_scale=config.init_scale)
+        self.sigma, self.lr_scale = config.sigma_start, 1.0
+
+    def schedule(self, frac):
+        c = self.config
+        self.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
+        self.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+
+    def value(self, obs) -> float:
+        return float(self.critic.forward(obs)[0])
+
+    def act(self, obs):
+        return self.script.act(obs)
+
+    def explore(self, obs, rng):
+        return np.clip(self.script.act(obs) + self.sigma * rng.standard_normal(4), -1.0, 1.0)
+
+    def hidden(self, obs):
+        return np.zeros(1)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c = self.config
+        delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - self.value(obs)
+        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+        return delta, 0
+
+
+def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarray, horizon: int, gamma: float):
+    """Twins of one command: all take the script's actions for ``t`` steps; then twin 0 takes the script's action
+    and twin k the script's plus ``perturbations[k-1]``; then all follow the script for ``horizon`` steps.
+    Returns the state at step t, each twin's first reward, next observation and discounted return, and each
+    twin's discounted sums of the reward's terms."""
+    n = len(perturbations) + 1
+    envs = [ICubTableEnv(cfg.env) for _ in range(n)]
+    scripts = [ScriptedArm(e) for e in envs]
+    obs = [e.reset(seed=seed, options=dict(options))[0] for e in envs]
+    for _ in range(t):
+        obs = [e.step(s.act(o))[0] for e, s, o in zip(envs, scripts, obs)]
+    if any(not np.array_equal(o, obs[0]) for o in obs[1:]):
+        raise RuntimeError("the twins parted before the perturbation")  # pragma: no cover
+    state = obs[0].copy()
+    first_r, first_next, ret = np.zeros(n), [], np.zeros(n)
+    terms: list[dict[str, float]] = [{} for _ in range(n)]
+    for k, (e, s) in enumerate(zip(envs, scripts)):
+        o = obs[k]
+        a = s.act(o)
+        if k:
+            a = np.clip(a + perturbations[k - 1], -1.0, 1.0)
+        for j in range(horizon + 1):
+            o, r, terminated, _, info = e.step(a)
+            ret[k] += gamma ** j * r
+            for key, v in info.items():
+                if key.startswith("reward_"):
+                    terms[k][key[7:]] = terms[k].get(key[7:], 0.0) + gamma ** j * v
+            if j == 0:
+                first_r[k], first_next = r, first_next + [o.copy()]
+            if terminated:
+                break
+            a = s.act(o)
+        e.close()
+    return state, first_r, first_next, ret, terms
+
+
+def summary(rows: list[dict]) -> dict:
+    adv = np.array([r["advantage"] for r in rows])
+    delta = np.array([r["delta"] for r in rows])
+    d_gap = np.array([r["delta"] - r["delta_script"] for r in rows])
+    better = adv > 0
+    pos = delta > 0
+    out = {"n": len(rows), "truly_better": float(better.mean()), "delta_positive": float(pos.mean()),
+           "sign_agreement": float((better == pos).mean()),
+           "better_given_delta_positive": float(better[pos].mean()) if pos.any() else None,
+           "corr_delta_advantage": float(np.corrcoef(delta, adv)[0, 1]) if len(rows) > 2 else None,
+           "corr_delta_gap_advantage": float(np.corrcoef(d_gap, adv)[0, 1]) if len(rows) > 2 else None,
+           "mean_advantage": float(adv.mean()), "mean_abs_advantage": float(np.abs(adv).mean()),
+           "mean_abs_delta": float(np.abs(delta).mean())}
+    keys = sorted({k for r in rows for k in r["term_advantage"]})
+    out["term_advantage"] = {k: round(float(np.mean([r["term_advantage"].get(k, 0.0) for r in rows])), 4)
+                             for k in keys}
+    out["term_truly_better"] = {k: round(float(np.mean([r["term_advantage"].get(k, 0.0) > 0 for r in rows])), 3)
+                                for k in keys}
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--samples", type=int, default=600, help="states sampled (default 600)")
+    p.add_argument("--perturbations", type=int, default=3, help="perturbed actions a state (default 3)")
+    p.add_argument("--sigma", type=float, default=0.3,
+                   help="width of the perturbations (default 0.3, the schedule's at half of training)")
+    p.add_argument("--horizon", type=int, default=15, help="steps the twins follow the script after (default 15)")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides, as for stream_probe.py")
+    args = p.parse_args(argv)
+    if args.samples < 3 or args.perturbations < 1 or args.sigma <= 0 or args.horizon < 1:
+        p.error("--samples must be >= 3, --perturbations and --horizon >= 1, --sigma > 0")
+    cfg = with_overrides(Config(), {"seed": args.seed, **parse_overrides(p, args.overrides)})
+    if args.horizon + 1 >= cfg.env.episode_steps:
+        p.error(f"--horizon must be below the window ({cfg.env.episode_steps} steps) minus 1")
+    scenes, c, t0 = all_scenes(), cfg.cacla, time.time()
+    env = ICubTableEnv(cfg.env)
+    agent = NoisyScript(env, c, component_rng(args.seed, "cacla.init"))
+    plan = training_plan(c.episodes_per_slot, component_rng(args.seed, "cacla.plan"), n_scenes=len(scenes))
+    S.train_stream(env, agent, plan, scenes, component_rng(args.seed, "cacla.train"), cfg.protocol)
+    env.close()
+    critic_s = time.time() - t0
+    rng = component_rng(args.seed, "advantage.samples")
+    rows = []
+    for _ in range(args.samples):
+        a, s = ALL_COMBOS[int(rng.integers(len(ALL_COMBOS)))]
+        options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))], "arm": None}
+        t = int(rng.integers(cfg.env.episode_steps - args.horizon - 1))
+        eps = args.sigma * rng.standard_normal((args.perturbations, 4))
+        state, r1, nxt, ret, terms = twin_returns(cfg, int(rng.integers(2**31)), options, t, eps, args.horizon,
+                                                  c.gamma)
+        v = agent.value(state)
+        d_script = r1[0] + c.gamma * agent.value(nxt[0]) - v
+        for k in range(1, len(ret)):
+            rows.append({"action": a, "t": t, "advantage": ret[k] - ret[0],
+                         "delta": r1[k] + c.gamma * agent.value(nxt[k]) - v, "delta_script": d_script,
+                         "term_advantage": {key: terms[k].get(key, 0.0) - terms[0].get(key, 0.0)
+                                            for key in set(terms[k]) | set(terms[0])}})
+    verbs = env.vocab.actions
+    out = {"probe": "advantage", "seed": args.seed, "critic_s": round(critic_s, 1),
+           "s": round(time.time() - t0, 1), **summary(rows),
+           "by_action": {verb: summary([r for r in rows if r["action"] == i])
+                         for i, verb in enumerate(verbs) if any(r["action"] == i for r in rows)},
+           "over": {"samples": args.samples, "perturbations": args.perturbations, "sigma": args.sigma,
+                    "horizon": args.horizon, **parse_overrides(p, args.overrides)}}
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
