@@ -149,6 +149,33 @@ def test_approach_term_rewards_the_step_towards_the_goal():
     assert reward_terms(s, g, CFG, last_distance=0.04)["approach"] < 0
 
 
+def test_approach_gamma_makes_the_approach_term_potential_based():
+    """At approach_gamma = g the term is g Phi(s') - Phi(s) with Phi = -w_approach d / d_scale: it sums to
+    the potential's ends over any path, so a detour and a straight approach between the same ends earn the same
+    discounted total; at 1 a detour costs (1 - g) Phi a step more."""
+    g = goal("push")  # no funnel: the distance is the plain one
+    gamma = 0.7
+    cfg = dataclasses.replace(CFG, approach_gamma=gamma)
+    phi = lambda d: -cfg.w_approach * d / cfg.distance_scale  # noqa: E731
+
+    def discounted(path, config):
+        total, last = 0.0, path[0]
+        for k, up in enumerate(path[1:]):
+            s = snap(g.point + [0, 0, up])
+            assert hand_to_goal(s, g) == pytest.approx(up)
+            total += gamma ** k * reward_terms(s, g, config, last_distance=last)["approach"]
+            last = hand_to_goal(s, g)
+        return total
+
+    straight, detour = [0.10, 0.05, 0.02, 0.02], [0.10, 0.14, 0.06, 0.02]
+    ends = gamma ** 3 * phi(0.02) - phi(0.10)
+    assert discounted(straight, cfg) == pytest.approx(ends)
+    assert discounted(detour, cfg) == pytest.approx(ends)
+    assert discounted(detour, CFG) < discounted(straight, CFG)  # the default charges the detour
+    with pytest.raises(ValueError, match="approach_gamma"):
+        dataclasses.replace(CFG, approach_gamma=1.5).validate()
+
+
 def test_touch_cone_makes_the_goal_rise_with_horizontal_distance_beyond_its_radius():
     cfg = dataclasses.replace(CFG, touch_cone=1.0, cone_radius=0.02)
     g = Goal.make("touch", TARGET, TOP, CENTRE, cfg)

@@ -64,6 +64,10 @@ class RewardConfig:
     # shaping
     w_distance: float = 0.5
     w_approach: float = 20.0  # weight of the step's decrease of the distance (potential-style shaping)
+    approach_gamma: float = 1.0  # the approach term is w_approach (d_before - approach_gamma d) / d_scale; at the
+    # learner's gamma it is potential-based shaping (Ng, Harada & Russell 1999), which leaves the best behaviour as
+    # it is; at 1 it also charges (1 - gamma) w_approach d / d_scale a step, a distance cost that ranks a straight
+    # approach above any way round
     w_near: float = 1.0  # weight of a sharp bonus exp(-(d / near_scale)^2) close to the goal
     near_scale: float = 0.02
     distance_scale: float = 0.1  # distances are measured in units of 10 cm
@@ -104,6 +108,8 @@ class RewardConfig:
             v = getattr(self, f.name)
             if not np.isfinite(v) or (v < 0 and f.name not in signed):
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
+        if self.approach_gamma > 1.0:
+            raise ValueError(f"reward.approach_gamma must be in [0, 1], got {self.approach_gamma!r}")
         if self.distance_scale <= 0 or self.near_scale <= 0:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
 
@@ -129,7 +135,7 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     if config.w_near > 0:
         terms["near"] = config.w_near * float(np.exp(-((d / config.near_scale) ** 2)))
     if config.w_approach > 0 and last_distance is not None:
-        terms["approach"] = config.w_approach * (last_distance - d) / config.distance_scale
+        terms["approach"] = config.w_approach * (last_distance - config.approach_gamma * d) / config.distance_scale
     task.terms(terms, snap, goal, config, last_displacement)
     terms["fallen"] = -config.fall_penalty * float(np.count_nonzero(snap.fallen) > 0)
     if config.disturb_penalty > 0 and memory is not None:
