@@ -16,8 +16,9 @@ good actor would pass through):
    true advantage of a perturbation is the difference of the twins' discounted returns (gamma^horizon cuts the
    rest); the critic's view of it is delta;
 3. figures: how often a perturbation is truly better than the script (is the script locally improvable on this
-   reward, and by which reward terms?), how often delta > 0, how often the two signs agree, and their
-   correlation; by verb.
+   reward, and by which reward terms?), how often delta > 0, how often the two signs agree, how often a
+   perturbation with delta > 0 (or above k standard deviations of delta) is truly better, and the correlation
+   of delta, and of delta less the script's own action's delta at the same state, with the advantage; by verb.
 
 Nothing here trains the model; no learner of the package sees the script.
 
@@ -129,6 +130,8 @@ def summary(rows: list[dict]) -> dict:
            "better_given_delta_positive": float(better[pos].mean()) if pos.any() else None,
            "corr_delta_advantage": float(np.corrcoef(delta, adv)[0, 1]) if len(rows) > 2 else None,
            "corr_delta_gap_advantage": float(np.corrcoef(d_gap, adv)[0, 1]) if len(rows) > 2 else None,
+           "better_given_delta_above": {str(k): (float(better[delta > k * delta.std()].mean())
+                                                 if (delta > k * delta.std()).any() else None) for k in (0.5, 1, 2)},
            "mean_advantage": float(adv.mean()), "mean_abs_advantage": float(np.abs(adv).mean()),
            "mean_abs_delta": float(np.abs(delta).mean())}
     keys = sorted({k for r in rows for k in r["term_advantage"]})
