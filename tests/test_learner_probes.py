@@ -1,0 +1,94 @@
+"""The learner probes of stream_probe.py behind docs/action.md's "Why CACLA lets go of it": n-step TD errors, a
+threshold on the TD error, the coin control, and advantage_probe.py's twins."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from actionwords.cacla import CaclaAgent, CaclaConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True)
+def benchmarks_on_path():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    yield
+    sys.path.remove(str(ROOT / "benchmarks"))
+
+
+def walk(agent, seed: int, steps: int = 80, jump: float = 0.1):
+    """Random transitions, the stream jumping (a new command) with probability ``jump``."""
+    rng = np.random.default_rng(seed)
+    obs = rng.uniform(-1, 1, 11)
+    for _ in range(steps):
+        nxt = rng.uniform(-1, 1, 11) if rng.random() < jump else np.clip(obs + rng.normal(0, 0.05, 11), -1, 1)
+        agent.update(obs, rng.uniform(-1, 1, 4), float(rng.normal()), nxt, False)
+        obs = nxt
+    return agent
+
+
+def same_weights(a, b):
+    for na, nb in ((a.actor, b.actor), (a.critic, b.critic)):
+        for k, v in na.params().items():
+            np.testing.assert_array_equal(nb.params()[k], v)
+
+
+def test_one_step_nstep_cacla_is_cacla_and_longer_ones_carry_a_late_reward_back():
+    from stream_probe import NStepCacla
+
+    same_weights(walk(CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0)), 1),
+                 walk(NStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 1), 1))
+    # a chain of five states paying only at its end: after one pass a 5-step learner has raised the first state's
+    # value several times more than a one-step learner, whose error has not reached it yet
+    states = [np.eye(11)[i] for i in range(6)]
+    gains = {}
+    for n in (1, 5):
+        agent = NStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), n)
+        before = agent.value(states[0])
+        for i in range(5):
+            agent.update(states[i], np.zeros(4), 10.0 * (i == 4), states[i + 1], False)
+        agent.update(states[0], np.zeros(4), 0.0, states[1], False)  # the stream jumps: the rest learn now
+        gains[n] = agent.value(states[0]) - before
+        assert not agent.pending or len(agent.pending) == 1
+    assert gains[5] > 3 * abs(gains[1])  # (the one-step learner moves it a little: the states share biases)
+
+
+def test_the_threshold_keeps_only_the_actor_steps_whose_td_error_stands_out():
+    from stream_probe import ThresholdCacla
+
+    same_weights(walk(CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0)), 2),
+                 walk(ThresholdCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.0), 2))
+    obs, action = np.full(11, 0.2), np.array([0.9, -0.9, 0.5, -0.5])
+    agent = ThresholdCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 2.0)  # var starts at 1: sd 1
+    assert agent.actor_update(obs, action, 1.5) == 0  # above 0, below 2 sd: no step
+    assert agent.actor_update(obs, action, 2.5) >= 3  # above: CACLA+Var's ceil(delta / sd) steps
+    assert agent.var != 1.0  # the variance is tracked either way
+
+
+def test_the_coin_control_steps_about_half_the_time_whatever_the_td_error():
+    from stream_probe import CoinCacla
+
+    agent = CoinCacla(11, 4, CaclaConfig(), np.random.default_rng(0), True)
+    obs, action = np.full(11, 0.2), np.zeros(4)
+    stepped = [agent.actor_update(obs, action, -5.0) > 0 for _ in range(400)]  # a bad action, every time
+    assert 0.4 < np.mean(stepped) < 0.6
+
+
+def test_the_advantage_probes_twins_part_only_at_the_perturbation():
+    from advantage_probe import twin_returns
+
+    from actionwords.config import Config
+    from actionwords.lexicon import all_scenes
+
+    cfg = Config()
+    options = {"action": 1, "slot": 0, "scene": all_scenes()[0], "arm": None}
+    none = np.zeros((1, 4))
+    state, r1, nxt, ret, terms = twin_returns(cfg, 7, options, 3, none, 4, 0.7)
+    assert r1[0] == r1[1] and ret[0] == ret[1] and np.array_equal(nxt[0], nxt[1])  # a zero perturbation: twins
+    state2, r2, nxt2, ret2, _ = twin_returns(cfg, 7, options, 3, np.full((1, 4), 0.8), 4, 0.7)
+    assert np.array_equal(state, state2) and ret2[0] == ret[0]  # the same state, the same script's return
+    assert not np.array_equal(nxt2[1], nxt2[0])  # the perturbed twin went elsewhere
+    assert set(terms[0]) >= {"distance", "approach"}
