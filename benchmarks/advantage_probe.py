@@ -18,7 +18,9 @@ good actor would pass through):
 3. figures: how often a perturbation is truly better than the script (is the script locally improvable on this
    reward, and by which reward terms?), how often delta > 0, how often the two signs agree, how often a
    perturbation with delta > 0 (or above k standard deviations of delta) is truly better, and the correlation
-   of delta, and of delta less the script's own action's delta at the same state, with the advantage; by verb.
+   of delta, and of delta less the script's own action's delta at the same state, with the advantage; the same
+   for delta less the TD error a second network of the critic's shape, trained beside it, expects at the state
+   (the centred delta, which needs no twin); by verb.
 
 Nothing here trains the model; no learner of the package sees the script.
 
@@ -55,8 +57,11 @@ class NoisyScript:
 
     def __init__(self, env, config, rng):
         self.env, self.config, self.script = env, config, ScriptedArm(env)
-        self.critic = MLP(env.observation_space.shape[0], config.critic_hidden, 1, rng, bounded=False,
-                          init_scale=config.init_scale)
+        n_obs = env.observation_space.shape[0]
+        self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
+        # a second network of the critic's shape learns the TD error to expect at a state (the critic's Bellman
+        # residual there): delta less it is the part of delta the action made
+        self.residual = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.sigma, self.lr_scale = config.sigma_start, 1.0
 
     def schedule(self, frac):
@@ -80,7 +85,11 @@ class NoisyScript:
         c = self.config
         delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - self.value(obs)
         self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+        self.residual.step(obs, np.array([delta - self.expected_delta(obs)]), c.critic_lr * self.lr_scale)
         return delta, 0
+
+    def expected_delta(self, obs) -> float:
+        return float(self.residual.forward(obs)[0])
 
 
 def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarray, horizon: int, gamma: float):
@@ -123,6 +132,7 @@ def summary(rows: list[dict]) -> dict:
     adv = np.array([r["advantage"] for r in rows])
     delta = np.array([r["delta"] for r in rows])
     d_gap = np.array([r["delta"] - r["delta_script"] for r in rows])
+    centred = np.array([r["delta"] - r["expected_delta"] for r in rows])
     better = adv > 0
     pos = delta > 0
     out = {"n": len(rows), "truly_better": float(better.mean()), "delta_positive": float(pos.mean()),
@@ -130,6 +140,9 @@ def summary(rows: list[dict]) -> dict:
            "better_given_delta_positive": float(better[pos].mean()) if pos.any() else None,
            "corr_delta_advantage": float(np.corrcoef(delta, adv)[0, 1]) if len(rows) > 2 else None,
            "corr_delta_gap_advantage": float(np.corrcoef(d_gap, adv)[0, 1]) if len(rows) > 2 else None,
+           "corr_centred_delta_advantage": float(np.corrcoef(centred, adv)[0, 1]) if len(rows) > 2 else None,
+           "better_given_centred_delta_positive": float(better[centred > 0].mean()) if (centred > 0).any() else None,
+           "centred_sign_agreement": float((better == (centred > 0)).mean()),
            "better_given_delta_above": {str(k): (float(better[delta > k * delta.std()].mean())
                                                  if (delta > k * delta.std()).any() else None) for k in (0.5, 1, 2)},
            "mean_advantage": float(adv.mean()), "mean_abs_advantage": float(np.abs(adv).mean()),
@@ -178,6 +191,7 @@ def main(argv=None) -> int:
         for k in range(1, len(ret)):
             rows.append({"action": a, "t": t, "advantage": ret[k] - ret[0],
                          "delta": r1[k] + c.gamma * agent.value(nxt[k]) - v, "delta_script": d_script,
+                         "expected_delta": agent.expected_delta(state),
                          "term_advantage": {key: terms[k].get(key, 0.0) - terms[0].get(key, 0.0)
                                             for key in set(terms[k]) | set(terms[0])}})
     verbs = env.vocab.actions
