@@ -16,7 +16,7 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
                                          [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin] --extra target --extra phase
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin | --centred] --extra target --extra phase
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -301,6 +301,9 @@ def main(argv=None) -> int:
                    help="cacla, dagger+cacla: the actor learns only where delta > K sqrt(var) (stream_probe.ThresholdCacla)")
     p.add_argument("--coin", action="store_true",
                    help="cacla, dagger+cacla: a control, the actor steps where a fair coin says (stream_probe.CoinCacla)")
+    p.add_argument("--centred", action="store_true",
+                   help="cacla, dagger+cacla: the actor steps where delta is above the one expected at the state "
+                        "(stream_probe.CentredCacla)")
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -313,9 +316,10 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
-    chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin") if getattr(args, k)]
+    chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin", "centred") if getattr(args, k)]
     if args.nstep < 0 or args.actor_threshold < 0 or len(chosen) > 1 or (chosen and args.learner == "dagger"):
-        p.error("--nstep, --actor-threshold (>= 0) and --coin go one at a time with --learner cacla or dagger+cacla")
+        p.error("--nstep, --actor-threshold (>= 0), --coin and --centred go one at a time with --learner cacla or "
+                "dagger+cacla")
     variant = chosen[0] if chosen else None
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")

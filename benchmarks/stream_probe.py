@@ -368,6 +368,28 @@ class ThresholdCacla(CaclaAgent):
         return 0
 
 
+class CentredCacla(CaclaAgent):
+    """CACLA+Var whose actor steps where the TD error is above the one to expect at the state: a second network of
+    the critic's shape learns delta's mean there (the critic's Bellman residual, which a critic of this size does
+    not bring to 0), and the actor rule reads delta less it (CACLA+Var's steps and variance on that).  Where the
+    critic is wrong at a state, every explored action there looks good, or bad, alike; the centred error keeps
+    what the action changed (``advantage_probe.py``).  A probe (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, on: bool):
+        super().__init__(n_obs, n_act, config, rng)
+        self.residual = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c = self.config
+        v = self.value(obs)
+        v_next = 0.0 if terminated else self.value(next_obs)
+        delta = reward + c.gamma * v_next - v
+        expected = float(self.residual.forward(obs)[0])
+        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+        self.residual.step(obs, np.array([delta - expected]), c.critic_lr * self.lr_scale)
+        return delta, self.actor_update(obs, action, delta - expected)
+
+
 class CoinCacla(CaclaAgent):
     """A control, not a learner: CACLA+Var whose actor steps towards the explored action where a fair coin says so
     (as often as delta > 0 would, about half the steps; ceil(|delta| / sqrt(var)) steps), whatever the action
@@ -400,7 +422,7 @@ def learn_commanded(env) -> None:
 
 #: the probe's learner variants by option, in the order of precedence: each is built as
 #: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
+VARIANTS = {"centred": CentredCacla, "coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
             "replay": FullReplay, "critic_replay": CriticReplay}
 
 
@@ -503,6 +525,8 @@ def main(argv=None) -> int:
                    help="the actor learns only where delta > K sqrt(var) (a probe; 0: delta > 0, CACLA's)")
     p.add_argument("--coin", action="store_true",
                    help="a control: the actor steps where a fair coin says, not where delta > 0")
+    p.add_argument("--centred", action="store_true",
+                   help="the actor steps where delta is above the TD error a second network expects at the state")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
@@ -513,7 +537,7 @@ def main(argv=None) -> int:
     overrides = parse_overrides(p, args.overrides)
     try:
         variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent",
-                                               "nstep", "actor_threshold", "coin")}
+                                               "nstep", "actor_threshold", "coin", "centred")}
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)

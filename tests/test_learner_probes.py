@@ -92,3 +92,25 @@ def test_the_advantage_probes_twins_part_only_at_the_perturbation():
     assert np.array_equal(state, state2) and ret2[0] == ret[0]  # the same state, the same script's return
     assert not np.array_equal(nxt2[1], nxt2[0])  # the perturbed twin went elsewhere
     assert set(terms[0]) >= {"distance", "approach"}
+
+
+
+def test_the_centred_learner_stops_stepping_where_every_action_looks_alike_good():
+    """With the critic held still, one transition's TD error stays > 0 whatever the action: plain CACLA keeps
+    stepping towards each explored action; the centred learner learns that this is the error to expect there."""
+    from stream_probe import CentredCacla
+
+    rng = np.random.default_rng(3)
+    obs, nxt = np.full(11, 0.2), np.full(11, 0.3)
+    plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
+    centred = CentredCacla(11, 4, CaclaConfig(), np.random.default_rng(0), True)
+    steps = {}
+    for name, agent in (("plain", plain), ("centred", centred)):
+        agent.critic.step = lambda *args: None  # a critic that cannot learn this state's value
+        steps[name] = 0
+        for i in range(600):
+            reward = 3.0 + rng.normal(0, 0.5)  # the same error to expect, whatever the action
+            _, n = agent.update(obs, rng.uniform(-1, 1, 4), reward, nxt, False)
+            steps[name] += i >= 500 and n > 0
+    assert steps["plain"] == 100
+    assert 20 < steps["centred"] < 80  # about half: the centred error is the reward's noise
