@@ -9,14 +9,18 @@ env's action range, so it moves no faster than the learner's arm may (``env.max_
   pointing spot, hold;
 - touch: rise, go over the target, come down onto its top, hold;
 - push: rise, go over the target, come down to a point 3 cm behind the target's centre on the line from the
-  shoulder, 3 cm above the target's top, then to 2.5 cm above the centre, slide through to 7 cm beyond the
-  target's start, hold.
+  shoulder, 3 cm above the target's top, then to 2.5 cm above the centre (at most 0.5 cm below its top: the
+  scaled world's capsule is 2 cm high at its centre), slide through to 7 cm beyond the target's start, hold.
 
-A waypoint the script cannot reach (the hand moved less than 2 mm in each of 3 steps: joints at their limits)
-is passed over for the next; the last is held.  Resolved-rate steps only follow the Jacobian from the posture
-they start in: in front of the shoulder, coming over the objects, they ran the shoulder pitch and the elbow
-into their limits below a spot 6 cm above the tops behind the target, so the push comes down behind the
-target from over it.
+A waypoint the script cannot reach (the hand moved less than 2 mm in each of 3 steps) is passed over for the
+next; the last is held.  A joint the step would drive past its limit is held there and the step is asked of the
+others: the env would clip it, bending the hand's path off the line and into more limits.  (With ``J⁺ v``
+alone, on the scaled world's seeds 0-4, 70 of the 224 failed pushes and pulls ran away upwards into the
+shoulder roll's and the elbow's limits, and 101 of the 127 failed pulls dragged with the shoulder pitch held
+at its +10 degree limit, the finger level and the palm on the target.)  For the pull, the arm's one spare
+degree of freedom is drawn, in the null space of the Jacobian, towards ``PULL_POSTURE`` (the upper arm turned
+out, the finger pointing down and forward), and the drag goes no faster than ``PULL_SPEED``.  Coming over
+the objects, the push comes down behind the target from over it.
 
 It is a lower bound on what the world and the judge allow, not an optimum: the waypoints were chosen from a
 handful of heights and distances tried on first commands, with no search beyond them.
@@ -32,7 +36,7 @@ on the same commands:
     python benchmarks/stream_ceiling.py --seed 0 --config configs/scaled.toml    # a configured world
 
 - pull (a configured world's verb): come down over and then beyond the target on its far side, 4 cm from its
-  centre and 1 cm below it, and drag it 7 cm straight towards the body.
+  centre and 1 cm below it, and drag it 7 cm straight towards the body, at most 1 cm a step.
 """
 
 from __future__ import annotations
@@ -66,6 +70,7 @@ GAIN = 0.5  # fraction of the remaining distance asked for in one step
 #: finger points down and forward and reaches over the far side of the target without the palm landing on it
 PULL_POSTURE = (-30.0, 50.0, 65.0, 65.0)
 POSTURE_GAIN = 0.3  # ... this fraction of the arm's top speed a step per 30 degrees away from it, in the null space
+PULL_SPEED = 0.01  # pull: drag no faster than this (m a step); at the arm's top speed the target flew off the table
 
 
 class ScriptedArm:
@@ -122,6 +127,10 @@ class ScriptedArm:
             self.waypoints.pop(0)
             self._still = 0
         v = GAIN * (self.waypoints[0] - hand)
+        if len(self.waypoints) == 1 and env.goal.action == "pull":  # the drag
+            speed = np.linalg.norm(v)
+            if speed > PULL_SPEED:
+                v *= PULL_SPEED / speed
         J = w.fingertip_jacobian()
         q = w.arm_angles()
         posture = np.radians(PULL_POSTURE) if env.goal.action == "pull" else None

@@ -196,6 +196,38 @@ def test_the_scripted_arm_points_and_touches_from_above_and_is_judged_as_the_act
     assert pushed[1] and pushed[4] and sum(pushed) >= 5, pushed
 
 
+def test_the_scripted_arm_pushes_and_pulls_every_shape_of_the_scaled_world_holding_joints_at_their_limits(
+        benchmarks_on_path):
+    """On the scaled world (4 slots, the low capsule among the shapes) the script's push and pull move the target
+    5 cm the right way from postures above the objects; with two joints at their limits, a step asks neither past
+    it but moves the other two (the env would clip it and bend the hand's path)."""
+    import numpy as np
+    from stream_ceiling import ScriptedArm
+
+    from actionwords.config import load_config
+    from actionwords.rollout import rollout
+    from actionwords.world.env import ICubTableEnv
+
+    cfg = load_config(ROOT / "configs" / "scaled.toml")
+    env = ICubTableEnv(cfg.env, vocab=cfg.vocabulary)
+    arm, w = ScriptedArm(env), env.world
+    for verb in ("push", "pull"):
+        done, shapes = [], set()
+        for k in range(8):
+            env.reset(seed=k, options={"action": verb, "slot": k % 4, "arm": "box",
+                                       "scene": env.vocab.scene_at(k * 37 % env.vocab.n_scenes)})
+            shapes.add(w.shapes[env.goal.target])
+            res = rollout(env, arm, env.config.episode_steps)
+            done.append(res["success"] and res["target_moved"] >= 0.05)
+        assert shapes == set(w.shapes) and sum(done) >= 7, (verb, done)
+    # the shoulder pitch and the elbow at their upper limits: the step moves the other two joints
+    env.reset(seed=0, options={"action": "pull", "slot": 0, "arm": np.radians([9.0, 89.0, 4.0, 106.0])})
+    a = arm.act(env.observe())
+    nxt = w.arm_angles() + np.radians(env.config.max_joint_delta_deg) * a
+    assert np.all(nxt <= w.joint_high + 1e-9) and np.all(nxt >= w.joint_low - 1e-9), np.degrees(nxt)
+    assert np.max(np.abs(a)) == pytest.approx(1.0)
+
+
 def test_the_td_lambda_probe_critic_is_cacla_at_lambda_0_and_carries_credit_back_above_it(benchmarks_on_path):
     import numpy as np
     from stream_probe import CriticTraces
