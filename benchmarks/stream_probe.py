@@ -15,6 +15,7 @@ Each ``KEY=VALUE`` (VALUE in JSON) overrides the default config.  Prints one JSO
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -369,25 +370,11 @@ class ThresholdCacla(CaclaAgent):
 
 
 class CentredCacla(CaclaAgent):
-    """CACLA+Var whose actor steps where the TD error is above the one to expect at the state: a second network of
-    the critic's shape learns delta's mean there (the critic's Bellman residual, which a critic of this size does
-    not bring to 0), and the actor rule reads delta less it (CACLA+Var's steps and variance on that).  Where the
-    critic is wrong at a state, every explored action there looks good, or bad, alike; the centred error keeps
-    what the action changed (``advantage_probe.py``).  A probe (docs/action.md), not an option of the package."""
+    """CACLA+Var with ``cacla.centred`` on (the actor's rule reads delta less the TD error a third network of the
+    critic's shape expects at the state), for the probes' ``--centred``."""
 
     def __init__(self, n_obs, n_act, config, rng, on: bool):
-        super().__init__(n_obs, n_act, config, rng)
-        self.residual = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
-
-    def update(self, obs, action, reward, next_obs, terminated):
-        c = self.config
-        v = self.value(obs)
-        v_next = 0.0 if terminated else self.value(next_obs)
-        delta = reward + c.gamma * v_next - v
-        expected = float(self.residual.forward(obs)[0])
-        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
-        self.residual.step(obs, np.array([delta - expected]), c.critic_lr * self.lr_scale)
-        return delta, self.actor_update(obs, action, delta - expected)
+        super().__init__(n_obs, n_act, dataclasses.replace(config, centred=True), rng)
 
 
 class CoinCacla(CaclaAgent):

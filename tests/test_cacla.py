@@ -275,3 +275,30 @@ def test_action_shares_split_each_slots_episodes_among_the_actions():
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError, match=list(bad)[0]):
         CaclaConfig(**bad).validate()
+
+
+def test_centred_cacla_steps_on_delta_less_the_error_expected_at_the_state_and_saves_its_third_network(tmp_path):
+    """With ``centred`` the actor reads delta - R(s), R learning delta's mean at s: a state whose TD error is
+    always positive, whatever the action (a critic that cannot learn it), stops drawing the actor's steps; plain
+    CACLA keeps stepping. The third network round-trips through save/load; off, there is none."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(3)
+    obs, nxt = np.full(3, 0.2), np.full(3, 0.3)
+    plain = CaclaAgent(3, 1, CaclaConfig(), np.random.default_rng(0))
+    centred = CaclaAgent(3, 1, replace(CaclaConfig(), centred=True), np.random.default_rng(0))
+    assert plain.residual is None and centred.residual is not None
+    for a, b in ((plain.actor, centred.actor), (plain.critic, centred.critic)):  # drawn first, as without it
+        np.testing.assert_array_equal(a.W1, b.W1)
+    late = {}
+    for name, agent in (("plain", plain), ("centred", centred)):
+        agent.critic.step = lambda *args: None
+        for _ in range(600):  # R learns the error to expect
+            agent.update(obs, rng.uniform(-1, 1, 1), 3.0 + rng.normal(0, 0.5), nxt, False)
+        late[name] = sum(agent.update(obs, rng.uniform(-1, 1, 1), 3.0 + rng.normal(0, 0.5), nxt, False)[1] > 0
+                         for _ in range(100))
+    assert late["plain"] == 100 and 20 < late["centred"] < 80
+    path = tmp_path / "c.npz"
+    centred.save(path)
+    back = CaclaAgent.load(path)
+    np.testing.assert_array_equal(back.residual.forward(obs), centred.residual.forward(obs))

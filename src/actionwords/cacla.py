@@ -18,6 +18,12 @@ a = clip(A(s) + N(0, sigma^2 I), -1, 1), and observes r and s'.  Then::
 CACLA+Var ("variance_scaled"): keep var <- (1 - beta_var) var + beta_var delta^2 and
 make the actor update ceil(delta / sqrt(var)) times when delta > 0.
 
+Centred ("centred", off by default): a third network of the critic's shape,
+R(s), learns the TD error to expect at the state (the critic's Bellman
+residual there, theta_R <- theta_R + beta (delta - R(s)) dR(s)/dtheta_R), and
+the actor's rule reads delta - R(s) instead of delta, so that a state where
+the critic is wrong does not make every explored action there look good.
+
 Nothing here knows the arm: the learner sees only its inputs and the reward.
 """
 
@@ -52,6 +58,7 @@ class CaclaConfig:
     # limit is pulled back to what the arm can do; with variance_scaled, over 20 first-success seeds 0.911 against
     # 0.894 for the plain rule, push 0.818 against 0.767 (docs/action.md)
     variance_scaled: bool = True  # CACLA+Var (with learn_applied_action; alone, either was a tie)
+    centred: bool = False  # the actor's rule reads delta less the TD error a third network expects at the state
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
@@ -138,6 +145,8 @@ class CaclaAgent:
         self.n_obs, self.n_act = int(n_obs), int(n_act)
         self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=True, init_scale=config.init_scale)
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
+        self.residual = (MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
+                         if config.centred else None)  # R(s), the TD error to expect at s
         self.var = 1.0
         self.sigma = config.sigma_start
         self.lr_scale = 1.0  # set by the training schedule
@@ -172,8 +181,13 @@ class CaclaAgent:
         v = self.value(obs)
         v_next = 0.0 if terminated else self.value(next_obs)
         delta = reward + c.gamma * v_next - v
+        if self.residual is None:
+            self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+            return delta, self.actor_update(obs, action, delta)
+        expected = float(self.residual.forward(obs)[0])
         self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
-        return delta, self.actor_update(obs, action, delta)
+        self.residual.step(obs, np.array([delta - expected]), c.critic_lr * self.lr_scale)
+        return delta, self.actor_update(obs, action, delta - expected)
 
     def actor_update(self, obs, action, delta: float) -> int:
         """CACLA's actor rule for the TD error ``delta`` (CACLA+Var: ceil(delta / sqrt(var)) steps towards
@@ -192,10 +206,14 @@ class CaclaAgent:
         return n_updates
 
     # -------------------------------------------------------------- save/load
+    def _nets(self) -> list[tuple[str, MLP]]:
+        return [("actor", self.actor), ("critic", self.critic)] + (
+            [("residual", self.residual)] if self.residual is not None else [])
+
     def save(self, path: str | os.PathLike) -> None:
-        """Actor and critic weights in one .npz (``actor_W1`` ... ``critic_b2``, ``config`` as JSON); atomic."""
-        arrays = {f"actor_{k}": v for k, v in self.actor.params().items()}
-        arrays.update({f"critic_{k}": v for k, v in self.critic.params().items()})
+        """Actor and critic weights in one .npz (``actor_W1`` ... ``critic_b2``, with ``centred`` also
+        ``residual_W1`` ...; ``config`` as JSON); atomic."""
+        arrays = {f"{name}_{k}": v for name, net in self._nets() for k, v in net.params().items()}
         arrays["config"] = np.array(json.dumps(asdict(self.config)))
         arrays["shape"] = np.array([self.n_obs, self.n_act])
         arrays["var"] = np.array(self.var)
@@ -211,7 +229,7 @@ class CaclaAgent:
         except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
             raise ValueError(f"cannot read action learner weights {os.fspath(path)!r}: {exc}") from None
         agent = cls(n_obs, n_act, cfg, np.random.default_rng(0))
-        for net_name, net in (("actor", agent.actor), ("critic", agent.critic)):
+        for net_name, net in agent._nets():
             for k, v in net.params().items():
                 arr = data.get(f"{net_name}_{k}")
                 if arr is None or arr.shape != v.shape:
