@@ -391,6 +391,59 @@ class CoinCacla(CaclaAgent):
         return super().actor_update(obs, action, abs(delta) if heads else -abs(delta))
 
 
+class SuccessImitation(CaclaAgent):
+    """CACLA that also imitates its own successes: the (state, change sent) pairs of every training window judged
+    a success at its end are kept (the last ``capacity``), and after each CACLA step the actor makes ``k``
+    supervised steps, at the actor's rate, towards the change of a pair drawn from them (self-imitation, in the
+    manner of Oh et al. 2018, with the window's verdict in place of a return above the critic's value).  What the
+    actor once did well is so pulled back towards, whatever the TD errors since.  ``window_done`` is told each
+    training window's verdict (``train_agent`` hooks it to the stream's rollouts).  A probe (docs/action.md), not
+    an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, k: int, capacity: int = 20000):
+        super().__init__(n_obs, n_act, config, rng)
+        self.k, self.capacity = int(k), int(capacity)
+        self.window: list[tuple[np.ndarray, np.ndarray]] = []
+        self.buffer: list[tuple[np.ndarray, np.ndarray]] = []
+        self._next = 0  # where the next pair goes once the buffer is full (oldest first)
+        self._draw = np.random.default_rng(rng.integers(2**32))
+
+    def window_done(self, success: bool) -> None:
+        if success:
+            for item in self.window:
+                if len(self.buffer) < self.capacity:
+                    self.buffer.append(item)
+                else:
+                    self.buffer[self._next] = item
+                    self._next = (self._next + 1) % self.capacity
+        self.window = []
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        out = super().update(obs, action, reward, next_obs, terminated)
+        self.window.append((obs.copy(), np.array(action, dtype=float)))
+        if self.buffer:
+            lr = self.config.actor_lr * self.lr_scale
+            for i in self._draw.integers(len(self.buffer), size=self.k):
+                o, a = self.buffer[i]
+                self.actor.step(o, a - self.actor.forward(o), lr)
+        return out
+
+
+def tell_windows(agent):
+    """While training, tell ``agent.window_done`` the verdict of each window the stream's rollouts judge; returns
+    the function that undoes it."""
+    roll = S.rollout
+
+    def told(*args, **kwargs):
+        res = roll(*args, **kwargs)
+        if kwargs.get("learn"):
+            agent.window_done(res["success"])
+        return res
+
+    S.rollout = told
+    return lambda: setattr(S, "rollout", roll)
+
+
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
     scaled it down (``info["governor_scale"]``), joint limits applied, so that the actor learns the movement it
@@ -409,7 +462,7 @@ def learn_commanded(env) -> None:
 
 #: the probe's learner variants by option, in the order of precedence: each is built as
 #: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"centred": CentredCacla, "coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
+VARIANTS = {"imitate_successes": SuccessImitation, "centred": CentredCacla, "coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
             "replay": FullReplay, "critic_replay": CriticReplay}
 
 
@@ -436,7 +489,12 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
+    undo = tell_windows(agent) if hasattr(agent, "window_done") else None
+    try:
+        S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
+    finally:
+        if undo is not None:
+            undo()
     return cfg, env, agent, time.time() - t0
 
 
@@ -514,17 +572,22 @@ def main(argv=None) -> int:
                    help="a control: the actor steps where a fair coin says, not where delta > 0")
     p.add_argument("--centred", action="store_true",
                    help="the actor steps where delta is above the TD error a second network expects at the state")
+    p.add_argument("--imitate-successes", type=int, default=0, metavar="K",
+                   help="after each step, K supervised actor steps towards the changes of its own successful windows "
+                        "(a probe; 0: off)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not 0.0 <= args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
     if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0 or args.nstep < 0 \
-            or args.actor_threshold < 0:
-        p.error("--replay, --critic-replay, --memory, --recurrent, --nstep and --actor-threshold must be >= 0")
+            or args.actor_threshold < 0 or args.imitate_successes < 0:
+        p.error("--replay, --critic-replay, --memory, --recurrent, --nstep, --actor-threshold and --imitate-successes "
+                "must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
         variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent",
-                                               "nstep", "actor_threshold", "coin", "centred")}
+                                               "nstep", "actor_threshold", "coin", "centred",
+                                               "imitate_successes")}
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
