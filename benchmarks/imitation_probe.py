@@ -16,7 +16,7 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
                                          [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin | --centred] --extra target --extra phase
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K] --extra target --extra phase
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import VARIANTS, WrappedAgent, evaluate, parse_overrides
+from stream_probe import VARIANTS, WrappedAgent, evaluate, parse_overrides, tell_windows
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -301,6 +301,9 @@ def main(argv=None) -> int:
                    help="cacla, dagger+cacla: the actor learns only where delta > K sqrt(var) (stream_probe.ThresholdCacla)")
     p.add_argument("--coin", action="store_true",
                    help="cacla, dagger+cacla: a control, the actor steps where a fair coin says (stream_probe.CoinCacla)")
+    p.add_argument("--imitate-successes", type=int, default=0, metavar="K",
+                   help="cacla, dagger+cacla: K supervised actor steps a step towards its own successful windows' "
+                        "changes (stream_probe.SuccessImitation)")
     p.add_argument("--centred", action="store_true",
                    help="cacla, dagger+cacla: the actor steps where delta is above the one expected at the state "
                         "(stream_probe.CentredCacla)")
@@ -316,10 +319,12 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
-    chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin", "centred") if getattr(args, k)]
-    if args.nstep < 0 or args.actor_threshold < 0 or len(chosen) > 1 or (chosen and args.learner == "dagger"):
-        p.error("--nstep, --actor-threshold (>= 0), --coin and --centred go one at a time with --learner cacla or "
-                "dagger+cacla")
+    chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin", "centred", "imitate_successes")
+              if getattr(args, k)]
+    if min(args.nstep, args.actor_threshold, args.imitate_successes) < 0 or len(chosen) > 1 or (
+            chosen and args.learner == "dagger"):
+        p.error("--nstep, --actor-threshold, --imitate-successes (>= 0), --coin and --centred go one at a time with "
+                "--learner cacla or dagger+cacla")
     variant = chosen[0] if chosen else None
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
@@ -376,6 +381,17 @@ def main(argv=None) -> int:
     return 0
 
 
+def train(env, agent: ScriptInputs, plan, scenes, rng, protocol) -> None:
+    """``stream.train_stream`` of ``agent``, its learner told each window's verdict if it asks for it
+    (``stream_probe.SuccessImitation``)."""
+    undo = tell_windows(agent.agent) if hasattr(agent.agent, "window_done") else None
+    try:
+        S.train_stream(env, agent, plan, scenes, rng, protocol)
+    finally:
+        if undo is not None:
+            undo()
+
+
 def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int,
                    variant: tuple[str, object] | None = None) -> ScriptInputs:
     """A CACLA agent reading ``extras`` whose actor is a copy of ``net`` (its critic fresh); ``variant``: one of
@@ -401,7 +417,7 @@ def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, crit
         S.train_stream(env, agent, plan, scenes, component_rng(seed, "critic.train"), cfg.protocol)
         agent.agent.config = cfg.cacla
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol)
+    train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     metrics.pop("chain_results")
     return metrics
@@ -415,7 +431,7 @@ def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict,
     scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
     agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, variant)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
+    train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0
     metrics = evaluate(env, agent, seed, pr)
     metrics.pop("chain_results")
