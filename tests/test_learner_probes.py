@@ -114,3 +114,28 @@ def test_the_centred_learner_stops_stepping_where_every_action_looks_alike_good(
             steps[name] += i >= 500 and n > 0
     assert steps["plain"] == 100
     assert 20 < steps["centred"] < 80  # about half: the centred error is the reward's noise
+
+
+def test_success_imitation_keeps_only_successful_windows_and_pulls_the_actor_back_to_them():
+    from stream_probe import SuccessImitation
+
+    rng = np.random.default_rng(4)
+    agent = SuccessImitation(11, 4, CaclaConfig(), np.random.default_rng(0), 4, capacity=30)
+    good, bad = np.full(11, 0.3), np.full(11, -0.3)
+    target = np.array([0.8, -0.8, 0.5, -0.5])
+    for _ in range(10):
+        agent.update(bad, rng.uniform(-1, 1, 4), -1.0, bad, False)
+    agent.window_done(False)  # a failed window is dropped
+    assert agent.buffer == [] and agent.window == []
+    for _ in range(10):
+        agent.update(good, target, 0.0, good, False)
+    agent.window_done(True)
+    assert len(agent.buffer) == 10
+    before = np.linalg.norm(agent.act(good) - target)
+    for _ in range(50):  # steps that pay nothing, towards random changes: the kept window pulls the actor back
+        agent.update(bad, rng.uniform(-1, 1, 4), -5.0, bad, False)
+    assert np.linalg.norm(agent.act(good) - target) < 0.5 * before
+    for _ in range(3):
+        agent.window = [(good, target)] * 10
+        agent.window_done(True)
+    assert len(agent.buffer) == 30  # the last ``capacity`` pairs
