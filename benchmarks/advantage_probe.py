@@ -17,10 +17,14 @@ good actor would pass through):
    rest); the critic's view of it is delta;
 3. figures: how often a perturbation is truly better than the script (is the script locally improvable on this
    reward, and by which reward terms?), how often delta > 0, how often the two signs agree, how often a
-   perturbation with delta > 0 (or above k standard deviations of delta) is truly better, and the correlation
+   perturbation with delta > 0 (or above k times delta's root mean square, as CACLA+Var's sqrt(var)) is truly
+   better, the same weighted by the steps CACLA+Var would make for each (ceil(delta / rms)), and the correlation
    of delta, and of delta less the script's own action's delta at the same state, with the advantage; the same
    for delta less the TD error a second network of the critic's shape, trained beside it, expects at the state
-   (the centred delta, which needs no twin); by verb.
+   (the centred delta, which needs no twin), and, as a control, of the first step's reward difference alone;
+   by verb.  The script's own change is the yardstick of "better"; CACLA's delta compares a change with the
+   critic's value of the state, the value of the script exploring, so even an exact critic would not make
+   every step with delta > 0 one towards a change better than the script's.
 
 Nothing here trains the model; no learner of the package sees the script.
 
@@ -103,7 +107,9 @@ def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarra
     obs = [e.reset(seed=seed, options=dict(options))[0] for e in envs]
     for _ in range(t):
         obs = [e.step(s.act(o))[0] for e, s, o in zip(envs, scripts, obs)]
-    if any(not np.array_equal(o, obs[0]) for o in obs[1:]):
+    d0 = envs[0].world.data
+    if any(not (np.array_equal(e.world.data.qpos, d0.qpos) and np.array_equal(e.world.data.qvel, d0.qvel))
+           for e in envs[1:]):
         raise RuntimeError("the twins parted before the perturbation")  # pragma: no cover
     state = obs[0].copy()
     first_r, first_next, ret = np.zeros(n), [], np.zeros(n)
@@ -132,6 +138,9 @@ def summary(rows: list[dict]) -> dict:
     adv = np.array([r["advantage"] for r in rows])
     delta = np.array([r["delta"] for r in rows])
     d_gap = np.array([r["delta"] - r["delta_script"] for r in rows])
+    r_gap = np.array([r["reward_gap"] for r in rows])
+    rms = float(np.sqrt(np.mean(delta ** 2)))  # as CACLA+Var's running sqrt(var)
+    steps = np.where(delta > 0, np.ceil(np.maximum(delta, 0.0) / rms), 0.0)  # CACLA+Var's steps for each
     centred = np.array([r["delta"] - r["expected_delta"] for r in rows])
     better = adv > 0
     pos = delta > 0
@@ -143,8 +152,11 @@ def summary(rows: list[dict]) -> dict:
            "corr_centred_delta_advantage": float(np.corrcoef(centred, adv)[0, 1]) if len(rows) > 2 else None,
            "better_given_centred_delta_positive": float(better[centred > 0].mean()) if (centred > 0).any() else None,
            "centred_sign_agreement": float((better == (centred > 0)).mean()),
-           "better_given_delta_above": {str(k): (float(better[delta > k * delta.std()].mean())
-                                                 if (delta > k * delta.std()).any() else None) for k in (0.5, 1, 2)},
+           "better_by_steps": float((steps * better).sum() / steps.sum()) if steps.sum() else None,
+           "corr_reward_gap_advantage": float(np.corrcoef(r_gap, adv)[0, 1]) if len(rows) > 2 else None,
+           "better_given_delta_above": {str(k): (float(better[delta > k * rms].mean())
+                                                 if (delta > k * rms).any() else None) for k in (0.5, 1, 2)},
+           "n_delta_above": {str(k): int((delta > k * rms).sum()) for k in (0.5, 1, 2)},
            "mean_advantage": float(adv.mean()), "mean_abs_advantage": float(np.abs(adv).mean()),
            "mean_abs_delta": float(np.abs(delta).mean())}
     keys = sorted({k for r in rows for k in r["term_advantage"]})
@@ -191,7 +203,7 @@ def main(argv=None) -> int:
         for k in range(1, len(ret)):
             rows.append({"action": a, "t": t, "advantage": ret[k] - ret[0],
                          "delta": r1[k] + c.gamma * agent.value(nxt[k]) - v, "delta_script": d_script,
-                         "expected_delta": agent.expected_delta(state),
+                         "expected_delta": agent.expected_delta(state), "reward_gap": r1[k] - r1[0],
                          "term_advantage": {key: terms[k].get(key, 0.0) - terms[0].get(key, 0.0)
                                             for key in set(terms[k]) | set(terms[0])}})
     verbs = env.vocab.actions

@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import VARIANTS, WrappedAgent, evaluate, parse_overrides, tell_windows
+from stream_probe import VARIANTS, WrappedAgent, evaluate, hook_new_command, parse_overrides, windows_told
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -319,6 +319,8 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
+    if args.critic_first and args.imitate_successes:
+        p.error("--critic-first and --imitate-successes do not go together (the critic's phase judges no window)")
     chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin", "centred", "imitate_successes")
               if getattr(args, k)]
     if min(args.nstep, args.actor_threshold, args.imitate_successes) < 0 or len(chosen) > 1 or (
@@ -384,12 +386,8 @@ def main(argv=None) -> int:
 def train(env, agent: ScriptInputs, plan, scenes, rng, protocol) -> None:
     """``stream.train_stream`` of ``agent``, its learner told each window's verdict if it asks for it
     (``stream_probe.SuccessImitation``)."""
-    undo = tell_windows(agent.agent) if hasattr(agent.agent, "window_done") else None
-    try:
+    with windows_told(agent.agent):
         S.train_stream(env, agent, plan, scenes, rng, protocol)
-    finally:
-        if undo is not None:
-            undo()
 
 
 def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int,
@@ -410,12 +408,15 @@ def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, crit
     plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
     fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
     agent = as_cacla_actor(env, cfg, net, extras, seed, variant)
+    if hasattr(agent.agent, "new_command"):
+        hook_new_command(env, agent.agent)
     scenes = all_scenes()
     if critic_first:
-        agent.agent.config = dataclasses.replace(cfg.cacla, actor_lr=0.0)
+        config = agent.agent.config
+        agent.agent.config = dataclasses.replace(config, actor_lr=0.0)
         plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "critic.plan"), n_scenes=len(scenes))
         S.train_stream(env, agent, plan, scenes, component_rng(seed, "critic.train"), cfg.protocol)
-        agent.agent.config = cfg.cacla
+        agent.agent.config = config
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol)
     metrics = evaluate(env, agent, seed, cfg.protocol)
@@ -430,6 +431,8 @@ def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict,
     env = ICubTableEnv(cfg.env)
     scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
     agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, variant)
+    if hasattr(agent.agent, "new_command"):
+        hook_new_command(env, agent.agent)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0

@@ -15,6 +15,7 @@ Each ``KEY=VALUE`` (VALUE in JSON) overrides the default config.  Prints one JSO
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -378,16 +379,20 @@ class CentredCacla(CaclaAgent):
 
 
 class CoinCacla(CaclaAgent):
-    """A control, not a learner: CACLA+Var whose actor steps towards the explored action where a fair coin says so
-    (as often as delta > 0 would, about half the steps; ceil(|delta| / sqrt(var)) steps), whatever the action
-    earned.  How far the actor drifts from what it knows when its steps carry no information (docs/action.md)."""
+    """A control, not a learner: CACLA+Var whose actor steps towards the explored action where a coin says so,
+    whatever the action earned, as often as delta > 0 (the coin's odds are the running share of steps with
+    delta > 0, ``positive_share``, at CACLA+Var's rate ``var_beta``), ceil(|delta| / sqrt(var)) steps each time.
+    How far the actor drifts from what it knows when its steps carry no information (docs/action.md)."""
 
     def __init__(self, n_obs, n_act, config, rng, on: bool):
         super().__init__(n_obs, n_act, config, rng)
         self._coin = np.random.default_rng(rng.integers(2**32))
+        self.positive_share = 0.5
 
     def actor_update(self, obs, action, delta: float) -> int:
-        heads = self._coin.random() < 0.5
+        b = self.config.var_beta
+        self.positive_share = (1.0 - b) * self.positive_share + b * float(delta > 0.0)
+        heads = self._coin.random() < self.positive_share
         return super().actor_update(obs, action, abs(delta) if heads else -abs(delta))
 
 
@@ -407,6 +412,11 @@ class SuccessImitation(CaclaAgent):
         self.buffer: list[tuple[np.ndarray, np.ndarray]] = []
         self._next = 0  # where the next pair goes once the buffer is full (oldest first)
         self._draw = np.random.default_rng(rng.integers(2**32))
+
+    def new_command(self) -> None:
+        """A command is given (hooked to the env's ``set_command``): the steps so far belong to a command that is
+        not the one the window will be judged on (a changed command), or to none (a new window)."""
+        self.window = []
 
     def window_done(self, success: bool) -> None:
         if success:
@@ -429,9 +439,13 @@ class SuccessImitation(CaclaAgent):
         return out
 
 
-def tell_windows(agent):
-    """While training, tell ``agent.window_done`` the verdict of each window the stream's rollouts judge; returns
-    the function that undoes it."""
+@contextlib.contextmanager
+def windows_told(agent):
+    """Within it, ``agent.window_done`` (if the agent has one) is told the verdict of each learning window the
+    stream's rollouts judge."""
+    if not hasattr(agent, "window_done"):
+        yield
+        return
     roll = S.rollout
 
     def told(*args, **kwargs):
@@ -441,7 +455,10 @@ def tell_windows(agent):
         return res
 
     S.rollout = told
-    return lambda: setattr(S, "rollout", roll)
+    try:
+        yield
+    finally:
+        S.rollout = roll
 
 
 def learn_commanded(env) -> None:
@@ -460,10 +477,11 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-#: the probe's learner variants by option, in the order of precedence: each is built as
+#: the probe's learner variants by option (one at a time): each is built as
 #: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"imitate_successes": SuccessImitation, "centred": CentredCacla, "coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces, "recurrent": RecurrentActor, "memory": ExternalMemory,
-            "replay": FullReplay, "critic_replay": CriticReplay}
+VARIANTS = {"imitate_successes": SuccessImitation, "centred": CentredCacla, "coin": CoinCacla,
+            "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces,
+            "recurrent": RecurrentActor, "memory": ExternalMemory, "replay": FullReplay, "critic_replay": CriticReplay}
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant):
@@ -489,12 +507,8 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    undo = tell_windows(agent) if hasattr(agent, "window_done") else None
-    try:
+    with windows_told(agent):
         S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
-    finally:
-        if undo is not None:
-            undo()
     return cfg, env, agent, time.time() - t0
 
 
@@ -588,6 +602,8 @@ def main(argv=None) -> int:
         variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent",
                                                "nstep", "actor_threshold", "coin", "centred",
                                                "imitate_successes")}
+        if sum(bool(v) for v in variant.values()) > 1:
+            p.error("the learner variants (--critic-replay ... --imitate-successes) go one at a time")
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)

@@ -289,7 +289,8 @@ def test_centred_cacla_steps_on_delta_less_the_error_expected_at_the_state_and_s
     centred = CaclaAgent(3, 1, replace(CaclaConfig(), centred=True), np.random.default_rng(0))
     assert plain.residual is None and centred.residual is not None
     for a, b in ((plain.actor, centred.actor), (plain.critic, centred.critic)):  # drawn first, as without it
-        np.testing.assert_array_equal(a.W1, b.W1)
+        for k, v in a.params().items():
+            np.testing.assert_array_equal(v, b.params()[k])
     late = {}
     for name, agent in (("plain", plain), ("centred", centred)):
         agent.critic.step = lambda *args: None

@@ -68,13 +68,21 @@ def test_the_threshold_keeps_only_the_actor_steps_whose_td_error_stands_out():
     assert agent.var != 1.0  # the variance is tracked either way
 
 
-def test_the_coin_control_steps_about_half_the_time_whatever_the_td_error():
+def test_the_coin_control_steps_as_often_as_delta_is_positive_but_whatever_its_sign():
     from stream_probe import CoinCacla
 
     agent = CoinCacla(11, 4, CaclaConfig(), np.random.default_rng(0), True)
+    rng = np.random.default_rng(5)
     obs, action = np.full(11, 0.2), np.zeros(4)
-    stepped = [agent.actor_update(obs, action, -5.0) > 0 for _ in range(400)]  # a bad action, every time
-    assert 0.4 < np.mean(stepped) < 0.6
+    late = []
+    for i in range(6000):
+        delta = float(rng.choice([-2.0, 2.0], p=[0.7, 0.3]))  # positive three times in ten
+        stepped = agent.actor_update(obs, action, delta) > 0
+        if i >= 4000:
+            late.append((delta > 0, stepped))
+    late = np.array(late)
+    assert abs(late[:, 1].mean() - 0.3) < 0.05  # as often as delta > 0 ...
+    assert abs(late[late[:, 1], 0].mean() - 0.3) < 0.1  # ... but on negative deltas as often as on positive
 
 
 def test_the_advantage_probes_twins_part_only_at_the_perturbation():
@@ -95,25 +103,13 @@ def test_the_advantage_probes_twins_part_only_at_the_perturbation():
 
 
 
-def test_the_centred_learner_stops_stepping_where_every_action_looks_alike_good():
-    """With the critic held still, one transition's TD error stays > 0 whatever the action: plain CACLA keeps
-    stepping towards each explored action; the centred learner learns that this is the error to expect there."""
+def test_the_centred_probe_learner_is_the_packages_centred_cacla():
+    from dataclasses import replace
+
     from stream_probe import CentredCacla
 
-    rng = np.random.default_rng(3)
-    obs, nxt = np.full(11, 0.2), np.full(11, 0.3)
-    plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
-    centred = CentredCacla(11, 4, CaclaConfig(), np.random.default_rng(0), True)
-    steps = {}
-    for name, agent in (("plain", plain), ("centred", centred)):
-        agent.critic.step = lambda *args: None  # a critic that cannot learn this state's value
-        steps[name] = 0
-        for i in range(600):
-            reward = 3.0 + rng.normal(0, 0.5)  # the same error to expect, whatever the action
-            _, n = agent.update(obs, rng.uniform(-1, 1, 4), reward, nxt, False)
-            steps[name] += i >= 500 and n > 0
-    assert steps["plain"] == 100
-    assert 20 < steps["centred"] < 80  # about half: the centred error is the reward's noise
+    same_weights(walk(CaclaAgent(11, 4, replace(CaclaConfig(), centred=True), np.random.default_rng(0)), 6),
+                 walk(CentredCacla(11, 4, CaclaConfig(), np.random.default_rng(0), True), 6))
 
 
 def test_success_imitation_keeps_only_successful_windows_and_pulls_the_actor_back_to_them():
@@ -127,15 +123,18 @@ def test_success_imitation_keeps_only_successful_windows_and_pulls_the_actor_bac
         agent.update(bad, rng.uniform(-1, 1, 4), -1.0, bad, False)
     agent.window_done(False)  # a failed window is dropped
     assert agent.buffer == [] and agent.window == []
+    for _ in range(5):
+        agent.update(bad, rng.uniform(-1, 1, 4), -1.0, bad, False)
+    agent.new_command()  # a changed command: the steps before it are not the judged command's
     for _ in range(10):
         agent.update(good, target, 0.0, good, False)
     agent.window_done(True)
-    assert len(agent.buffer) == 10
+    assert len(agent.buffer) == 10 and all(np.array_equal(o, good) for o, _ in agent.buffer)
     before = np.linalg.norm(agent.act(good) - target)
-    for _ in range(50):  # steps that pay nothing, towards random changes: the kept window pulls the actor back
+    for _ in range(50):  # steps whose TD error is negative: CACLA leaves the actor, the kept window pulls it
         agent.update(bad, rng.uniform(-1, 1, 4), -5.0, bad, False)
     assert np.linalg.norm(agent.act(good) - target) < 0.5 * before
-    for _ in range(3):
-        agent.window = [(good, target)] * 10
+    for w in range(3):  # the last ``capacity`` pairs are kept, the oldest replaced first
+        agent.window = [(np.full(11, float(w)), target)] * 10
         agent.window_done(True)
-    assert len(agent.buffer) == 30  # the last ``capacity`` pairs
+    assert sorted({float(o[0]) for o, _ in agent.buffer}) == [0.0, 1.0, 2.0]
