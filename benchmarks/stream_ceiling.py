@@ -14,10 +14,10 @@ env's action range, so it moves no faster than the learner's arm may (``env.max_
 
 A waypoint the script cannot reach (the hand moved less than 2 mm in each of 3 steps) is passed over for the
 next; the last is held.  A joint the step would drive past its limit is held there and the step is asked of the
-others: the env would clip it, bending the hand's path off the line and into more limits.  (With ``J⁺ v``
-alone, on the scaled world's seeds 0-4, 70 of the 224 failed pushes and pulls ran away upwards into the
-shoulder roll's and the elbow's limits, and 101 of the 127 failed pulls dragged with the shoulder pitch held
-at its +10 degree limit, the finger level and the palm on the target.)  For the pull, the arm's one spare
+others: the env would clip it, bending the hand's path off the line and into more limits (with ``J⁺ v``
+alone, on the scaled world, many failed pushes and pulls ran away upwards into the shoulder roll's and the
+elbow's limits, and most failed pulls dragged with the shoulder pitch held at its limit, the finger level and
+the palm on the target).  For the pull, the arm's one spare
 degree of freedom is drawn, in the null space of the Jacobian, towards ``PULL_POSTURE`` (the upper arm turned
 out, the finger pointing down and forward), and the drag goes no faster than ``PULL_SPEED``.  Coming over
 the objects, the push comes down behind the target from over it.

@@ -220,12 +220,13 @@ def test_the_scripted_arm_pushes_and_pulls_every_shape_of_the_scaled_world_holdi
             res = rollout(env, arm, env.config.episode_steps)
             done.append(res["success"] and res["target_moved"] >= 0.05)
         assert shapes == set(w.shapes) and sum(done) >= 7, (verb, done)
-    # the shoulder pitch and the elbow at their upper limits: the step moves the other two joints
+    # the elbow at its upper limit, the shoulder pitch near its own: a step the elbow would take past its limit
+    # (the env would clip it) is asked of the other joints instead, the elbow held
     env.reset(seed=0, options={"action": "pull", "slot": 0, "arm": np.radians([9.0, 89.0, 4.0, 106.0])})
     a = arm.act(env.observe())
     nxt = w.arm_angles() + np.radians(env.config.max_joint_delta_deg) * a
     assert np.all(nxt <= w.joint_high + 1e-9) and np.all(nxt >= w.joint_low - 1e-9), np.degrees(nxt)
-    assert np.max(np.abs(a)) == pytest.approx(1.0)
+    assert a[3] == 0.0 and np.max(np.abs(a)) == pytest.approx(1.0)
 
 
 def test_the_td_lambda_probe_critic_is_cacla_at_lambda_0_and_carries_credit_back_above_it(benchmarks_on_path):

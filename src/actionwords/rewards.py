@@ -22,8 +22,10 @@ The paper's shape (Farkas 2011, II.B), constants ours (``RewardConfig``):
 
 Per step, with ``d`` the distance of the fingertip to the goal (metres)::
 
-    r = -w_distance * d / d_scale + w_approach * (d_before - d) / d_scale
+    r = -w_distance * d / d_scale + w_approach * (d_before - approach_gamma * d) / d_scale
         + w_near * exp(-(d / near_scale)^2) + (action's bonuses) - (action's penalties)
+
+(``approach_gamma`` is 1 by default; at the learner's gamma the approach term is potential-based shaping.)
 
 Nothing here reads the learner; everything is a function of a ``Snapshot`` of
 the world and of the goal geometry fixed when the command is given.
