@@ -34,7 +34,8 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import VARIANTS, WrappedAgent, evaluate, hook_new_command, parse_overrides, windows_told
+from stream_probe import (VARIANTS, WrappedAgent, add_variant_options, chosen_variant, evaluate, hook_new_command,
+                          parse_overrides, windows_told)
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -47,6 +48,8 @@ from actionwords.world.env import ICubTableEnv
 
 #: what ``--extra`` may add to the network's inputs, beyond the actor's: what the script steers by
 EXTRAS = ("target", "phase")
+#: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
+IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 
@@ -295,18 +298,7 @@ def main(argv=None) -> int:
                         "it is given?)")
     p.add_argument("--critic-first", action="store_true",
                    help="dagger+cacla: the critic first learns the fitted actor's values, the actor held still")
-    p.add_argument("--nstep", type=int, default=0, metavar="N",
-                   help="cacla, dagger+cacla: CACLA's TD errors n-step ones (stream_probe.NStepCacla; 0: one-step)")
-    p.add_argument("--actor-threshold", type=float, default=0.0, metavar="K",
-                   help="cacla, dagger+cacla: the actor learns only where delta > K sqrt(var) (stream_probe.ThresholdCacla)")
-    p.add_argument("--coin", action="store_true",
-                   help="cacla, dagger+cacla: a control, the actor steps where a fair coin says (stream_probe.CoinCacla)")
-    p.add_argument("--imitate-successes", type=int, default=0, metavar="K",
-                   help="cacla, dagger+cacla: K supervised actor steps a step towards its own successful windows' "
-                        "changes (stream_probe.SuccessImitation)")
-    p.add_argument("--centred", action="store_true",
-                   help="cacla, dagger+cacla: the actor steps where delta is above the one expected at the state "
-                        "(stream_probe.CentredCacla)")
+    add_variant_options(p, IMITATION_VARIANTS)
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
                         "where it is now) and/or 'phase' (the script's waypoint); repeatable")
@@ -321,12 +313,9 @@ def main(argv=None) -> int:
         p.error("--critic-first goes with --learner dagger+cacla")
     if args.critic_first and args.imitate_successes:
         p.error("--critic-first and --imitate-successes do not go together (the critic's phase judges no window)")
-    chosen = [(k, getattr(args, k)) for k in ("nstep", "actor_threshold", "coin", "centred", "imitate_successes")
-              if getattr(args, k)]
-    if min(args.nstep, args.actor_threshold, args.imitate_successes) < 0 or len(chosen) > 1 or (
-            chosen and args.learner == "dagger"):
-        p.error("--nstep, --actor-threshold, --imitate-successes (>= 0), --coin and --centred go one at a time with "
-                "--learner cacla or dagger+cacla")
+    chosen = [(k, v) for k, v in chosen_variant(p, args, IMITATION_VARIANTS).items() if v]
+    if chosen and args.learner == "dagger":
+        p.error("the learner variants go with --learner cacla or dagger+cacla")
     variant = chosen[0] if chosen else None
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")

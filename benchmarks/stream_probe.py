@@ -484,6 +484,52 @@ VARIANTS = {"imitate_successes": SuccessImitation, "centred": CentredCacla, "coi
             "recurrent": RecurrentActor, "memory": ExternalMemory, "replay": FullReplay, "critic_replay": CriticReplay}
 
 
+#: the learner variants' command-line options (``--critic-replay`` for ``critic_replay``): their argparse keywords;
+#: 0 (or off) is CACLA's own rule
+VARIANT_OPTIONS = {
+    "critic_replay": dict(type=int, default=0, metavar="K",
+                          help="K extra critic updates a step on replayed transitions (a probe; 0: off)"),
+    "critic_lambda": dict(type=float, default=0.0, metavar="L",
+                          help="the critic learns by TD(L) with eligibility traces (a probe; 0: TD(0), CACLA's)"),
+    "replay": dict(type=int, default=0, metavar="K",
+                   help="K extra updates a step of the actor and the critic on replayed transitions (a probe; 0: off)"),
+    "memory": dict(type=int, default=0, metavar="K",
+                   help="K memory outputs the actor writes and reads back at the next step (a probe; 0: off)"),
+    "recurrent": dict(type=int, default=0, metavar="K",
+                      help="a recurrent actor trained by CACLA's rule through the last K steps (a probe; 0: off)"),
+    "nstep": dict(type=int, default=0, metavar="N",
+                  help="actor and critic learn from n-step TD errors (a probe; 0: off, 1: CACLA's one-step rule)"),
+    "actor_threshold": dict(type=float, default=0.0, metavar="K",
+                            help="the actor learns only where delta > K sqrt(var) (a probe; 0: delta > 0, CACLA's)"),
+    "coin": dict(action="store_true",
+                 help="a control: the actor steps where a coin says, as often as delta > 0, whatever its sign"),
+    "centred": dict(action="store_true",
+                    help="the actor steps where delta is above the TD error a second network expects at the state"),
+    "imitate_successes": dict(type=int, default=0, metavar="K",
+                              help="after each step, K supervised actor steps towards the changes of its own "
+                                   "successful windows (a probe; 0: off)"),
+}
+
+
+def add_variant_options(parser: argparse.ArgumentParser, keys) -> None:
+    """The options of the learner variants ``keys`` (of ``VARIANT_OPTIONS``), one at a time."""
+    group = parser.add_argument_group("learner variants (one at a time)")
+    for k in keys:
+        group.add_argument("--" + k.replace("_", "-"), **VARIANT_OPTIONS[k])
+
+
+def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
+    """The variant options ``keys`` of ``args`` as {key: value}; the parser's one-line error where one is negative or
+    more than one is set."""
+    values = {k: getattr(args, k) for k in keys}
+    names = ", ".join("--" + k.replace("_", "-") for k in keys)
+    if any(v < 0 for v in values.values()):
+        parser.error(f"{names} must be >= 0")
+    if sum(bool(v) for v in values.values()) > 1:
+        parser.error(f"{names} go one at a time")
+    return values
+
+
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
     at most one of ``VARIANTS``'s options, non-zero (the first of them in their order if several are)."""
@@ -568,42 +614,14 @@ def main(argv=None) -> int:
                    help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
     p.add_argument("--learn-commanded", action="store_true",
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
-    p.add_argument("--critic-replay", type=int, default=0, metavar="K",
-                   help="K extra critic updates a step on replayed transitions (a probe; 0: off)")
-    p.add_argument("--critic-lambda", type=float, default=0.0, metavar="L",
-                   help="the critic learns by TD(L) with eligibility traces (a probe; 0: TD(0), CACLA's)")
-    p.add_argument("--replay", type=int, default=0, metavar="K",
-                   help="K extra updates a step of the actor and the critic on replayed transitions (a probe; 0: off)")
-    p.add_argument("--memory", type=int, default=0, metavar="K",
-                   help="K memory outputs the actor writes and reads back at the next step (a probe; 0: off)")
-    p.add_argument("--recurrent", type=int, default=0, metavar="K",
-                   help="a recurrent actor trained by CACLA's rule through the last K steps (a probe; 0: off)")
-    p.add_argument("--nstep", type=int, default=0, metavar="N",
-                   help="actor and critic learn from n-step TD errors (a probe; 0: off, 1: CACLA's one-step rule)")
-    p.add_argument("--actor-threshold", type=float, default=0.0, metavar="K",
-                   help="the actor learns only where delta > K sqrt(var) (a probe; 0: delta > 0, CACLA's)")
-    p.add_argument("--coin", action="store_true",
-                   help="a control: the actor steps where a fair coin says, not where delta > 0")
-    p.add_argument("--centred", action="store_true",
-                   help="the actor steps where delta is above the TD error a second network expects at the state")
-    p.add_argument("--imitate-successes", type=int, default=0, metavar="K",
-                   help="after each step, K supervised actor steps towards the changes of its own successful windows "
-                        "(a probe; 0: off)")
+    add_variant_options(p, VARIANT_OPTIONS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
-    if not 0.0 <= args.critic_lambda < 1.0:
+    if not args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
-    if args.replay < 0 or args.critic_replay < 0 or args.memory < 0 or args.recurrent < 0 or args.nstep < 0 \
-            or args.actor_threshold < 0 or args.imitate_successes < 0:
-        p.error("--replay, --critic-replay, --memory, --recurrent, --nstep, --actor-threshold and --imitate-successes "
-                "must be >= 0")
     overrides = parse_overrides(p, args.overrides)
     try:
-        variant = {k: getattr(args, k) for k in ("critic_replay", "critic_lambda", "replay", "memory", "recurrent",
-                                               "nstep", "actor_threshold", "coin", "centred",
-                                               "imitate_successes")}
-        if sum(bool(v) for v in variant.values()) > 1:
-            p.error("the learner variants (--critic-replay ... --imitate-successes) go one at a time")
+        variant = chosen_variant(p, args, VARIANT_OPTIONS)
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)

@@ -36,6 +36,18 @@ def same_weights(a, b):
             np.testing.assert_array_equal(nb.params()[k], v)
 
 
+def first_state_gain(agent) -> float:
+    """One pass along a chain of six one-hot states paying 10 at its end, then a jump of the stream (the steps
+    still waiting learn): how much the first state's value rose."""
+    states = [np.eye(11)[i] for i in range(6)]
+    before = agent.value(states[0])
+    for i, (s, s_next) in enumerate(zip(states, states[1:])):
+        agent.update(s, np.zeros(4), 10.0 * (i == 4), s_next, False)
+    agent.update(states[0], np.zeros(4), 0.0, states[1], False)
+    assert len(agent.pending) <= 1  # only the step after the jump waits
+    return agent.value(states[0]) - before
+
+
 def test_one_step_nstep_cacla_is_cacla_and_longer_ones_carry_a_late_reward_back():
     from stream_probe import NStepCacla
 
@@ -43,16 +55,7 @@ def test_one_step_nstep_cacla_is_cacla_and_longer_ones_carry_a_late_reward_back(
                  walk(NStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 1), 1))
     # a chain of five states paying only at its end: after one pass a 5-step learner has raised the first state's
     # value several times more than a one-step learner, whose error has not reached it yet
-    states = [np.eye(11)[i] for i in range(6)]
-    gains = {}
-    for n in (1, 5):
-        agent = NStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), n)
-        before = agent.value(states[0])
-        for i in range(5):
-            agent.update(states[i], np.zeros(4), 10.0 * (i == 4), states[i + 1], False)
-        agent.update(states[0], np.zeros(4), 0.0, states[1], False)  # the stream jumps: the rest learn now
-        gains[n] = agent.value(states[0]) - before
-        assert not agent.pending or len(agent.pending) == 1
+    gains = {n: first_state_gain(NStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), n)) for n in (1, 5)}
     assert gains[5] > 3 * abs(gains[1])  # (the one-step learner moves it a little: the states share biases)
 
 
