@@ -214,7 +214,9 @@ class CaclaAgent:
         """Actor and critic weights in one .npz (``actor_W1`` ... ``critic_b2``, with ``centred`` also
         ``residual_W1`` ...; ``config`` as JSON); atomic."""
         arrays = {f"{name}_{k}": v for name, net in self._nets() for k, v in net.params().items()}
-        arrays["config"] = np.array(json.dumps(asdict(self.config)))
+        config = asdict(self.config)
+        config["centred"] = self.residual is not None  # what the file holds, whatever config a probe swapped in
+        arrays["config"] = np.array(json.dumps(config))
         arrays["shape"] = np.array([self.n_obs, self.n_act])
         arrays["var"] = np.array(self.var)
         write_npz(path, **arrays)
