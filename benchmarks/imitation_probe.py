@@ -16,7 +16,8 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
                                          [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K] --extra target --extra phase
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K
+                                         | --imitate-greedy-successes K] --extra target --extra phase
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -49,7 +50,7 @@ from actionwords.world.env import ICubTableEnv
 #: what ``--extra`` may add to the network's inputs, beyond the actor's: what the script steers by
 EXTRAS = ("target", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
-IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes")
+IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 
@@ -311,7 +312,7 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
-    if args.critic_first and args.imitate_successes:
+    if args.critic_first and (args.imitate_successes or args.imitate_greedy_successes):
         p.error("--critic-first and --imitate-successes do not go together (the critic's phase judges no window)")
     chosen = [(k, v) for k, v in chosen_variant(p, args, IMITATION_VARIANTS).items() if v]
     if chosen and args.learner == "dagger":

@@ -439,6 +439,19 @@ class SuccessImitation(CaclaAgent):
         return out
 
 
+class GreedySuccessImitation(SuccessImitation):
+    """``SuccessImitation`` that keeps, for each state of a successful window, the actor's own greedy change there
+    (before that step's learning) instead of the explored one: the actor is pulled back towards what it did, noise
+    left out, where a window succeeded, a memory of its good behaviour rather than of its lucky noise.  A probe
+    (docs/action.md), not an option of the package."""
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        greedy = self.actor.forward(obs)
+        out = super().update(obs, action, reward, next_obs, terminated)
+        self.window[-1] = (self.window[-1][0], greedy)
+        return out
+
+
 @contextlib.contextmanager
 def windows_told(agent):
     """Within it, ``agent.window_done`` (if the agent has one) is told the verdict of each learning window the
@@ -479,8 +492,8 @@ def learn_commanded(env) -> None:
 
 #: the probe's learner variants by option (one at a time): each is built as
 #: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"imitate_successes": SuccessImitation, "centred": CentredCacla, "coin": CoinCacla,
-            "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces,
+VARIANTS = {"imitate_successes": SuccessImitation, "imitate_greedy_successes": GreedySuccessImitation,
+            "centred": CentredCacla, "coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces,
             "recurrent": RecurrentActor, "memory": ExternalMemory, "replay": FullReplay, "critic_replay": CriticReplay}
 
 
@@ -508,6 +521,9 @@ VARIANT_OPTIONS = {
     "imitate_successes": dict(type=int, default=0, metavar="K",
                               help="after each step, K supervised actor steps towards the changes of its own "
                                    "successful windows (a probe; 0: off)"),
+    "imitate_greedy_successes": dict(type=int, default=0, metavar="K",
+                                     help="the same towards its own greedy changes (noise left out) in successful "
+                                          "windows (a probe; 0: off)"),
 }
 
 

@@ -141,3 +141,14 @@ def test_success_imitation_keeps_only_successful_windows_and_pulls_the_actor_bac
         agent.window = [(np.full(11, float(w)), target)] * 10
         agent.window_done(True)
     assert sorted({float(o[0]) for o, _ in agent.buffer}) == [0.0, 1.0, 2.0]
+
+
+def test_greedy_success_imitation_keeps_the_actors_own_change_not_the_explored_one():
+    from stream_probe import GreedySuccessImitation
+
+    agent = GreedySuccessImitation(11, 4, CaclaConfig(), np.random.default_rng(0), 1)
+    obs = np.full(11, 0.2)
+    greedy = agent.act(obs)
+    agent.update(obs, np.array([1.0, -1.0, 1.0, -1.0]), 5.0, obs, False)  # explored far from the actor
+    agent.window_done(True)
+    np.testing.assert_array_equal(agent.buffer[0][1], greedy)
