@@ -16,8 +16,8 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
                                          [--extra target] [--extra phase]                    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
-    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K
-                                         | --imitate-greedy-successes K] --extra target --extra phase
+    python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
+        [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K]
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
