@@ -47,7 +47,7 @@ from stream_probe import parse_overrides
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.cacla import MLP, training_plan
+from actionwords.cacla import MLP, CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.seeding import component_rng
@@ -68,10 +68,7 @@ class NoisyScript:
         self.residual = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.sigma, self.lr_scale = config.sigma_start, 1.0
 
-    def schedule(self, frac):
-        c = self.config
-        self.sigma = c.sigma_start + (c.sigma_end - c.sigma_start) * frac
-        self.lr_scale = 1.0 + (c.lr_end_fraction - 1.0) * frac
+    schedule = CaclaAgent.schedule  # the exploration and learning rates decayed as the package's agent decays them
 
     def value(self, obs) -> float:
         return float(self.critic.forward(obs)[0])

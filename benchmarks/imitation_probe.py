@@ -36,7 +36,7 @@ import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
 from stream_probe import (VARIANTS, WrappedAgent, add_variant_options, chosen_variant, evaluate, hook_new_command,
-                          parse_overrides, windows_told)
+                          parse_overrides, window_verdicts)
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -182,8 +182,10 @@ class ScriptInputs(WrappedAgent):
         self.env, self.extras, self.config = env, extras, config
         n_in = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
         n_act = env.action_space.shape[0]
-        self.agent = (VARIANTS[variant[0]](n_in, n_act, config, rng, variant[1]) if variant
+        self.agent = (VARIANTS[variant[0]][0](n_in, n_act, config, rng, variant[1]) if variant
                       else CaclaAgent(n_in, n_act, config, rng))
+        if hasattr(self.agent, "new_command"):  # a learner that keeps a state through a command
+            hook_new_command(env, self.agent)
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 
@@ -376,8 +378,7 @@ def main(argv=None) -> int:
 def train(env, agent: ScriptInputs, plan, scenes, rng, protocol) -> None:
     """``stream.train_stream`` of ``agent``, its learner told each window's verdict if it asks for it
     (``stream_probe.SuccessImitation``)."""
-    with windows_told(agent.agent):
-        S.train_stream(env, agent, plan, scenes, rng, protocol)
+    S.train_stream(env, agent, plan, scenes, rng, protocol, progress=window_verdicts(agent.agent))
 
 
 def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int,
@@ -398,8 +399,6 @@ def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, crit
     plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
     fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
     agent = as_cacla_actor(env, cfg, net, extras, seed, variant)
-    if hasattr(agent.agent, "new_command"):
-        hook_new_command(env, agent.agent)
     scenes = all_scenes()
     if critic_first:
         config = agent.agent.config
@@ -421,8 +420,6 @@ def learn_by_reward(seed: int, extras: tuple[str, ...], overrides: dict,
     env = ICubTableEnv(cfg.env)
     scenes, pr, t0 = all_scenes(), cfg.protocol, time.time()
     agent = ScriptInputs(env, cfg.cacla, component_rng(seed, "cacla.init"), extras, variant)
-    if hasattr(agent.agent, "new_command"):
-        hook_new_command(env, agent.agent)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
     train_s = time.time() - t0

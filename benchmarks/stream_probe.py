@@ -15,7 +15,6 @@ Each ``KEY=VALUE`` (VALUE in JSON) overrides the default config.  Prints one JSO
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import json
 import math
@@ -363,11 +362,8 @@ class ThresholdCacla(CaclaAgent):
         self.k = float(k)
 
     def actor_update(self, obs, action, delta: float) -> int:
-        if delta > self.k * math.sqrt(self.var):
-            return super().actor_update(obs, action, delta)
-        if self.config.variance_scaled:
-            self.var = (1.0 - self.config.var_beta) * self.var + self.config.var_beta * delta * delta
-        return 0
+        # below the threshold CACLA+Var's rule sees a delta that makes no step and tracks the same variance
+        return super().actor_update(obs, action, delta if delta > self.k * math.sqrt(self.var) else -abs(delta))
 
 
 class CentredCacla(CaclaAgent):
@@ -428,9 +424,14 @@ class SuccessImitation(CaclaAgent):
                     self._next = (self._next + 1) % self.capacity
         self.window = []
 
+    def kept_change(self, obs, action) -> np.ndarray:
+        """The change kept for ``obs`` should its window succeed: the one sent."""
+        return np.array(action, dtype=float)
+
     def update(self, obs, action, reward, next_obs, terminated):
+        kept = self.kept_change(obs, action)  # before this step's learning
         out = super().update(obs, action, reward, next_obs, terminated)
-        self.window.append((obs.copy(), np.array(action, dtype=float)))
+        self.window.append((obs.copy(), kept))
         if self.buffer:
             lr = self.config.actor_lr * self.lr_scale
             for i in self._draw.integers(len(self.buffer), size=self.k):
@@ -445,33 +446,16 @@ class GreedySuccessImitation(SuccessImitation):
     left out, where a window succeeded, a memory of its good behaviour rather than of its lucky noise.  A probe
     (docs/action.md), not an option of the package."""
 
-    def update(self, obs, action, reward, next_obs, terminated):
-        greedy = self.actor.forward(obs)
-        out = super().update(obs, action, reward, next_obs, terminated)
-        self.window[-1] = (self.window[-1][0], greedy)
-        return out
+    def kept_change(self, obs, action) -> np.ndarray:
+        return self.actor.forward(obs)
 
 
-@contextlib.contextmanager
-def windows_told(agent):
-    """Within it, ``agent.window_done`` (if the agent has one) is told the verdict of each learning window the
-    stream's rollouts judge."""
+def window_verdicts(agent):
+    """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
+    (``SuccessImitation``); None for an agent that does not ask."""
     if not hasattr(agent, "window_done"):
-        yield
-        return
-    roll = S.rollout
-
-    def told(*args, **kwargs):
-        res = roll(*args, **kwargs)
-        if kwargs.get("learn"):
-            agent.window_done(res["success"])
-        return res
-
-    S.rollout = told
-    try:
-        yield
-    finally:
-        S.rollout = roll
+        return None
+    return lambda record: agent.window_done(record["success"])
 
 
 def learn_commanded(env) -> None:
@@ -490,48 +474,40 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-#: the probe's learner variants by option (one at a time): each is built as
-#: ``cls(n_obs, n_act, config, rng, value)``, the option's value its own parameter
-VARIANTS = {"imitate_successes": SuccessImitation, "imitate_greedy_successes": GreedySuccessImitation,
-            "centred": CentredCacla, "coin": CoinCacla, "actor_threshold": ThresholdCacla, "nstep": NStepCacla, "critic_lambda": CriticTraces,
-            "recurrent": RecurrentActor, "memory": ExternalMemory, "replay": FullReplay, "critic_replay": CriticReplay}
+def _valued(cls, metavar: str, help: str, type=int):
+    return cls, dict(type=type, default=type(0), metavar=metavar, help=help + " (a probe; 0: off, CACLA's own rule)")
 
 
-#: the learner variants' command-line options (``--critic-replay`` for ``critic_replay``): their argparse keywords;
-#: 0 (or off) is CACLA's own rule
-VARIANT_OPTIONS = {
-    "critic_replay": dict(type=int, default=0, metavar="K",
-                          help="K extra critic updates a step on replayed transitions (a probe; 0: off)"),
-    "critic_lambda": dict(type=float, default=0.0, metavar="L",
-                          help="the critic learns by TD(L) with eligibility traces (a probe; 0: TD(0), CACLA's)"),
-    "replay": dict(type=int, default=0, metavar="K",
-                   help="K extra updates a step of the actor and the critic on replayed transitions (a probe; 0: off)"),
-    "memory": dict(type=int, default=0, metavar="K",
-                   help="K memory outputs the actor writes and reads back at the next step (a probe; 0: off)"),
-    "recurrent": dict(type=int, default=0, metavar="K",
-                      help="a recurrent actor trained by CACLA's rule through the last K steps (a probe; 0: off)"),
-    "nstep": dict(type=int, default=0, metavar="N",
-                  help="actor and critic learn from n-step TD errors (a probe; 0: off, 1: CACLA's one-step rule)"),
-    "actor_threshold": dict(type=float, default=0.0, metavar="K",
-                            help="the actor learns only where delta > K sqrt(var) (a probe; 0: delta > 0, CACLA's)"),
-    "coin": dict(action="store_true",
-                 help="a control: the actor steps where a coin says, as often as delta > 0, whatever its sign"),
-    "centred": dict(action="store_true",
-                    help="the actor steps where delta is above the TD error a second network expects at the state"),
-    "imitate_successes": dict(type=int, default=0, metavar="K",
-                              help="after each step, K supervised actor steps towards the changes of its own "
-                                   "successful windows (a probe; 0: off)"),
-    "imitate_greedy_successes": dict(type=int, default=0, metavar="K",
-                                     help="the same towards its own greedy changes (noise left out) in successful "
-                                          "windows (a probe; 0: off)"),
+def _switch(cls, help: str):
+    return cls, dict(action="store_true", help=help + " (a probe)")
+
+
+#: the probe's learner variants by option (``--critic-replay`` for ``critic_replay``; one at a time): the class, built
+#: as ``cls(n_obs, n_act, config, rng, value)`` with the option's value its own parameter, and the option's argparse
+#: keywords
+VARIANTS = {
+    "critic_replay": _valued(CriticReplay, "K", "K extra critic updates a step on replayed transitions"),
+    "critic_lambda": _valued(CriticTraces, "L", "the critic learns by TD(L) with eligibility traces", float),
+    "replay": _valued(FullReplay, "K", "K extra updates a step of the actor and the critic on replayed transitions"),
+    "memory": _valued(ExternalMemory, "K", "K memory outputs the actor writes and reads back at the next step"),
+    "recurrent": _valued(RecurrentActor, "K", "a recurrent actor trained by CACLA's rule through the last K steps"),
+    "nstep": _valued(NStepCacla, "N", "actor and critic learn from N-step TD errors (1: the one-step rule)"),
+    "actor_threshold": _valued(ThresholdCacla, "K", "the actor learns only where delta > K sqrt(var)", float),
+    "coin": _switch(CoinCacla, "a control: the actor steps where a coin says, as often as delta > 0, whatever its sign"),
+    "centred": _switch(CentredCacla, "the actor steps where delta is above the TD error a second network expects at "
+                                     "the state"),
+    "imitate_successes": _valued(SuccessImitation, "K", "after each step, K supervised actor steps towards the "
+                                                        "changes of its own successful windows"),
+    "imitate_greedy_successes": _valued(GreedySuccessImitation, "K", "the same towards its own greedy changes (noise "
+                                                                     "left out) in successful windows"),
 }
 
 
 def add_variant_options(parser: argparse.ArgumentParser, keys) -> None:
-    """The options of the learner variants ``keys`` (of ``VARIANT_OPTIONS``), one at a time."""
+    """The options of the learner variants ``keys`` (of ``VARIANTS``), one at a time."""
     group = parser.add_argument_group("learner variants (one at a time)")
     for k in keys:
-        group.add_argument("--" + k.replace("_", "-"), **VARIANT_OPTIONS[k])
+        group.add_argument("--" + k.replace("_", "-"), **VARIANTS[k][1])
 
 
 def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
@@ -548,7 +524,7 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
-    at most one of ``VARIANTS``'s options, non-zero (the first of them in their order if several are)."""
+    at most one of ``VARIANTS``'s options, non-zero."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     if commanded:
@@ -557,8 +533,10 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     t0 = time.time()
     if set(variant) - set(VARIANTS):
         raise TypeError(f"unknown learner variants {sorted(set(variant) - set(VARIANTS))}")
+    if sum(bool(v) for v in variant.values()) > 1:
+        raise TypeError(f"learner variants go one at a time, got {sorted(k for k, v in variant.items() if v)}")
     rng = component_rng(seed, "cacla.init")
-    chosen = next(((VARIANTS[k], variant[k]) for k in VARIANTS if variant.get(k)), None)
+    chosen = next(((VARIANTS[k][0], v) for k, v in variant.items() if v), None)
     if per_verb:
         agent = ActorPerVerb(env, cfg.cacla, rng)
     elif chosen is not None:
@@ -569,8 +547,7 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    with windows_told(agent):
-        S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr)
+    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr, progress=window_verdicts(agent))
     return cfg, env, agent, time.time() - t0
 
 
@@ -630,14 +607,14 @@ def main(argv=None) -> int:
                    help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
     p.add_argument("--learn-commanded", action="store_true",
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
-    add_variant_options(p, VARIANT_OPTIONS)
+    add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
     if not args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
     overrides = parse_overrides(p, args.overrides)
     try:
-        variant = chosen_variant(p, args, VARIANT_OPTIONS)
+        variant = chosen_variant(p, args, VARIANTS)
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)

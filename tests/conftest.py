@@ -1,5 +1,6 @@
 import os
 import sys
+from pathlib import Path
 
 # tests import their helpers (tests/helpers.py) by name
 sys.path.insert(0, os.path.dirname(__file__))
@@ -34,3 +35,12 @@ def quick_run_output(tmp_path_factory):
 def quick_run(quick_run_output):
     """The folder of the shared ``train --quick --seed 3`` run."""
     return quick_run_output[0]
+
+
+@pytest.fixture
+def benchmarks_on_path():
+    """The benchmarks folder on sys.path for the test, as its scripts import each other by name."""
+    folder = str(Path(__file__).resolve().parents[1] / "benchmarks")
+    sys.path.insert(0, folder)
+    yield
+    sys.path.remove(folder)

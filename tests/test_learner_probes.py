@@ -1,22 +1,12 @@
 """The learner probes of stream_probe.py behind docs/action.md's "Why CACLA lets go of it": n-step TD errors, a
 threshold on the TD error, the coin control, and advantage_probe.py's twins."""
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from actionwords.cacla import CaclaAgent, CaclaConfig
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(autouse=True)
-def benchmarks_on_path():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    yield
-    sys.path.remove(str(ROOT / "benchmarks"))
+pytestmark = pytest.mark.usefixtures("benchmarks_on_path")  # tests/conftest.py
 
 
 def walk(agent, seed: int, steps: int = 80, jump: float = 0.1):

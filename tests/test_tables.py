@@ -11,14 +11,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture
-def benchmarks_on_path():
-    """The benchmarks folder on sys.path for the test, as its scripts import each other by name."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    yield
-    sys.path.remove(str(ROOT / "benchmarks"))
-
-
 PAIRS = [f"{a} {s}" for a in ("point", "touch", "push") for s in ("left", "middle", "right")]
 
 
