@@ -14,7 +14,7 @@ it sees the script.  Commands for the labels come from chains of 5 on the probe'
 from their own seeds, apart from the evaluation's.
 
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
-                                         [--extra target] [--extra phase]                    # fit by DAgger
+                                         [--extra target] [--extra moved] [--extra phase]    # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
     python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
         [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K]
@@ -48,19 +48,30 @@ from actionwords.world.env import ICubTableEnv
 
 
 #: what ``--extra`` may add to the network's inputs, beyond the actor's: what the script steers by
-EXTRAS = ("target", "phase")
+EXTRAS = ("target", "moved", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
-IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes")
+IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
+                      "batch")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
+
+
+def n_extra_inputs(extras: tuple[str, ...]) -> int:
+    """How many values ``extra_inputs`` adds for ``extras``."""
+    return 3 * ("target" in extras) + 3 * ("moved" in extras) + MAX_WAYPOINTS * ("phase" in extras)
 
 
 def extra_inputs(env, script: ScriptedArm, extras: tuple[str, ...]) -> np.ndarray:
     """``target``: the fingertip relative to the commanded object's centre where it is now, in units of 25 cm
-    (3 values); ``phase``: which waypoint of its plan the script is heading for, counted from the last, one-hot."""
+    (3 values); ``moved``: how far that object has moved since the command came, in units of 10 cm (3 values:
+    what an eye tracking it sees, not the script's plan); ``phase``: which waypoint of its plan the script is
+    heading for, counted from the last, one-hot."""
     out = []
+    w = env.world
     if "target" in extras:
-        w = env.world
         out.append(np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0))
+    if "moved" in extras:
+        t = env.goal.target
+        out.append(np.clip((w.object_positions()[t] - w.start_positions[t]) / 0.10, -1.0, 1.0))
     if "phase" in extras:
         out.append(np.eye(MAX_WAYPOINTS)[min(len(script.waypoints), MAX_WAYPOINTS) - 1])
     return np.concatenate(out) if out else np.zeros(0)
@@ -180,7 +191,7 @@ class ScriptInputs(WrappedAgent):
 
     def __init__(self, env, config, rng, extras: tuple[str, ...], variant: tuple[str, object] | None = None):
         self.env, self.extras, self.config = env, extras, config
-        n_in = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+        n_in = env.observation_space.shape[0] + n_extra_inputs(extras)
         n_act = env.action_space.shape[0]
         self.agent = (VARIANTS[variant[0]][0](n_in, n_act, config, rng, variant[1]) if variant
                       else CaclaAgent(n_in, n_act, config, rng))
@@ -331,7 +342,7 @@ def main(argv=None) -> int:
     env = ICubTableEnv(cfg.env)
     scenes, pr = all_scenes(), cfg.protocol
     n_act = env.action_space.shape[0]
-    n_obs = env.observation_space.shape[0] + 3 * ("target" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+    n_obs = env.observation_space.shape[0] + n_extra_inputs(extras)
     init = component_rng(args.seed, "imitation.init")
     hidden = args.hidden or cfg.cacla.actor_hidden
     net = (Recurrent(n_obs, hidden, n_act, init, cfg.cacla.init_scale) if args.recurrent

@@ -450,6 +450,74 @@ class GreedySuccessImitation(SuccessImitation):
         return self.actor.forward(obs)
 
 
+class BatchCacla(CaclaAgent):
+    """CACLA's rule fitted on batches instead of applied step by step (in the manner of advantage-weighted
+    regression, Peng et al. 2019, with CACLA's 0/1 weights).  The actor and critic stay fixed while ``n`` steps are
+    gathered; then
+
+    - each step's advantage is the GAE(lambda) sum of the TD errors that follow it on its stretch of the stream
+      under that critic, A_t = delta_t + gamma lambda A_(t+1), cut where the stream jumps (a new command, a
+      restart: the observation is not the last step's next one), bootstrapped there and at the batch's end;
+    - the critic is fitted to the lambda-returns A_t + V(s_t), ``epochs`` passes in shuffled order at the
+      critic's rate;
+    - the actor is fitted, ``epochs`` passes in shuffled order at the actor's rate, towards the change sent where
+      A_t > 0 (CACLA's rule) and towards its own output before this fit where A_t <= 0, so a state with no better
+      change found keeps what the actor does there, however the other states' steps move the shared weights.
+
+    Online CACLA steps towards every explored change whose TD error is positive, one state after another along a
+    stream; noisy steps add up as a random walk of the weights (docs/action.md, "Why CACLA lets go of it").  In
+    a fitted batch the steps towards noise at neighbouring states average out, and the anchored states hold the
+    rest of the behaviour where it was.  The steps of a last batch left unfilled at the plan's end are not learned
+    from.  A probe (docs/action.md), not an option of the package."""
+
+    lam = 0.8
+    epochs = 4
+
+    def __init__(self, n_obs, n_act, config, rng, n: int):
+        super().__init__(n_obs, n_act, config, rng)
+        self.n = int(n)
+        self.steps: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
+        self._order = np.random.default_rng(rng.integers(2**32))
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        self.steps.append((obs.copy(), np.array(action, dtype=float), float(reward), next_obs.copy(), bool(terminated)))
+        if len(self.steps) >= self.n:
+            self.fit()
+        return 0.0, 0
+
+    def advantages(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A_t, lambda-return_t) of the gathered steps under the current critic."""
+        c = self.config
+        obs = np.array([s[0] for s in self.steps])
+        nxt = np.array([s[3] for s in self.steps])
+        r = np.array([s[2] for s in self.steps])
+        done = np.array([s[4] for s in self.steps])
+        v = self.critic.forward(obs)[:, 0]
+        v_next = np.where(done, 0.0, self.critic.forward(nxt)[:, 0])
+        delta = r + c.gamma * v_next - v
+        adv = np.zeros(len(r))
+        carry = 0.0
+        for t in range(len(r) - 1, -1, -1):
+            continues = t + 1 < len(r) and not done[t] and np.array_equal(nxt[t], obs[t + 1])
+            carry = delta[t] + (c.gamma * self.lam * carry if continues else 0.0)
+            adv[t] = carry
+        return adv, adv + v
+
+    def fit(self) -> None:
+        c = self.config
+        adv, ret = self.advantages()
+        obs = [s[0] for s in self.steps]
+        targets = [s[1] if a > 0.0 else self.actor.forward(o) for s, a, o in zip(self.steps, adv, obs)]
+        for _ in range(self.epochs):
+            for i in self._order.permutation(len(obs)):
+                self.critic.step(obs[i], np.array([ret[i] - self.critic.forward(obs[i])[0]]),
+                                 c.critic_lr * self.lr_scale)
+        for _ in range(self.epochs):
+            for i in self._order.permutation(len(obs)):
+                self.actor.step(obs[i], targets[i] - self.actor.forward(obs[i]), c.actor_lr * self.lr_scale)
+        self.steps = []
+
+
 def window_verdicts(agent):
     """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
     (``SuccessImitation``); None for an agent that does not ask."""
@@ -500,6 +568,8 @@ VARIANTS = {
                                                         "changes of its own successful windows"),
     "imitate_greedy_successes": _valued(GreedySuccessImitation, "K", "the same towards its own greedy changes (noise "
                                                                      "left out) in successful windows"),
+    "batch": _valued(BatchCacla, "N", "CACLA's rule fitted on batches of N steps, GAE advantages, the actor anchored "
+                                      "where no better change was found"),
 }
 
 

@@ -1,5 +1,5 @@
 """The learner probes of stream_probe.py behind docs/action.md's "Why CACLA lets go of it": n-step TD errors, a
-threshold on the TD error, the coin control, and advantage_probe.py's twins."""
+threshold on the TD error, the coin control, self-imitation, the batch learner, and advantage_probe.py's twins."""
 
 import numpy as np
 import pytest
@@ -142,3 +142,42 @@ def test_greedy_success_imitation_keeps_the_actors_own_change_not_the_explored_o
     agent.update(obs, np.array([1.0, -1.0, 1.0, -1.0]), 5.0, obs, False)  # explored far from the actor
     agent.window_done(True)
     np.testing.assert_array_equal(agent.buffer[0][1], greedy)
+
+
+def test_the_batch_learner_waits_for_its_batch_and_sums_td_errors_along_each_stretch_of_the_stream():
+    from stream_probe import BatchCacla
+
+    cfg = CaclaConfig()
+    agent = BatchCacla(11, 4, cfg, np.random.default_rng(0), 5)
+    for v in agent.critic.params().values():
+        v[...] = 0.0  # V = 0: each TD error is its reward
+    s = [np.eye(11)[i] for i in range(6)]
+    # a stretch s0 -> s1 -> s2, then a jump (s3 does not follow from s2's next state s5), s3 -> s4
+    for o, r, n in ((s[0], 1.0, s[1]), (s[1], 0.0, s[2]), (s[2], 2.0, s[5]), (s[3], 4.0, s[4])):
+        agent.update(o, np.zeros(4), r, n, False)
+    adv, ret = agent.advantages()
+    gl = cfg.gamma * agent.lam
+    np.testing.assert_allclose(adv, [1.0 + gl * (0.0 + gl * 2.0), gl * 2.0, 2.0, 4.0])
+    np.testing.assert_allclose(ret, adv)  # lambda-returns: A + V, V = 0
+    weights = {k: v.copy() for k, v in agent.actor.params().items()}
+    assert len(agent.steps) == 4  # nothing learned yet
+    agent.update(s[4], np.zeros(4), -1.0, s[5], True)  # the fifth step fills the batch: it is fitted
+    assert agent.steps == [] and any(not np.array_equal(v, agent.actor.params()[k]) for k, v in weights.items())
+
+
+def test_the_batch_learner_moves_the_actor_where_a_change_did_better_and_holds_it_elsewhere():
+    from stream_probe import BatchCacla
+
+    rng = np.random.default_rng(1)
+    good, bad = rng.uniform(-1, 1, (2, 11))
+    agent = BatchCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 10 ** 6)
+    target = np.array([0.8, -0.8, 0.8, -0.8])
+    before = {"good": agent.act(good), "bad": agent.act(bad)}
+    for _ in range(50):  # each state its own stretch: its advantage is its reward less its value
+        agent.update(good, target, 5.0, rng.uniform(-1, 1, 11), True)
+        agent.update(bad, -target, -5.0, rng.uniform(-1, 1, 11), True)
+    agent.fit()
+    moved_good = np.linalg.norm(agent.act(good) - before["good"])
+    assert np.linalg.norm(agent.act(good) - target) < np.linalg.norm(before["good"] - target)
+    assert np.linalg.norm(agent.act(bad) - before["bad"]) < 0.2 * moved_good  # anchored, not pushed to -target
+    assert agent.value(good) > agent.value(bad)  # the critic fitted to the returns

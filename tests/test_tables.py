@@ -316,6 +316,11 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script(benchm
     phase = states[:, -6:].argmax(axis=1)  # waypoints left - 1: a push plans 5, passed one after another
     assert phase[0] >= 3 and np.all(np.diff(phase) <= 0) and phase[-1] == len(labeller.script.waypoints) - 1
     np.testing.assert_array_equal(states[0, 11:14], expected)  # the fingertip from the target, in 25 cm
+    # ``moved``: the target's displacement since the command, in 10 cm, between the fingertip and the phase
+    assert np.array_equal(extra_inputs(env, labeller.script, ("moved",)),
+                          np.clip((w.object_positions()[env.goal.target] - w.start_positions[env.goal.target]) / 0.1,
+                                  -1.0, 1.0))
+    assert extra_inputs(env, labeller.script, ("target", "moved", "phase")).size == 3 + 3 + 6
 
 
 def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_command(benchmarks_on_path):
