@@ -14,10 +14,11 @@ it sees the script.  Commands for the labels come from chains of 5 on the probe'
 from their own seeds, apart from the evaluation's.
 
     python benchmarks/imitation_probe.py --seed 0 [--rounds 4] [--commands 600] [--hidden H] [--recurrent]
-                                         [--extra target] [--extra moved] [--extra phase]    # fit by DAgger
+                                         [--extra target|moved|touched|phase ...]            # fit by DAgger
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
     python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
-        [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K]
+        [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K
+         | --batch N]
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -48,7 +49,7 @@ from actionwords.world.env import ICubTableEnv
 
 
 #: what ``--extra`` may add to the network's inputs, beyond the actor's: what the script steers by
-EXTRAS = ("target", "moved", "phase")
+EXTRAS = ("target", "moved", "touched", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
 IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
                       "batch")
@@ -57,13 +58,14 @@ MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the 
 
 def n_extra_inputs(extras: tuple[str, ...]) -> int:
     """How many values ``extra_inputs`` adds for ``extras``."""
-    return 3 * ("target" in extras) + 3 * ("moved" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+    return 3 * ("target" in extras) + 3 * ("moved" in extras) + ("touched" in extras) + MAX_WAYPOINTS * ("phase" in extras)
 
 
 def extra_inputs(env, script: ScriptedArm, extras: tuple[str, ...]) -> np.ndarray:
     """``target``: the fingertip relative to the commanded object's centre where it is now, in units of 25 cm
     (3 values); ``moved``: how far that object has moved since the command came, in units of 10 cm (3 values:
-    what an eye tracking it sees, not the script's plan); ``phase``: which waypoint of its plan the script is
+    what an eye tracking it sees, not the script's plan); ``touched``: 1 once the arm has touched that object since
+    the command came, else 0 (a latch of the touch sense); ``phase``: which waypoint of its plan the script is
     heading for, counted from the last, one-hot."""
     out = []
     w = env.world
@@ -72,6 +74,8 @@ def extra_inputs(env, script: ScriptedArm, extras: tuple[str, ...]) -> np.ndarra
     if "moved" in extras:
         t = env.goal.target
         out.append(np.clip((w.object_positions()[t] - w.start_positions[t]) / 0.10, -1.0, 1.0))
+    if "touched" in extras:
+        out.append(np.array([float(env.memory.ever_touched[env.goal.target])]))
     if "phase" in extras:
         out.append(np.eye(MAX_WAYPOINTS)[min(len(script.waypoints), MAX_WAYPOINTS) - 1])
     return np.concatenate(out) if out else np.zeros(0)

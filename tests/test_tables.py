@@ -320,7 +320,11 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script(benchm
     assert np.array_equal(extra_inputs(env, labeller.script, ("moved",)),
                           np.clip((w.object_positions()[env.goal.target] - w.start_positions[env.goal.target]) / 0.1,
                                   -1.0, 1.0))
-    assert extra_inputs(env, labeller.script, ("target", "moved", "phase")).size == 3 + 3 + 6
+    assert extra_inputs(env, labeller.script, ("target", "moved", "touched", "phase")).size == 3 + 3 + 1 + 6
+    env.memory.ever_touched[:] = False
+    assert extra_inputs(env, labeller.script, ("touched",)).tolist() == [0.0]
+    env.memory.ever_touched[env.goal.target] = True  # a latch of the touch sense on the commanded object only
+    assert extra_inputs(env, labeller.script, ("touched",)).tolist() == [1.0]
 
 
 def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_command(benchmarks_on_path):
