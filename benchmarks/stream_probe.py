@@ -518,6 +518,35 @@ class BatchCacla(CaclaAgent):
         self.steps = []
 
 
+class GreedyCriticCacla(CaclaAgent):
+    """CACLA+Var that explores at a share ``p`` of its steps only, acting greedily (A(s), no noise) at the others,
+    and whose critic learns from the greedy steps alone.  V is then the value of the actor's own greedy behaviour
+    (the one evaluated), not of the actor exploring, and the TD error of an exploring step,
+    r + gamma V(s') - V(s), is the advantage of one explored change followed by the greedy actor: the yardstick
+    of ``advantage_probe.py``.  A critic of the exploring actor, as CACLA's own is, values a state by the noise
+    that follows it too, so near the objects, where noise knocks and drags them, every state looks bad and every
+    change that keeps away looks good (as SARSA walks far from the cliff that Q-learning walks along).  The
+    actor's rule is CACLA+Var's at every step (at a greedy one the change sent differs from A(s) only at a joint
+    limit).  A probe (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, p: float):
+        super().__init__(n_obs, n_act, config, rng)
+        self.p = float(p)
+        self.explored = False
+
+    def explore(self, obs, rng):
+        self.explored = bool(rng.random() < self.p)
+        return super().explore(obs, rng) if self.explored else self.act(obs)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c = self.config
+        v = self.value(obs)
+        delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - v
+        if not self.explored:
+            self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+        return delta, self.actor_update(obs, action, delta)
+
+
 def window_verdicts(agent):
     """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
     (``SuccessImitation``); None for an agent that does not ask."""
@@ -570,6 +599,8 @@ VARIANTS = {
                                                                      "left out) in successful windows"),
     "batch": _valued(BatchCacla, "N", "CACLA's rule fitted on batches of N steps, GAE advantages, the actor anchored "
                                       "where no better change was found"),
+    "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
+                                                     "critic learning from the greedy steps alone", float),
 }
 
 
@@ -587,6 +618,8 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
     names = ", ".join("--" + k.replace("_", "-") for k in keys)
     if any(v < 0 for v in values.values()):
         parser.error(f"{names} must be >= 0")
+    if values.get("explore_share", 0) > 1:
+        parser.error("--explore-share must be at most 1")
     if sum(bool(v) for v in values.values()) > 1:
         parser.error(f"{names} go one at a time")
     return values

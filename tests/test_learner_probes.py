@@ -1,5 +1,5 @@
 """The learner probes of stream_probe.py behind docs/action.md's "Why CACLA lets go of it": n-step TD errors, a
-threshold on the TD error, the coin control, self-imitation, the batch learner, and advantage_probe.py's twins."""
+threshold on the TD error, the coin control, self-imitation, the batch learner, the greedy critic, and advantage_probe.py's twins."""
 
 import numpy as np
 import pytest
@@ -181,3 +181,25 @@ def test_the_batch_learner_moves_the_actor_where_a_change_did_better_and_holds_i
     assert np.linalg.norm(agent.act(good) - target) < np.linalg.norm(before["good"] - target)
     assert np.linalg.norm(agent.act(bad) - before["bad"]) < 0.2 * moved_good  # anchored, not pushed to -target
     assert agent.value(good) > agent.value(bad)  # the critic fitted to the returns
+
+
+def test_the_greedy_critic_learns_only_from_greedy_steps_and_the_actor_from_explored_ones():
+    from stream_probe import GreedyCriticCacla
+
+    obs, nxt = np.full(11, 0.2), np.full(11, -0.2)
+    rng = np.random.default_rng(0)
+    never = GreedyCriticCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.0)
+    np.testing.assert_array_equal(never.explore(obs, rng), never.act(obs))  # no noise at a greedy step
+    critic = {k: v.copy() for k, v in never.critic.params().items()}
+    never.update(obs, never.act(obs), 1.0, nxt, False)
+    assert any(not np.array_equal(v, never.critic.params()[k]) for k, v in critic.items())
+
+    always = GreedyCriticCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 1.0)
+    explored = always.explore(obs, rng)
+    assert not np.array_equal(explored, always.act(obs))
+    critic = {k: v.copy() for k, v in always.critic.params().items()}
+    before = np.linalg.norm(always.act(obs) - explored)
+    delta, steps = always.update(obs, explored, 10.0, nxt, False)  # an explored change that paid
+    assert delta > 0 and steps >= 1 and np.linalg.norm(always.act(obs) - explored) < before
+    for k, v in critic.items():  # an exploring step teaches the critic nothing
+        np.testing.assert_array_equal(always.critic.params()[k], v)
