@@ -29,6 +29,7 @@ good actor would pass through):
 Nothing here trains the model; no learner of the package sees the script.
 
     python benchmarks/advantage_probe.py --seed 0 [--samples 600] [--perturbations 3] [--sigma 0.3] [--horizon 15]
+                                                  [--critic-explore-share P]
 
 Prints one JSON line.
 """
@@ -57,10 +58,13 @@ from actionwords.world.env import ICubTableEnv
 class NoisyScript:
     """The scripted arm exploring as CACLA does (its action plus Gaussian noise of the schedule's width, clipped),
     with a critic of CACLA's shape that learns its values by CACLA's TD(0) rule; the script's actions are not
-    learned."""
+    learned.  With ``explore_share`` p < 1 it explores at a share p of its steps only, acting as the script at the
+    others, and its critic learns from those greedy steps alone (as ``stream_probe.GreedyCriticCacla``): at p = 0
+    the critic learns the value of the script itself, the yardstick of the twins' advantages."""
 
-    def __init__(self, env, config, rng):
+    def __init__(self, env, config, rng, explore_share: float = 1.0):
         self.env, self.config, self.script = env, config, ScriptedArm(env)
+        self.explore_share, self.explored = float(explore_share), True
         n_obs = env.observation_space.shape[0]
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         # a second network of the critic's shape learns the TD error to expect at a state (the critic's Bellman
@@ -77,6 +81,10 @@ class NoisyScript:
         return self.script.act(obs)
 
     def explore(self, obs, rng):
+        if self.explore_share < 1.0:  # (at 1 no draw: the stream of draws is the plain probe's)
+            self.explored = bool(rng.random() < self.explore_share)
+            if not self.explored:
+                return self.script.act(obs)
         return np.clip(self.script.act(obs) + self.sigma * rng.standard_normal(4), -1.0, 1.0)
 
     def hidden(self, obs):
@@ -85,6 +93,8 @@ class NoisyScript:
     def update(self, obs, action, reward, next_obs, terminated):
         c = self.config
         delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - self.value(obs)
+        if self.explore_share < 1.0 and self.explored:  # the critic learns from the greedy steps alone
+            return delta, 0
         self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
         self.residual.step(obs, np.array([delta - self.expected_delta(obs)]), c.critic_lr * self.lr_scale)
         return delta, 0
@@ -172,16 +182,21 @@ def main(argv=None) -> int:
     p.add_argument("--sigma", type=float, default=0.3,
                    help="width of the perturbations (default 0.3, the schedule's at half of training)")
     p.add_argument("--horizon", type=int, default=15, help="steps the twins follow the script after (default 15)")
+    p.add_argument("--critic-explore-share", type=float, default=1.0, metavar="P",
+                   help="the script explores at a share P of the steps while its critic learns, which learns from "
+                        "the others, the greedy ones, alone (default 1: every step explores and is learned from)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides, as for stream_probe.py")
     args = p.parse_args(argv)
     if args.samples < 3 or args.perturbations < 1 or args.sigma <= 0 or args.horizon < 1:
         p.error("--samples must be >= 3, --perturbations and --horizon >= 1, --sigma > 0")
+    if not 0.0 <= args.critic_explore_share <= 1.0:
+        p.error("--critic-explore-share must be in [0, 1]")
     cfg = with_overrides(Config(), {"seed": args.seed, **parse_overrides(p, args.overrides)})
     if args.horizon + 1 >= cfg.env.episode_steps:
         p.error(f"--horizon must be below the window ({cfg.env.episode_steps} steps) minus 1")
     scenes, c, t0 = all_scenes(), cfg.cacla, time.time()
     env = ICubTableEnv(cfg.env)
-    agent = NoisyScript(env, c, component_rng(args.seed, "cacla.init"))
+    agent = NoisyScript(env, c, component_rng(args.seed, "cacla.init"), args.critic_explore_share)
     plan = training_plan(c.episodes_per_slot, component_rng(args.seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(args.seed, "cacla.train"), cfg.protocol)
     env.close()
@@ -209,7 +224,9 @@ def main(argv=None) -> int:
            "by_action": {verb: summary([r for r in rows if r["action"] == i])
                          for i, verb in enumerate(verbs) if any(r["action"] == i for r in rows)},
            "over": {"samples": args.samples, "perturbations": args.perturbations, "sigma": args.sigma,
-                    "horizon": args.horizon, **parse_overrides(p, args.overrides)}}
+                    "horizon": args.horizon,
+                    **({"critic_explore_share": args.critic_explore_share} if args.critic_explore_share < 1 else {}),
+                    **parse_overrides(p, args.overrides)}}
     print(json.dumps(out))
     return 0
 

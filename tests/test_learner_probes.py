@@ -1,5 +1,6 @@
 """The learner probes of stream_probe.py behind docs/action.md's "Why CACLA lets go of it": n-step TD errors, a
-threshold on the TD error, the coin control, self-imitation, the batch learner, the greedy critic, and advantage_probe.py's twins."""
+threshold on the TD error, the coin control, self-imitation, the batch learner, the greedy critic, and
+advantage_probe.py's twins and its script's critic."""
 
 import numpy as np
 import pytest
@@ -203,3 +204,21 @@ def test_the_greedy_critic_learns_only_from_greedy_steps_and_the_actor_from_expl
     assert delta > 0 and steps >= 1 and np.linalg.norm(always.act(obs) - explored) < before
     for k, v in critic.items():  # an exploring step teaches the critic nothing
         np.testing.assert_array_equal(always.critic.params()[k], v)
+
+
+def test_the_advantage_probes_script_critic_learns_from_greedy_steps_only_when_it_explores_at_a_share():
+    from advantage_probe import NoisyScript
+
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=0, options={"action": "touch", "slot": 0, "arm": "box"})
+    for share, explored, learns in ((1.0, True, True), (0.5, True, False), (0.5, False, True)):
+        agent = NoisyScript(env, CaclaConfig(), np.random.default_rng(0), share)
+        agent.explored = explored
+        before = agent.critic.W2.copy()
+        agent.update(obs, np.zeros(4), 1.0, obs, False)
+        assert (not np.array_equal(before, agent.critic.W2)) == learns
+    greedy = NoisyScript(env, CaclaConfig(), np.random.default_rng(0), 0.0)
+    np.testing.assert_array_equal(greedy.explore(obs, np.random.default_rng(1)), greedy.script.act(obs))
+    assert not greedy.explored
