@@ -478,6 +478,7 @@ class BatchCacla(CaclaAgent):
         self.n = int(n)
         self.steps: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
         self._order = np.random.default_rng(rng.integers(2**32))
+        self.fits: list[dict] = []  # per fit: the share of steps with A > 0, the actor's mean |output| before it
 
     def update(self, obs, action, reward, next_obs, terminated):
         self.steps.append((obs.copy(), np.array(action, dtype=float), float(reward), next_obs.copy(), bool(terminated)))
@@ -508,6 +509,8 @@ class BatchCacla(CaclaAgent):
         adv, ret = self.advantages()
         obs = [s[0] for s in self.steps]
         targets = [s[1] if a > 0.0 else self.actor.forward(o) for s, a, o in zip(self.steps, adv, obs)]
+        self.fits.append({"positive": round(float(np.mean(adv > 0.0)), 3),
+                          "mean_abs_output": round(float(np.mean(np.abs(self.actor.forward(np.array(obs))))), 3)})
         for _ in range(self.epochs):
             for i in self._order.permutation(len(obs)):
                 self.critic.step(obs[i], np.array([ret[i] - self.critic.forward(obs[i])[0]]),
@@ -698,6 +701,7 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
     env.close()
     metrics.pop("chain_results")
     return {"seed": seed, "train_s": round(train_s, 1), **metrics,
+            **({"fits": agent.fits} if hasattr(agent, "fits") else {}),
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
                      **{k: v for k, v in variant.items() if v}}}

@@ -164,6 +164,7 @@ def test_the_batch_learner_waits_for_its_batch_and_sums_td_errors_along_each_str
     assert len(agent.steps) == 4  # nothing learned yet
     agent.update(s[4], np.zeros(4), -1.0, s[5], True)  # the fifth step fills the batch: it is fitted
     assert agent.steps == [] and any(not np.array_equal(v, agent.actor.params()[k]) for k, v in weights.items())
+    assert agent.fits[0]["positive"] == 0.8  # four of the five steps paid or carried a later pay back
 
 
 def test_the_batch_learner_moves_the_actor_where_a_change_did_better_and_holds_it_elsewhere():
