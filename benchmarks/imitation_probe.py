@@ -18,7 +18,8 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 --learner cacla --extra target --extra phase   # by reward
     python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
         [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K
-         | --batch N | --explore-share P]
+         | --batch N | --explore-share P
+         | --asymmetric]
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -52,7 +53,7 @@ from actionwords.world.env import ICubTableEnv
 EXTRAS = ("target", "moved", "touched", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
 IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
-                      "batch", "explore_share")
+                      "batch", "explore_share", "asymmetric")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 
@@ -201,6 +202,8 @@ class ScriptInputs(WrappedAgent):
                       else CaclaAgent(n_in, n_act, config, rng))
         if hasattr(self.agent, "new_command"):  # a learner that keeps a state through a command
             hook_new_command(env, self.agent)
+        if hasattr(self.agent, "attach"):  # a learner that reads the env itself
+            self.agent.attach(env)
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 

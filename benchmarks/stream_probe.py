@@ -550,6 +550,56 @@ class GreedyCriticCacla(CaclaAgent):
         return delta, self.actor_update(obs, action, delta)
 
 
+#: how many values ``critic_state`` gives
+N_CRITIC_STATE = 13
+
+
+def critic_state(env) -> np.ndarray:
+    """What the reward depends on and the actor's 11 inputs do not show, read from the env now: the fingertip
+    from the goal (3 values, in 25 cm), the target's displacement since the command (3, in 10 cm), the largest
+    displacement of another object so far (in 5 cm), whether an object is off the table, whether the arm has
+    touched the target and another object since the command, whether it touches the target now, how far into
+    the window the step is, and whether the command is met now, as it would be judged."""
+    snap, g, m = env.snapshot(), env.goal, env.memory
+    others = np.arange(len(snap.displacement)) != g.target
+    return np.concatenate([
+        np.clip((snap.hand - g.position(snap)) / 0.25, -1.0, 1.0),
+        np.clip((snap.positions[g.target] - env.world.start_positions[g.target]) / 0.10, -1.0, 1.0),
+        [min(1.0, float(m.max_displacement[others].max(initial=0.0)) / 0.05), float(snap.fallen.any()),
+         float(m.ever_touched[g.target]), float(m.ever_touched[others].any()), float(snap.arm_contacts[g.target]),
+         env.steps / env.config.episode_steps, float(env.judge(snap).success)]])
+
+
+class AsymmetricCacla(CaclaAgent):
+    """CACLA+Var whose critic also reads ``critic_state``, what the reward depends on and the actor cannot see
+    (an asymmetric actor-critic: the critic is needed only in training, where the simulator knows it all); the
+    actor reads the paper's inputs.  A critic blind to the target's shape, its displacement and the other objects
+    values a state by their average, a level that is off at each state, and CACLA's rule compares every explored
+    change with it.  ``attach`` gives the agent the env it reads (``train_agent`` and ``imitation_probe`` call
+    it).  A probe (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, on: bool):
+        super().__init__(n_obs, n_act, config, rng)
+        self.critic = MLP(n_obs + N_CRITIC_STATE, config.critic_hidden, 1, rng, bounded=False,
+                          init_scale=config.init_scale)
+        self.env, self._x = None, None
+
+    def attach(self, env) -> None:
+        self.env = env
+
+    def explore(self, obs, rng):
+        self._x = np.concatenate([obs, critic_state(self.env)])  # the state the step starts from, as the critic sees it
+        return super().explore(obs, rng)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c = self.config
+        x_next = np.concatenate([next_obs, critic_state(self.env)])
+        v = float(self.critic.forward(self._x)[0])
+        delta = reward + (0.0 if terminated else c.gamma * float(self.critic.forward(x_next)[0])) - v
+        self.critic.step(self._x, np.array([delta]), c.critic_lr * self.lr_scale)
+        return delta, self.actor_update(obs, action, delta)
+
+
 def window_verdicts(agent):
     """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
     (``SuccessImitation``); None for an agent that does not ask."""
@@ -602,6 +652,8 @@ VARIANTS = {
                                                                      "left out) in successful windows"),
     "batch": _valued(BatchCacla, "N", "CACLA's rule fitted on batches of N steps, GAE advantages, the actor anchored "
                                       "where no better change was found"),
+    "asymmetric": _switch(AsymmetricCacla, "the critic also reads what the reward depends on and the actor cannot "
+                                           "see"),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
                                                      "critic learning from the greedy steps alone", float),
 }
@@ -650,6 +702,8 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
         agent = cls(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng, value)
         if hasattr(agent, "new_command"):  # an agent that keeps a state through a command
             hook_new_command(env, agent)
+        if hasattr(agent, "attach"):  # an agent that reads the env itself
+            agent.attach(env)
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))

@@ -223,3 +223,26 @@ def test_the_advantage_probes_script_critic_learns_from_greedy_steps_only_when_i
     greedy = NoisyScript(env, CaclaConfig(), np.random.default_rng(0), 0.0)
     np.testing.assert_array_equal(greedy.explore(obs, np.random.default_rng(1)), greedy.script.act(obs))
     assert not greedy.explored
+
+
+def test_the_asymmetric_critic_reads_what_the_reward_depends_on_and_the_actor_does_not_see():
+    from stream_probe import N_CRITIC_STATE, AsymmetricCacla, critic_state
+
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=0, options={"action": "touch", "slot": 1, "arm": "box"})
+    x = critic_state(env)
+    assert x.shape == (N_CRITIC_STATE,) and np.all(np.abs(x) <= 1.0)
+    assert x[8] == 0.0 and x[11] == 0.0 and x[-1] == 0.0  # not touched, at the window's start, not met
+    np.testing.assert_array_equal(x[3:6], 0.0)  # the target has not moved
+    agent = AsymmetricCacla(obs.size, 4, CaclaConfig(), np.random.default_rng(0), True)
+    agent.attach(env)
+    assert agent.critic.W1.shape[1] == obs.size + N_CRITIC_STATE and agent.actor.W1.shape[1] == obs.size
+    a = agent.explore(obs, np.random.default_rng(1))
+    np.testing.assert_array_equal(agent._x, np.concatenate([obs, x]))
+    before = agent.critic.W1.copy()
+    nxt, r, term, _, info = env.step(a)
+    agent.update(obs, info["applied_action"], r, nxt, term)
+    assert not np.array_equal(before, agent.critic.W1)
+    assert critic_state(env)[11] == 1 / env.config.episode_steps  # one step into the window
