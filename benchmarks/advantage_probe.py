@@ -29,7 +29,7 @@ good actor would pass through):
 Nothing here trains the model; no learner of the package sees the script.
 
     python benchmarks/advantage_probe.py --seed 0 [--samples 600] [--perturbations 3] [--sigma 0.3] [--horizon 15]
-                                                  [--critic-explore-share P]
+                                                  [--critic-explore-share P] [--critic-sees-state]
 
 Prints one JSON line.
 """
@@ -44,7 +44,7 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import parse_overrides
+from stream_probe import N_CRITIC_STATE, critic_state, parse_overrides
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -60,12 +60,15 @@ class NoisyScript:
     with a critic of CACLA's shape that learns its values by CACLA's TD(0) rule; the script's actions are not
     learned.  With ``explore_share`` p < 1 it explores at a share p of its steps only, acting as the script at the
     others, and its critic learns from those greedy steps alone (as ``stream_probe.GreedyCriticCacla``): at p = 0
-    the critic learns the value of the script itself, the yardstick of the twins' advantages."""
+    the critic learns the value of the script itself, the yardstick of the twins' advantages.  With ``sees_state``
+    the critic (and the residual network) also read ``stream_probe.critic_state``, what the reward depends on and
+    the actor's inputs do not show (as ``stream_probe.AsymmetricCacla``'s critic)."""
 
-    def __init__(self, env, config, rng, explore_share: float = 1.0):
+    def __init__(self, env, config, rng, explore_share: float = 1.0, sees_state: bool = False):
         self.env, self.config, self.script = env, config, ScriptedArm(env)
         self.explore_share, self.explored = float(explore_share), True
-        n_obs = env.observation_space.shape[0]
+        self.sees_state, self._x = bool(sees_state), None
+        n_obs = env.observation_space.shape[0] + N_CRITIC_STATE * self.sees_state
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         # a second network of the critic's shape learns the TD error to expect at a state (the critic's Bellman
         # residual there): delta less it is the part of delta the action made
@@ -80,7 +83,12 @@ class NoisyScript:
     def act(self, obs):
         return self.script.act(obs)
 
+    def view(self, obs) -> np.ndarray:
+        """The critic's input at the env's state now, whose observation is ``obs``."""
+        return np.concatenate([obs, critic_state(self.env)]) if self.sees_state else obs
+
     def explore(self, obs, rng):
+        self._x = self.view(obs)
         if self.explore_share < 1.0:  # (at 1 no draw: the stream of draws is the plain probe's)
             self.explored = bool(rng.random() < self.explore_share)
             if not self.explored:
@@ -92,6 +100,8 @@ class NoisyScript:
 
     def update(self, obs, action, reward, next_obs, terminated):
         c = self.config
+        if self.sees_state:
+            obs, next_obs = self._x, self.view(next_obs)
         delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - self.value(obs)
         if self.explore_share < 1.0 and self.explored:  # the critic learns from the greedy steps alone
             return delta, 0
@@ -103,11 +113,13 @@ class NoisyScript:
         return float(self.residual.forward(obs)[0])
 
 
-def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarray, horizon: int, gamma: float):
+def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarray, horizon: int, gamma: float,
+                 sees_state: bool = False):
     """Twins of one command: all take the script's actions for ``t`` steps; then twin 0 takes the script's action
     and twin k the script's plus ``perturbations[k-1]``; then all follow the script for ``horizon`` steps.
     Returns the state at step t, each twin's first reward, next observation and discounted return, and each
-    twin's discounted sums of the reward's terms."""
+    twin's discounted sums of the reward's terms.  With ``sees_state`` the state and the next observations carry
+    ``critic_state`` after them, as a critic that sees it reads them."""
     n = len(perturbations) + 1
     envs = [ICubTableEnv(cfg.env) for _ in range(n)]
     scripts = [ScriptedArm(e) for e in envs]
@@ -118,7 +130,7 @@ def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarra
     if any(not (np.array_equal(e.world.data.qpos, d0.qpos) and np.array_equal(e.world.data.qvel, d0.qvel))
            for e in envs[1:]):
         raise RuntimeError("the twins parted before the perturbation")  # pragma: no cover
-    state = obs[0].copy()
+    state = np.concatenate([obs[0], critic_state(envs[0])]) if sees_state else obs[0].copy()
     first_r, first_next, ret = np.zeros(n), [], np.zeros(n)
     terms: list[dict[str, float]] = [{} for _ in range(n)]
     for k, (e, s) in enumerate(zip(envs, scripts)):
@@ -133,7 +145,8 @@ def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarra
                 if key.startswith("reward_"):
                     terms[k][key[7:]] = terms[k].get(key[7:], 0.0) + gamma ** j * v
             if j == 0:
-                first_r[k], first_next = r, first_next + [o.copy()]
+                first_r[k] = r
+                first_next.append(np.concatenate([o, critic_state(e)]) if sees_state else o.copy())
             if terminated:
                 break
             a = s.act(o)
@@ -185,6 +198,9 @@ def main(argv=None) -> int:
     p.add_argument("--critic-explore-share", type=float, default=1.0, metavar="P",
                    help="the script explores at a share P of the steps while its critic learns, which learns from "
                         "the others, the greedy ones, alone (default 1: every step explores and is learned from)")
+    p.add_argument("--critic-sees-state", action="store_true",
+                   help="the critic also reads what the reward depends on and the actor cannot see "
+                        "(stream_probe.critic_state)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides, as for stream_probe.py")
     args = p.parse_args(argv)
     if args.samples < 3 or args.perturbations < 1 or args.sigma <= 0 or args.horizon < 1:
@@ -196,7 +212,8 @@ def main(argv=None) -> int:
         p.error(f"--horizon must be below the window ({cfg.env.episode_steps} steps) minus 1")
     scenes, c, t0 = all_scenes(), cfg.cacla, time.time()
     env = ICubTableEnv(cfg.env)
-    agent = NoisyScript(env, c, component_rng(args.seed, "cacla.init"), args.critic_explore_share)
+    agent = NoisyScript(env, c, component_rng(args.seed, "cacla.init"), args.critic_explore_share,
+                        args.critic_sees_state)
     plan = training_plan(c.episodes_per_slot, component_rng(args.seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(args.seed, "cacla.train"), cfg.protocol)
     env.close()
@@ -209,7 +226,7 @@ def main(argv=None) -> int:
         t = int(rng.integers(cfg.env.episode_steps - args.horizon - 1))
         eps = args.sigma * rng.standard_normal((args.perturbations, 4))
         state, r1, nxt, ret, terms = twin_returns(cfg, int(rng.integers(2**31)), options, t, eps, args.horizon,
-                                                  c.gamma)
+                                                  c.gamma, args.critic_sees_state)
         v = agent.value(state)
         d_script = r1[0] + c.gamma * agent.value(nxt[0]) - v
         for k in range(1, len(ret)):
@@ -226,6 +243,7 @@ def main(argv=None) -> int:
            "over": {"samples": args.samples, "perturbations": args.perturbations, "sigma": args.sigma,
                     "horizon": args.horizon,
                     **({"critic_explore_share": args.critic_explore_share} if args.critic_explore_share < 1 else {}),
+                    **({"critic_sees_state": True} if args.critic_sees_state else {}),
                     **parse_overrides(p, args.overrides)}}
     print(json.dumps(out))
     return 0

@@ -94,6 +94,11 @@ def test_the_advantage_probes_twins_part_only_at_the_perturbation():
     assert np.array_equal(state, state2) and ret2[0] == ret[0]  # the same state, the same script's return
     assert not np.array_equal(nxt2[1], nxt2[0])  # the perturbed twin went elsewhere
     assert set(terms[0]) >= {"distance", "approach"}
+    from stream_probe import N_CRITIC_STATE  # a critic that sees the state reads it after each observation
+    state3, r3, nxt3, ret3, _ = twin_returns(cfg, 7, options, 3, np.full((1, 4), 0.8), 4, 0.7, sees_state=True)
+    assert state3.size == state.size + N_CRITIC_STATE and np.array_equal(state3[:state.size], state)
+    assert np.array_equal(nxt3[1][:state.size], nxt2[1]) and np.array_equal(ret3, ret2)
+    assert state3[state.size + 11] == 3 / cfg.env.episode_steps  # three steps into the window
 
 
 
