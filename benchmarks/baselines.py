@@ -313,6 +313,21 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
     return ck, total, asdict(config), agent.act
 
 
+def provenance(algo: str) -> dict:
+    """What a results file records of how it was made: the command, the machine, the packages' versions and which
+    copy of the package ran (PYTHONPATH pins one)."""
+    import importlib.metadata as md
+
+    versions = {p: md.version(p) for p in ("gymnasium", "mujoco", "numpy")}
+    if algo != "cacla":
+        versions.update({p: md.version(p) for p in ("stable-baselines3", "torch")})
+    return {"command": " ".join([os.path.basename(sys.executable), "benchmarks/baselines.py"] + sys.argv[1:]),
+            "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+                        "nice": os.nice(0)},
+            "versions": versions,
+            "actionwords_file": actionwords.__file__}
+
+
 def first_reaching(curve: list[dict], goal: float = SUCCESS_GOAL) -> dict | None:
     for rec in curve:
         if rec["success_rate"] >= goal:
@@ -334,11 +349,6 @@ def run(args) -> dict:
     final = summarize(run_greedy(ck.env, policy, eval_episodes(args.final_per_pair, args.eval_seed,
                                                                "baselines.final")))
     best = max(ck.curve, key=lambda r: r["success_rate"])
-    import importlib.metadata as md
-
-    versions = {p: md.version(p) for p in ("gymnasium", "mujoco", "numpy")}
-    if args.algo != "cacla":
-        versions.update({p: md.version(p) for p in ("stable-baselines3", "torch")})
     return {
         "algo": args.algo, "seed": args.seed, "task": args.task, "env_steps": total, "episodes": ck.curve[-1]["episodes"],
         "eval_every": args.eval_every, "eval_per_pair": args.eval_per_pair, "final_per_pair": args.final_per_pair,
@@ -350,11 +360,7 @@ def run(args) -> dict:
         "final": final,
         "curve": ck.curve,
         "hyperparameters": hyper,
-        "command": " ".join([os.path.basename(sys.executable), "benchmarks/baselines.py"] + sys.argv[1:]),
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
-                    "nice": os.nice(0)},
-        "versions": versions,
-        "actionwords_file": actionwords.__file__,  # which copy of the package ran (PYTHONPATH pins one)
+        **provenance(args.algo),
     }
 
 
@@ -644,11 +650,6 @@ def run_stream(args, sb3_overrides: dict | None = None) -> dict:
         ck, total, counts, hyper = train_stream_sb3(args.algo, args.seed, args.steps, args.eval_every,
                                                     args.eval_seed, per_pair, args.threads, sb3_overrides)
     wall, cpu = time.perf_counter() - t, time.process_time() - c
-    import importlib.metadata as md
-
-    versions = {p: md.version(p) for p in ("gymnasium", "mujoco", "numpy")}
-    if args.algo != "cacla":
-        versions.update({p: md.version(p) for p in ("stable-baselines3", "torch")})
     final = ck.curve[-1]
     return {
         "algo": args.algo, "seed": args.seed, "task": "stream", "planned_steps": args.steps, "env_steps": total,
@@ -662,11 +663,7 @@ def run_stream(args, sb3_overrides: dict | None = None) -> dict:
                                          "fails", "eval_commands")},
         "curve": ck.curve,
         "hyperparameters": hyper,
-        "command": " ".join([os.path.basename(sys.executable), "benchmarks/baselines.py"] + sys.argv[1:]),
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
-                    "nice": os.nice(0)},
-        "versions": versions,
-        "actionwords_file": actionwords.__file__,
+        **provenance(args.algo),
     }
 
 
