@@ -30,6 +30,7 @@ Nothing here trains the model; no learner of the package sees the script.
 
     python benchmarks/advantage_probe.py --seed 0 [--samples 600] [--perturbations 3] [--sigma 0.3] [--horizon 15]
                                                   [--critic-explore-share P] [--critic-sees-state]
+                                                  [--q-critic]
 
 Prints one JSON line.
 """
@@ -64,16 +65,20 @@ class NoisyScript:
     the critic (and the residual network) also read ``stream_probe.critic_state``, what the reward depends on and
     the actor's inputs do not show (as ``stream_probe.AsymmetricCacla``'s critic)."""
 
-    def __init__(self, env, config, rng, explore_share: float = 1.0, sees_state: bool = False):
+    def __init__(self, env, config, rng, explore_share: float = 1.0, sees_state: bool = False,
+                 q_critic: bool = False):
         self.env, self.config, self.script = env, config, ScriptedArm(env)
         self.explore_share, self.explored = float(explore_share), True
         self.sees_state, self._x = bool(sees_state), None
         n_obs = env.observation_space.shape[0] + N_CRITIC_STATE * self.sees_state
+        self.q = None  # with ``q_critic``: Q(s, a), learned after the critic is built (so its draws come last)
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         # a second network of the critic's shape learns the TD error to expect at a state (the critic's Bellman
         # residual there): delta less it is the part of delta the action made
         self.residual = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.sigma, self.lr_scale = config.sigma_start, 1.0
+        if q_critic:  # an action-value network of the critic's shape reading the state and the change sent
+            self.q = MLP(n_obs + 4, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
 
     schedule = CaclaAgent.schedule  # the exploration and learning rates decayed as the package's agent decays them
 
@@ -105,6 +110,10 @@ class NoisyScript:
         delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - self.value(obs)
         if self.explore_share < 1.0 and self.explored:  # the critic learns from the greedy steps alone
             return delta, 0
+        if self.q is not None:  # QV-learning (Wiering 2005): Q(s, a) towards r + gamma V(s'), with the critic's V
+            x = np.concatenate([obs, action])
+            q_target = reward + (0.0 if terminated else c.gamma * self.value(next_obs))
+            self.q.step(x, np.array([q_target - float(self.q.forward(x)[0])]), c.critic_lr * self.lr_scale)
         self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
         self.residual.step(obs, np.array([delta - self.expected_delta(obs)]), c.critic_lr * self.lr_scale)
         return delta, 0
@@ -112,14 +121,18 @@ class NoisyScript:
     def expected_delta(self, obs) -> float:
         return float(self.residual.forward(obs)[0])
 
+    def q_value(self, x, action) -> float:
+        return float(self.q.forward(np.concatenate([x, action]))[0])
+
 
 def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarray, horizon: int, gamma: float,
-                 sees_state: bool = False):
+                 sees_state: bool = False, first_actions: list | None = None):
     """Twins of one command: all take the script's actions for ``t`` steps; then twin 0 takes the script's action
     and twin k the script's plus ``perturbations[k-1]``; then all follow the script for ``horizon`` steps.
     Returns the state at step t, each twin's first reward, next observation and discounted return, and each
     twin's discounted sums of the reward's terms.  With ``sees_state`` the state and the next observations carry
-    ``critic_state`` after them, as a critic that sees it reads them."""
+    ``critic_state`` after them, as a critic that sees it reads them; ``first_actions``, a list, gets each twin's
+    first change (the env's applied one)."""
     n = len(perturbations) + 1
     envs = [ICubTableEnv(cfg.env) for _ in range(n)]
     scripts = [ScriptedArm(e) for e in envs]
@@ -145,6 +158,8 @@ def twin_returns(cfg, seed: int, options: dict, t: int, perturbations: np.ndarra
                 if key.startswith("reward_"):
                     terms[k][key[7:]] = terms[k].get(key[7:], 0.0) + gamma ** j * v
             if j == 0:
+                if first_actions is not None:
+                    first_actions.append(np.array(info["applied_action"], dtype=float))
                 first_r[k] = r
                 first_next.append(np.concatenate([o, critic_state(e)]) if sees_state else o.copy())
             if terminated:
@@ -162,6 +177,7 @@ def summary(rows: list[dict]) -> dict:
     rms = float(np.sqrt(np.mean(delta ** 2)))  # as CACLA+Var's running sqrt(var)
     steps = np.where(delta > 0, np.ceil(np.maximum(delta, 0.0) / rms), 0.0)  # CACLA+Var's steps for each
     centred = np.array([r["delta"] - r["expected_delta"] for r in rows])
+    q_gap = np.array([r["q_gap"] for r in rows if "q_gap" in r])
     better = adv > 0
     pos = delta > 0
     out = {"n": len(rows), "truly_better": float(better.mean()), "delta_positive": float(pos.mean()),
@@ -179,6 +195,10 @@ def summary(rows: list[dict]) -> dict:
            "n_delta_above": {str(k): int((delta > k * rms).sum()) for k in (0.5, 1, 2)},
            "mean_advantage": float(adv.mean()), "mean_abs_advantage": float(np.abs(adv).mean()),
            "mean_abs_delta": float(np.abs(delta).mean())}
+    if q_gap.size == len(rows) and len(rows) > 2:  # Q(s, a) - Q(s, the script's change), from one network at s
+        out.update(better_given_q_gap_positive=float(better[q_gap > 0].mean()) if (q_gap > 0).any() else None,
+                   q_gap_positive=float((q_gap > 0).mean()), q_sign_agreement=float((better == (q_gap > 0)).mean()),
+                   corr_q_gap_advantage=float(np.corrcoef(q_gap, adv)[0, 1]))
     keys = sorted({k for r in rows for k in r["term_advantage"]})
     out["term_advantage"] = {k: round(float(np.mean([r["term_advantage"].get(k, 0.0) for r in rows])), 4)
                              for k in keys}
@@ -201,6 +221,8 @@ def main(argv=None) -> int:
     p.add_argument("--critic-sees-state", action="store_true",
                    help="the critic also reads what the reward depends on and the actor cannot see "
                         "(stream_probe.critic_state)")
+    p.add_argument("--q-critic", action="store_true",
+                   help="also learn Q(s, a) towards r + gamma V(s') (QV-learning) and measure Q(s, a) - Q(s, script)")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides, as for stream_probe.py")
     args = p.parse_args(argv)
     if args.samples < 3 or args.perturbations < 1 or args.sigma <= 0 or args.horizon < 1:
@@ -213,7 +235,7 @@ def main(argv=None) -> int:
     scenes, c, t0 = all_scenes(), cfg.cacla, time.time()
     env = ICubTableEnv(cfg.env)
     agent = NoisyScript(env, c, component_rng(args.seed, "cacla.init"), args.critic_explore_share,
-                        args.critic_sees_state)
+                        args.critic_sees_state, args.q_critic)
     plan = training_plan(c.episodes_per_slot, component_rng(args.seed, "cacla.plan"), n_scenes=len(scenes))
     S.train_stream(env, agent, plan, scenes, component_rng(args.seed, "cacla.train"), cfg.protocol)
     env.close()
@@ -225,8 +247,9 @@ def main(argv=None) -> int:
         options = {"action": a, "slot": s, "scene": scenes[int(rng.integers(len(scenes)))], "arm": None}
         t = int(rng.integers(cfg.env.episode_steps - args.horizon - 1))
         eps = args.sigma * rng.standard_normal((args.perturbations, 4))
+        first = []
         state, r1, nxt, ret, terms = twin_returns(cfg, int(rng.integers(2**31)), options, t, eps, args.horizon,
-                                                  c.gamma, args.critic_sees_state)
+                                                  c.gamma, args.critic_sees_state, first)
         v = agent.value(state)
         d_script = r1[0] + c.gamma * agent.value(nxt[0]) - v
         for k in range(1, len(ret)):
@@ -234,7 +257,9 @@ def main(argv=None) -> int:
                          "delta": r1[k] + c.gamma * agent.value(nxt[k]) - v, "delta_script": d_script,
                          "expected_delta": agent.expected_delta(state), "reward_gap": r1[k] - r1[0],
                          "term_advantage": {key: terms[k].get(key, 0.0) - terms[0].get(key, 0.0)
-                                            for key in set(terms[k]) | set(terms[0])}})
+                                            for key in set(terms[k]) | set(terms[0])},
+                         **({"q_gap": agent.q_value(state, first[k]) - agent.q_value(state, first[0])}
+                            if agent.q is not None else {})})
     verbs = env.vocab.actions
     out = {"probe": "advantage", "seed": args.seed, "critic_s": round(critic_s, 1),
            "s": round(time.time() - t0, 1), **summary(rows),
@@ -244,6 +269,7 @@ def main(argv=None) -> int:
                     "horizon": args.horizon,
                     **({"critic_explore_share": args.critic_explore_share} if args.critic_explore_share < 1 else {}),
                     **({"critic_sees_state": True} if args.critic_sees_state else {}),
+                    **({"q_critic": True} if args.q_critic else {}),
                     **parse_overrides(p, args.overrides)}}
     print(json.dumps(out))
     return 0

@@ -251,3 +251,24 @@ def test_the_asymmetric_critic_reads_what_the_reward_depends_on_and_the_actor_do
     agent.update(obs, info["applied_action"], r, nxt, term)
     assert not np.array_equal(before, agent.critic.W1)
     assert critic_state(env)[11] == 1 / env.config.episode_steps  # one step into the window
+
+
+def test_the_advantage_probes_q_critic_learns_towards_the_reward_and_the_next_value_and_is_summarised():
+    from advantage_probe import NoisyScript, summary
+
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=0, options={"action": "point", "slot": 2, "arm": "box"})
+    agent = NoisyScript(env, CaclaConfig(), np.random.default_rng(0), q_critic=True)
+    a = np.full(4, 0.3)
+    target = lambda: 2.0 + 0.7 * agent.value(obs)  # noqa: E731  (a state that steps to itself, paying 2)
+    before = abs(agent.q_value(obs, a) - target())
+    for _ in range(300):
+        agent.update(obs, a, 2.0, obs, False)
+    assert abs(agent.q_value(obs, a) - target()) < 0.1 * before
+    rows = [{"advantage": adv, "delta": d, "delta_script": 0.0, "expected_delta": 0.0, "reward_gap": float(q),
+             "term_advantage": {}, "q_gap": q} for adv, d, q in ((1, 1, 1), (-1, 1, -1), (1, -1, -2), (-1, -1, 1))]
+    out = summary(rows)
+    assert out["better_given_q_gap_positive"] == 0.5 and out["q_sign_agreement"] == 0.5
+    assert "q_gap_positive" not in summary([{k: v for k, v in r.items() if k != "q_gap"} for r in rows])
