@@ -15,12 +15,14 @@ Each ``KEY=VALUE`` (VALUE in JSON) overrides the default config.  Prints one JSO
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 import math
 import sys
 import time
 
+import mujoco
 import numpy as np
 
 
@@ -600,6 +602,58 @@ class AsymmetricCacla(CaclaAgent):
         return delta, self.actor_update(obs, action, delta)
 
 
+def sync_twin(twin, env) -> None:
+    """Put ``twin`` (an ``ICubTableEnv`` of the same config) in ``env``'s state: the physics (``mj_copyData``) and
+    what the env keeps of the command (its step, command, goal, memory, start positions, scene, last contacts and
+    observation), so that a step of either with one change gives the same bits."""
+    w, tw = env.world, twin.world
+    mujoco.mj_copyData(tw.data, w.model, w.data)
+    tw.scene, tw.step_contacts = w.scene, w.step_contacts
+    tw.start_positions = w.start_positions.copy()
+    for key in ("steps", "allow_termination", "action_index", "_governed", "slot"):
+        setattr(twin, key, getattr(env, key))
+    twin.target_code, twin._target_obs = env.target_code.copy(), env._target_obs.copy()
+    twin.goal, twin.memory = copy.deepcopy(env.goal), copy.deepcopy(env.memory)
+    twin._obs[:] = env._obs
+
+
+class PairedCacla(CaclaAgent):
+    """A diagnostic, not a learner an arm could use: CACLA+Var whose actor reads, in place of the TD error, the
+    difference between the explored change and the actor's own greedy change taken **from the same state** by a
+    twin of the env (``sync_twin``; the physics is deterministic):
+    delta_pair = [r + gamma V(s')] - [r_greedy + gamma V(s'_greedy)].  V(s), whose error at the state is the level
+    that CACLA's delta compares each change with (``advantage_probe.py``), cancels; in the twins of
+    ``advantage_probe.py`` this difference ranks the changes at a state with correlation 0.87, against 0.68 for
+    delta.  The critic learns by CACLA's TD(0) rule as usual.  How far would CACLA's rule carry the actor were its
+    signal this good?  An arm in the world cannot try two changes from one state; the simulator can.
+    ``attach`` gives the agent the env it twins (``train_agent`` and ``imitation_probe`` call it)."""
+
+    def __init__(self, n_obs, n_act, config, rng, on: bool):
+        super().__init__(n_obs, n_act, config, rng)
+        self.env = self.twin = None
+        self._greedy = None  # (reward, next observation, terminated) of the greedy change from this step's state
+
+    def attach(self, env) -> None:
+        self.env, self.twin = env, ICubTableEnv(env.config)
+        self.twin.reset(seed=0)
+
+    def explore(self, obs, rng):
+        a = super().explore(obs, rng)
+        sync_twin(self.twin, self.env)
+        o, r, terminated, _, _ = self.twin.step(self.act(obs))
+        self._greedy = (r, o, terminated)
+        return a
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        c = self.config
+        v = self.value(obs)
+        follow = reward + (0.0 if terminated else c.gamma * self.value(next_obs))
+        self.critic.step(obs, np.array([follow - v]), c.critic_lr * self.lr_scale)
+        r_g, o_g, term_g = self._greedy
+        greedy = r_g + (0.0 if term_g else c.gamma * self.value(o_g))
+        return follow - v, self.actor_update(obs, action, follow - greedy)
+
+
 def window_verdicts(agent):
     """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
     (``SuccessImitation``); None for an agent that does not ask."""
@@ -654,6 +708,8 @@ VARIANTS = {
                                       "where no better change was found"),
     "asymmetric": _switch(AsymmetricCacla, "the critic also reads what the reward depends on and the actor cannot "
                                            "see"),
+    "paired": _switch(PairedCacla, "a diagnostic: the actor reads the explored change against the greedy one taken "
+                                   "from the same state by a twin of the env"),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
                                                      "critic learning from the greedy steps alone", float),
 }

@@ -272,3 +272,33 @@ def test_the_advantage_probes_q_critic_learns_towards_the_reward_and_the_next_va
     out = summary(rows)
     assert out["better_given_q_gap_positive"] == 0.5 and out["q_sign_agreement"] == 0.5
     assert "q_gap_positive" not in summary([{k: v for k, v in r.items() if k != "q_gap"} for r in rows])
+
+
+def test_a_synced_twin_steps_as_the_env_does_and_the_paired_learner_compares_with_the_greedy_change():
+    from stream_probe import PairedCacla, sync_twin
+
+    from actionwords.world.env import ICubTableEnv
+
+    env, twin = ICubTableEnv(), ICubTableEnv()
+    twin.reset(seed=9)
+    rng = np.random.default_rng(0)
+    for command in range(3):
+        env.reset(seed=command, options={"action": command, "slot": 2 - command, "arm": "workspace"})
+        for t in range(25):
+            if t == 12:
+                env.set_command((command + 1) % 3, command)  # a changed command, its memory and goal anew
+            a = np.clip(rng.normal(0, 0.6, 4), -1, 1)
+            sync_twin(twin, env)
+            o2, r2, *_ = twin.step(a)
+            o1, r1, *_ = env.step(a)
+            assert np.array_equal(o1, o2) and r1 == r2
+
+    obs, _ = env.reset(seed=4, options={"action": "touch", "slot": 1, "arm": "box"})
+    agent = PairedCacla(obs.size, 4, CaclaConfig(sigma_start=0.0), np.random.default_rng(0), True)
+    agent.attach(env)
+    a = agent.explore(obs, np.random.default_rng(1))  # no noise: the explored change is the greedy one
+    nxt, r, term, _, info = env.step(a)
+    assert agent._greedy[0] == r and np.array_equal(agent._greedy[1], nxt)
+    weights = agent.actor.W1.copy()
+    agent.update(obs, a, r, nxt, term)
+    np.testing.assert_array_equal(agent.actor.W1, weights)  # no better than itself: no actor step
