@@ -204,6 +204,10 @@ class ScriptInputs(WrappedAgent):
             hook_new_command(env, self.agent)
         if hasattr(self.agent, "attach"):  # a learner that reads the env itself
             self.agent.attach(env)
+        if hasattr(self.agent, "twin_inputs"):  # a twin's next inputs: its own target, the script's phase at the
+            # state it was twinned from (the script plans along the env's arm, not the twin's)
+            self.agent.twin_inputs = lambda o: np.concatenate([o, extra_inputs(self.agent.twin, self.script,
+                                                                               self.extras)])
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 

@@ -626,7 +626,9 @@ class PairedCacla(CaclaAgent):
     ``advantage_probe.py`` this difference ranks the changes at a state with correlation 0.87, against 0.68 for
     delta.  The critic learns by CACLA's TD(0) rule as usual.  How far would CACLA's rule carry the actor were its
     signal this good?  An arm in the world cannot try two changes from one state; the simulator can.
-    ``attach`` gives the agent the env it twins (``train_agent`` and ``imitation_probe`` call it)."""
+    ``attach`` gives the agent the env it twins (``train_agent`` and ``imitation_probe`` call it);
+    ``twin_inputs(obs)`` makes the critic's input of the twin's next observation, read right after its step (the
+    observation itself; ``imitation_probe.ScriptInputs`` adds its extra inputs, read from the twin)."""
 
     def __init__(self, n_obs, n_act, config, rng, on: bool):
         super().__init__(n_obs, n_act, config, rng)
@@ -641,8 +643,11 @@ class PairedCacla(CaclaAgent):
         a = super().explore(obs, rng)
         sync_twin(self.twin, self.env)
         o, r, terminated, _, _ = self.twin.step(self.act(obs))
-        self._greedy = (r, o, terminated)
+        self._greedy = (r, self.twin_inputs(o), terminated)
         return a
+
+    def twin_inputs(self, obs):
+        return obs
 
     def update(self, obs, action, reward, next_obs, terminated):
         c = self.config

@@ -302,3 +302,18 @@ def test_a_synced_twin_steps_as_the_env_does_and_the_paired_learner_compares_wit
     weights = agent.actor.W1.copy()
     agent.update(obs, a, r, nxt, term)
     np.testing.assert_array_equal(agent.actor.W1, weights)  # no better than itself: no actor step
+
+
+def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_inputs_too():
+    from imitation_probe import ScriptInputs
+
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=2, options={"action": "push", "slot": 0, "arm": "box"})
+    agent = ScriptInputs(env, CaclaConfig(), np.random.default_rng(0), ("target",), ("paired", True))
+    a = agent.explore(obs, np.random.default_rng(1))
+    r_twin, x_twin, _ = agent.agent._greedy
+    assert x_twin.size == obs.size + 3  # the twin's own fingertip from its target
+    nxt, r, term, _, info = env.step(a)
+    agent.update(obs, info["applied_action"], r, nxt, term)
