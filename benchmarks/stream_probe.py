@@ -552,6 +552,24 @@ class GreedyCriticCacla(CaclaAgent):
         return delta, self.actor_update(obs, action, delta)
 
 
+class OneJointCacla(CaclaAgent):
+    """CACLA+Var whose exploration moves one joint at a time: at each step the noise, N(0, sigma^2) as CACLA's, is
+    added to one joint drawn at random, the others take the actor's own change.  CACLA's rule moves the actor
+    the whole way towards the change explored wherever the TD error is positive, so a step towards a change
+    explored on all four joints carries the noise of all four, of which only part made it better; with one joint
+    explored, a step moves the actor only where it was tried.  A probe (docs/action.md), not an option of the
+    package."""
+
+    def __init__(self, n_obs, n_act, config, rng, on: bool):
+        super().__init__(n_obs, n_act, config, rng)
+
+    def explore(self, obs, rng):
+        a = self.actor.forward(obs)
+        j = int(rng.integers(self.n_act))
+        a[j] = min(1.0, max(-1.0, a[j] + self.sigma * rng.standard_normal()))
+        return a
+
+
 #: how many values ``critic_state`` gives
 N_CRITIC_STATE = 13
 
@@ -713,6 +731,7 @@ VARIANTS = {
                                       "where no better change was found"),
     "asymmetric": _switch(AsymmetricCacla, "the critic also reads what the reward depends on and the actor cannot "
                                            "see"),
+    "one_joint": _switch(OneJointCacla, "explore one joint at a time, drawn at random at each step"),
     "paired": _switch(PairedCacla, "a diagnostic: the actor reads the explored change against the greedy one taken "
                                    "from the same state by a twin of the env"),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "

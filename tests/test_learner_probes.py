@@ -317,3 +317,19 @@ def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_input
     assert x_twin.size == obs.size + 3  # the twin's own fingertip from its target
     nxt, r, term, _, info = env.step(a)
     agent.update(obs, info["applied_action"], r, nxt, term)
+
+
+def test_one_joint_exploration_changes_one_joint_and_the_actor_steps_only_along_it():
+    from stream_probe import OneJointCacla
+
+    agent = OneJointCacla(11, 4, CaclaConfig(), np.random.default_rng(0), True)
+    obs, rng = np.full(11, 0.3), np.random.default_rng(2)
+    for _ in range(20):
+        a = agent.explore(obs, rng)
+        assert np.count_nonzero(a != agent.act(obs)) == 1  # one joint explored, the others the actor's own
+    explored = agent.act(obs)
+    explored[2] += 0.5
+    before = agent.act(obs)
+    agent.actor_update(obs, explored, 3.0)
+    moved = np.abs(agent.act(obs) - before)
+    assert moved[2] > 5 * max(moved[0], moved[1], moved[3])  # towards the change tried, on its joint
