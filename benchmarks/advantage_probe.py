@@ -229,6 +229,8 @@ def main(argv=None) -> int:
         p.error("--samples must be >= 3, --perturbations and --horizon >= 1, --sigma > 0")
     if not 0.0 <= args.critic_explore_share <= 1.0:
         p.error("--critic-explore-share must be in [0, 1]")
+    if args.q_critic and args.critic_explore_share < 1.0:
+        p.error("--q-critic learns from the explored steps, which --critic-explore-share below 1 keeps from it")
     cfg = with_overrides(Config(), {"seed": args.seed, **parse_overrides(p, args.overrides)})
     if args.horizon + 1 >= cfg.env.episode_steps:
         p.error(f"--horizon must be below the window ({cfg.env.episode_steps} steps) minus 1")

@@ -29,6 +29,7 @@ each round's labels and fit error.
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 import sys
@@ -204,10 +205,8 @@ class ScriptInputs(WrappedAgent):
             hook_new_command(env, self.agent)
         if hasattr(self.agent, "attach"):  # a learner that reads the env itself
             self.agent.attach(env)
-        if hasattr(self.agent, "twin_inputs"):  # a twin's next inputs: its own target, the script's phase at the
-            # state it was twinned from (the script plans along the env's arm, not the twin's)
-            self.agent.twin_inputs = lambda o: np.concatenate([o, extra_inputs(self.agent.twin, self.script,
-                                                                               self.extras)])
+        if hasattr(self.agent, "twin_inputs"):  # a twin's next inputs, read from the twin and a copy of the script
+            self.agent.twin_inputs = self._twin_inputs
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 
@@ -220,6 +219,16 @@ class ScriptInputs(WrappedAgent):
         x = np.concatenate([obs, extra_inputs(env, self.script, self.extras)])
         self._cache = (env.memory, env.steps, x)
         return x
+
+    def _twin_inputs(self, obs):
+        """The inputs at a twin's next observation ``obs`` (``stream_probe.PairedCacla``): its own target, and the
+        phase of a copy of the script, planned as far as the env's state it was twinned from and then following
+        the twin's arm, as the script follows the env's at its next step."""
+        twin = self.agent.twin
+        script = copy.copy(self.script)
+        script.env, script.waypoints, script._memory = twin, [p.copy() for p in self.script.waypoints], twin.memory
+        script.act(obs)
+        return np.concatenate([obs, extra_inputs(twin, script, self.extras)])
 
     def act(self, obs):
         return self.agent.act(self._inputs(obs))
@@ -326,7 +335,8 @@ def main(argv=None) -> int:
     add_variant_options(p, IMITATION_VARIANTS)
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
-                        "where it is now) and/or 'phase' (the script's waypoint); repeatable")
+                        "where it is now), 'moved' (how far that object has moved since the command), 'touched' "
+                        "(whether the arm has touched it since) and/or 'phase' (the script's waypoint); repeatable")
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides (JSON values), as for "
                                                                        "stream_probe.py")
     args = p.parse_args(argv)

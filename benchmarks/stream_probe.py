@@ -557,8 +557,8 @@ class OneJointCacla(CaclaAgent):
     added to one joint drawn at random, the others take the actor's own change.  CACLA's rule moves the actor
     the whole way towards the change explored wherever the TD error is positive, so a step towards a change
     explored on all four joints carries the noise of all four, of which only part made it better; with one joint
-    explored, a step moves the actor only where it was tried.  A probe (docs/action.md), not an option of the
-    package."""
+    explored, a step moves the actor's output mostly along the joint tried (the hidden units are shared, so the
+    others move a little too).  A probe (docs/action.md), not an option of the package."""
 
     def __init__(self, n_obs, n_act, config, rng, on: bool):
         super().__init__(n_obs, n_act, config, rng)
@@ -578,8 +578,9 @@ def critic_state(env) -> np.ndarray:
     """What the reward depends on and the actor's 11 inputs do not show, read from the env now: the fingertip
     from the goal (3 values, in 25 cm), the target's displacement since the command (3, in 10 cm), the largest
     displacement of another object so far (in 5 cm), whether an object is off the table, whether the arm has
-    touched the target and another object since the command, whether it touches the target now, how far into
-    the window the step is, and whether the command is met now, as it would be judged."""
+    touched the target and another object since the command, whether it touches the target now, the steps since
+    the window began as a share of a window (above 1 after a changed command, whose window runs a full window
+    from the change), and whether the command is met now, as it would be judged."""
     snap, g, m = env.snapshot(), env.goal, env.memory
     others = np.arange(len(snap.displacement)) != g.target
     return np.concatenate([
@@ -606,6 +607,10 @@ class AsymmetricCacla(CaclaAgent):
 
     def attach(self, env) -> None:
         self.env = env
+
+    def value(self, obs) -> float:
+        """V of the env's state now, whose observation is ``obs``."""
+        return float(self.critic.forward(np.concatenate([obs, critic_state(self.env)]))[0])
 
     def explore(self, obs, rng):
         self._x = np.concatenate([obs, critic_state(self.env)])  # the state the step starts from, as the critic sees it
@@ -654,7 +659,7 @@ class PairedCacla(CaclaAgent):
         self._greedy = None  # (reward, next observation, terminated) of the greedy change from this step's state
 
     def attach(self, env) -> None:
-        self.env, self.twin = env, ICubTableEnv(env.config)
+        self.env, self.twin = env, ICubTableEnv(env.config, vocab=env.vocab)
         self.twin.reset(seed=0)
 
     def explore(self, obs, rng):
@@ -671,10 +676,11 @@ class PairedCacla(CaclaAgent):
         c = self.config
         v = self.value(obs)
         follow = reward + (0.0 if terminated else c.gamma * self.value(next_obs))
-        self.critic.step(obs, np.array([follow - v]), c.critic_lr * self.lr_scale)
         r_g, o_g, term_g = self._greedy
-        greedy = r_g + (0.0 if term_g else c.gamma * self.value(o_g))
-        return follow - v, self.actor_update(obs, action, follow - greedy)
+        greedy = r_g + (0.0 if term_g else c.gamma * self.value(o_g))  # with the same critic as ``follow``
+        self.critic.step(obs, np.array([follow - v]), c.critic_lr * self.lr_scale)
+        self.pair_signal = follow - greedy
+        return follow - v, self.actor_update(obs, action, self.pair_signal)
 
 
 def window_verdicts(agent):
@@ -753,8 +759,8 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
     names = ", ".join("--" + k.replace("_", "-") for k in keys)
     if any(v < 0 for v in values.values()):
         parser.error(f"{names} must be >= 0")
-    if values.get("explore_share", 0) > 1:
-        parser.error("--explore-share must be at most 1")
+    if values.get("explore_share", 0) >= 1:
+        parser.error("--explore-share must be below 1 (at 1 the critic never learns)")
     if sum(bool(v) for v in values.values()) > 1:
         parser.error(f"{names} go one at a time")
     return values

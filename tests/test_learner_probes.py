@@ -225,6 +225,11 @@ def test_the_advantage_probes_script_critic_learns_from_greedy_steps_only_when_i
         before = agent.critic.W2.copy()
         agent.update(obs, np.zeros(4), 1.0, obs, False)
         assert (not np.array_equal(before, agent.critic.W2)) == learns
+    plain, draws = NoisyScript(env, CaclaConfig(), np.random.default_rng(0)), np.random.default_rng(5)
+    plain.explore(obs, draws)
+    same = np.random.default_rng(5)
+    same.standard_normal(4)  # at a share of 1, exploring draws only its noise, as before the option existed
+    assert draws.bit_generator.state == same.bit_generator.state
     greedy = NoisyScript(env, CaclaConfig(), np.random.default_rng(0), 0.0)
     np.testing.assert_array_equal(greedy.explore(obs, np.random.default_rng(1)), greedy.script.act(obs))
     assert not greedy.explored
@@ -296,12 +301,17 @@ def test_a_synced_twin_steps_as_the_env_does_and_the_paired_learner_compares_wit
     obs, _ = env.reset(seed=4, options={"action": "touch", "slot": 1, "arm": "box"})
     agent = PairedCacla(obs.size, 4, CaclaConfig(sigma_start=0.0), np.random.default_rng(0), True)
     agent.attach(env)
-    a = agent.explore(obs, np.random.default_rng(1))  # no noise: the explored change is the greedy one
+    for _ in range(5):
+        a = agent.explore(obs, np.random.default_rng(1))  # no noise: the explored change is the greedy one
+        nxt, r, term, _, info = env.step(a)
+        assert agent._greedy[0] == r and np.array_equal(agent._greedy[1], nxt)
+        td, steps = agent.update(obs, a, r, nxt, term)
+        assert agent.pair_signal == 0.0 and steps == 0 and td != 0.0  # no better than itself, whatever V
+        obs = nxt
+    a = agent.explore(obs, np.random.default_rng(1))
     nxt, r, term, _, info = env.step(a)
-    assert agent._greedy[0] == r and np.array_equal(agent._greedy[1], nxt)
-    weights = agent.actor.W1.copy()
-    agent.update(obs, a, r, nxt, term)
-    np.testing.assert_array_equal(agent.actor.W1, weights)  # no better than itself: no actor step
+    agent.update(obs, a, r + 1.0, nxt, term)  # as if the explored change had paid 1 more than the greedy one
+    assert agent.pair_signal == 1.0
 
 
 def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_inputs_too():
@@ -311,12 +321,19 @@ def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_input
 
     env = ICubTableEnv()
     obs, _ = env.reset(seed=2, options={"action": "push", "slot": 0, "arm": "box"})
-    agent = ScriptInputs(env, CaclaConfig(), np.random.default_rng(0), ("target",), ("paired", True))
-    a = agent.explore(obs, np.random.default_rng(1))
-    r_twin, x_twin, _ = agent.agent._greedy
-    assert x_twin.size == obs.size + 3  # the twin's own fingertip from its target
-    nxt, r, term, _, info = env.step(a)
-    agent.update(obs, info["applied_action"], r, nxt, term)
+    agent = ScriptInputs(env, CaclaConfig(sigma_start=0.0), np.random.default_rng(0), ("target", "phase"),
+                         ("paired", True))
+    phases = set()
+    for _ in range(40):  # no noise: the env takes the twin's change, so both must read the same next inputs
+        a = agent.explore(obs, np.random.default_rng(1))
+        r_twin, x_twin, _ = agent.agent._greedy
+        nxt, r, term, _, info = env.step(a)
+        agent.update(obs, info["applied_action"], r, nxt, term)
+        np.testing.assert_array_equal(x_twin, agent._inputs(nxt))  # the fingertip and the phase, from the twin
+        assert agent.agent.pair_signal == 0.0
+        phases.add(int(x_twin[-6:].argmax()))
+        obs = nxt
+    assert len(phases) >= 2  # the script's plan moved on a waypoint in between
 
 
 def test_one_joint_exploration_changes_one_joint_and_the_actor_steps_only_along_it():

@@ -317,10 +317,17 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script(benchm
     assert phase[0] >= 3 and np.all(np.diff(phase) <= 0) and phase[-1] == len(labeller.script.waypoints) - 1
     np.testing.assert_array_equal(states[0, 11:14], expected)  # the fingertip from the target, in 25 cm
     # ``moved``: the target's displacement since the command, in 10 cm, between the fingertip and the phase
-    assert np.array_equal(extra_inputs(env, labeller.script, ("moved",)),
-                          np.clip((w.object_positions()[env.goal.target] - w.start_positions[env.goal.target]) / 0.1,
-                                  -1.0, 1.0))
-    assert extra_inputs(env, labeller.script, ("target", "moved", "touched", "phase")).size == 3 + 3 + 1 + 6
+    import mujoco
+
+    t = env.goal.target
+    before = extra_inputs(env, labeller.script, ("moved",))  # (the push has barely begun: at most a settling)
+    assert np.all(np.abs(before) < 0.02)
+    w.data.qpos[w._obj_qadr[w.shapes[t]]] += 0.03  # the target slid 3 cm along x
+    mujoco.mj_forward(w.model, w.data)
+    moved = extra_inputs(env, labeller.script, ("moved",))
+    np.testing.assert_allclose(moved - before, [0.3, 0.0, 0.0], atol=1e-6)
+    every = extra_inputs(env, labeller.script, ("target", "moved", "touched", "phase"))
+    assert every.size == 3 + 3 + 1 + 6 and np.array_equal(every[3:6], moved)
     env.memory.ever_touched[:] = False
     assert extra_inputs(env, labeller.script, ("touched",)).tolist() == [0.0]
     env.memory.ever_touched[env.goal.target] = True  # a latch of the touch sense on the commanded object only
