@@ -60,7 +60,8 @@ MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the 
 
 def n_extra_inputs(extras: tuple[str, ...]) -> int:
     """How many values ``extra_inputs`` adds for ``extras``."""
-    return 3 * ("target" in extras) + 3 * ("moved" in extras) + ("touched" in extras) + MAX_WAYPOINTS * ("phase" in extras)
+    return (3 * ("target" in extras) + 3 * ("moved" in extras) + ("touched" in extras)
+            + MAX_WAYPOINTS * ("phase" in extras))
 
 
 def extra_inputs(env, script: ScriptedArm, extras: tuple[str, ...]) -> np.ndarray:
