@@ -19,7 +19,7 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
         [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K
          | --batch N | --explore-share P
-         | --asymmetric | --paired | --one-joint]
+         | --asymmetric | --paired | --paired-threshold K | --one-joint]
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
@@ -54,7 +54,7 @@ from actionwords.world.env import ICubTableEnv
 EXTRAS = ("target", "moved", "touched", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
 IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
-                      "batch", "explore_share", "asymmetric", "paired", "one_joint")
+                      "batch", "explore_share", "asymmetric", "paired", "paired_threshold", "one_joint")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 

@@ -683,6 +683,20 @@ class PairedCacla(CaclaAgent):
         return follow - v, self.actor_update(obs, action, self.pair_signal)
 
 
+class PairedThresholdCacla(PairedCacla):
+    """The paired diagnostic (``PairedCacla``) whose actor steps only where the paired signal stands out from its
+    own spread, above ``k`` times its running root mean square (CACLA+Var's sqrt(var), tracked on it), as
+    ``ThresholdCacla`` does with the TD error: do the confident steps of a good signal still undo a good
+    behaviour?  A diagnostic (docs/action.md), not a learner."""
+
+    def __init__(self, n_obs, n_act, config, rng, k: float):
+        super().__init__(n_obs, n_act, config, rng, True)
+        self.k = float(k)
+
+    def actor_update(self, obs, action, delta: float) -> int:
+        return super().actor_update(obs, action, delta if delta > self.k * math.sqrt(self.var) else -abs(delta))
+
+
 def window_verdicts(agent):
     """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
     (``SuccessImitation``); None for an agent that does not ask."""
@@ -740,6 +754,8 @@ VARIANTS = {
     "one_joint": _switch(OneJointCacla, "explore one joint at a time, drawn at random at each step"),
     "paired": _switch(PairedCacla, "a diagnostic: the actor reads the explored change against the greedy one taken "
                                    "from the same state by a twin of the env"),
+    "paired_threshold": _valued(PairedThresholdCacla, "K", "the paired diagnostic, the actor stepping only where its "
+                                                           "signal is above K times its rms", float),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
                                                      "critic learning from the greedy steps alone", float),
 }

@@ -350,3 +350,12 @@ def test_one_joint_exploration_changes_one_joint_and_the_actor_steps_only_along_
     agent.actor_update(obs, explored, 3.0)
     moved = np.abs(agent.act(obs) - before)
     assert moved[2] > 5 * max(moved[0], moved[1], moved[3])  # towards the change tried, on its joint
+
+
+def test_the_paired_threshold_steps_only_where_the_paired_signal_stands_out():
+    from stream_probe import PairedThresholdCacla
+
+    agent = PairedThresholdCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 2.0)  # var starts at 1: rms 1
+    obs, action = np.full(11, 0.2), np.array([0.9, -0.9, 0.5, -0.5])
+    assert agent.actor_update(obs, action, 1.5) == 0  # better, but not by 2 rms: no step
+    assert agent.actor_update(obs, action, 2.5) >= 3  # above: CACLA+Var's steps
