@@ -80,7 +80,9 @@ class NoisyScript:
         if q_critic:  # an action-value network of the critic's shape reading the state and the change sent
             self.q = MLP(n_obs + 4, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
 
-    schedule = CaclaAgent.schedule  # the exploration and learning rates decayed as the package's agent decays them
+    # the exploration and learning rates decayed, the TD target and the critic's (and R's) steps, as the package's
+    # agent has them
+    schedule, td_target, learn_critic = CaclaAgent.schedule, CaclaAgent.td_target, CaclaAgent.learn_critic
 
     def value(self, obs) -> float:
         return float(self.critic.forward(obs)[0])
@@ -107,15 +109,14 @@ class NoisyScript:
         c = self.config
         if self.sees_state:
             obs, next_obs = self._x, self.view(next_obs)
-        delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - self.value(obs)
+        target = self.td_target(reward, next_obs, terminated)
+        delta = target - self.value(obs)
         if self.explore_share < 1.0 and self.explored:  # the critic learns from the greedy steps alone
             return delta, 0
         if self.q is not None:  # QV-learning (Wiering 2005): Q(s, a) towards r + gamma V(s'), with the critic's V
             x = np.concatenate([obs, action])
-            q_target = reward + (0.0 if terminated else c.gamma * self.value(next_obs))
-            self.q.step(x, np.array([q_target - float(self.q.forward(x)[0])]), c.critic_lr * self.lr_scale)
-        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
-        self.residual.step(obs, np.array([delta - self.expected_delta(obs)]), c.critic_lr * self.lr_scale)
+            self.q.step(x, np.array([target - float(self.q.forward(x)[0])]), c.critic_lr * self.lr_scale)
+        self.learn_critic(obs, delta)
         return delta, 0
 
     def expected_delta(self, obs) -> float:

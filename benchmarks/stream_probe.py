@@ -94,11 +94,9 @@ class CriticReplay(CaclaAgent):
     def update(self, obs, action, reward, next_obs, terminated):
         out = super().update(obs, action, reward, next_obs, terminated)
         self.remember((obs.copy(), float(reward), next_obs.copy(), bool(terminated)))
-        c = self.config
         for i in self._replay_rng.integers(len(self.buffer), size=self.k):
             o, r, o2, term = self.buffer[i]
-            delta = r + (0.0 if term else c.gamma * self.value(o2)) - self.value(o)
-            self.critic.step(o, np.array([delta]), c.critic_lr * self.lr_scale)
+            self.learn_critic(o, self.td_target(r, o2, term) - self.value(o))
         return out
 
 
@@ -112,14 +110,12 @@ class FullReplay(CriticReplay):
     def update(self, obs, action, reward, next_obs, terminated):
         out = CaclaAgent.update(self, obs, action, reward, next_obs, terminated)
         self.remember((obs.copy(), np.array(action, dtype=float), float(reward), next_obs.copy(), bool(terminated)))
-        c = self.config
-        lr = self.lr_scale
         for i in self._replay_rng.integers(len(self.buffer), size=self.k):
             o, a, r, o2, term = self.buffer[i]
-            delta = r + (0.0 if term else c.gamma * self.value(o2)) - self.value(o)
-            self.critic.step(o, np.array([delta]), c.critic_lr * lr)
+            delta = self.td_target(r, o2, term) - self.value(o)
+            self.learn_critic(o, delta)
             if delta > 0.0:
-                self.actor.step(o, a - self.actor.forward(o), c.actor_lr * lr)
+                self.actor.step(o, a - self.actor.forward(o), self.config.actor_lr * self.lr_scale)
         return out
 
 
@@ -331,7 +327,7 @@ class NStepCacla(CaclaAgent):
             ret = r + c.gamma * ret
         o, a, _ = self.pending.pop(0)
         delta = ret - self.value(o)
-        self.critic.step(o, np.array([delta]), c.critic_lr * self.lr_scale)
+        self.learn_critic(o, delta)
         return delta, self.actor_update(o, a, delta)
 
     def flush(self, v_end: float) -> None:
@@ -544,11 +540,9 @@ class GreedyCriticCacla(CaclaAgent):
         return super().explore(obs, rng) if self.explored else self.act(obs)
 
     def update(self, obs, action, reward, next_obs, terminated):
-        c = self.config
-        v = self.value(obs)
-        delta = reward + (0.0 if terminated else c.gamma * self.value(next_obs)) - v
+        delta = self.td_target(reward, next_obs, terminated) - self.value(obs)
         if not self.explored:
-            self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
+            self.learn_critic(obs, delta)
         return delta, self.actor_update(obs, action, delta)
 
 
@@ -621,7 +615,7 @@ class AsymmetricCacla(CaclaAgent):
         x_next = np.concatenate([next_obs, critic_state(self.env)])
         v = float(self.critic.forward(self._x)[0])
         delta = reward + (0.0 if terminated else c.gamma * float(self.critic.forward(x_next)[0])) - v
-        self.critic.step(self._x, np.array([delta]), c.critic_lr * self.lr_scale)
+        self.learn_critic(self._x, delta)
         return delta, self.actor_update(obs, action, delta)
 
 
@@ -673,12 +667,10 @@ class PairedCacla(CaclaAgent):
         return obs
 
     def update(self, obs, action, reward, next_obs, terminated):
-        c = self.config
         v = self.value(obs)
-        follow = reward + (0.0 if terminated else c.gamma * self.value(next_obs))
-        r_g, o_g, term_g = self._greedy
-        greedy = r_g + (0.0 if term_g else c.gamma * self.value(o_g))  # with the same critic as ``follow``
-        self.critic.step(obs, np.array([follow - v]), c.critic_lr * self.lr_scale)
+        follow = self.td_target(reward, next_obs, terminated)
+        greedy = self.td_target(*self._greedy)  # with the same critic as ``follow``
+        self.learn_critic(obs, follow - v)
         self.pair_signal = follow - greedy
         return follow - v, self.actor_update(obs, action, self.pair_signal)
 

@@ -177,17 +177,23 @@ class CaclaAgent:
 
     def update(self, obs, action, reward: float, next_obs, terminated: bool) -> tuple[float, int]:
         """One CACLA step; returns (TD error, number of actor updates made)."""
-        c = self.config
         v = self.value(obs)
-        v_next = 0.0 if terminated else self.value(next_obs)
-        delta = reward + c.gamma * v_next - v
-        if self.residual is None:
-            self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
-            return delta, self.actor_update(obs, action, delta)
-        expected = float(self.residual.forward(obs)[0])
-        self.critic.step(obs, np.array([delta]), c.critic_lr * self.lr_scale)
-        self.residual.step(obs, np.array([delta - expected]), c.critic_lr * self.lr_scale)
-        return delta, self.actor_update(obs, action, delta - expected)
+        delta = self.td_target(reward, next_obs, terminated) - v
+        return delta, self.actor_update(obs, action, delta - self.learn_critic(obs, delta))
+
+    def td_target(self, reward: float, next_obs, terminated: bool) -> float:
+        """r + gamma V(s'), with V(s') = 0 after a terminal step."""
+        return reward + (0.0 if terminated else self.config.gamma * self.value(next_obs))
+
+    def learn_critic(self, obs, delta: float) -> float:
+        """One TD step of the critic at ``obs`` for the TD error ``delta`` (centred: and one of R towards delta);
+        returns the TD error R expected there before its step (0 without R), which the actor's rule takes off."""
+        lr = self.config.critic_lr * self.lr_scale
+        expected = 0.0 if self.residual is None else float(self.residual.forward(obs)[0])
+        self.critic.step(obs, np.array([delta]), lr)
+        if self.residual is not None:
+            self.residual.step(obs, np.array([delta - expected]), lr)
+        return expected
 
     def actor_update(self, obs, action, delta: float) -> int:
         """CACLA's actor rule for the TD error ``delta`` (CACLA+Var: ceil(delta / sqrt(var)) steps towards
@@ -214,9 +220,7 @@ class CaclaAgent:
         """Actor and critic weights in one .npz (``actor_W1`` ... ``critic_b2``, with ``centred`` also
         ``residual_W1`` ...; ``config`` as JSON); atomic."""
         arrays = {f"{name}_{k}": v for name, net in self._nets() for k, v in net.params().items()}
-        config = asdict(self.config)
-        config["centred"] = self.residual is not None  # what the file holds, whatever config a probe swapped in
-        arrays["config"] = np.array(json.dumps(config))
+        arrays["config"] = np.array(json.dumps(asdict(self.config)))
         arrays["shape"] = np.array([self.n_obs, self.n_act])
         arrays["var"] = np.array(self.var)
         write_npz(path, **arrays)
