@@ -564,6 +564,36 @@ class OneJointCacla(CaclaAgent):
         return a
 
 
+class AveragedCacla(CaclaAgent):
+    """CACLA+Var whose greedy actor is a running average of the learning actor's weights (Polyak-Ruppert
+    averaging): after every update each weight of ``average`` moves a share ``tau`` of the way to the actor's,
+    an exponential average over about 1 / tau steps.  Training explores around the learning actor as CACLA's own
+    does; ``act`` and ``hidden`` (the evaluation, the greedy behaviour) read the average.  An online step towards
+    an explored change that was right six times in ten moves the actor's output at random as much as it moves
+    it on; where the final policy jitters about a good one, the average is nearer it.  A probe (docs/action.md),
+    not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, tau: float):
+        super().__init__(n_obs, n_act, config, rng)
+        self.tau = float(tau)
+        self.average = None  # the actor's copy at the first update (so a network written into it first counts)
+
+    def act(self, obs):
+        return (self.actor if self.average is None else self.average).forward(obs)
+
+    def hidden(self, obs):
+        return (self.actor if self.average is None else self.average).hidden(obs)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        if self.average is None:
+            self.average = copy.deepcopy(self.actor)
+        out = super().update(obs, action, reward, next_obs, terminated)
+        live, avg = self.actor.params(), self.average.params()
+        for k, w in avg.items():
+            w += self.tau * (live[k] - w)
+        return out
+
+
 #: how many values ``critic_state`` gives
 N_CRITIC_STATE = 13
 
@@ -748,6 +778,8 @@ VARIANTS = {
                                    "from the same state by a twin of the env"),
     "paired_threshold": _valued(PairedThresholdCacla, "K", "the paired diagnostic, the actor stepping only where its "
                                                            "signal is above K times its rms", float),
+    "average": _valued(AveragedCacla, "TAU", "the greedy actor is a running average of the actor's weights, each "
+                                             "moving a share TAU of the way at every step", float),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
                                                      "critic learning from the greedy steps alone", float),
 }

@@ -359,3 +359,23 @@ def test_the_paired_threshold_steps_only_where_the_paired_signal_stands_out():
     obs, action = np.full(11, 0.2), np.array([0.9, -0.9, 0.5, -0.5])
     assert agent.actor_update(obs, action, 1.5) == 0  # better, but not by 2 rms: no step
     assert agent.actor_update(obs, action, 2.5) >= 3  # above: CACLA+Var's steps
+
+
+def test_the_averaged_actor_acts_with_a_running_average_of_the_learning_actors_weights():
+    from stream_probe import AveragedCacla
+
+    agent = AveragedCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.25)
+    obs, nxt = np.full(11, 0.2), np.full(11, -0.1)
+    agent.actor.params()["b2"][...] = 0.5  # written in before learning (as a fitted actor is): the average starts there
+    start = {k: v.copy() for k, v in agent.actor.params().items()}
+    assert np.array_equal(agent.act(obs), agent.actor.forward(obs))  # no update yet: the actor itself
+    agent.update(obs, np.array([0.9, -0.9, 0.5, -0.5]), 10.0, nxt, False)  # a large reward: the actor steps
+    live, avg = agent.actor.params(), agent.average.params()
+    for k in live:
+        assert np.allclose(avg[k], start[k] + 0.25 * (live[k] - start[k]))  # a quarter of the way
+    assert not np.allclose(agent.act(obs), agent.actor.forward(obs))
+    assert np.array_equal(agent.act(obs), agent.average.forward(obs))
+    assert np.array_equal(agent.hidden(obs), agent.average.hidden(obs))
+    assert np.array_equal(agent.explore(obs, np.random.default_rng(1)),
+                          np.clip(agent.actor.forward(obs) + agent.sigma * np.random.default_rng(1).standard_normal(4),
+                                  -1, 1))  # training explores around the learning actor
