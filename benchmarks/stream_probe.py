@@ -594,6 +594,21 @@ class AveragedCacla(CaclaAgent):
         return out
 
 
+class ScaledRewardCacla(CaclaAgent):
+    """CACLA+Var learning from the reward times ``scale``.  The critic's output is linear, so a scaled reward scales
+    its targets and its output layer's steps alike, but the steps backpropagated into its tanh hidden layer grow with
+    the TD error's size: at the stream's rewards (a step's terms reach 5 to 10, a window's return hundreds) one TD
+    step moves the hidden units far.  The actor's rule is scale-free (CACLA+Var steps by delta / sqrt(var)).  A probe
+    (docs/action.md), not an option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, scale: float):
+        super().__init__(n_obs, n_act, config, rng)
+        self.scale = float(scale)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        return super().update(obs, action, self.scale * reward, next_obs, terminated)
+
+
 #: how many values ``critic_state`` gives
 N_CRITIC_STATE = 13
 
@@ -780,6 +795,7 @@ VARIANTS = {
                                                            "signal is above K times its rms", float),
     "average": _valued(AveragedCacla, "TAU", "the greedy actor is a running average of the actor's weights, each "
                                              "moving a share TAU of the way at every step", float),
+    "reward_scale": _valued(ScaledRewardCacla, "C", "the learner reads the reward times C", float),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
                                                      "critic learning from the greedy steps alone", float),
 }

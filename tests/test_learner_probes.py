@@ -379,3 +379,13 @@ def test_the_averaged_actor_acts_with_a_running_average_of_the_learning_actors_w
     assert np.array_equal(agent.explore(obs, np.random.default_rng(1)),
                           np.clip(agent.actor.forward(obs) + agent.sigma * np.random.default_rng(1).standard_normal(4),
                                   -1, 1))  # training explores around the learning actor
+
+
+def test_the_scaled_reward_learner_learns_from_the_reward_times_its_scale():
+    from stream_probe import ScaledRewardCacla
+
+    obs, nxt, action = np.full(11, 0.2), np.full(11, -0.1), np.array([0.9, -0.9, 0.5, -0.5])
+    scaled = ScaledRewardCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.1)
+    plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
+    assert scaled.update(obs, action, 10.0, nxt, False) == plain.update(obs, action, 1.0, nxt, False)
+    assert np.array_equal(scaled.critic.W1, plain.critic.W1) and np.array_equal(scaled.actor.W1, plain.actor.W1)
