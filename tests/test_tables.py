@@ -470,3 +470,23 @@ def test_the_fitted_network_goes_on_as_cacla_actor_as_it_is(benchmarks_on_path):
     assert net.W1[0, 0] != agent.agent.actor.W1[0, 0]  # ... not the fitted network itself
     with pytest.raises(ValueError, match="actor's size"):
         as_cacla_actor(env, cfg, MLP(17, 8, 4, np.random.default_rng(5), bounded=True, init_scale=0.3), ("phase",), 0)
+
+
+def test_probe_forest_means_each_probe_over_its_seeds_and_counts_those_inside_the_baselines_range(tmp_path):
+    lines = [{"probe": "base2", "seed": s, "overall": o, "point": 0.5, "touch": 0.1, "push": 0.2}
+             for s, o in ((0, 0.30), (1, 0.34))]
+    lines += [{"probe": "vA", "variant": "+ a change", "seed": s, "overall": o, "point": 0.6, "touch": t, "push": 0.1}
+              for s, o, t in ((0, 0.50, 0.0), (1, 0.60, 0.1), (2, 0.70, 0.2))]
+    lines += [{"probe": "vB", "variant": "+ a diagnostic, not a learner", "seed": 0, "overall": 0.32, "point": 0.5,
+               "touch": 0.2, "push": 0.2}]
+    f = tmp_path / "probes.jsonl"
+    f.write_text("".join(json.dumps(d) + "\n" for d in lines))
+    png = tmp_path / "forest.png"
+    out = run("probe_forest.py", f, "--png", png)
+    assert out.returncode == 0, out.stderr
+    assert "| vA | 3 | 0.600 | 0.60 | 0.10 | 0.10 |" in out.stdout  # the seeds' means
+    assert out.stdout.index("| vA ") < out.stdout.index("| vB (diagnostic) | 1 | 0.320 ")  # best first
+    assert "inside base2's range of seeds (0.300-0.340): 2, above it: 1, best mean 0.600 (vA)" in out.stdout
+    assert png.stat().st_size > 10_000
+    bad = run("probe_forest.py", f, "--baseline", "nobody")
+    assert bad.returncode == 2 and "no probe named 'nobody'" in bad.stderr
