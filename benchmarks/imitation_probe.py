@@ -38,8 +38,8 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import (VARIANTS, WrappedAgent, add_variant_options, chosen_variant, evaluate, hook_new_command,
-                          parse_overrides, window_verdicts)
+from stream_probe import (VARIANTS, Checkpoints, WrappedAgent, add_variant_options, checkpoint_figures, chosen_variant,
+                          evaluate, hook_new_command, parse_overrides, window_verdicts)
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -333,6 +333,9 @@ def main(argv=None) -> int:
                         "it is given?)")
     p.add_argument("--critic-first", action="store_true",
                    help="dagger+cacla: the critic first learns the fitted actor's values, the actor held still")
+    p.add_argument("--checkpoints", type=int, default=0, metavar="K",
+                   help="dagger+cacla: also measure the greedy actor at K points of CACLA's training and before it "
+                        "(CACLA's own rule; the trained actor's figures are unchanged)")
     add_variant_options(p, IMITATION_VARIANTS)
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
@@ -347,12 +350,16 @@ def main(argv=None) -> int:
     extras = tuple(e for e in EXTRAS if e in args.extra)
     if args.critic_first and args.learner != "dagger+cacla":
         p.error("--critic-first goes with --learner dagger+cacla")
+    if args.checkpoints < 0 or (args.checkpoints and args.learner != "dagger+cacla"):
+        p.error("--checkpoints K (K >= 0) goes with --learner dagger+cacla")
     if args.critic_first and (args.imitate_successes or args.imitate_greedy_successes):
         p.error("--critic-first and --imitate-successes do not go together (the critic's phase judges no window)")
     chosen = [(k, v) for k, v in chosen_variant(p, args, IMITATION_VARIANTS).items() if v]
     if chosen and args.learner == "dagger":
         p.error("the learner variants go with --learner cacla or dagger+cacla")
     variant = chosen[0] if chosen else None
+    if args.checkpoints and variant:
+        p.error("--checkpoints goes with CACLA's own rule (no learner variant)")
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
                    if getattr(args, k) != p.get_default(k)]
@@ -395,7 +402,7 @@ def main(argv=None) -> int:
         if args.recurrent:
             p.error("--learner dagger+cacla takes the feedforward network (leave out --recurrent)")
         metrics = {"fitted": metrics, **go_on_by_reward(env, cfg, net.net, extras, args.seed, args.critic_first,
-                                                             variant)}
+                                                             variant, args.checkpoints)}
     env.close()
     print(json.dumps({"probe": "imitation", "seed": args.seed, "fit_s": round(fit_s, 1), **metrics,
                       "rounds": rounds, "over": {"rounds": args.rounds, "commands": args.commands,
@@ -408,10 +415,14 @@ def main(argv=None) -> int:
     return 0
 
 
-def train(env, agent: ScriptInputs, plan, scenes, rng, protocol) -> None:
+def train(env, agent: ScriptInputs, plan, scenes, rng, protocol, checkpoints: int = 0) -> Checkpoints | None:
     """``stream.train_stream`` of ``agent``, its learner told each window's verdict if it asks for it
-    (``stream_probe.SuccessImitation``)."""
-    S.train_stream(env, agent, plan, scenes, rng, protocol, progress=window_verdicts(agent.agent))
+    (``stream_probe.SuccessImitation``); with ``checkpoints`` K > 0, the actor's weights at K points of the plan."""
+    progress = window_verdicts(agent.agent)
+    if checkpoints:
+        progress = Checkpoints(agent.agent.actor, len(plan), checkpoints, progress)
+    S.train_stream(env, agent, plan, scenes, rng, protocol, progress=progress)
+    return progress if checkpoints else None
 
 
 def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int,
@@ -427,10 +438,11 @@ def as_cacla_actor(env, cfg, net: MLP, extras: tuple[str, ...], seed: int,
 
 
 def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, critic_first: bool = False,
-                    variant: tuple[str, object] | None = None) -> dict:
+                    variant: tuple[str, object] | None = None, checkpoints: int = 0) -> dict:
     """The fitted network as the actor of a CACLA agent (a fresh critic), trained by reward on the probe's default
     plan and stream, then evaluated as the probe evaluates.  With ``critic_first``, the critic first learns the
-    fitted actor's values on a plan of the same length, the actor held still (its learning rate 0)."""
+    fitted actor's values on a plan of the same length, the actor held still (its learning rate 0).  With
+    ``checkpoints`` K > 0, also ``curve``: the greedy actor measured at K points of that training and before it."""
     agent = as_cacla_actor(env, cfg, net, extras, seed, variant)
     scenes = all_scenes()
     if critic_first:
@@ -440,9 +452,11 @@ def go_on_by_reward(env, cfg, net: MLP, extras: tuple[str, ...], seed: int, crit
         S.train_stream(env, agent, plan, scenes, component_rng(seed, "critic.train"), cfg.protocol)
         agent.agent.config = config
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol)
+    saved = train(env, agent, plan, scenes, component_rng(seed, "cacla.train"), cfg.protocol, checkpoints)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     metrics.pop("chain_results")
+    if saved is not None:  # after the trained actor's own figures, so they are those of a run without checkpoints
+        metrics["curve"] = saved.curve(lambda: checkpoint_figures(env, agent, seed, cfg.protocol))
     return metrics
 
 

@@ -742,6 +742,47 @@ def window_verdicts(agent):
     return lambda record: agent.window_done(record["success"])
 
 
+class Checkpoints:
+    """Copies of an actor's weights at ``k`` evenly spaced points of a training plan of ``n`` commands (and before
+    it), for a learning curve of the greedy actor measured after training, so the training itself is untouched.
+    As ``stream.train_stream``'s ``progress`` it counts the commands trained (then calls ``then``, if given);
+    ``curve`` writes each copy into the actor in turn, measures it, and puts the trained weights back."""
+
+    def __init__(self, actor: MLP, n: int, k: int, then=None):
+        self.actor, self.then, self.done = actor, then, 0
+        self.at = sorted({round(n * i / k) for i in range(1, k + 1)})
+        self.saved = [(0, self._copy())]
+
+    def _copy(self) -> dict:
+        return {name: w.copy() for name, w in self.actor.params().items()}
+
+    def __call__(self, record) -> None:
+        self.done += 1
+        if self.done in self.at:
+            self.saved.append((self.done, self._copy()))
+        if self.then is not None:
+            self.then(record)
+
+    def curve(self, measure) -> list[dict]:
+        """``[{"commands": n, **measure()}, ...]`` for each copy, the trained weights restored after."""
+        trained, out = self._copy(), []
+        try:
+            for n, weights in self.saved:
+                for name, w in self.actor.params().items():
+                    w[...] = weights[name]
+                out.append({"commands": n, **measure()})
+        finally:
+            for name, w in self.actor.params().items():
+                w[...] = trained[name]
+        return out
+
+
+def checkpoint_figures(env, agent, seed: int, protocol) -> dict:
+    """The probe's evaluation, cut to what a learning curve shows (overall and by verb)."""
+    m = evaluate(env, agent, seed, protocol)
+    return {k: m[k] for k in ("overall", *env.vocab.actions)}
+
+
 def learn_commanded(env) -> None:
     """Make ``env``'s ``applied_action`` the change commanded before the speed governor (``env.max_hand_step``)
     scaled it down (``info["governor_scale"]``), joint limits applied, so that the actor learns the movement it
@@ -822,9 +863,11 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
     return values
 
 
-def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant):
+def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
+                **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
-    at most one of ``VARIANTS``'s options, non-zero."""
+    at most one of ``VARIANTS``'s options, non-zero.  With ``checkpoints`` K > 0 (CACLA's own rule only) the agent's
+    ``checkpoints`` holds its actor's weights at K points of the plan (``Checkpoints``)."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     if commanded:
@@ -849,7 +892,12 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
-    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr, progress=window_verdicts(agent))
+    progress = window_verdicts(agent)
+    if checkpoints:
+        if per_verb or chosen is not None:
+            raise ValueError("checkpoints go with CACLA's own rule (no learner variant, one actor)")
+        progress = agent.checkpoints = Checkpoints(agent.actor, len(plan), checkpoints, progress)
+    S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr, progress=progress)
     return cfg, env, agent, time.time() - t0
 
 
@@ -891,9 +939,12 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
     return overrides
 
 
-def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, **variant) -> dict:
-    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, **variant)
+def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
+          **variant) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, checkpoints, **variant)
     metrics = evaluate(env, agent, seed, cfg.protocol)
+    if checkpoints:  # after the trained actor's own figures, so they are those of a run without checkpoints
+        metrics["curve"] = agent.checkpoints.curve(lambda: checkpoint_figures(env, agent, seed, cfg.protocol))
     env.close()
     metrics.pop("chain_results")
     return {"seed": seed, "train_s": round(train_s, 1), **metrics,
@@ -910,15 +961,21 @@ def main(argv=None) -> int:
                    help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
     p.add_argument("--learn-commanded", action="store_true",
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
+    p.add_argument("--checkpoints", type=int, default=0, metavar="K",
+                   help="also measure the greedy actor at K evenly spaced points of training and before it, after "
+                        "training, as 'curve' (CACLA's own rule; the trained actor's figures are unchanged)")
     add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
+    if args.checkpoints < 0:
+        p.error("--checkpoints must be >= 0")
     if not args.critic_lambda < 1.0:
         p.error("--critic-lambda must be in [0, 1)")
     overrides = parse_overrides(p, args.overrides)
     try:
         variant = chosen_variant(p, args, VARIANTS)
-        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, **variant)))
+        print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, args.checkpoints,
+                               **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2

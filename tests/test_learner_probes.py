@@ -389,3 +389,30 @@ def test_the_scaled_reward_learner_learns_from_the_reward_times_its_scale():
     plain = CaclaAgent(11, 4, CaclaConfig(), np.random.default_rng(0))
     assert scaled.update(obs, action, 10.0, nxt, False) == plain.update(obs, action, 1.0, nxt, False)
     assert np.array_equal(scaled.critic.W1, plain.critic.W1) and np.array_equal(scaled.actor.W1, plain.actor.W1)
+
+
+def test_checkpoints_copy_the_actor_at_even_points_of_the_plan_and_measure_each_after_training():
+    from stream_probe import Checkpoints
+
+    from actionwords.cacla import MLP
+
+    actor = MLP(3, 4, 2, np.random.default_rng(0), bounded=True, init_scale=0.3)
+    told = []
+    saved = Checkpoints(actor, 10, 4, then=told.append)
+    assert saved.at == [2, 5, 8, 10]  # round(10 i / 4), i = 1..4
+    for i in range(10):
+        actor.b2[...] = i + 1  # the weights after the (i + 1)-th command
+        saved({"command": i})
+    assert told == [{"command": i} for i in range(10)]  # the progress it wraps still hears every command
+    trained = actor.b2.copy()
+    curve = saved.curve(lambda: {"b2": float(actor.b2[0])})
+    assert curve == [{"commands": 0, "b2": 0.0}, {"commands": 2, "b2": 2.0}, {"commands": 5, "b2": 5.0},
+                     {"commands": 8, "b2": 8.0}, {"commands": 10, "b2": 10.0}]
+    assert np.array_equal(actor.b2, trained)  # the trained weights are back
+
+
+def test_the_probe_refuses_checkpoints_with_a_learner_variant():
+    from stream_probe import train_agent
+
+    with pytest.raises(ValueError, match="checkpoints go with CACLA's own rule"):
+        train_agent(0, {"cacla.episodes_per_slot": 1}, checkpoints=2, average=0.01)
