@@ -54,7 +54,7 @@ from actionwords.world.env import ICubTableEnv
 EXTRAS = ("target", "moved", "touched", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
 IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
-                      "batch", "explore_share", "asymmetric", "paired", "paired_threshold", "one_joint", "average")
+                      "batch", "explore_share", "asymmetric", "paired", "paired_threshold", "one_joint", "average", "output_step")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 
@@ -335,7 +335,7 @@ def main(argv=None) -> int:
                    help="dagger+cacla: the critic first learns the fitted actor's values, the actor held still")
     p.add_argument("--checkpoints", type=int, default=0, metavar="K",
                    help="dagger+cacla: also measure the greedy actor at K points of CACLA's training and before it "
-                        "(CACLA's own rule; the trained actor's figures are unchanged)")
+                        "(a learner that acts as CACLA's does; the trained actor's figures are unchanged)")
     add_variant_options(p, IMITATION_VARIANTS)
     p.add_argument("--extra", action="append", default=[], choices=EXTRAS,
                    help="more inputs than the actor's: 'target' (the fingertip relative to the commanded object, "
@@ -358,8 +358,8 @@ def main(argv=None) -> int:
     if chosen and args.learner == "dagger":
         p.error("the learner variants go with --learner cacla or dagger+cacla")
     variant = chosen[0] if chosen else None
-    if args.checkpoints and variant:
-        p.error("--checkpoints goes with CACLA's own rule (no learner variant)")
+    if args.checkpoints and variant and VARIANTS[variant[0]][0].act is not CaclaAgent.act:
+        p.error(f"--checkpoints does not go with --{variant[0].replace('_', '-')} (its actor acts otherwise)")
     if args.learner == "cacla":
         fitting = [f"--{k}" for k in ("rounds", "commands", "epochs", "hidden", "recurrent")
                    if getattr(args, k) != p.get_default(k)]

@@ -742,6 +742,44 @@ def window_verdicts(agent):
     return lambda record: agent.window_done(record["success"])
 
 
+class OutputStepCacla(CaclaAgent):
+    """CACLA+Var whose every actor step moves the actor's output at the state a share ``eta`` (times the schedule's
+    rate factor) of the way towards the explored change, to first order, whatever the gradient's size there: the
+    learning rate of each step is eta |e|^2 / (e' D K D e), e the output error, D = diag(1 - y^2) the output tanh's
+    slope and K = (|h|^2 + 1) I + (|x|^2 + 1) W2 diag((1 - h^2)^2) W2' the network's kernel at x (the parameters'
+    Jacobian times its transpose).  With a fixed rate the output moves by rate x that kernel, which at CACLA's 0.05
+    can carry it most of the way to a change that was better only by chance.  A probe (docs/action.md), not an
+    option of the package."""
+
+    def __init__(self, n_obs, n_act, config, rng, eta: float):
+        super().__init__(n_obs, n_act, config, rng)
+        self.eta = float(eta)
+
+    def rate(self, obs, err) -> float:
+        """The learning rate at which one step at ``obs`` moves the output a share eta of ``err`` (first order)."""
+        net = self.actor
+        h = np.tanh(net.W1 @ obs + net.b1)
+        y = np.tanh(net.W2 @ h + net.b2)
+        d = 1.0 - y * y
+        w = net.W2 * (1.0 - h * h)
+        kernel = (h @ h + 1.0) * np.eye(len(y)) + (obs @ obs + 1.0) * (w @ w.T)
+        de = d * err
+        moved = float(de @ kernel @ de)
+        return self.eta * self.lr_scale * float(err @ err) / moved if moved > 0.0 else 0.0
+
+    def actor_update(self, obs, action, delta: float) -> int:
+        c = self.config
+        n_updates = 0
+        if delta > 0.0:
+            n_updates = int(math.ceil(delta / math.sqrt(self.var))) if c.variance_scaled else 1
+            for _ in range(n_updates):
+                err = action - self.actor.forward(obs)
+                self.actor.step(obs, err, self.rate(obs, err))
+        if c.variance_scaled:
+            self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
+        return n_updates
+
+
 class Checkpoints:
     """Copies of an actor's weights at ``k`` evenly spaced points of a training plan of ``n`` commands (and before
     it), for a learning curve of the greedy actor measured after training, so the training itself is untouched.
@@ -837,6 +875,8 @@ VARIANTS = {
     "average": _valued(AveragedCacla, "TAU", "the greedy actor is a running average of the actor's weights, each "
                                              "moving a share TAU of the way at every step", float),
     "reward_scale": _valued(ScaledRewardCacla, "C", "the learner reads the reward times C", float),
+    "output_step": _valued(OutputStepCacla, "ETA", "each actor step moves the actor's output at the state a share ETA "
+                                                   "of the way to the explored change", float),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "
                                                      "critic learning from the greedy steps alone", float),
 }
@@ -894,8 +934,8 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     progress = window_verdicts(agent)
     if checkpoints:
-        if per_verb or chosen is not None:
-            raise ValueError("checkpoints go with CACLA's own rule (no learner variant, one actor)")
+        if per_verb or type(agent).act is not CaclaAgent.act:
+            raise ValueError("checkpoints go with one actor that acts as CACLA's does (not with this learner variant)")
         progress = agent.checkpoints = Checkpoints(agent.actor, len(plan), checkpoints, progress)
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr, progress=progress)
     return cfg, env, agent, time.time() - t0

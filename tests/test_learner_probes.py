@@ -414,5 +414,19 @@ def test_checkpoints_copy_the_actor_at_even_points_of_the_plan_and_measure_each_
 def test_the_probe_refuses_checkpoints_with_a_learner_variant():
     from stream_probe import train_agent
 
-    with pytest.raises(ValueError, match="checkpoints go with CACLA's own rule"):
+    with pytest.raises(ValueError, match="checkpoints go with one actor that acts as CACLA"):
         train_agent(0, {"cacla.episodes_per_slot": 1}, checkpoints=2, average=0.01)
+
+
+def test_the_output_step_learner_moves_the_output_a_set_share_of_the_way_whatever_the_gradient():
+    from stream_probe import OutputStepCacla
+
+    obs, action = np.full(11, 0.3), np.array([0.9, -0.9, 0.5, -0.5])
+    for scale in (0.3, 1.0):  # larger weights, larger gradients (and outputs near saturation): the same share
+        agent = OutputStepCacla(11, 4, CaclaConfig(init_scale=scale), np.random.default_rng(0), 0.01)
+        before = agent.act(obs)
+        assert agent.actor_update(obs, action, 0.5) == 1  # delta / sqrt(var) = 0.5: one step
+        moved = agent.act(obs) - before
+        share = moved @ (action - before) / ((action - before) @ (action - before))
+        assert share == pytest.approx(0.01, rel=0.05)  # to first order: exactly
+        assert agent.actor_update(obs, action, -1.0) == 0  # delta <= 0: no step

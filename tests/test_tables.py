@@ -490,3 +490,24 @@ def test_probe_forest_means_each_probe_over_its_seeds_and_counts_those_inside_th
     assert png.stat().st_size > 10_000
     bad = run("probe_forest.py", f, "--baseline", "nobody")
     assert bad.returncode == 2 and "no probe named 'nobody'" in bad.stderr
+
+
+def test_checkpoint_curves_average_each_starts_seeds_at_each_checkpoint(tmp_path):
+    def line(start, seed, values):
+        return {"start": start, "seed": seed, "curve": [
+            {"commands": n, "overall": v, "point": v, "touch": v / 2, "push": 0.0} for n, v in zip((0, 300, 600), values)]}
+
+    lines = [line("from scratch", 0, (0.0, 0.2, 0.3)), line("from scratch", 1, (0.0, 0.4, 0.3)),
+             line("from the fitted actor", 0, (0.9, 0.5, 0.3))]
+    f = tmp_path / "curves.jsonl"
+    f.write_text("".join(json.dumps(d) + "\n" for d in lines))
+    png = tmp_path / "curves.png"
+    out = run("checkpoint_curves.py", f, "--png", png)
+    assert out.returncode == 0, out.stderr
+    assert "from scratch (2 seeds): 0: 0.00 (0.00/0.00/0.00), 300: 0.30 (0.30/0.15/0.00), 600: 0.30" in out.stdout
+    assert "from the fitted actor (1 seeds): 0: 0.90 (0.90/0.45/0.00)" in out.stdout
+    assert png.stat().st_size > 10_000
+    lines.append({"start": "from scratch", "seed": 2, "curve": lines[0]["curve"][:2]})
+    f.write_text("".join(json.dumps(d) + "\n" for d in lines))
+    bad = run("checkpoint_curves.py", f)
+    assert bad.returncode == 2 and "different checkpoints" in bad.stderr
