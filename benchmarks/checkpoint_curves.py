@@ -1,6 +1,7 @@
 """Learning curves of the greedy actor from runs with ``--checkpoints``: success against commands trained.
 
-    python benchmarks/checkpoint_curves.py benchmarks/results/checkpoint-curves.jsonl --png docs/img/checkpoint_curves.png
+    python benchmarks/checkpoint_curves.py benchmarks/results/checkpoint-curves.jsonl \
+        --png docs/img/checkpoint_curves.png
 
 Reads a results file whose lines are ``stream_probe.py --checkpoints K`` or ``imitation_probe.py --learner
 dagger+cacla --checkpoints K`` lines, each with a ``start`` label (how the actor began: "from scratch", "from the

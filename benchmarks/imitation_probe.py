@@ -54,7 +54,8 @@ from actionwords.world.env import ICubTableEnv
 EXTRAS = ("target", "moved", "touched", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
 IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
-                      "batch", "explore_share", "asymmetric", "paired", "paired_threshold", "one_joint", "average", "output_step")
+                      "batch", "explore_share", "asymmetric", "paired", "paired_threshold", "one_joint", "average",
+                      "output_step")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 

@@ -906,8 +906,8 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
                 **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
-    at most one of ``VARIANTS``'s options, non-zero.  With ``checkpoints`` K > 0 (CACLA's own rule only) the agent's
-    ``checkpoints`` holds its actor's weights at K points of the plan (``Checkpoints``)."""
+    at most one of ``VARIANTS``'s options, non-zero.  With ``checkpoints`` K > 0 (one actor that acts as CACLA's
+    does) the agent's ``checkpoints`` holds its actor's weights at K points of the plan (``Checkpoints``)."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
     env = ICubTableEnv(cfg.env)
     if commanded:
@@ -1003,7 +1003,8 @@ def main(argv=None) -> int:
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
     p.add_argument("--checkpoints", type=int, default=0, metavar="K",
                    help="also measure the greedy actor at K evenly spaced points of training and before it, after "
-                        "training, as 'curve' (CACLA's own rule; the trained actor's figures are unchanged)")
+                        "training, as 'curve' (a learner that acts as CACLA's does; the trained actor's figures "
+                        "are unchanged)")
     add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)

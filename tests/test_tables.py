@@ -494,8 +494,8 @@ def test_probe_forest_means_each_probe_over_its_seeds_and_counts_those_inside_th
 
 def test_checkpoint_curves_average_each_starts_seeds_at_each_checkpoint(tmp_path):
     def line(start, seed, values):
-        return {"start": start, "seed": seed, "curve": [
-            {"commands": n, "overall": v, "point": v, "touch": v / 2, "push": 0.0} for n, v in zip((0, 300, 600), values)]}
+        return {"start": start, "seed": seed, "curve": [{"commands": n, "overall": v, "point": v, "touch": v / 2,
+                                                          "push": 0.0} for n, v in zip((0, 300, 600), values)]}
 
     lines = [line("from scratch", 0, (0.0, 0.2, 0.3)), line("from scratch", 1, (0.0, 0.4, 0.3)),
              line("from the fitted actor", 0, (0.9, 0.5, 0.3))]
