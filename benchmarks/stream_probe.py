@@ -734,6 +734,50 @@ class PairedThresholdCacla(PairedCacla):
         return super().actor_update(obs, action, delta if delta > self.k * math.sqrt(self.var) else -abs(delta))
 
 
+class OracleCacla(PairedCacla):
+    """A diagnostic, not a learner an arm could use: CACLA+Var whose actor reads, in place of the TD error, the
+    true advantage of the explored change over its own greedy change at the state, measured in the simulator.  Two
+    twins of the env (``sync_twin``) start from the state; one takes the explored change, the other the greedy
+    one, and each then follows the greedy actor for ``horizon`` more steps or to the window's end.  The actor's
+    signal is the difference of their discounted returns (gamma^k r_k; at the default gamma 0.7 and 15 steps the
+    rest weighs gamma^16 = 0.003).  No critic enters it (the critic still learns by TD(0), unused).  Would CACLA's
+    rule learn the task were its signal the truth?  An arm in the world cannot try two futures from one state; the
+    simulator can.  The agent's own env only (no ``imitation_probe`` extra inputs)."""
+
+    def __init__(self, n_obs, n_act, config, rng, horizon: int):
+        super().__init__(n_obs, n_act, config, rng, True)
+        self.horizon = int(horizon)
+        self.twin2 = None
+        self.oracle = 0.0
+
+    def attach(self, env) -> None:
+        super().attach(env)
+        self.twin2 = ICubTableEnv(env.config, vocab=env.vocab)
+        self.twin2.reset(seed=0)
+
+    def future(self, twin, change) -> float:
+        """The discounted return of ``change`` from the env's state, then the greedy actor, in ``twin``."""
+        sync_twin(twin, self.env)
+        obs, g, disc = None, 0.0, 1.0
+        for k in range(self.horizon + 1):
+            obs, r, terminated, truncated, _ = twin.step(change if k == 0 else self.act(obs))
+            g += disc * r
+            disc *= self.config.gamma
+            if terminated or truncated:
+                break
+        return g
+
+    def explore(self, obs, rng):
+        a = CaclaAgent.explore(self, obs, rng)
+        self.oracle = self.future(self.twin, a) - self.future(self.twin2, self.act(obs))
+        return a
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        delta = self.td_target(reward, next_obs, terminated) - self.value(obs)
+        self.learn_critic(obs, delta)
+        return delta, self.actor_update(obs, action, self.oracle)
+
+
 def window_verdicts(agent):
     """``stream.train_stream``'s ``progress`` for ``agent``: its ``window_done`` told each training window's verdict
     (``SuccessImitation``); None for an agent that does not ask."""
@@ -875,6 +919,8 @@ VARIANTS = {
     "average": _valued(AveragedCacla, "TAU", "the greedy actor is a running average of the actor's weights, each "
                                              "moving a share TAU of the way at every step", float),
     "reward_scale": _valued(ScaledRewardCacla, "C", "the learner reads the reward times C", float),
+    "oracle": _valued(OracleCacla, "H", "a diagnostic: the actor reads the true advantage of the explored change over "
+                                        "the greedy one, twins of the env following the actor H steps"),
     "output_step": _valued(OutputStepCacla, "ETA", "each actor step moves the actor's output at the state a share ETA "
                                                    "of the way to the explored change", float),
     "explore_share": _valued(GreedyCriticCacla, "P", "explore at a share P of the steps, greedy at the others, the "

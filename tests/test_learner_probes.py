@@ -2,6 +2,8 @@
 threshold on the TD error, the coin control, self-imitation, the batch learner, the greedy critic, and
 advantage_probe.py's twins and its script's critic."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -430,3 +432,33 @@ def test_the_output_step_learner_moves_the_output_a_set_share_of_the_way_whateve
         share = moved @ (action - before) / ((action - before) @ (action - before))
         assert share == pytest.approx(0.01, rel=0.05)  # to first order: exactly
         assert agent.actor_update(obs, action, -1.0) == 0  # delta <= 0: no step
+
+
+def test_the_oracle_learner_reads_the_difference_of_two_twins_discounted_futures():
+    from stream_probe import OracleCacla, sync_twin
+
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=3)
+    agent = OracleCacla(env.observation_space.shape[0], 4, CaclaConfig(), np.random.default_rng(0), 3)
+    agent.attach(env)
+    a = agent.explore(obs, np.random.default_rng(1))
+    # the same by hand: a fresh twin from the env's state, 1 + 3 steps each, discounted at gamma
+    twin = ICubTableEnv()
+    twin.reset(seed=0)
+
+    def future(change):
+        sync_twin(twin, env)
+        o, g = None, 0.0
+        for k in range(4):
+            o, r, *_ = twin.step(change if k == 0 else agent.act(o))
+            g += agent.config.gamma ** k * r
+        return g
+
+    assert agent.oracle == future(a) - future(agent.act(obs))
+    assert agent.oracle != 0.0
+    obs2, r, term, _, info = env.step(a)  # the env itself never moved before its own step
+    delta, n = agent.update(obs, info["applied_action"], r, obs2, term)
+    assert n == (math.ceil(agent.oracle) if agent.oracle > 0 else 0)  # var starts at 1: ceil(signal) steps
+    env.close()
