@@ -738,32 +738,40 @@ class OracleCacla(PairedCacla):
     """A diagnostic, not a learner an arm could use: CACLA+Var whose actor reads, in place of the TD error, the
     true advantage of the explored change over its own greedy change at the state, measured in the simulator.  Two
     twins of the env (``sync_twin``) start from the state; one takes the explored change, the other the greedy
-    one, and each then follows the greedy actor for ``horizon`` more steps or to the window's end.  The actor's
-    signal is the difference of their discounted returns (gamma^k r_k; at the default gamma 0.7 and 15 steps the
-    rest weighs gamma^16 = 0.003).  No critic enters it (the critic still learns by TD(0), unused).  Would CACLA's
-    rule learn the task were its signal the truth?  An arm in the world cannot try two futures from one state; the
-    simulator can.  The agent's own env only (no ``imitation_probe`` extra inputs)."""
+    one, and each then follows the greedy actor for ``horizon`` more steps or to the end of the command's window
+    (``window_end``, set at each command: a changed command's window runs a full window from the change).  The
+    twins know only the command given so far: before a change they go on with the old one.  The actor's signal is
+    the difference of their discounted returns (gamma^k r_k; at the default gamma 0.7 and 15 steps the rest weighs
+    gamma^16 = 0.003).  No critic enters it (the critic still learns by TD(0), unused).  Would CACLA's rule learn
+    the task were its signal the truth?  An arm in the world cannot try two futures from one state; the simulator
+    can.  The agent's own env only (no ``imitation_probe`` extra inputs)."""
 
     def __init__(self, n_obs, n_act, config, rng, horizon: int):
         super().__init__(n_obs, n_act, config, rng, True)
         self.horizon = int(horizon)
         self.twin2 = None
         self.oracle = 0.0
+        self.window_end = 0  # the env's step count at which the current command's window ends
 
     def attach(self, env) -> None:
         super().attach(env)
         self.twin2 = ICubTableEnv(env.config, vocab=env.vocab)
         self.twin2.reset(seed=0)
 
+    def new_command(self) -> None:
+        """Called at each command (``hook_new_command``): its window ends a full window from now."""
+        self.window_end = self.env.steps + self.env.config.episode_steps
+
     def future(self, twin, change) -> float:
-        """The discounted return of ``change`` from the env's state, then the greedy actor, in ``twin``."""
+        """The discounted return of ``change`` from the env's state, then the greedy actor, in ``twin``, to the
+        horizon or the window's end (the twin's own ``truncated`` counts from the window's first command only)."""
         sync_twin(twin, self.env)
         obs, g, disc = None, 0.0, 1.0
-        for k in range(self.horizon + 1):
-            obs, r, terminated, truncated, _ = twin.step(change if k == 0 else self.act(obs))
+        for k in range(max(1, min(self.horizon + 1, self.window_end - self.env.steps))):
+            obs, r, terminated, _, _ = twin.step(change if k == 0 else self.act(obs))
             g += disc * r
             disc *= self.config.gamma
-            if terminated or truncated:
+            if terminated:
                 break
         return g
 
@@ -791,25 +799,27 @@ class OutputStepCacla(CaclaAgent):
     rate factor) of the way towards the explored change, to first order, whatever the gradient's size there: the
     learning rate of each step is eta |e|^2 / (e' D K D e), e the output error, D = diag(1 - y^2) the output tanh's
     slope and K = (|h|^2 + 1) I + (|x|^2 + 1) W2 diag((1 - h^2)^2) W2' the network's kernel at x (the parameters'
-    Jacobian times its transpose).  With a fixed rate the output moves by rate x that kernel, which at CACLA's 0.05
-    can carry it most of the way to a change that was better only by chance.  A probe (docs/action.md), not an
-    option of the package."""
+    Jacobian times its transpose), but never above CACLA's own rate (``actor_lr`` times the factor): where the
+    output saturates its slope is near 0 and the rate for the share would grow without bound.  With CACLA's fixed
+    rate the output moves by rate x that kernel, which at 0.05 carries a fresh actor's output about a third of the
+    way to a change that may have been better only by chance.  A probe (docs/action.md), not an option of the
+    package."""
 
     def __init__(self, n_obs, n_act, config, rng, eta: float):
         super().__init__(n_obs, n_act, config, rng)
         self.eta = float(eta)
 
     def rate(self, obs, err) -> float:
-        """The learning rate at which one step at ``obs`` moves the output a share eta of ``err`` (first order)."""
+        """The learning rate at which one step at ``obs`` moves the output a share eta of ``err`` (first order),
+        at most CACLA's own."""
         net = self.actor
         h = np.tanh(net.W1 @ obs + net.b1)
         y = np.tanh(net.W2 @ h + net.b2)
-        d = 1.0 - y * y
+        de = (1.0 - y * y) * err
         w = net.W2 * (1.0 - h * h)
-        kernel = (h @ h + 1.0) * np.eye(len(y)) + (obs @ obs + 1.0) * (w @ w.T)
-        de = d * err
-        moved = float(de @ kernel @ de)
-        return self.eta * self.lr_scale * float(err @ err) / moved if moved > 0.0 else 0.0
+        moved = float(de @ ((h @ h + 1.0) * de + (obs @ obs + 1.0) * (w @ (w.T @ de))))
+        cap = self.config.actor_lr * self.lr_scale
+        return min(self.eta * self.lr_scale * float(err @ err) / moved, cap) if moved > 0.0 else cap
 
     def actor_update(self, obs, action, delta: float) -> int:
         c = self.config

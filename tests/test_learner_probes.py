@@ -432,33 +432,54 @@ def test_the_output_step_learner_moves_the_output_a_set_share_of_the_way_whateve
         share = moved @ (action - before) / ((action - before) @ (action - before))
         assert share == pytest.approx(0.01, rel=0.05)  # to first order: exactly
         assert agent.actor_update(obs, action, -1.0) == 0  # delta <= 0: no step
+    agent = OutputStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.01)
+    agent.schedule(0.5)  # half way through training: the rates at 55%, the share too
+    err = action - agent.act(obs)
+    fresh = OutputStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.01)  # the same weights, factor 1
+    assert agent.rate(obs, err) == pytest.approx(0.55 * fresh.rate(obs, err))
+    agent = OutputStepCacla(11, 4, CaclaConfig(), np.random.default_rng(0), 0.5)
+    agent.actor.b2[...] = 8.0  # outputs saturated at +1: the share's rate would be huge; CACLA's own caps it
+    assert agent.rate(obs, -np.ones(4)) == agent.config.actor_lr
 
 
-def test_the_oracle_learner_reads_the_difference_of_two_twins_discounted_futures():
-    from stream_probe import OracleCacla, sync_twin
+def test_the_oracle_learner_reads_the_difference_of_two_twins_discounted_futures_to_the_windows_end():
+    from stream_probe import OracleCacla, hook_new_command, sync_twin
 
     from actionwords.world.env import ICubTableEnv
 
     env = ICubTableEnv()
-    obs, _ = env.reset(seed=3)
     agent = OracleCacla(env.observation_space.shape[0], 4, CaclaConfig(), np.random.default_rng(0), 3)
     agent.attach(env)
-    a = agent.explore(obs, np.random.default_rng(1))
-    # the same by hand: a fresh twin from the env's state, 1 + 3 steps each, discounted at gamma
+    hook_new_command(env, agent)
+    obs, _ = env.reset(seed=3)
+    assert agent.window_end == env.config.episode_steps  # the command given at the reset: a full window
     twin = ICubTableEnv()
     twin.reset(seed=0)
 
-    def future(change):
+    def future(change, steps):  # by hand: a fresh twin from the env's state, discounted at gamma
         sync_twin(twin, env)
         o, g = None, 0.0
-        for k in range(4):
+        for k in range(steps):
             o, r, *_ = twin.step(change if k == 0 else agent.act(o))
             g += agent.config.gamma ** k * r
         return g
 
-    assert agent.oracle == future(a) - future(agent.act(obs))
-    assert agent.oracle != 0.0
-    obs2, r, term, _, info = env.step(a)  # the env itself never moved before its own step
-    delta, n = agent.update(obs, info["applied_action"], r, obs2, term)
-    assert n == (math.ceil(agent.oracle) if agent.oracle > 0 else 0)  # var starts at 1: ceil(signal) steps
+    before = env.world.data.qpos.copy()
+    a = agent.explore(obs, np.random.default_rng(1))
+    assert np.array_equal(env.world.data.qpos, before)  # only the twins moved
+    assert agent.oracle == future(a, 4) - future(agent.act(obs), 4)  # the change and 3 steps of the actor
+    agent.window_end = env.steps + 2  # two steps left in the window: the futures stop there
+    a = agent.explore(obs, np.random.default_rng(2))
+    assert agent.oracle == future(a, 2) - future(agent.act(obs), 2)
+    env.set_command("touch", "left")  # a changed command: a full window from the change
+    assert agent.window_end == env.steps + env.config.episode_steps
+    # the actor steps on the oracle's sign, not the TD error's (var starts at 1: ceil(signal) steps)
+    nxt = obs.copy()
+    agent.oracle = 2.0
+    delta, n = agent.update(obs, a, -100.0, nxt, False)
+    assert delta < 0 and n == 2
+    agent.oracle = -2.0
+    delta, n = agent.update(obs, a, 100.0, nxt, False)
+    assert delta > 0 and n == 0
     env.close()
+    twin.close()
