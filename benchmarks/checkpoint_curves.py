@@ -29,10 +29,19 @@ def load(path: Path) -> "collections.OrderedDict[str, list[dict]]":
         for n, line in enumerate(fh, 1):
             if not line.strip():
                 continue
-            d = json.loads(line)
-            if "curve" not in d or "start" not in d:
-                raise ValueError(f"line {n} has no curve or start")
+            try:
+                d = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"line {n} is not JSON ({exc.msg})") from None
+            if not isinstance(d, dict) or not isinstance(d.get("start"), str) or not isinstance(d.get("curve"), list):
+                raise ValueError(f"line {n} is not an object with a start label and a curve")
+            for c in d["curve"]:
+                if not isinstance(c, dict) or not isinstance(c.get("commands"), int) or any(
+                        not isinstance(c.get(k), (int, float)) for k in PANELS):
+                    raise ValueError(f"line {n}: each point of the curve needs commands and {', '.join(PANELS)}")
             groups.setdefault(d["start"], []).append(d)
+    if not groups:
+        raise ValueError("no lines")
     return groups
 
 
@@ -52,8 +61,9 @@ def plot(groups, bar: float, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(PANELS), figsize=(14, 4.0), sharey=True)
-    colours = ("tab:blue", "tab:red", "tab:green", "tab:purple")
-    for (start, runs), colour in zip(groups.items(), colours):
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (start, runs) in enumerate(groups.items()):
+        colour = colours[i % len(colours)]
         m = means(runs)
         for ax, k in zip(axes, PANELS):
             for r in runs:
@@ -92,8 +102,12 @@ def main(argv=None) -> int:
         print(f"{start} ({len(groups[start])} seeds): " + ", ".join(
             f"{c['commands']}: {c['overall']:.2f} ({c['point']:.2f}/{c['touch']:.2f}/{c['push']:.2f})" for c in m))
     if args.png:
-        args.png.parent.mkdir(parents=True, exist_ok=True)
-        plot(groups, args.bar, args.png)
+        try:
+            args.png.parent.mkdir(parents=True, exist_ok=True)
+            plot(groups, args.bar, args.png)
+        except OSError as exc:
+            print(f"checkpoint_curves: error: cannot write {args.png}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
     return 0
 
 

@@ -19,9 +19,11 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
         [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K
          | --batch N | --explore-share P
-         | --asymmetric | --paired | --paired-threshold K | --one-joint]
+         | --asymmetric | --paired | --paired-threshold K | --one-joint | --average TAU | --output-step ETA]
+        [--checkpoints K]
 
-The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?).
+The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?);
+``--checkpoints K`` also measures it at K points of that training (``curve``).
 Prints one JSON line: the evaluation's figures (with dagger+cacla, the fitted network's under ``fitted``), and
 each round's labels and fit error.
 """
@@ -421,6 +423,8 @@ def train(env, agent: ScriptInputs, plan, scenes, rng, protocol, checkpoints: in
     (``stream_probe.SuccessImitation``); with ``checkpoints`` K > 0, the actor's weights at K points of the plan."""
     progress = window_verdicts(agent.agent)
     if checkpoints:
+        if type(agent.agent).act is not CaclaAgent.act:
+            raise ValueError("checkpoints go with a learner that acts as CACLA's does")
         progress = Checkpoints(agent.agent.actor, len(plan), checkpoints, progress)
     S.train_stream(env, agent, plan, scenes, rng, protocol, progress=progress)
     return progress if checkpoints else None

@@ -6,8 +6,8 @@ Reads a results file of ``stream_probe.py`` lines (one per seed, each with ``pro
 the verbs' rates) and draws, per probe in the file's order, its seeds' success (dots) and their mean (a bar),
 overall and for each verb, against the default learner's seeds (``--baseline``, a shaded band from its worst to
 its best seed) and the success bar (``--bar``).  Probes whose description calls them a diagnostic (not a learner
-of the package) are drawn in grey.  Prints the probes' means as a table, best first, with the share whose mean
-lies inside the baseline's band.
+of the package) are drawn in grey.  Prints the probes' means as a table, best first, and how many of the other
+probes have their mean inside the baseline's band and above it.
 """
 
 from __future__ import annotations
@@ -24,16 +24,25 @@ PANELS = ("overall", "point", "touch", "push")
 
 
 def load(path: Path) -> "collections.OrderedDict[str, list[dict]]":
-    """The lines of ``path`` grouped by probe, in the file's order (a line without ``probe`` is refused)."""
+    """The lines of ``path`` grouped by probe, in the file's order; a line that is not an object with a ``probe``
+    and a rate in [0, 1] for each of ``PANELS`` is refused (``ValueError``), and so is a file without lines."""
     by_probe: collections.OrderedDict[str, list[dict]] = collections.OrderedDict()
     with open(path) as fh:
         for n, line in enumerate(fh, 1):
             if not line.strip():
                 continue
-            d = json.loads(line)
-            if "probe" not in d or "overall" not in d:
-                raise ValueError(f"line {n} has no probe or overall")
+            try:
+                d = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"line {n} is not JSON ({exc.msg})") from None
+            if not isinstance(d, dict) or not isinstance(d.get("probe"), str):
+                raise ValueError(f"line {n} is not an object with a probe name")
+            bad = [k for k in PANELS if not isinstance(d.get(k), (int, float)) or not 0 <= d[k] <= 1]
+            if bad:
+                raise ValueError(f"line {n} ({d['probe']}) has no rate in [0, 1] for {', '.join(bad)}")
             by_probe.setdefault(d["probe"], []).append(d)
+    if not by_probe:
+        raise ValueError("no lines")
     return by_probe
 
 
@@ -100,17 +109,22 @@ def main(argv=None) -> int:
         return 2
     lo, hi = s["band"]
     rows = sorted(s["rows"].items(), key=lambda kv: -kv[1]["overall"])
+    others = [(name, r) for name, r in rows if name != args.baseline]
     print(f"| probe | seeds | overall | point | touch | push |\n|---|---|---|---|---|---|")
     for name, r in rows:
         print(f"| {name}{' (diagnostic)' if r['diagnostic'] else ''} | {r['seeds']} | {r['overall']:.3f} | "
               f"{r['point']:.2f} | {r['touch']:.2f} | {r['push']:.2f} |")
-    inside = sum(lo <= r["overall"] <= hi for _, r in rows)
-    above = sum(r["overall"] > hi for _, r in rows)
-    print(f"\n{len(rows)} probes; means inside {args.baseline}'s range of seeds ({lo:.3f}-{hi:.3f}): {inside}, "
-          f"above it: {above}, best mean {rows[0][1]['overall']:.3f} ({rows[0][0]})")
+    inside = sum(lo <= r["overall"] <= hi for _, r in others)
+    above = sum(r["overall"] > hi for _, r in others)
+    print(f"\n{len(others)} probes besides {args.baseline}; means inside its range of seeds ({lo:.3f}-{hi:.3f}): "
+          f"{inside}, above it: {above}, best mean {rows[0][1]['overall']:.3f} ({rows[0][0]})")
     if args.png:
-        args.png.parent.mkdir(parents=True, exist_ok=True)
-        plot(by_probe, args.baseline, args.bar, args.png)
+        try:
+            args.png.parent.mkdir(parents=True, exist_ok=True)
+            plot(by_probe, args.baseline, args.bar, args.png)
+        except OSError as exc:
+            print(f"probe_forest: error: cannot write {args.png}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
     return 0
 
 

@@ -598,7 +598,8 @@ class ScaledRewardCacla(CaclaAgent):
     """CACLA+Var learning from the reward times ``scale``.  The critic's output is linear, so a scaled reward scales
     its targets and its output layer's steps alike, but the steps backpropagated into its tanh hidden layer grow with
     the TD error's size: at the stream's rewards (a step's terms reach 5 to 10, a window's return hundreds) one TD
-    step moves the hidden units far.  The actor's rule is scale-free (CACLA+Var steps by delta / sqrt(var)).  A probe
+    step moves the hidden units far.  The actor's rule is scale-free once CACLA+Var's running variance has adapted
+    (it steps by delta / sqrt(var); var starts at 1 and follows delta^2 at 0.001 a step).  A probe
     (docs/action.md), not an option of the package."""
 
     def __init__(self, n_obs, n_act, config, rng, scale: float):
@@ -841,6 +842,8 @@ class Checkpoints:
     ``curve`` writes each copy into the actor in turn, measures it, and puts the trained weights back."""
 
     def __init__(self, actor: MLP, n: int, k: int, then=None):
+        if not 1 <= k <= n:
+            raise ValueError(f"checkpoints: K must be 1..{n} (the plan's commands), got {k}")
         self.actor, self.then, self.done = actor, then, 0
         self.at = sorted({round(n * i / k) for i in range(1, k + 1)})
         self.saved = [(0, self._copy())]
@@ -991,7 +994,8 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     progress = window_verdicts(agent)
     if checkpoints:
         if per_verb or type(agent).act is not CaclaAgent.act:
-            raise ValueError("checkpoints go with one actor that acts as CACLA's does (not with this learner variant)")
+            raise ValueError("checkpoints go with one actor that acts as CACLA's does (not with --actor-per-verb or "
+                             "this learner variant)")
         progress = agent.checkpoints = Checkpoints(agent.actor, len(plan), checkpoints, progress)
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr, progress=progress)
     return cfg, env, agent, time.time() - t0

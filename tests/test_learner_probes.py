@@ -483,3 +483,29 @@ def test_the_oracle_learner_reads_the_difference_of_two_twins_discounted_futures
     assert delta > 0 and n == 0
     env.close()
     twin.close()
+
+def test_checkpoints_refuse_more_points_than_the_plan_has_commands():
+    from stream_probe import Checkpoints
+
+    from actionwords.cacla import MLP
+
+    actor = MLP(3, 4, 2, np.random.default_rng(0), bounded=True, init_scale=0.3)
+    assert len(Checkpoints(actor, 3, 3).at) == 3
+    for k in (0, 4):
+        with pytest.raises(ValueError, match="K must be 1..3"):
+            Checkpoints(actor, 3, k)
+
+
+def test_the_imitation_probes_checkpoints_refuse_a_learner_that_acts_otherwise_and_take_one_that_acts_as_cacla():
+    from imitation_probe import ScriptInputs, train
+
+    from actionwords.config import Config
+    from actionwords.world.env import ICubTableEnv
+
+    cfg = Config()
+    env = ICubTableEnv(cfg.env)
+    env.reset(seed=0)
+    averaged = ScriptInputs(env, cfg.cacla, np.random.default_rng(0), (), ("average", 0.01))
+    with pytest.raises(ValueError, match="acts as CACLA's does"):
+        train(env, averaged, [], [], np.random.default_rng(0), cfg.protocol, checkpoints=2)
+    env.close()

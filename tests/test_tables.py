@@ -486,10 +486,19 @@ def test_probe_forest_means_each_probe_over_its_seeds_and_counts_those_inside_th
     assert out.returncode == 0, out.stderr
     assert "| vA | 3 | 0.600 | 0.60 | 0.10 | 0.10 |" in out.stdout  # the seeds' means
     assert out.stdout.index("| vA ") < out.stdout.index("| vB (diagnostic) | 1 | 0.320 ")  # best first
-    assert "inside base2's range of seeds (0.300-0.340): 2, above it: 1, best mean 0.600 (vA)" in out.stdout
+    assert ("2 probes besides base2; means inside its range of seeds (0.300-0.340): 1, above it: 1, "
+            "best mean 0.600 (vA)") in out.stdout
     assert png.stat().st_size > 10_000
     bad = run("probe_forest.py", f, "--baseline", "nobody")
     assert bad.returncode == 2 and "no probe named 'nobody'" in bad.stderr
+    (tmp_path / "file").write_text("")
+    bad = run("probe_forest.py", f, "--png", tmp_path / "file" / "forest.png")  # a file where a folder must be
+    assert bad.returncode == 2 and "cannot write" in bad.stderr and "Traceback" not in bad.stderr
+    for text, message in (("3\n", "line 1 is not an object"), ('{"probe": "v", "overall": 0.5}\n', "for point"),
+                          ("", "no lines"), ("{oops\n", "line 1 is not JSON")):
+        f.write_text(text)
+        bad = run("probe_forest.py", f)
+        assert bad.returncode == 2 and message in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_checkpoint_curves_average_each_starts_seeds_at_each_checkpoint(tmp_path):
@@ -511,3 +520,9 @@ def test_checkpoint_curves_average_each_starts_seeds_at_each_checkpoint(tmp_path
     f.write_text("".join(json.dumps(d) + "\n" for d in lines))
     bad = run("checkpoint_curves.py", f)
     assert bad.returncode == 2 and "different checkpoints" in bad.stderr
+    for text, message in (("3\n", "line 1 is not an object"), ('{"start": "s", "curve": 5}\n', "line 1 is not"),
+                          ('{"start": "s", "curve": [{"commands": 0, "overall": null}]}\n', "each point"),
+                          ("", "no lines")):
+        f.write_text(text)
+        bad = run("checkpoint_curves.py", f)
+        assert bad.returncode == 2 and message in bad.stderr and "Traceback" not in bad.stderr
