@@ -19,7 +19,8 @@ from their own seeds, apart from the evaluation's.
     python benchmarks/imitation_probe.py --seed 0 --learner dagger+cacla [--critic-first] --extra target --extra phase
         [--nstep N | --actor-threshold K | --coin | --centred | --imitate-successes K | --imitate-greedy-successes K
          | --batch N | --explore-share P
-         | --asymmetric | --paired | --paired-threshold K | --one-joint | --average TAU | --output-step ETA]
+         | --asymmetric | --paired | --paired-threshold K | --one-joint | --average TAU | --output-step ETA
+         | --oracle H]
         [--checkpoints K]
 
 The last fits the network, then trains it on as CACLA's actor by reward (does CACLA keep what it is given?);
@@ -57,7 +58,7 @@ EXTRAS = ("target", "moved", "touched", "phase")
 #: the learner variants of ``stream_probe`` the cacla learners here take (``--nstep`` ...)
 IMITATION_VARIANTS = ("nstep", "actor_threshold", "coin", "centred", "imitate_successes", "imitate_greedy_successes",
                       "batch", "explore_share", "asymmetric", "paired", "paired_threshold", "one_joint", "average",
-                      "output_step")
+                      "output_step", "oracle")
 MAX_WAYPOINTS = 6  # the most waypoints a plan of the script has (push: 5); the phase is one of them, one-hot
 
 
@@ -211,6 +212,8 @@ class ScriptInputs(WrappedAgent):
             self.agent.attach(env)
         if hasattr(self.agent, "twin_inputs"):  # a twin's next inputs, read from the twin and a copy of the script
             self.agent.twin_inputs = self._twin_inputs
+        if hasattr(self.agent, "rollout_inputs"):  # the same through a rollout of a twin (``OracleCacla``)
+            self.agent.rollout_inputs = self._rollout_inputs
         self.script = ScriptedArm(env)
         self._cache: tuple[object, int, np.ndarray] | None = None  # (command memory, step, inputs): once a state
 
@@ -229,10 +232,26 @@ class ScriptInputs(WrappedAgent):
         phase of a copy of the script, planned as far as the env's state it was twinned from and then following
         the twin's arm, as the script follows the env's at its next step."""
         twin = self.agent.twin
-        script = copy.copy(self.script)
-        script.env, script.waypoints, script._memory = twin, [p.copy() for p in self.script.waypoints], twin.memory
+        script = self._twin_script(twin)
         script.act(obs)
         return np.concatenate([obs, extra_inputs(twin, script, self.extras)])
+
+    def _twin_script(self, twin) -> ScriptedArm:
+        """A copy of the script, planned as far as the env's state ``twin`` was twinned from, following ``twin``."""
+        script = copy.copy(self.script)
+        script.env, script.waypoints, script._memory = twin, [p.copy() for p in self.script.waypoints], twin.memory
+        return script
+
+    def _rollout_inputs(self, twin):
+        """The inputs at each of ``twin``'s observations through a rollout from the env's state (``OracleCacla``):
+        its own target, and the phase of a copy of the script that follows the twin's arm step by step."""
+        script = self._twin_script(twin)
+
+        def inputs(obs):
+            script.act(obs)
+            return np.concatenate([obs, extra_inputs(twin, script, self.extras)])
+
+        return inputs
 
     def act(self, obs):
         return self.agent.act(self._inputs(obs))

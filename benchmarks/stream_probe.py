@@ -745,7 +745,9 @@ class OracleCacla(PairedCacla):
     the difference of their discounted returns (gamma^k r_k; at the default gamma 0.7 and 15 steps the rest weighs
     gamma^16 = 0.003).  No critic enters it (the critic still learns by TD(0), unused).  Would CACLA's rule learn
     the task were its signal the truth?  An arm in the world cannot try two futures from one state; the simulator
-    can.  The agent's own env only (no ``imitation_probe`` extra inputs)."""
+    can.  ``rollout_inputs(twin)`` gives the function that makes the actor's input of each of a twin's observations
+    in a rollout (the observation itself; ``imitation_probe.ScriptInputs`` adds its extra inputs, read from the
+    twin and a copy of its script)."""
 
     def __init__(self, n_obs, n_act, config, rng, horizon: int):
         super().__init__(n_obs, n_act, config, rng, True)
@@ -763,13 +765,17 @@ class OracleCacla(PairedCacla):
         """Called at each command (``hook_new_command``): its window ends a full window from now."""
         self.window_end = self.env.steps + self.env.config.episode_steps
 
+    def rollout_inputs(self, twin):
+        return lambda obs: obs
+
     def future(self, twin, change) -> float:
         """The discounted return of ``change`` from the env's state, then the greedy actor, in ``twin``, to the
         horizon or the window's end (the twin's own ``truncated`` counts from the window's first command only)."""
         sync_twin(twin, self.env)
+        inputs = self.rollout_inputs(twin)
         obs, g, disc = None, 0.0, 1.0
         for k in range(max(1, min(self.horizon + 1, self.window_end - self.env.steps))):
-            obs, r, terminated, _, _ = twin.step(change if k == 0 else self.act(obs))
+            obs, r, terminated, _, _ = twin.step(change if k == 0 else self.act(inputs(obs)))
             g += disc * r
             disc *= self.config.gamma
             if terminated:

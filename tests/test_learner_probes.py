@@ -338,6 +338,35 @@ def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_input
     assert len(phases) >= 2  # the script's plan moved on a waypoint in between
 
 
+def test_the_oracle_behind_the_script_inputs_rolls_its_twins_out_on_the_twins_own_extra_inputs():
+    from imitation_probe import ScriptInputs
+
+    from actionwords.world.env import ICubTableEnv
+
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=2, options={"action": "push", "slot": 0, "arm": "box"})
+    agent = ScriptInputs(env, CaclaConfig(sigma_start=0.0), np.random.default_rng(0), ("target", "phase"),
+                         ("oracle", 30))
+    agent.agent.new_command()  # the command was given before the agent was hooked to the env
+    seen, make = [], agent.agent.rollout_inputs
+
+    def spy(twin):
+        inputs = make(twin)
+        return lambda o: seen.append((twin, inputs(o))) or seen[-1][1]
+
+    agent.agent.rollout_inputs = spy
+    a = agent.explore(obs, np.random.default_rng(1))
+    assert agent.agent.oracle == 0.0  # no noise: both twins take the greedy change and follow the same path
+    rolled = [x for twin, x in seen if twin is agent.agent.twin]
+    assert len(rolled) == 30
+    for x in rolled:  # the env, following the same greedy actor, reads what the twin read
+        obs, *_ = env.step(a)
+        a = agent.act(obs)
+        np.testing.assert_array_equal(agent._inputs(obs), x)
+    assert len({int(x[-6:].argmax()) for x in rolled}) >= 2  # the twin's script moved on a waypoint in between
+    env.close()
+
+
 def test_one_joint_exploration_changes_one_joint_and_the_actor_steps_only_along_it():
     from stream_probe import OneJointCacla
 
