@@ -60,7 +60,7 @@ def plot(groups, bar: float, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(14, 4.0), sharey=True)
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(14, 4.4), sharey=True)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (start, runs) in enumerate(groups.items()):
         colour = colours[i % len(colours)]
@@ -79,9 +79,10 @@ def plot(groups, bar: float, path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("greedy success")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=len(labels), frameon=False)
+    rows = -(-len(labels) // 3)  # three entries a row
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=min(3, len(labels)), frameon=False)
     fig.suptitle("Command stream, actor alone, true target: the greedy actor during CACLA's training", fontsize=10)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.tight_layout(rect=(0, 0.05 + 0.05 * rows, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
