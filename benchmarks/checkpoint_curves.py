@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from actionwords.jsonio import read_json_lines
 
 PANELS = ("overall", "point", "touch", "push")
 
@@ -25,23 +26,14 @@ PANELS = ("overall", "point", "touch", "push")
 def load(path: Path) -> "collections.OrderedDict[str, list[dict]]":
     """The lines of ``path`` grouped by their ``start``, in the file's order; each must carry a ``curve``."""
     groups: collections.OrderedDict[str, list[dict]] = collections.OrderedDict()
-    with open(path) as fh:
-        for n, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            try:
-                d = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"line {n} is not JSON ({exc.msg})") from None
-            if not isinstance(d, dict) or not isinstance(d.get("start"), str) or not isinstance(d.get("curve"), list):
-                raise ValueError(f"line {n} is not an object with a start label and a curve")
-            for c in d["curve"]:
-                if not isinstance(c, dict) or not isinstance(c.get("commands"), int) or any(
-                        not isinstance(c.get(k), (int, float)) for k in PANELS):
-                    raise ValueError(f"line {n}: each point of the curve needs commands and {', '.join(PANELS)}")
-            groups.setdefault(d["start"], []).append(d)
-    if not groups:
-        raise ValueError("no lines")
+    for n, d in read_json_lines(path):
+        if not isinstance(d.get("start"), str) or not isinstance(d.get("curve"), list):
+            raise ValueError(f"line {n} is not an object with a start label and a curve")
+        for c in d["curve"]:
+            if not isinstance(c, dict) or not isinstance(c.get("commands"), int) or any(
+                    not isinstance(c.get(k), (int, float)) for k in PANELS):
+                raise ValueError(f"line {n}: each point of the curve needs commands and {', '.join(PANELS)}")
+        groups.setdefault(d["start"], []).append(d)
     return groups
 
 

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from actionwords.jsonio import read_json_lines
 
 PANELS = ("overall", "point", "touch", "push")
 
@@ -27,22 +28,13 @@ def load(path: Path) -> "collections.OrderedDict[str, list[dict]]":
     """The lines of ``path`` grouped by probe, in the file's order; a line that is not an object with a ``probe``
     and a rate in [0, 1] for each of ``PANELS`` is refused (``ValueError``), and so is a file without lines."""
     by_probe: collections.OrderedDict[str, list[dict]] = collections.OrderedDict()
-    with open(path) as fh:
-        for n, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            try:
-                d = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"line {n} is not JSON ({exc.msg})") from None
-            if not isinstance(d, dict) or not isinstance(d.get("probe"), str):
-                raise ValueError(f"line {n} is not an object with a probe name")
-            bad = [k for k in PANELS if not isinstance(d.get(k), (int, float)) or not 0 <= d[k] <= 1]
-            if bad:
-                raise ValueError(f"line {n} ({d['probe']}) has no rate in [0, 1] for {', '.join(bad)}")
-            by_probe.setdefault(d["probe"], []).append(d)
-    if not by_probe:
-        raise ValueError("no lines")
+    for n, d in read_json_lines(path):
+        if not isinstance(d.get("probe"), str):
+            raise ValueError(f"line {n} is not an object with a probe name")
+        bad = [k for k in PANELS if not isinstance(d.get(k), (int, float)) or not 0 <= d[k] <= 1]
+        if bad:
+            raise ValueError(f"line {n} ({d['probe']}) has no rate in [0, 1] for {', '.join(bad)}")
+        by_probe.setdefault(d["probe"], []).append(d)
     return by_probe
 
 

@@ -526,3 +526,16 @@ def test_checkpoint_curves_average_each_starts_seeds_at_each_checkpoint(tmp_path
         f.write_text(text)
         bad = run("checkpoint_curves.py", f)
         assert bad.returncode == 2 and message in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_read_json_lines_numbers_the_objects_and_refuses_what_is_not_one(tmp_path):
+    from actionwords.jsonio import read_json_lines
+
+    f = tmp_path / "lines.jsonl"
+    f.write_text('{"a": 1}\n\n{"b": 2}\n')
+    assert read_json_lines(f) == [(1, {"a": 1}), (3, {"b": 2})]
+    for text, message in (("[1]\n", "line 1 is not an object"), ('{"a": 1}\n{oops\n', "line 2 is not JSON"),
+                          ("\n\n", "no lines")):
+        f.write_text(text)
+        with pytest.raises(ValueError, match=message):
+            read_json_lines(f)

@@ -49,6 +49,26 @@ def read_json(path: Path, what: str) -> Any:
         raise ValueError(f"{what} {str(path)!r} is corrupt ({type(exc).__name__})") from None
 
 
+def read_json_lines(path: Path) -> list[tuple[int, dict]]:
+    """The objects of a JSON-lines file with their line numbers, blank lines skipped; a line that is not a JSON
+    object, or a file without lines, is a one-line ``ValueError`` (an unreadable file: ``OSError``)."""
+    out = []
+    with open(path, encoding="utf-8") as fh:
+        for n, line in enumerate(fh, 1):
+            if not line.strip():
+                continue
+            try:
+                d = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"line {n} is not JSON ({exc.msg})") from None
+            if not isinstance(d, dict):
+                raise ValueError(f"line {n} is not an object")
+            out.append((n, d))
+    if not out:
+        raise ValueError("no lines")
+    return out
+
+
 def dig(metrics: dict, dotted: str) -> Any:
     """``metrics["a"]["b"]`` for ``"a.b"``; None where a key is missing."""
     node: Any = metrics
