@@ -539,3 +539,29 @@ def test_read_json_lines_numbers_the_objects_and_refuses_what_is_not_one(tmp_pat
         f.write_text(text)
         with pytest.raises(ValueError, match=message):
             read_json_lines(f)
+
+
+def test_return_compare_sums_where_the_scripts_future_earns_more(benchmarks_on_path):
+    from return_compare import summary
+
+    rows = [{"verb": "point", "step": 0, "script_success": True, "actor_success": False, "discounted": 2.0, "total": 50.0},
+            {"verb": "point", "step": 15, "script_success": True, "actor_success": True, "discounted": -1.0,
+             "total": 10.0},
+            {"verb": "touch", "step": 0, "script_success": False, "actor_success": False, "discounted": -3.0,
+             "total": -20.0}]
+    s = summary(rows)
+    assert s["script_success"] == 0.667 and s["actor_success"] == 0.333
+    assert s["all"] == {"states": 3, "script_more_discounted": 0.333, "mean_discounted_gain": -0.67,
+                        "script_more_total": 0.667, "mean_total_gain": 13.3}
+    assert s["by_verb"]["touch"]["script_more_total"] == 0.0
+    assert s["script_wins_actor_fails"]["states"] == 1 and s["both_succeed"]["mean_total_gain"] == 10.0
+
+
+def test_return_compare_runs_end_to_end_on_a_tiny_budget():
+    out = run("return_compare.py", "--seed", 0, "--per-pair", 1, "cacla.episodes_per_slot=2")
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d["states"] == 9 * 4 and set(d["by_verb"]) == {"point", "touch", "push"}
+    assert 0.5 < d["script_success"] <= 1.0  # the script from the actor's states still meets most commands
+    bad = run("return_compare.py", "--per-pair", 0)
+    assert bad.returncode == 2 and "--per-pair must be >= 1" in bad.stderr
