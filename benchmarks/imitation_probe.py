@@ -41,8 +41,8 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import (VARIANTS, Checkpoints, WrappedAgent, add_variant_options, checkpoint_figures, chosen_variant,
-                          evaluate, hook_new_command, parse_overrides, window_verdicts)
+from stream_probe import (VARIANTS, Checkpoints, WrappedAgent, add_variant_options, checkpoint_figures, checkpointed,
+                          chosen_variant, evaluate, hook_new_command, parse_overrides, window_verdicts)
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
@@ -442,9 +442,7 @@ def train(env, agent: ScriptInputs, plan, scenes, rng, protocol, checkpoints: in
     (``stream_probe.SuccessImitation``); with ``checkpoints`` K > 0, the actor's weights at K points of the plan."""
     progress = window_verdicts(agent.agent)
     if checkpoints:
-        if type(agent.agent).act is not CaclaAgent.act:
-            raise ValueError("checkpoints go with a learner that acts as CACLA's does")
-        progress = Checkpoints(agent.agent.actor, len(plan), checkpoints, progress)
+        progress = checkpointed(agent.agent, len(plan), checkpoints, progress)
     S.train_stream(env, agent, plan, scenes, rng, protocol, progress=progress)
     return progress if checkpoints else None
 

@@ -24,11 +24,10 @@ import time
 import numpy as np
 
 from stream_ceiling import ScriptedArm  # this folder
-from stream_probe import parse_overrides, sync_twin, train_agent
+from stream_probe import make_twin, parse_overrides, sync_twin, train_agent
 
 from actionwords.analysis.stats import ALL_COMBOS
 from actionwords.seeding import component_rng
-from actionwords.world.env import ICubTableEnv
 
 TAKEOVER_STEPS = (0, 15, 30, 45)
 
@@ -38,19 +37,17 @@ def script_future(twin, env, gamma: float) -> tuple[float, float, bool]:
     rewards, the verdict at the end)."""
     sync_twin(twin, env)
     script, obs = ScriptedArm(twin), twin._obs.copy()
-    discounted, total, k, snap = 0.0, 0.0, 0, None
-    while twin.steps < twin.config.episode_steps:
+    discounted, total = 0.0, 0.0
+    for k in range(twin.config.episode_steps - twin.steps):
         obs, r, _, _, _ = twin.step(script.act(obs))
         discounted += gamma ** k * r
         total += r
-        k += 1
     return discounted, total, bool(twin.judge(twin.snapshot()).success)
 
 
 def compare(seed: int, per_pair: int, overrides: dict) -> dict:
     cfg, env, agent, train_s = train_agent(seed, overrides)
-    twin = ICubTableEnv(cfg.env, vocab=env.vocab)
-    twin.reset(seed=0)
+    twin = make_twin(env)
     gamma, window = cfg.cacla.gamma, cfg.env.episode_steps
     rng = component_rng(seed, "return_compare")
     rows = []

@@ -115,7 +115,7 @@ class FullReplay(CriticReplay):
             delta = self.td_target(r, o2, term) - self.value(o)
             self.learn_critic(o, delta)
             if delta > 0.0:
-                self.actor.step(o, a - self.actor.forward(o), self.config.actor_lr * self.lr_scale)
+                self.actor_step(o, a)
         return out
 
 
@@ -431,10 +431,8 @@ class SuccessImitation(CaclaAgent):
         out = super().update(obs, action, reward, next_obs, terminated)
         self.window.append((obs.copy(), kept))
         if self.buffer:
-            lr = self.config.actor_lr * self.lr_scale
             for i in self._draw.integers(len(self.buffer), size=self.k):
-                o, a = self.buffer[i]
-                self.actor.step(o, a - self.actor.forward(o), lr)
+                self.actor_step(*self.buffer[i])
         return out
 
 
@@ -515,7 +513,7 @@ class BatchCacla(CaclaAgent):
                                  c.critic_lr * self.lr_scale)
         for _ in range(self.epochs):
             for i in self._order.permutation(len(obs)):
-                self.actor.step(obs[i], targets[i] - self.actor.forward(obs[i]), c.actor_lr * self.lr_scale)
+                self.actor_step(obs[i], targets[i])
         self.steps = []
 
 
@@ -657,12 +655,17 @@ class AsymmetricCacla(CaclaAgent):
         return super().explore(obs, rng)
 
     def update(self, obs, action, reward, next_obs, terminated):
-        c = self.config
-        x_next = np.concatenate([next_obs, critic_state(self.env)])
-        v = float(self.critic.forward(self._x)[0])
-        delta = reward + (0.0 if terminated else c.gamma * float(self.critic.forward(x_next)[0])) - v
+        # V(s') from the env's state now (``value``); V(s) from the state the step started from
+        delta = self.td_target(reward, next_obs, terminated) - float(self.critic.forward(self._x)[0])
         self.learn_critic(self._x, delta)
         return delta, self.actor_update(obs, action, delta)
+
+
+def make_twin(env) -> ICubTableEnv:
+    """A second env of ``env``'s config and vocabulary, reset once, for ``sync_twin`` to put in ``env``'s state."""
+    twin = ICubTableEnv(env.config, vocab=env.vocab)
+    twin.reset(seed=0)
+    return twin
 
 
 def sync_twin(twin, env) -> None:
@@ -699,8 +702,7 @@ class PairedCacla(CaclaAgent):
         self._greedy = None  # (reward, next observation, terminated) of the greedy change from this step's state
 
     def attach(self, env) -> None:
-        self.env, self.twin = env, ICubTableEnv(env.config, vocab=env.vocab)
-        self.twin.reset(seed=0)
+        self.env, self.twin = env, make_twin(env)
 
     def explore(self, obs, rng):
         a = super().explore(obs, rng)
@@ -758,8 +760,7 @@ class OracleCacla(PairedCacla):
 
     def attach(self, env) -> None:
         super().attach(env)
-        self.twin2 = ICubTableEnv(env.config, vocab=env.vocab)
-        self.twin2.reset(seed=0)
+        self.twin2 = make_twin(env)
 
     def new_command(self) -> None:
         """Called at each command (``hook_new_command``): its window ends a full window from now."""
@@ -828,17 +829,9 @@ class OutputStepCacla(CaclaAgent):
         cap = self.config.actor_lr * self.lr_scale
         return min(self.eta * self.lr_scale * float(err @ err) / moved, cap) if moved > 0.0 else cap
 
-    def actor_update(self, obs, action, delta: float) -> int:
-        c = self.config
-        n_updates = 0
-        if delta > 0.0:
-            n_updates = int(math.ceil(delta / math.sqrt(self.var))) if c.variance_scaled else 1
-            for _ in range(n_updates):
-                err = action - self.actor.forward(obs)
-                self.actor.step(obs, err, self.rate(obs, err))
-        if c.variance_scaled:
-            self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
-        return n_updates
+    def actor_step(self, obs, target) -> None:
+        err = target - self.actor.forward(obs)
+        self.actor.step(obs, err, self.rate(obs, err))
 
 
 class Checkpoints:
@@ -876,6 +869,15 @@ class Checkpoints:
             for name, w in self.actor.params().items():
                 w[...] = trained[name]
         return out
+
+
+def checkpointed(learner, n: int, k: int, then=None) -> Checkpoints:
+    """``Checkpoints`` of ``learner``'s actor over a plan of ``n`` commands; refuses (``ValueError``) a learner that
+    does not act as CACLA's does, by its ``actor`` (whose copies would not be what is measured)."""
+    if type(learner).act is not CaclaAgent.act:
+        raise ValueError("checkpoints go with one actor that acts as CACLA's does (not with --actor-per-verb or "
+                         "this learner variant)")
+    return Checkpoints(learner.actor, n, k, then)
 
 
 def checkpoint_figures(env, agent, seed: int, protocol) -> dict:
@@ -999,10 +1001,7 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
     progress = window_verdicts(agent)
     if checkpoints:
-        if per_verb or type(agent).act is not CaclaAgent.act:
-            raise ValueError("checkpoints go with one actor that acts as CACLA's does (not with --actor-per-verb or "
-                             "this learner variant)")
-        progress = agent.checkpoints = Checkpoints(agent.actor, len(plan), checkpoints, progress)
+        progress = agent.checkpoints = checkpointed(agent, len(plan), checkpoints, progress)
     S.train_stream(env, agent, plan, scenes, component_rng(seed, "cacla.train"), pr, progress=progress)
     return cfg, env, agent, time.time() - t0
 

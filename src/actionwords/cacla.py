@@ -206,10 +206,14 @@ class CaclaAgent:
             else:
                 n_updates = 1
             for _ in range(n_updates):
-                self.actor.step(obs, action - self.actor.forward(obs), c.actor_lr * self.lr_scale)
+                self.actor_step(obs, action)
         if c.variance_scaled:
             self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
         return n_updates
+
+    def actor_step(self, obs, target) -> None:
+        """One gradient step of the actor at ``obs`` towards ``target``, at the actor's scheduled rate."""
+        self.actor.step(obs, target - self.actor.forward(obs), self.config.actor_lr * self.lr_scale)
 
     # -------------------------------------------------------------- save/load
     def _nets(self) -> list[tuple[str, MLP]]:
