@@ -971,12 +971,17 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
-                **variant):
+                staged: bool = False, **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
     at most one of ``VARIANTS``'s options, non-zero.  With ``checkpoints`` K > 0 (one actor that acts as CACLA's
     does) the agent's ``checkpoints`` holds its actor's weights at K points of the plan (``Checkpoints``)."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
-    env = ICubTableEnv(cfg.env)
+    if staged:
+        from staged import StagedEnv  # this folder
+
+        env = StagedEnv(cfg.env)
+    else:
+        env = ICubTableEnv(cfg.env)
     if commanded:
         learn_commanded(env)
     scenes, pr = all_scenes(), cfg.protocol
@@ -1045,8 +1050,8 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
 
 
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
-          **variant) -> dict:
-    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, checkpoints, **variant)
+          staged: bool = False, **variant) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, checkpoints, staged, **variant)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     if checkpoints:  # after the trained actor's own figures, so they are those of a run without checkpoints
         metrics["curve"] = agent.checkpoints.curve(lambda: checkpoint_figures(env, agent, seed, cfg.protocol))
@@ -1056,6 +1061,7 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
             **({"fits": agent.fits} if hasattr(agent, "fits") else {}),
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
+                     **({"stages": True} if staged else {}),
                      **{k: v for k, v in variant.items() if v}}}
 
 
@@ -1070,6 +1076,9 @@ def main(argv=None) -> int:
                    help="also measure the greedy actor at K evenly spaced points of training and before it, after "
                         "training, as 'curve' (a learner that acts as CACLA's does; the trained actor's figures "
                         "are unchanged)")
+    p.add_argument("--stages", action="store_true",
+                   help="each command's reward as a sequence of sub-goals, the stage as 4 more inputs (staged.py; "
+                        "a probe)")
     add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
@@ -1081,7 +1090,7 @@ def main(argv=None) -> int:
     try:
         variant = chosen_variant(p, args, VARIANTS)
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, args.checkpoints,
-                               **variant)))
+                               args.stages, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2
