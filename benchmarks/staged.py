@@ -8,12 +8,14 @@ at each command it lays out the stages of the command's verb (what a reward mach
 - rise: straight up from where the fingertip is to 6 cm above the target's top (only if it is below that);
 - over: 6 cm above the target's top, over its goal (point, touch) or over its centre (push, pull);
 - behind (push, pull): 3 cm above the target's top, 3 cm behind its centre on the line of the slide;
+- low (push, pull; with ``low``): down behind it, 2.5 cm above its centre (at most 0.5 cm below its top);
+- slide (push, pull; with ``slide``): through to ``slide`` m beyond the target's start, at the low stage's height;
 - goal: the verb's own goal, as the default reward has it;
 
 and the reward's distance terms (distance, approach, near) measure the distance along what is left of that
 path: to the current stage's point plus the lengths of the legs after it to the verb's goal.  A stage ends when
 the fingertip comes within ``radius`` of its point, or after ``patience`` steps in it; stages never go back.  The
-actor (and critic) read the stage as a one-hot block of 4 more inputs.  Every other reward term, the judge and
+actor (and critic) read the stage as a one-hot block of 6 more inputs.  Every other reward term, the judge and
 the protocol are the default's.  No joint angle, no path of the arm and no action comes from it: the learner is
 CACLA, learning every movement from the reward.
 
@@ -34,7 +36,9 @@ from actionwords.world.env import ICubTableEnv
 SAFE = 0.06  # m above the target's top while travelling (the scripted arm's height)
 BEHIND = 0.03  # push, pull: come down this far behind the target's centre, on the line of the slide
 BEHIND_HIGH = 0.03  # ... to this far above its top
-STAGES = ("rise", "over", "behind", "goal")
+LOW_LIFT = 0.025  # the low stage: this far above the target's centre ...
+LOW_UNDER_TOP = 0.005  # ... and at least this far below its top
+STAGES = ("rise", "over", "behind", "low", "slide", "goal")
 
 
 class Stages:
@@ -72,11 +76,12 @@ env_module.hand_to_goal = staged_distance  # the env's distance terms read the s
 
 
 class StagedEnv(ICubTableEnv):
-    """``ICubTableEnv`` with staged goals and the stage as 4 more inputs (see the module's docstring)."""
+    """``ICubTableEnv`` with staged goals and the stage as 6 more inputs (see the module's docstring)."""
 
-    def __init__(self, config=None, vocab=None, radius: float = 0.02, patience: int = 20):
+    def __init__(self, config=None, vocab=None, radius: float = 0.02, patience: int = 20, low: bool = False,
+                 slide: float = 0.0):
         super().__init__(config, vocab=vocab)
-        self.radius, self.patience = radius, patience
+        self.radius, self.patience, self.low, self.slide = radius, patience, low, slide
         n = self.observation_space.shape[0] + len(STAGES)
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float64)
 
@@ -101,6 +106,14 @@ class StagedEnv(ICubTableEnv):
             behind = centre[:2] - BEHIND * d
             kinds += [1, 2]
             points += [np.array([centre[0], centre[1], safe]), np.array([behind[0], behind[1], top + BEHIND_HIGH])]
+            low = centre[2] + min(LOW_LIFT, top - centre[2] - LOW_UNDER_TOP)
+            if self.low:
+                kinds.append(3)
+                points.append(np.array([behind[0], behind[1], low]))
+            if self.slide > 0.0:
+                end = centre[:2] + self.slide * d
+                kinds.append(4)
+                points.append(np.array([end[0], end[1], low]))
         else:
             kinds.append(1)
             points.append(np.array([g.point[0], g.point[1], max(safe, g.point[2])]))

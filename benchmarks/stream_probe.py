@@ -971,7 +971,7 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
-                staged: bool = False, **variant):
+                staged: str = "", **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
     at most one of ``VARIANTS``'s options, non-zero.  With ``checkpoints`` K > 0 (one actor that acts as CACLA's
     does) the agent's ``checkpoints`` holds its actor's weights at K points of the plan (``Checkpoints``)."""
@@ -979,7 +979,10 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     if staged:
         from staged import StagedEnv  # this folder
 
-        env = StagedEnv(cfg.env)
+        parts = set(staged.split(",")) - {"basic"}
+        if parts - {"low", "slide"}:
+            raise ValueError(f"--stages: unknown parts {sorted(parts - {'low', 'slide'})}; expected low, slide")
+        env = StagedEnv(cfg.env, low="low" in parts, slide=0.07 if "slide" in parts else 0.0)
     else:
         env = ICubTableEnv(cfg.env)
     if commanded:
@@ -1050,7 +1053,7 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
 
 
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
-          staged: bool = False, **variant) -> dict:
+          staged: str = "", **variant) -> dict:
     cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, checkpoints, staged, **variant)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     if checkpoints:  # after the trained actor's own figures, so they are those of a run without checkpoints
@@ -1061,7 +1064,7 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
             **({"fits": agent.fits} if hasattr(agent, "fits") else {}),
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
-                     **({"stages": True} if staged else {}),
+                     **({"stages": staged} if staged else {}),
                      **{k: v for k, v in variant.items() if v}}}
 
 
@@ -1076,9 +1079,9 @@ def main(argv=None) -> int:
                    help="also measure the greedy actor at K evenly spaced points of training and before it, after "
                         "training, as 'curve' (a learner that acts as CACLA's does; the trained actor's figures "
                         "are unchanged)")
-    p.add_argument("--stages", action="store_true",
-                   help="each command's reward as a sequence of sub-goals, the stage as 4 more inputs (staged.py; "
-                        "a probe)")
+    p.add_argument("--stages", nargs="?", const="basic", default="", metavar="PARTS",
+                   help="each command's reward as a sequence of sub-goals, the stage as 6 more inputs (staged.py; "
+                        "a probe); PARTS: basic, or push's extra stages low and/or slide, comma-separated")
     add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
