@@ -970,6 +970,20 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
     return values
 
 
+def stage_options(parts: str) -> dict:
+    """``--stages PARTS`` as ``StagedEnv``'s keywords: "basic", "low", "slide", "radius=M", "patience=N"."""
+    options = {}
+    for part in filter(None, parts.split(",")):
+        key, sep, value = part.partition("=")
+        if part in ("low", "slide"):
+            options[part] = True if part == "low" else 0.07
+        elif sep and key in ("radius", "patience"):
+            options[key] = float(value) if key == "radius" else int(value)
+        elif part != "basic":
+            raise ValueError(f"--stages: unknown part {part!r}; expected basic, low, slide, radius=M, patience=N")
+    return options
+
+
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
                 staged: str = "", **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
@@ -979,10 +993,7 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
     if staged:
         from staged import StagedEnv  # this folder
 
-        parts = set(staged.split(",")) - {"basic"}
-        if parts - {"low", "slide"}:
-            raise ValueError(f"--stages: unknown parts {sorted(parts - {'low', 'slide'})}; expected low, slide")
-        env = StagedEnv(cfg.env, low="low" in parts, slide=0.07 if "slide" in parts else 0.0)
+        env = StagedEnv(cfg.env, **stage_options(staged))
     else:
         env = ICubTableEnv(cfg.env)
     if commanded:
@@ -1081,7 +1092,8 @@ def main(argv=None) -> int:
                         "are unchanged)")
     p.add_argument("--stages", nargs="?", const="basic", default="", metavar="PARTS",
                    help="each command's reward as a sequence of sub-goals, the stage as 6 more inputs (staged.py; "
-                        "a probe); PARTS: basic, or push's extra stages low and/or slide, comma-separated")
+                        "a probe); PARTS, comma-separated: basic, push's extra stages low and slide, radius=M (a stage ends "
+                        "within M of its point), patience=N (or after N steps)")
     add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
