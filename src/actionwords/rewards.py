@@ -94,6 +94,14 @@ class RewardConfig:
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
     disturb_penalty: float = 3.0  # per step, per window_other_max_displacement the most-moved object that may not
     # move has moved so far in the window (capped at 2x): a knocked object costs until the window ends
+    # staged goals (env.stages): sub-goals on the way to the verb's goal, the reward's distance measured along them
+    stage_height: float = 0.06  # rise to and travel at this height above the target's top (m)
+    stage_behind: float = 0.03  # push, pull: come down this far behind the target's centre, on the line of the slide
+    stage_behind_height: float = 0.03  # ... first to this height above the target's top (m) ...
+    stage_low_lift: float = 0.025  # ... then to this height above its centre (m) ...
+    stage_low_under_top: float = 0.005  # ... and at least this far below its top (a low shape)
+    stage_radius: float = 0.02  # a stage ends when the fingertip is this near its point (m) ...
+    stage_patience: int = 20  # ... or after this many control steps in it
     # success criteria (met now: the first-success protocol)
     point_tolerance: float = 0.03
     touch_max_displacement: float = 0.02
@@ -114,10 +122,17 @@ class RewardConfig:
             raise ValueError(f"reward.approach_gamma must be in [0, 1], got {self.approach_gamma!r}")
         if self.distance_scale <= 0 or self.near_scale <= 0:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
+        if self.stage_radius <= 0 or self.stage_patience < 1 or self.stage_patience != int(self.stage_patience):
+            raise ValueError("reward.stage_radius must be > 0 and reward.stage_patience a whole number >= 1")
 
 
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:
-    """The hand's distance to the goal as the reward sees it (the action's task decides the metric)."""
+    """The hand's distance to the goal as the reward sees it (the action's task decides the metric); with staged
+    goals, before the last stage, the distance left along the stages (``tasks.base.Stages``)."""
+    if goal.stages is not None:
+        d = goal.stages.distance(snap.hand)
+        if d is not None:
+            return d
     return get_task(goal.action).distance(snap, goal)
 
 

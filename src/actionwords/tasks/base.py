@@ -45,6 +45,49 @@ class Snapshot:
     # last control step
 
 
+#: the kinds of stage a staged goal passes through (``EnvConfig.stages``), in order; one observation unit each
+STAGE_KINDS = ("rise", "over", "behind", "low", "goal")
+
+
+class Stages:
+    """The sub-goals of one command (``EnvConfig.stages``): a few points the fingertip passes on its way to the
+    verb's own goal, the stage it is in, and the distance left along that path.
+
+    A stage ends when the fingertip comes within ``radius`` of its point or after ``patience`` control steps in
+    it, and stages never go back; after the last one the verb's own goal and distance hold.  The path distance
+    of stage ``k`` is the fingertip's distance to its point plus the lengths of the legs after it, to the goal's
+    point, so it shrinks along the path and changes little when a stage ends.
+    """
+
+    def __init__(self, kinds: list[int], points: list[np.ndarray], goal_point: np.ndarray, radius: float,
+                 patience: int):
+        self.kinds, self.points, self.radius, self.patience = kinds, points, float(radius), int(patience)
+        legs = [*points, np.asarray(goal_point, float)]
+        self.rest = [sum(math.dist(legs[j], legs[j + 1]) for j in range(k, len(points))) for k in range(len(points))]
+        self.k = 0  # the current stage's index in ``points``; len(points): the verb's own goal
+        self.steps_in = 0  # control steps in the current stage
+
+    @property
+    def kind(self) -> int:
+        """The current stage's index in ``STAGE_KINDS``."""
+        return self.kinds[self.k] if self.k < len(self.points) else len(STAGE_KINDS) - 1
+
+    def advance(self, hand: np.ndarray, step: bool = True) -> None:
+        """End the stages the fingertip at ``hand`` has reached (or waited out); ``step``: a control step passed."""
+        if step:
+            self.steps_in += 1
+        while self.k < len(self.points) and (math.dist(hand, self.points[self.k]) < self.radius
+                                             or self.steps_in >= self.patience):
+            self.k += 1
+            self.steps_in = 0
+
+    def distance(self, hand: np.ndarray) -> float | None:
+        """The path distance left, or None once the verb's own goal holds."""
+        if self.k >= len(self.points):
+            return None
+        return math.dist(hand, self.points[self.k]) + self.rest[self.k]
+
+
 @dataclass
 class Goal:
     """The geometry of a command, fixed when it is given."""
@@ -58,6 +101,7 @@ class Goal:
     cone_radius: float = 0.0
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
     follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
+    stages: Stages | None = None  # the sub-goals on the way to it (``EnvConfig.stages``); None: the goal alone
     # the snapshot the memo holds values of, and the memo (``memo``)
     _memo_snap: Snapshot | None = field(default=None, init=False, repr=False, compare=False)
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -182,6 +226,22 @@ class Task:
 
     def aim(self, goal: Goal, config: "RewardConfig") -> None:
         """Adjust the goal once the shoulder is known (push's direction); most tasks need not."""
+
+    def stages(self, goal: Goal, hand: np.ndarray, top: float, centre: np.ndarray,
+               config: "RewardConfig") -> tuple[list[int], list[np.ndarray]]:
+        """The stages before the goal (``Stages``): their kinds (indices in ``STAGE_KINDS``) and points.
+
+        Most verbs: rise straight up to ``stage_height`` above the target's top (only from below it), then go
+        over the goal at that height.  ``top`` is the target's top (z), ``centre`` its centre.
+        """
+        safe = top + config.stage_height
+        kinds, points = [], []
+        if hand[2] < safe - config.stage_radius:
+            kinds.append(STAGE_KINDS.index("rise"))
+            points.append(np.array([hand[0], hand[1], safe]))
+        kinds.append(STAGE_KINDS.index("over"))
+        points.append(np.array([goal.point[0], goal.point[1], max(safe, goal.point[2])]))
+        return kinds, points
 
     def offset(self, diff: np.ndarray, goal: Goal) -> np.ndarray:
         """The hand-minus-goal vector as the distance sees it (a funnel reshapes it); ``diff`` may be changed."""

@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from actionwords.tasks.base import (
+    STAGE_KINDS,
     Goal,
     Task,
     Verdict,
@@ -72,6 +73,23 @@ class Slide(Task):
             u = self.sign * u / np.sqrt(u @ u)  # the direction of the slide
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])
+
+    def stages(self, goal, hand, top, centre, config):
+        """Rise (from below), over the target's centre, down behind it (``stage_behind`` back from the centre on
+        the line of the slide, ``stage_behind_height`` above the top), then low behind it (``stage_low_lift``
+        above the centre, at least ``stage_low_under_top`` below the top), where the slide starts."""
+        kinds, points = super().stages(goal, hand, top, centre, config)
+        kinds, points = kinds[:-1], points[:-1]  # over the centre rather than over the goal
+        safe = top + config.stage_height
+        u = centre[:2] - goal.shoulder
+        u = self.sign * u / math.sqrt(u @ u)  # the direction of the slide
+        behind = centre[:2] - config.stage_behind * u
+        low = centre[2] + min(config.stage_low_lift, top - centre[2] - config.stage_low_under_top)
+        kinds += [STAGE_KINDS.index("over"), STAGE_KINDS.index("behind"), STAGE_KINDS.index("low")]
+        points += [np.array([centre[0], centre[1], safe]),
+                   np.array([behind[0], behind[1], top + config.stage_behind_height]),
+                   np.array([behind[0], behind[1], low])]
+        return kinds, points
 
     def gain(self, snap, goal) -> float:
         """How far the target went the right way: away from the shoulder for push, towards it for pull (m).

@@ -69,6 +69,7 @@ from actionwords.rewards import (
     success,
 )
 from actionwords.tasks import get_task, registered
+from actionwords.tasks.base import STAGE_KINDS, Stages
 from actionwords.world.kinematics import ARM_JOINTS
 from actionwords.world.physics import TableWorld
 
@@ -79,6 +80,8 @@ OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", N_JOINTS), ("touch", 1), ("ac
                                            ("target", N_SLOTS))
 #: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
 HAND_BLOCK = ("hand", 3)
+#: with ``stages``: the stage of the command's staged goal, one-hot (``STAGE_KINDS``)
+STAGE_BLOCK = ("stage", len(STAGE_KINDS))
 OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
 
 
@@ -86,7 +89,7 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
     n_target = vocab.n_slots if config.target_input == "slot" else 2
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
-    return blocks + ((HAND_BLOCK,) if config.observe_hand else ())
+    return blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((STAGE_BLOCK,) if config.stages else ())
 
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
@@ -121,6 +124,9 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
+    stages: bool = False  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
+    # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
+    # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot)
     target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot of the
     # true slot or of the localizer's answer: the paper's); "position", the centre of the slot the code picks, x and
     # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
@@ -206,6 +212,7 @@ class ICubTableEnv(gym.Env):
         self._obs_action = self._obs[self._slices["action"]]
         self._obs_target = self._obs[self._slices["target"]]
         self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
+        self._obs_stage = self._obs[self._slices["stage"]] if "stage" in self._slices else None
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -271,6 +278,8 @@ class ICubTableEnv(gym.Env):
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
+        if self.goal.stages is not None:
+            self.goal.stages.advance(snap.hand)
         d = hand_to_goal(snap, self.goal)
         terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
                              self.memory.last_displacement, self.memory)
@@ -326,6 +335,12 @@ class ICubTableEnv(gym.Env):
                               w.start_positions[target], self.config.reward, w.shoulder)
         self.memory = EpisodeMemory(len(w.shapes))
         snap = self.snapshot()
+        if self.config.stages:
+            task, r = get_task(self.goal.action), self.config.reward
+            kinds, points = task.stages(self.goal, snap.hand, float(w.object_top(shape)[2]),
+                                        w.start_positions[target], r)
+            self.goal.stages = Stages(kinds, points, self.goal.point, r.stage_radius, r.stage_patience)
+            self.goal.stages.advance(snap.hand, step=False)  # stages already reached
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
         self.memory.last_displacement = snap.displacement.copy()
@@ -407,6 +422,9 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
+        if self._obs_stage is not None:
+            self._obs_stage[:] = 0.0
+            self._obs_stage[self.goal.stages.kind] = 1.0
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:
@@ -434,6 +452,8 @@ class ICubTableEnv(gym.Env):
         info["slot"] = self.slot
         info["target_displacement"] = float(snap.displacement[self.goal.target])
         info["touch"] = snap.touch
+        if self.goal.stages is not None:
+            info["stage"] = STAGE_KINDS[self.goal.stages.kind]
         return info
 
     def render_view(self, camera: str, width: int, height: int) -> np.ndarray:
