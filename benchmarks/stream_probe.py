@@ -31,6 +31,8 @@ from actionwords.analysis.stats import ALL_COMBOS
 from actionwords.cacla import MLP, CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
+from actionwords.rewards import hand_to_goal
+from actionwords.tasks.base import STAGE_KINDS
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
 
@@ -970,32 +972,53 @@ def chosen_variant(parser: argparse.ArgumentParser, args, keys) -> dict:
     return values
 
 
-def stage_options(parts: str) -> dict:
-    """``--stages PARTS`` as ``StagedEnv``'s keywords: "basic", "low", "slide", "radius=M", "patience=N"."""
-    options = {}
-    for part in filter(None, parts.split(",")):
-        key, sep, value = part.partition("=")
-        if part in ("low", "slide"):
-            options[part] = True if part == "low" else 0.07
-        elif sep and key in ("radius", "patience"):
-            options[key] = float(value) if key == "radius" else int(value)
-        elif part != "basic":
-            raise ValueError(f"--stages: unknown part {part!r}; expected basic, low, slide, radius=M, patience=N")
-    return options
+def stages_ablated(env, part: str) -> None:
+    """Take one half of staged goals (``env.stages``) out of ``env``: "input", the stage block held at 0 (only the
+    reward is staged), or "reward", the reward's distance to the verb's goal alone (the stage is only an input,
+    ending as it would).  A probe (docs/action.md), not an option of the package."""
+    if not env.config.stages:
+        raise ValueError("--stages-without needs staged goals: add env.stages=true")
+    if part not in ("input", "reward"):
+        raise ValueError(f"--stages-without: expected input or reward, got {part!r}")
+    env._obs_stage = None  # _observe no longer writes the stage block
+    if part == "input":
+        return
+    block, shown = env._slices["stage"], {}
+    set_command, step, reset, observe = env.set_command, env.step, env.reset, env.observe
+
+    def show(obs):
+        obs[block] = 0.0
+        obs[block.start + shown["stages"].kind] = 1.0
+        return obs
+
+    def unpaid_set_command(*args, **kwargs):
+        set_command(*args, **kwargs)
+        shown["stages"], env.goal.stages = env.goal.stages, None
+        env.memory.last_distance = hand_to_goal(env.snapshot(), env.goal)
+
+    def unpaid_step(action):
+        obs, reward, terminated, truncated, info = step(action)
+        shown["stages"].advance(env.world.hand_position())
+        info["stage"] = STAGE_KINDS[shown["stages"].kind]
+        return show(obs), reward, terminated, truncated, info
+
+    def unpaid_reset(**kwargs):
+        obs, info = reset(**kwargs)
+        return show(obs), info
+
+    env.set_command, env.step, env.reset = unpaid_set_command, unpaid_step, unpaid_reset
+    env.observe = lambda: show(observe())
 
 
 def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
-                staged: str = "", **variant):
+                without: str = "", **variant):
     """The probe's actor trained on the default plan as a stream: ``(cfg, env, agent, seconds)``.  ``variant``:
     at most one of ``VARIANTS``'s options, non-zero.  With ``checkpoints`` K > 0 (one actor that acts as CACLA's
     does) the agent's ``checkpoints`` holds its actor's weights at K points of the plan (``Checkpoints``)."""
     cfg = with_overrides(Config(), {"seed": seed, **overrides})
-    if staged:
-        from staged import StagedEnv  # this folder
-
-        env = StagedEnv(cfg.env, **stage_options(staged))
-    else:
-        env = ICubTableEnv(cfg.env)
+    env = ICubTableEnv(cfg.env)
+    if without:
+        stages_ablated(env, without)
     if commanded:
         learn_commanded(env)
     scenes, pr = all_scenes(), cfg.protocol
@@ -1064,8 +1087,8 @@ def parse_overrides(parser: argparse.ArgumentParser, items: list[str]) -> dict:
 
 
 def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = False, checkpoints: int = 0,
-          staged: str = "", **variant) -> dict:
-    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, checkpoints, staged, **variant)
+          without: str = "", **variant) -> dict:
+    cfg, env, agent, train_s = train_agent(seed, overrides, per_verb, commanded, checkpoints, without, **variant)
     metrics = evaluate(env, agent, seed, cfg.protocol)
     if checkpoints:  # after the trained actor's own figures, so they are those of a run without checkpoints
         metrics["curve"] = agent.checkpoints.curve(lambda: checkpoint_figures(env, agent, seed, cfg.protocol))
@@ -1075,7 +1098,7 @@ def probe(seed: int, overrides: dict, per_verb: bool = False, commanded: bool = 
             **({"fits": agent.fits} if hasattr(agent, "fits") else {}),
             "over": {**overrides, **({"actor_per_verb": True} if per_verb else {}),
                      **({"learn_commanded": True} if commanded else {}),
-                     **({"stages": staged} if staged else {}),
+                     **({"stages_without": without} if without else {}),
                      **{k: v for k, v in variant.items() if v}}}
 
 
@@ -1090,10 +1113,9 @@ def main(argv=None) -> int:
                    help="also measure the greedy actor at K evenly spaced points of training and before it, after "
                         "training, as 'curve' (a learner that acts as CACLA's does; the trained actor's figures "
                         "are unchanged)")
-    p.add_argument("--stages", nargs="?", const="basic", default="", metavar="PARTS",
-                   help="each command's reward as a sequence of sub-goals, the stage as 6 more inputs (staged.py; "
-                        "a probe); PARTS, comma-separated: basic, push's extra stages low and slide, radius=M (a stage ends "
-                        "within M of its point), patience=N (or after N steps)")
+    p.add_argument("--stages-without", choices=("input", "reward"), default="",
+                   help="with env.stages=true: the stage block held at 0 (input), or the reward's distance to the "
+                        "verb's goal alone (reward) (a probe)")
     add_variant_options(p, VARIANTS)
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     args = p.parse_args(argv)
@@ -1105,7 +1127,7 @@ def main(argv=None) -> int:
     try:
         variant = chosen_variant(p, args, VARIANTS)
         print(json.dumps(probe(args.seed, overrides, args.actor_per_verb, args.learn_commanded, args.checkpoints,
-                               args.stages, **variant)))
+                               args.stages_without, **variant)))
     except ValueError as exc:
         print(f"stream_probe: error: {exc}", file=sys.stderr)
         return 2

@@ -538,3 +538,38 @@ def test_the_imitation_probes_checkpoints_refuse_a_learner_that_acts_otherwise_a
     with pytest.raises(ValueError, match="acts as CACLA's does"):
         train(env, averaged, [], [], np.random.default_rng(0), cfg.protocol, checkpoints=2)
     env.close()
+
+
+@pytest.mark.parametrize("part", ["input", "reward"])
+def test_a_stage_ablation_takes_out_only_its_half(part):
+    from stream_probe import stages_ablated
+
+    from actionwords.config import Config, with_overrides
+    from actionwords.tasks import get_task
+    from actionwords.world.env import ICubTableEnv
+
+    cfg = with_overrides(Config(), {"env.stages": True}).env
+    full, cut = ICubTableEnv(cfg), ICubTableEnv(cfg)
+    stages_ablated(cut, part)
+    options = {"action": "push", "slot": "middle", "arm": "rest"}
+    a, _ = full.reset(seed=4, options=options)
+    b, _ = cut.reset(seed=4, options=options)
+    rng = np.random.default_rng(0)
+    for step in range(25):
+        np.testing.assert_array_equal(a[:11], b[:11])
+        if part == "input":
+            assert not b[11:].any()
+        else:
+            np.testing.assert_array_equal(a[11:], b[11:])  # the stage shown ends as it would
+        act = rng.uniform(-1, 1, 4)
+        a, ra, *_, ia = full.step(act)
+        b, rb, *_, ib = cut.step(act)
+        plain = get_task("push").distance(cut.snapshot(), cut.goal)
+        if part == "input":
+            assert rb == ra and ib["hand_to_goal"] == ia["hand_to_goal"]
+        else:
+            assert ib["hand_to_goal"] == plain and ib["stage"] == ia["stage"]
+            if ia["stage"] != "goal":
+                assert ia["hand_to_goal"] > plain  # the full env's reward measured along the stages
+    with pytest.raises(ValueError, match="env.stages"):
+        stages_ablated(ICubTableEnv(), part)

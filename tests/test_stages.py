@@ -1,0 +1,119 @@
+"""Staged goals (``env.stages``): the stages' points, how a stage ends, the path distance, the stage input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from actionwords.config import Config, with_overrides
+from actionwords.rewards import RewardConfig, hand_to_goal
+from actionwords.tasks import Goal, Snapshot, get_task
+from actionwords.tasks.base import STAGE_KINDS, Stages
+from actionwords.world.env import ICubTableEnv
+
+P = [np.array([0.0, 0.0, 0.5]), np.array([0.25, 0.0, 0.5])]
+GOAL = np.array([0.25, 0.0, 0.25])
+
+
+def stages(radius=0.0625, patience=5):
+    return Stages([0, 1], [p.copy() for p in P], GOAL, radius, patience)
+
+
+def test_the_path_distance_is_the_way_left_through_the_points():
+    s = stages()
+    assert s.rest == [0.5, 0.25]
+    hand = np.array([0.0, 0.0, 0.25])
+    assert s.distance(hand) == 0.25 + 0.5 and s.kind == 0
+    s.advance(np.array([0.0, 0.0, 0.4375 + 1e-9]))  # just inside the radius of the first point
+    assert s.k == 1 and s.kind == 1 and s.steps_in == 0
+    assert s.distance(np.array([0.25, 0.0, 0.75])) == 0.25 + 0.25
+    s.advance(P[1])
+    assert s.distance(P[1]) is None and s.kind == STAGE_KINDS.index("goal")
+
+
+def test_a_stage_ends_after_its_patience_and_never_comes_back():
+    s = stages(patience=3)
+    far = np.array([1.0, 1.0, 1.0])
+    s.advance(far)
+    s.advance(far)
+    assert s.k == 0
+    s.advance(far)  # the third step in the stage
+    assert s.k == 1 and s.steps_in == 0
+    s.advance(P[0])  # back at the first point: the second stage holds
+    assert s.k == 1
+    s.advance(far, step=False)  # no step passed: patience does not run
+    assert s.steps_in == 1
+
+
+def test_planning_skips_the_stages_already_reached():
+    s = stages()
+    s.advance(P[0], step=False)
+    assert s.k == 1 and s.steps_in == 0
+
+
+def test_the_reward_distance_reads_the_stages_until_the_goal():
+    g = Goal.make("touch", 1, np.array([0.25, 0.0, 0.25]), np.array([0.25, 0.0, 0.2]), RewardConfig())
+    snap = Snapshot(hand=np.array([0.0, 0.0, 0.25]), touch=0.0, arm_contacts=np.zeros(3, bool),
+                    hand_contacts=np.zeros(3, bool), displacement=np.zeros(3), positions=np.zeros((3, 3)),
+                    fallen=np.zeros(3, bool))
+    plain = hand_to_goal(snap, g)
+    g.stages = Stages([1], [np.array([0.25, 0.0, 0.5])], g.point, 0.02, 20)
+    assert hand_to_goal(snap, g) == pytest.approx(math.dist(snap.hand, [0.25, 0.0, 0.5]) + 0.5 - g.point[2])
+    g.stages.advance(np.array([0.25, 0.0, 0.5]))
+    assert hand_to_goal(snap, g) == plain
+
+
+@pytest.mark.parametrize("action", ["point", "touch"])
+def test_point_and_touch_rise_from_below_then_go_over_the_goal(action):
+    cfg = RewardConfig()
+    top, centre = 0.2, np.array([0.25, 0.1, 0.17])
+    g = Goal.make(action, 0, np.array([0.25, 0.1, top]), centre, cfg, np.zeros(2))
+    low = np.array([0.1, -0.1, 0.22])
+    kinds, points = get_task(action).stages(g, low, top, centre, cfg)
+    assert [STAGE_KINDS[k] for k in kinds] == ["rise", "over"]
+    np.testing.assert_allclose(points[0], [0.1, -0.1, top + cfg.stage_height])
+    np.testing.assert_allclose(points[1], [g.point[0], g.point[1], max(top + cfg.stage_height, g.point[2])])
+    high = np.array([0.1, -0.1, top + cfg.stage_height])
+    assert [STAGE_KINDS[k] for k in get_task(action).stages(g, high, top, centre, cfg)[0]] == ["over"]
+
+
+@pytest.mark.parametrize("action, sign", [("push", 1.0), ("pull", -1.0)])
+def test_a_slide_comes_down_behind_the_target_on_the_side_it_moves_from(action, sign):
+    cfg = RewardConfig()
+    top, centre = 0.2, np.array([0.3, 0.4, 0.17])
+    shoulder = np.array([0.0, 0.0])
+    g = Goal.make(action, 0, np.array([*centre[:2], top]), centre, cfg, shoulder)
+    kinds, points = get_task(action).stages(g, np.array([0.0, 0.0, 0.5]), top, centre, cfg)
+    assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
+    np.testing.assert_allclose(points[0], [0.3, 0.4, top + cfg.stage_height])
+    u = sign * np.array([0.6, 0.8])  # the slide's direction: away from the shoulder (push), towards it (pull)
+    behind = centre[:2] - cfg.stage_behind * u
+    np.testing.assert_allclose(points[1], [*behind, top + cfg.stage_behind_height])
+    low = centre[2] + min(cfg.stage_low_lift, top - centre[2] - cfg.stage_low_under_top)
+    np.testing.assert_allclose(points[2], [*behind, low])
+    assert low == pytest.approx(centre[2] + 0.025)
+
+
+def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():
+    env = ICubTableEnv(with_overrides(Config(), {"env.stages": True}).env)
+    assert env.observation_space.shape == (16,) and env.blocks[-1] == ("stage", 5)
+    obs, info = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
+    assert obs[11:].sum() == 1.0 and STAGE_KINDS[int(np.argmax(obs[11:]))] == info["stage"] == "rise"
+    first = env.goal.stages.k
+    patience = env.config.reward.stage_patience
+    for step in range(patience):  # the arm held still: the stage ends by patience, on its last step
+        assert env.goal.stages.k == first
+        obs, _, _, _, info = env.step(np.zeros(4))
+    assert env.goal.stages.k == first + 1 and info["stage"] == "over" and obs[11 + 1] == 1.0
+    plain = ICubTableEnv()
+    obs, info = plain.reset(seed=3, options={"action": "push", "slot": "left"})
+    assert obs.shape == (11,) and "stage" not in info and plain.goal.stages is None
+
+
+def test_stage_settings_are_checked():
+    with pytest.raises(ValueError, match="stage_patience"):
+        with_overrides(Config(), {"env.reward.stage_patience": 0})
+    with pytest.raises(ValueError, match="stage_radius"):
+        with_overrides(Config(), {"env.reward.stage_radius": 0.0})
