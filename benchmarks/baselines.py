@@ -81,7 +81,8 @@ EPISODE_STEPS = 40
 BASELINE_ENV = {"episode_steps": EPISODE_STEPS, "terminate_on_success": False,
                 # the starting-posture box the baselines were measured with (an older default than today's box);
                 # the objects' lighter mass and lower friction of a8bdca7 are in the shared scene and apply here too
-                "init_low_deg": (-60.0, 15.0, 0.0, 40.0), "init_high_deg": (-20.0, 50.0, 50.0, 100.0)}
+                "init_low_deg": (-60.0, 15.0, 0.0, 40.0), "init_high_deg": (-20.0, 50.0, 50.0, 100.0),
+                "stages": False}  # the paper's 11 inputs and single goal, as every stored baseline was measured
 PAIRS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
 SUCCESS_GOAL = 0.9
 #: CACLA's budgets in env steps: 200 episodes per slot (the paper's, today's default) and 600 (the earlier default)
@@ -89,9 +90,9 @@ CACLA_BUDGETS = (200 * 3 * EPISODE_STEPS, 600 * 3 * EPISODE_STEPS)
 
 
 #: ``--task``: "fixed40" (the default here) is ``BASELINE_ENV``, the task the stored baselines were measured on;
-#: "default" is ``EnvConfig()``, the task ``actionwords train`` learns today (episodes end at success, 60 steps
-#: at most, the reaching starting box)
-TASKS = {"fixed40": BASELINE_ENV, "default": {}}
+#: "default" is ``EnvConfig()`` with the paper's 11 inputs and single goal (``stages`` off), as its stored runs were
+#: measured
+TASKS = {"fixed40": BASELINE_ENV, "default": {"stages": False}}
 TASK = {"name": "fixed40"}  # set by main() from --task
 
 
@@ -283,8 +284,6 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
     from dataclasses import asdict
 
     from actionwords.cacla import CaclaAgent, CaclaConfig, train, training_plan
-    from actionwords.world.env import OBS_SIZE
-
     config = CaclaConfig()
     default_steps = config.episodes_per_slot * 3 * EPISODE_STEPS
     if TASK["name"] != "fixed40":  # episodes end early: the plan is the default one, whatever its steps
@@ -295,7 +294,8 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
         print(f"cacla: --steps {steps} resizes the plan to episodes_per_slot={config.episodes_per_slot} "
               f"(default {default_steps} steps)", file=sys.stderr)
     env = make_env()
-    agent = CaclaAgent(OBS_SIZE, env.action_space.shape[0], config, component_rng(seed, "baselines.cacla.init"))
+    agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], config,
+                       component_rng(seed, "baselines.cacla.init"))
     plan = training_plan(config.episodes_per_slot, component_rng(seed, "baselines.cacla.plan"),
                          shares=config.action_shares)
     ck = Checkpoints(agent.act, checkpoints_every, episodes)
@@ -383,12 +383,15 @@ def stream_eval_sizes(per_pair: int) -> dict:
 
 
 def stream_env():
-    """The stream's env, ``EnvConfig()`` (``Config().env``): 60-step windows judged at their end, never
-    terminated at success, first postures from the whole workspace."""
+    """The stream's env, ``Config().env`` with the paper's 11 inputs and single goal (``stages`` off, as the stored
+    runs were measured): 60-step windows judged at their end, never terminated at success, first postures from
+    the whole workspace."""
     from actionwords.config import Config
     from actionwords.world.env import ICubTableEnv
 
-    return ICubTableEnv(Config().env)
+    env = Config().env
+    env.stages = False
+    return ICubTableEnv(env)
 
 
 class CountSteps:

@@ -117,11 +117,12 @@ def bench_env_repeated(n_steps: int = 2000, repeats: int = 3) -> dict:
 
 def bench_cacla(n: int = 5000, episodes: int = 20) -> dict:
     from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode
-    from actionwords.world.env import N_JOINTS, OBS_SIZE, ICubTableEnv
+    from actionwords.world.env import N_JOINTS, EnvConfig, ICubTableEnv, obs_size
 
     rng = np.random.default_rng(0)
-    agent = CaclaAgent(OBS_SIZE, N_JOINTS, CaclaConfig(), rng)
-    obs = rng.uniform(-1, 1, (n, OBS_SIZE))
+    n_obs = obs_size(EnvConfig())  # the default actor's inputs
+    agent = CaclaAgent(n_obs, N_JOINTS, CaclaConfig(), rng)
+    obs = rng.uniform(-1, 1, (n, n_obs))
     act = rng.uniform(-1, 1, (n, N_JOINTS))
     i = iter(range(n))
     update_s = _timeit(lambda: (lambda k: agent.update(obs[k], act[k], -0.5, obs[(k + 1) % n], False))(next(i)), n - 1)

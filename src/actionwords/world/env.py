@@ -124,9 +124,10 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
-    stages: bool = False  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
+    stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
-    # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot)
+    # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
+    # paper's 11 inputs and its reward's single goal (configs/paper_inputs.toml, configs/first_success.toml)
     target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot of the
     # true slot or of the localizer's answer: the paper's); "position", the centre of the slot the code picks, x and
     # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
