@@ -1,9 +1,11 @@
-"""The command stream and the first-success protocol side by side, from two sweeps' summary.json.
+"""Sweeps side by side (the command stream and the first-success protocol, or two models), from their summary.json.
 
     python benchmarks/compare_protocols.py runs/sweep10-stream runs/sweep10-first-success
+    python benchmarks/compare_protocols.py "staged goals=runs/sweep10-staged" "paper's inputs=runs/sweep10-paper"
 
-Prints a Markdown table: each measure's mean and 95% interval over the seeds under each protocol, and the
-bar the command stream was set.  The two sweeps should hold the same seeds.
+Prints a Markdown table: each measure's mean and 95% interval over the seeds of each sweep, and the bar the
+command stream was set.  Each argument is ``DIR`` or ``LABEL=DIR``; without labels two sweeps are the command
+stream and the first-success protocol, as in the first line.  The sweeps should hold the same seeds.
 """
 
 from __future__ import annotations
@@ -39,27 +41,37 @@ def cell(stats: dict | None) -> str:
     return f"{stats['mean']:.3f} ({lo:.3f}–{hi:.3f})"
 
 
-def table(stream: dict, first: dict) -> str:
-    lines = [f"| measure | command stream, {stream['n_runs']} seeds | first success, {first['n_runs']} seeds | "
-             "bar set for the stream |", "|---|---|---|---|"]
+def table(columns: list[tuple[str, dict]]) -> str:
+    """The Markdown table of ``columns``, (label, summary) pairs."""
+    head = " | ".join(f"{label}, {summary['n_runs']} seeds" for label, summary in columns)
+    lines = [f"| measure | {head} | bar set for the stream |", "|---|" + "---|" * len(columns) + "---|"]
     for label, key, bar in ROWS:
-        lines.append(f"| {label} | {cell(stream['metrics'].get(key))} | {cell(first['metrics'].get(key))} | {bar} |")
+        cells = " | ".join(cell(summary["metrics"].get(key)) for _, summary in columns)
+        lines.append(f"| {label} | {cells} | {bar} |")
     return "\n".join(lines)
+
+
+DEFAULT_LABELS = ("command stream", "first success")
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("stream", type=Path)
-    p.add_argument("first_success", type=Path)
+    p.add_argument("sweeps", nargs="+", metavar="[LABEL=]DIR", help="sweep folders, each holding a summary.json")
     args = p.parse_args(argv)
-    try:
-        s, f = (json.loads((d / "summary.json").read_text()) for d in (args.stream, args.first_success))
-    except (OSError, json.JSONDecodeError) as exc:
-        print(f"compare_protocols: error: {exc}", file=sys.stderr)
-        return 2
-    if s["seeds"] != f["seeds"]:
-        print(f"compare_protocols: note: different seeds ({s['seeds']} and {f['seeds']})", file=sys.stderr)
-    print(table(s, f))
+    columns = []
+    for i, item in enumerate(args.sweeps):
+        label, sep, folder = item.rpartition("=")
+        if not sep:
+            label = DEFAULT_LABELS[i] if len(args.sweeps) == 2 else Path(folder).name
+        try:
+            columns.append((label, json.loads((Path(folder) / "summary.json").read_text())))
+        except (OSError, json.JSONDecodeError) as exc:
+            print(f"compare_protocols: error: {exc}", file=sys.stderr)
+            return 2
+    seeds = {tuple(summary["seeds"]) for _, summary in columns}
+    if len(seeds) > 1:
+        print(f"compare_protocols: note: different seeds ({', '.join(map(str, sorted(seeds)))})", file=sys.stderr)
+    print(table(columns))
     return 0
 
 

@@ -58,6 +58,9 @@ def test_a_chain_and_its_video(short_run, tmp_path):
               video=tmp_path / "chain.gif", video_size=(320, 240))
     first, second = res["commands"]
     assert first["steps"] == second["steps"] == run.config.env.episode_steps
+    from actionwords.tasks.base import STAGE_KINDS
+
+    assert run.config.env.stages and {s["stage"] for s in first["trace"]} <= set(STAGE_KINDS)  # staged goals
     assert res["video"].endswith("chain.gif")
     import imageio.v2 as imageio
 

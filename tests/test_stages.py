@@ -97,7 +97,7 @@ def test_a_slide_comes_down_behind_the_target_on_the_side_it_moves_from(action, 
 
 
 def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():
-    env = ICubTableEnv(with_overrides(Config(), {"env.stages": True}).env)
+    env = ICubTableEnv()  # staged goals are the default
     assert env.observation_space.shape == (16,) and env.blocks[-1] == ("stage", 5)
     obs, info = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
     assert obs[11:].sum() == 1.0 and STAGE_KINDS[int(np.argmax(obs[11:]))] == info["stage"] == "rise"
@@ -107,7 +107,7 @@ def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():
         assert env.goal.stages.k == first
         obs, _, _, _, info = env.step(np.zeros(4))
     assert env.goal.stages.k == first + 1 and info["stage"] == "over" and obs[11 + 1] == 1.0
-    plain = ICubTableEnv()
+    plain = ICubTableEnv(with_overrides(Config(), {"env.stages": False}).env)  # the paper's inputs
     obs, info = plain.reset(seed=3, options={"action": "push", "slot": "left"})
     assert obs.shape == (11,) and "stage" not in info and plain.goal.stages is None
 

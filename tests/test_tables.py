@@ -565,3 +565,26 @@ def test_return_compare_runs_end_to_end_on_a_tiny_budget():
     assert 0.5 < d["script_success"] <= 1.0  # the script from the actor's states still meets most commands
     bad = run("return_compare.py", "--per-pair", 0)
     assert bad.returncode == 2 and "--per-pair must be >= 1" in bad.stderr
+
+
+def test_compare_protocols_puts_labelled_sweeps_side_by_side(tmp_path):
+    def sweep(name, overall, seeds=(0, 1)):
+        folder = tmp_path / name
+        folder.mkdir()
+        metrics = {"action.success_rate": {"mean": overall, "ci95": [overall - 0.05, overall + 0.05]},
+                   "naming.sentence_accuracy": {"mean": 0.99, "ci95": [None, None]}}
+        (folder / "summary.json").write_text(json.dumps({"n_runs": len(seeds), "seeds": list(seeds),
+                                                         "metrics": metrics}))
+        return folder
+
+    a, b, c = sweep("a", 0.5), sweep("b", 0.25), sweep("c", 0.75, seeds=(0, 1, 2))
+    out = run("compare_protocols.py", f"staged={a}", f"paper={b}", c)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == "| measure | staged, 2 seeds | paper, 2 seeds | c, 3 seeds | bar set for the stream |"
+    assert "| overall success | 0.500 (0.450–0.550) | 0.250 (0.200–0.300) | 0.750 (0.700–0.800) | ≥ 0.90 |" in lines
+    assert "| namer sentence accuracy | 0.990 | 0.990 | 0.990 | ≥ 0.90 |" in lines
+    assert "different seeds" in out.stderr
+    two = run("compare_protocols.py", a, b)
+    assert two.stdout.splitlines()[0].startswith("| measure | command stream, 2 seeds | first success, 2 seeds |")
+    assert run("compare_protocols.py", tmp_path / "missing").returncode == 2

@@ -488,18 +488,19 @@ def test_labels_follow_the_scene(data):
 
 def test_the_target_as_a_position_is_the_slot_centre_its_code_points_at():
     """env.target_input = "position": 2 target inputs, the slots' centres weighted by the code, relative to the
-    table's centre in units of 25 cm; the paper's one-hot block otherwise."""
+    table's centre in units of 25 cm; the paper's one-hot block otherwise (the paper's inputs, where the target
+    block comes last)."""
     from actionwords.world.env import EnvConfig, obs_size
 
-    env = ICubTableEnv(EnvConfig(target_input="position"))
-    assert env.observation_space.shape == (obs_size(EnvConfig()) - 1,)  # 3 slot inputs -> 2 position inputs
+    env = ICubTableEnv(EnvConfig(target_input="position", stages=False))
+    assert env.observation_space.shape == (obs_size(EnvConfig(stages=False)) - 1,)  # 3 slot inputs -> 2 position inputs
     xy = env.world.slot_xy
     for s in range(3):
         obs, _ = env.reset(seed=s, options={"action": 0, "slot": s})
         np.testing.assert_allclose(obs[-2:], (xy[s] - xy.mean(axis=0)) / 0.25, atol=1e-12)
     obs, _ = env.reset(seed=0, options={"action": 0, "slot": 0, "target_code": np.array([0.5, 0.5, -0.2])})
     np.testing.assert_allclose(obs[-2:], ((xy[0] + xy[1]) / 2 - xy.mean(axis=0)) / 0.25, atol=1e-12)
-    assert not np.allclose(obs[-2:], ICubTableEnv(EnvConfig()).reset(seed=0)[0][-2:])
+    assert not np.allclose(obs[-2:], ICubTableEnv(EnvConfig(stages=False)).reset(seed=0)[0][-2:])
     with pytest.raises(ValueError, match="target_input"):
         EnvConfig(target_input="coordinates").validate()
 

@@ -76,6 +76,7 @@ class _Recorder:
             "hand_to_goal": float(info["hand_to_goal"]),
             "contacts": [names[i] for i in np.flatnonzero(snap.arm_contacts)],
             "touch": bool(snap.touch),
+            **({"stage": info["stage"]} if "stage" in info else {}),  # staged goals (env.stages)
         })
         if self.video:
             self.markers.append(Marker(self.env.world.data.qpos.copy(), window, step_in_window,
