@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: protocol -> (the documented sweep, the config file its seeds were trained with; None: the defaults)
 SOURCES = {"first_success": ("docs/results/sweep30-defaults.json", "configs/first_success.toml"),
-           "stream": ("docs/results/sweep10-stream-today.json", None)}
+           "stream": ("docs/results/sweep10-staged.json", None)}
 
 
 def band(summary: dict, config: dict, source: str, config_file: str | None) -> dict:
