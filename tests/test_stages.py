@@ -117,3 +117,17 @@ def test_stage_settings_are_checked():
         with_overrides(Config(), {"env.reward.stage_patience": 0})
     with pytest.raises(ValueError, match="stage_radius"):
         with_overrides(Config(), {"env.reward.stage_radius": 0.0})
+
+
+def test_a_run_from_before_staged_goals_loads_with_the_papers_inputs(tmp_path):
+    import json
+
+    from actionwords.experiment.runs import load_config_file
+
+    values = json.loads(Config().to_json())
+    del values["env"]["stages"]  # written before staged goals existed
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    old = load_config_file(tmp_path / "config.json")
+    assert old.env.stages is False and ICubTableEnv(old.env).observation_space.shape == (11,)
+    (tmp_path / "config.json").write_text(Config().to_json())
+    assert load_config_file(tmp_path / "config.json").env.stages is True
