@@ -106,6 +106,8 @@ def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():
     for step in range(patience):  # the arm held still: the stage ends by patience, on its last step
         assert env.goal.stages.k == first
         obs, _, _, _, info = env.step(np.zeros(4))
+        # a stage that ends by waiting pays nothing for it: the approach is the progress towards the new stage
+        assert abs(info["reward_approach"]) < 0.05
     assert env.goal.stages.k == first + 1 and info["stage"] == "over" and obs[11 + 1] == 1.0
     plain = ICubTableEnv(with_overrides(Config(), {"env.stages": False}).env)  # the paper's inputs
     obs, info = plain.reset(seed=3, options={"action": "push", "slot": "left"})
@@ -131,3 +133,22 @@ def test_a_run_from_before_staged_goals_loads_with_the_papers_inputs(tmp_path):
     assert old.env.stages is False and ICubTableEnv(old.env).observation_space.shape == (11,)
     (tmp_path / "config.json").write_text(Config().to_json())
     assert load_config_file(tmp_path / "config.json").env.stages is True
+
+
+def test_a_stage_reached_ends_and_a_changed_command_lays_out_its_own():
+    env = ICubTableEnv()
+    env.reset(seed=5, options={"action": "touch", "slot": "middle", "arm": "rest"})
+    stages = env.goal.stages
+    first = stages.k
+    point = stages.points[first]
+    stages.advance(point + np.array([0.0, 0.0, 0.019]), step=False)  # within the 2 cm radius
+    assert stages.k == first + 1 and stages.steps_in == 0
+    for _ in range(3):
+        env.step(np.zeros(4))
+    assert stages.steps_in == 3
+    env.set_command("push", "left")  # mid-window: a new goal with stages of its own, from the hand as it is
+    assert env.goal.stages is not stages and env.goal.stages.steps_in == 0
+    kinds = [STAGE_KINDS[k] for k in env.goal.stages.kinds]
+    assert kinds[-3:] == ["over", "behind", "low"]
+    obs = env.observe()
+    assert obs[11 + env.goal.stages.kind] == 1.0 and obs[11:].sum() == 1.0

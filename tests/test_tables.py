@@ -83,15 +83,16 @@ def test_cacla_probe_draws_the_same_balanced_episodes_and_runs_them_in_order():
         sys.path.remove(str(ROOT / "benchmarks"))
     from actionwords.cacla import CaclaAgent, CaclaConfig
     from actionwords.lexicon import all_scenes
-    from actionwords.world.env import OBS_SIZE, ICubTableEnv
+    from actionwords.world.env import ICubTableEnv
 
     episodes = probe_episodes(3, [0, 2], 2, 36)
     assert episodes == probe_episodes(3, [0, 2], 2, 36) != probe_episodes(4, [0, 2], 2, 36)
     assert [(a, s) for a, s, _, _ in episodes] == [(a, s) for a in (0, 2) for s in range(3) for _ in range(2)]
     assert all(0 <= si < 36 for _, _, si, _ in episodes)
     seen = []
-    agent = CaclaAgent(OBS_SIZE, 4, CaclaConfig(), np.random.default_rng(0))
-    results = greedy(ICubTableEnv(), agent, episodes[:2], all_scenes(), after=lambda env, r: seen.append(env.slot))
+    env = ICubTableEnv()
+    agent = CaclaAgent(env.observation_space.shape[0], 4, CaclaConfig(), np.random.default_rng(0))
+    results = greedy(env, agent, episodes[:2], all_scenes(), after=lambda env, r: seen.append(env.slot))
     assert [(r["action"], r["slot"]) for r in results] == [(0, 0), (0, 0)] and seen == [0, 0]
 
 
@@ -293,7 +294,7 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script(benchm
 
     from actionwords.cacla import MLP
     from actionwords.rollout import rollout
-    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env import EnvConfig, ICubTableEnv
 
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (2000, 5))
@@ -303,7 +304,7 @@ def test_the_imitation_probe_fits_a_map_and_labels_states_with_the_script(benchm
     after = fit(net, X, Y, np.random.default_rng(2), epochs=30)
     assert after < 0.1 * before and after < 0.01
 
-    env = ICubTableEnv()
+    env = ICubTableEnv(EnvConfig(stages=False))  # the paper's 11 inputs, as the probe's figures were measured
     first, _ = env.reset(seed=3, options={"action": "push", "slot": 1, "arm": "box"})
     w = env.world
     expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
@@ -342,7 +343,7 @@ def test_the_memory_probe_reads_back_what_its_actor_wrote_and_forgets_it_at_a_co
     from actionwords.world.env import ICubTableEnv
 
     env = ICubTableEnv()
-    agent = ExternalMemory(11, 4, CaclaConfig(), np.random.default_rng(0), 2)
+    agent = ExternalMemory(env.observation_space.shape[0], 4, CaclaConfig(), np.random.default_rng(0), 2)
     hook_new_command(env, agent)
     obs, _ = env.reset(seed=1, options={"action": "point", "slot": 0, "arm": "box"})
     assert agent.memory.tolist() == [0.0, 0.0] and agent.act(obs).shape == (4,)
@@ -369,9 +370,9 @@ def test_cacla_with_the_scripts_inputs_reads_20_values_and_learns_from_them(benc
 
     from actionwords.cacla import CaclaConfig
     from actionwords.rollout import rollout
-    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env import EnvConfig, ICubTableEnv
 
-    env = ICubTableEnv()
+    env = ICubTableEnv(EnvConfig(stages=False))  # the paper's 11 inputs
     agent = ScriptInputs(env, CaclaConfig(), np.random.default_rng(0), ("target", "phase"))
     env.reset(seed=1, options={"action": "push", "slot": 2, "arm": "box"})
     before = agent.agent.actor.W1.copy()
@@ -457,10 +458,11 @@ def test_the_fitted_network_goes_on_as_cacla_actor_as_it_is(benchmarks_on_path):
     from imitation_probe import as_cacla_actor
 
     from actionwords.cacla import MLP
-    from actionwords.config import Config
+    from actionwords.config import Config, with_overrides
     from actionwords.world.env import ICubTableEnv
 
-    env, cfg = ICubTableEnv(), Config()
+    cfg = with_overrides(Config(), {"env.stages": False})  # the paper's 11 inputs
+    env = ICubTableEnv(cfg.env)
     net = MLP(17, 40, 4, np.random.default_rng(5), bounded=True, init_scale=0.3)
     agent = as_cacla_actor(env, cfg, net, ("phase",), 0)
     obs, _ = env.reset(seed=2, options={"action": "touch", "slot": 0, "arm": "box"})

@@ -108,10 +108,10 @@ def test_a_fourth_verb_gets_its_share_and_its_observation_unit(tmp_path):
     config = load_config(toy_config(tmp_path))
     assert config.vocabulary.actions == tuple(FOUR)
     assert config.cacla.action_shares == (1.0,) * 4
-    assert obs_size(config.env, config.vocabulary) == 12
+    assert obs_size(config.env, config.vocabulary) == 12 + 5  # the paper's blocks with a fourth verb, the stage
     env = ICubTableEnv(config.env, vocab=config.vocabulary)
     obs, info = env.reset(seed=0, options={"action": "wave", "slot": "middle"})
-    assert obs.shape == (12,) and info["action"] == "wave"
+    assert obs.shape == (17,) and info["action"] == "wave"
     assert list(obs[env._slices["action"]]) == [0.0, 0.0, 0.0, 1.0]
     *_, info = env.step(np.zeros(env.action_space.shape))
     assert "reward_contact" in info
@@ -190,7 +190,7 @@ def test_a_run_learns_and_names_a_verb_added_at_run_time(tmp_path, capsys, monke
     assert "wave left" in metrics["generalisation"]["heldout"]["pairs"]  # seed 0: the a-th verb at slot a mod 3
     assert any(k.startswith("wave ") for k in metrics["action"]["by_pair"])
     with np.load(out / "actor_critic.npz") as z:
-        assert list(z["shape"]) == [12, 4] and z["actor_W1"].shape[1] == 12
+        assert list(z["shape"]) == [17, 4] and z["actor_W1"].shape[1] == 17  # 12 with a fourth verb, + the stage
     namer = ActionNamer.load(out / "namer.npz")
     assert namer.vocab.actions == tuple(FOUR) and namer.n_outputs == 10 and namer.Wout.shape[0] == 10
     assert json.loads((out / "config.json").read_text())["world"]["actions"] == FOUR

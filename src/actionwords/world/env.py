@@ -48,6 +48,7 @@ experiment does until its switch.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -275,12 +276,18 @@ class ICubTableEnv(gym.Env):
                 scale = self.config.max_hand_step / reach
                 a = a * scale
         base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
+        stages = self.goal.stages
+        hand_before = None if stages is None else self.world.hand_position()  # a copy
         sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
-        if self.goal.stages is not None:
-            self.goal.stages.advance(snap.hand)
+        if stages is not None:
+            stage = stages.k
+            stages.advance(snap.hand)
+            if stages.k != stage:  # a new stage: this step's approach is the progress towards it, from where the
+                # hand was (the old stage's distance would pay the drop of a stage that ended by waiting)
+                self.memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), self.goal)
         d = hand_to_goal(snap, self.goal)
         terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
                              self.memory.last_displacement, self.memory)
