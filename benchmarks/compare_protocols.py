@@ -59,10 +59,11 @@ def main(argv=None) -> int:
     p.add_argument("sweeps", nargs="+", metavar="[LABEL=]DIR", help="sweep folders, each holding a summary.json")
     args = p.parse_args(argv)
     columns = []
+    unlabelled = not any("=" in item for item in args.sweeps)
     for i, item in enumerate(args.sweeps):
-        label, sep, folder = item.rpartition("=")
+        label, sep, folder = item.partition("=") if "=" in item else ("", "", item)
         if not sep:
-            label = DEFAULT_LABELS[i] if len(args.sweeps) == 2 else Path(folder).name
+            label = DEFAULT_LABELS[i] if unlabelled and len(args.sweeps) == 2 else Path(folder).name
         try:
             columns.append((label, json.loads((Path(folder) / "summary.json").read_text())))
         except (OSError, json.JSONDecodeError) as exc:

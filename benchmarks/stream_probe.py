@@ -615,7 +615,7 @@ N_CRITIC_STATE = 13
 
 
 def critic_state(env) -> np.ndarray:
-    """What the reward depends on and the actor's 11 inputs do not show, read from the env now: the fingertip
+    """What the reward depends on and the paper's 11 inputs do not show, read from the env now: the fingertip
     from the goal (3 values, in 25 cm), the target's displacement since the command (3, in 10 cm), the largest
     displacement of another object so far (in 5 cm), whether an object is off the table, whether the arm has
     touched the target and another object since the command, whether it touches the target now, the steps since
@@ -1004,6 +1004,7 @@ def stages_ablated(env, part: str) -> None:
 
     def unpaid_reset(**kwargs):
         obs, info = reset(**kwargs)
+        info["stage"] = STAGE_KINDS[shown["stages"].kind]
         return show(obs), info
 
     env.set_command, env.step, env.reset = unpaid_set_command, unpaid_step, unpaid_reset

@@ -60,7 +60,8 @@ def test_a_chain_and_its_video(short_run, tmp_path):
     assert first["steps"] == second["steps"] == run.config.env.episode_steps
     from actionwords.tasks.base import STAGE_KINDS
 
-    assert run.config.env.stages and {s["stage"] for s in first["trace"]} <= set(STAGE_KINDS)  # staged goals
+    stages = [s["stage"] for s in first["trace"]]  # staged goals: the stage of every step
+    assert run.config.env.stages and len(stages) == first["steps"] and set(stages) <= set(STAGE_KINDS)
     assert res["video"].endswith("chain.gif")
     import imageio.v2 as imageio
 

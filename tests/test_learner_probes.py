@@ -572,4 +572,4 @@ def test_a_stage_ablation_takes_out_only_its_half(part):
             if ia["stage"] != "goal":
                 assert ia["hand_to_goal"] > plain  # the full env's reward measured along the stages
     with pytest.raises(ValueError, match="env.stages"):
-        stages_ablated(ICubTableEnv(), part)
+        stages_ablated(ICubTableEnv(with_overrides(Config(), {"env.stages": False}).env), part)

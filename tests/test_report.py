@@ -91,3 +91,13 @@ def test_heat_map_labels_rows_once_and_learning_curve_titles_state_the_window(mo
     legend = figs[-1].axes[0].get_legend()
     assert "all (flat at 0.00)" in [t.get_text() for t in legend.get_texts()]
     assert legend.get_bbox_to_anchor().x0 > figs[-1].axes[0].get_window_extent().x1 - 1
+
+
+def test_a_run_from_before_staged_goals_is_not_placed_in_the_staged_band():
+    band = {**BAND, "config": {"env": {"stages": True}, "protocol": {"name": "stream"}}}
+    old = {"seed": 4, "env": {"episode_steps": 60}, "protocol": {"name": "stream"}}  # written before the key
+    text = report.reading(metrics(protocol="stream"), old, {"stream": band})
+    assert "configured otherwise (<code>env.stages</code>)" in text and "within" not in text
+    new = {"seed": 4, "env": {"episode_steps": 60, "stages": True}, "protocol": {"name": "stream"}}
+    assert "within the 95% interval" in html.unescape(report.reading(metrics(protocol="stream"), new,
+                                                                     {"stream": band}))

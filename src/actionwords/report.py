@@ -92,8 +92,11 @@ def _flatten(d: dict, prefix: str = "") -> dict:
 
 
 def config_differences(config: dict, band_config: dict) -> list[str]:
-    """Dotted keys whose value differs between a run's config and the band's (keys only one has are skipped)."""
-    a, b = _flatten(config), _flatten(band_config)
+    """Dotted keys whose value differs between a run's config and the band's (keys only one has are skipped,
+    once the run's missing keys are filled with the values older runs were made with)."""
+    from actionwords.experiment.runs import with_legacy_defaults
+
+    a, b = _flatten(with_legacy_defaults(config)), _flatten(band_config)
     return sorted(k for k in b if k in a and k != "seed" and a[k] != b[k])
 
 

@@ -165,12 +165,18 @@ def _with_missing(values: dict, path: tuple[str, ...], old) -> dict:
     return {**values, head: _with_missing(section, tuple(rest), old)}
 
 
+def with_legacy_defaults(values: dict) -> dict:
+    """A run's config values with each ``LEGACY_DEFAULTS`` key it lacks set to the value it was made with."""
+    for key, old in LEGACY_DEFAULTS:
+        values = _with_missing(values, key, old)
+    return values
+
+
 def load_config_file(path: Path) -> Config:
     values = read_json(path, "run config")
     if not isinstance(values, dict):
         raise ValueError(f"run config {str(path)!r} is corrupt (not an object)")
-    for key, old in LEGACY_DEFAULTS:
-        values = _with_missing(values, key, old)
+    values = with_legacy_defaults(values)
     try:
         return from_dict(_without_retired(values))
     except ValueError as exc:

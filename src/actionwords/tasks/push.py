@@ -81,8 +81,11 @@ class Slide(Task):
         kinds, points = super().stages(goal, hand, top, centre, config)
         kinds, points = kinds[:-1], points[:-1]  # over the centre rather than over the goal
         safe = top + config.stage_height
-        u = centre[:2] - goal.shoulder
-        u = self.sign * u / math.sqrt(u @ u)  # the direction of the slide
+        if config.push_outward and goal.shoulder is not None:
+            u = centre[:2] - goal.shoulder
+            u = self.sign * u / math.sqrt(u @ u)  # the direction of the slide, on the line from the shoulder
+        else:
+            u = np.array([self.sign, 0.0])  # along x, as the goal itself (``aim``)
         behind = centre[:2] - config.stage_behind * u
         low = centre[2] + min(config.stage_low_lift, top - centre[2] - config.stage_low_under_top)
         kinds += [STAGE_KINDS.index("over"), STAGE_KINDS.index("behind"), STAGE_KINDS.index("low")]

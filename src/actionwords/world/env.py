@@ -1,8 +1,12 @@
 """The Gymnasium environment ``actionwords/ICubTable-v0``.
 
-Observation (11 values with the paper's three verbs, the paper's actor input)::
+Observation (16 values with the paper's three verbs; the first 11 are the paper's actor input)::
 
-    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (a unit per verb) | target slot one-hot (a unit per slot) ]
+    [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (a unit per verb) | target slot one-hot (a unit per slot)
+      | stage one-hot (5: rise, over, behind, low, goal) ]
+
+The stage block comes with staged goals (``stages``, the default; ``tasks.base.Stages``); without them the
+observation is the paper's 11 values.
 
 The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
 ``world.actions``; the paper's point, touch and push by default), each acted
