@@ -152,3 +152,23 @@ def test_a_stage_reached_ends_and_a_changed_command_lays_out_its_own():
     assert kinds[-3:] == ["over", "behind", "low"]
     obs = env.observe()
     assert obs[11 + env.goal.stages.kind] == 1.0 and obs[11:].sum() == 1.0
+
+
+def test_a_run_folder_from_before_staged_goals_evaluates_to_its_own_metrics(tmp_path):
+    """An 11-input run whose config.json has no ``env.stages`` (as one written before staged goals) loads with
+    the paper's inputs and re-evaluates to its metrics.json."""
+    import json
+    from pathlib import Path
+
+    from actionwords.config import load_config
+    from actionwords.experiment.evaluate import evaluate_run
+    from actionwords.experiment.train import train_run
+
+    paper = Path(__file__).resolve().parents[1] / "configs" / "paper_inputs.toml"
+    out = train_run(load_config(paper, seed=2, quick_budget=True), tmp_path / "run", progress=False)
+    values = json.loads((out / "config.json").read_text())
+    del values["env"]["stages"]
+    (out / "config.json").write_text(json.dumps(values))
+    from actionwords.jsonio import dumps
+
+    assert json.loads(dumps(evaluate_run(out))) == json.loads((out / "metrics.json").read_text())
