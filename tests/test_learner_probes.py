@@ -319,9 +319,9 @@ def test_a_synced_twin_steps_as_the_env_does_and_the_paired_learner_compares_wit
 def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_inputs_too():
     from imitation_probe import ScriptInputs
 
-    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env import EnvConfig, ICubTableEnv
 
-    env = ICubTableEnv()
+    env = ICubTableEnv(EnvConfig(stages=False))  # the paper's 11 inputs, as the probe's figures were measured
     obs, _ = env.reset(seed=2, options={"action": "push", "slot": 0, "arm": "box"})
     agent = ScriptInputs(env, CaclaConfig(sigma_start=0.0), np.random.default_rng(0), ("target", "phase"),
                          ("paired", True))
@@ -341,9 +341,9 @@ def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_input
 def test_the_oracle_behind_the_script_inputs_rolls_its_twins_out_on_the_twins_own_extra_inputs():
     from imitation_probe import ScriptInputs
 
-    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env import EnvConfig, ICubTableEnv
 
-    env = ICubTableEnv()
+    env = ICubTableEnv(EnvConfig(stages=False))  # the paper's 11 inputs, as the probe's figures were measured
     obs, _ = env.reset(seed=2, options={"action": "push", "slot": 0, "arm": "box"})
     agent = ScriptInputs(env, CaclaConfig(sigma_start=0.0), np.random.default_rng(0), ("target", "phase"),
                          ("oracle", 30))
