@@ -1041,7 +1041,8 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
             agent.attach(env)
     else:
         agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
-    plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes))
+    plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes),
+                         shares=cfg.cacla.action_shares)
     progress = window_verdicts(agent)
     if checkpoints:
         progress = agent.checkpoints = checkpointed(agent, len(plan), checkpoints, progress)
