@@ -85,6 +85,9 @@ def test_the_frame_shows_the_verdict_in_its_colour():
         bottom = out[-80:].reshape(-1, 3)
         assert (np.abs(bottom.astype(int) - colour).sum(axis=1) < 30).sum() > 200  # the banner's colour is drawn
         assert not (np.abs(plain[-80:].reshape(-1, 3).astype(int) - colour).sum(axis=1) < 30).any()
+    staged = annotate(img, script, Marker(np.zeros(1), 0, 5, 0, 0.1, stage="behind"), names, labels)
+    assert np.any(staged[:160, :400] != plain[:160, :400])  # the stage is written beside the distance, top left
+    assert np.array_equal(staged[200:], plain[200:])
 
 
 def test_act_checks_its_arguments_before_it_runs(run, tmp_path):

@@ -33,6 +33,7 @@ from actionwords.experiment.runs import Run
 from actionwords.experiment.video import HOLD_FRAMES, AMBER, GREEN, RED, Marker, Script, render_frames, write_video
 from actionwords.jsonio import jsonable
 from actionwords.lexicon import Command, Scene, one_hot
+from actionwords.tasks.base import STAGE_KINDS
 from actionwords.progress import Progress
 from actionwords.rollout import Switch, rollout
 from actionwords.seeding import component_rng, component_seed
@@ -66,8 +67,10 @@ class _Recorder:
 
     def start(self, window: int, row: int) -> None:
         if self.video:
+            stages = self.env.goal.stages
             self.markers.append(Marker(self.env.world.data.qpos.copy(), window, 0, row,
-                                       float(self.env.memory.last_distance)))
+                                       float(self.env.memory.last_distance),
+                                       stage=None if stages is None else STAGE_KINDS[stages.kind]))
 
     def step(self, window: int, step_in_window: int, info: dict) -> None:
         snap = self.env.snapshot()
@@ -80,7 +83,7 @@ class _Recorder:
         })
         if self.video:
             self.markers.append(Marker(self.env.world.data.qpos.copy(), window, step_in_window,
-                                       len(self.steps) - 1, float(info["hand_to_goal"])))
+                                       len(self.steps) - 1, float(info["hand_to_goal"]), stage=info.get("stage")))
 
 
 def _check_video(video) -> Path | None:

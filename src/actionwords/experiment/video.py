@@ -39,6 +39,7 @@ class Marker:
     step: int  # control steps done in this window
     row: int  # the namer's last output row at this frame (-1: none yet)
     hand_to_goal: float | None = None  # metres
+    stage: str | None = None  # the stage of a staged goal (env.stages), e.g. "over"
     banner: tuple[str, tuple[int, int, int]] | None = None  # (text, colour) held over the frame
     hold: int = 1  # how many times the frame is shown
 
@@ -137,8 +138,13 @@ def annotate(img: np.ndarray, script: Script, m: Marker, object_names: list[str]
     lines = [(f'"{script.commands[m.window]}"', f_cmd, (255, 255, 255)),
              (f"command {m.window + 1} of {n}  ·  step {m.step} of {script.windows[m.window]}", f_small,
               (220, 220, 220))]
+    reading = []
     if m.hand_to_goal is not None and np.isfinite(m.hand_to_goal):
-        lines.append((f"hand to goal {100 * m.hand_to_goal:.1f} cm", f_small, (220, 220, 220)))
+        reading.append(f"hand to goal {100 * m.hand_to_goal:.1f} cm")
+    if m.stage is not None:
+        reading.append(f"stage: {m.stage}")
+    if reading:
+        lines.append(("  ·  ".join(reading), f_small, (220, 220, 220)))
     _panel(draw, (pad, pad), lines, pad)
 
     # the namer's output units
