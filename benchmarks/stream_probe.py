@@ -32,7 +32,6 @@ from actionwords.cacla import MLP, CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.rewards import hand_to_goal
-from actionwords.tasks.base import STAGE_KINDS
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
 
@@ -999,12 +998,12 @@ def stages_ablated(env, part: str) -> None:
     def unpaid_step(action):
         obs, reward, terminated, truncated, info = step(action)
         shown["stages"].advance(env.world.hand_position())
-        info["stage"] = STAGE_KINDS[shown["stages"].kind]
+        info["stage"] = shown["stages"].name
         return show(obs), reward, terminated, truncated, info
 
     def unpaid_reset(**kwargs):
         obs, info = reset(**kwargs)
-        info["stage"] = STAGE_KINDS[shown["stages"].kind]
+        info["stage"] = shown["stages"].name
         return show(obs), info
 
     env.set_command, env.step, env.reset = unpaid_set_command, unpaid_step, unpaid_reset

@@ -33,7 +33,6 @@ from actionwords.experiment.runs import Run
 from actionwords.experiment.video import HOLD_FRAMES, AMBER, GREEN, RED, Marker, Script, render_frames, write_video
 from actionwords.jsonio import jsonable
 from actionwords.lexicon import Command, Scene, one_hot
-from actionwords.tasks.base import STAGE_KINDS
 from actionwords.progress import Progress
 from actionwords.rollout import Switch, rollout
 from actionwords.seeding import component_rng, component_seed
@@ -70,7 +69,7 @@ class _Recorder:
             stages = self.env.goal.stages
             self.markers.append(Marker(self.env.world.data.qpos.copy(), window, 0, row,
                                        float(self.env.memory.last_distance),
-                                       stage=None if stages is None else STAGE_KINDS[stages.kind]))
+                                       stage=None if stages is None else stages.name))
 
     def step(self, window: int, step_in_window: int, info: dict) -> None:
         snap = self.env.snapshot()

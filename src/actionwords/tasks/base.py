@@ -56,7 +56,8 @@ class Stages:
     A stage ends when the fingertip comes within ``radius`` of its point or after ``patience`` control steps in
     it, and stages never go back; after the last one the verb's own goal and distance hold.  The path distance
     of stage ``k`` is the fingertip's distance to its point plus the lengths of the legs after it, to the goal's
-    point, so it shrinks along the path and changes little when a stage ends.
+    point, so it shrinks along the path; a stage that ends by waiting drops it by what the fingertip did not
+    travel (the env measures that step's approach from the new stage, ``ICubTableEnv.step``).
     """
 
     def __init__(self, kinds: list[int], points: list[np.ndarray], goal_point: np.ndarray, radius: float,
@@ -71,6 +72,11 @@ class Stages:
     def kind(self) -> int:
         """The current stage's index in ``STAGE_KINDS``."""
         return self.kinds[self.k] if self.k < len(self.points) else len(STAGE_KINDS) - 1
+
+    @property
+    def name(self) -> str:
+        """The current stage's name (``STAGE_KINDS``), e.g. "over"."""
+        return STAGE_KINDS[self.kind]
 
     def advance(self, hand: np.ndarray, step: bool = True) -> None:
         """End the stages the fingertip at ``hand`` has reached (or waited out); ``step``: a control step passed."""
@@ -231,8 +237,9 @@ class Task:
                config: "RewardConfig") -> tuple[list[int], list[np.ndarray]]:
         """The stages before the goal (``Stages``): their kinds (indices in ``STAGE_KINDS``) and points.
 
-        Most verbs: rise straight up to ``stage_height`` above the target's top (only from below it), then go
-        over the goal at that height.  ``top`` is the target's top (z), ``centre`` its centre.
+        Every verb: rise straight up to ``stage_height`` above the target's top (only from below it), then go
+        over it at that height (``over``); then the verb's own approach (``approach``; most verbs: none).
+        ``top`` is the target's top (z), ``centre`` its centre.
         """
         safe = top + config.stage_height
         kinds, points = [], []
@@ -240,8 +247,20 @@ class Task:
             kinds.append(STAGE_KINDS.index("rise"))
             points.append(np.array([hand[0], hand[1], safe]))
         kinds.append(STAGE_KINDS.index("over"))
-        points.append(np.array([goal.point[0], goal.point[1], max(safe, goal.point[2])]))
+        points.append(self.over(goal, centre, safe))
+        for kind, point in self.approach(goal, top, centre, config):
+            kinds.append(STAGE_KINDS.index(kind))
+            points.append(point)
         return kinds, points
+
+    def over(self, goal: Goal, centre: np.ndarray, safe: float) -> np.ndarray:
+        """The "over" stage's point: over the goal, at the height ``safe`` (or the goal's, if higher)."""
+        return np.array([goal.point[0], goal.point[1], max(safe, goal.point[2])])
+
+    def approach(self, goal: Goal, top: float, centre: np.ndarray,
+                 config: "RewardConfig") -> list[tuple[str, np.ndarray]]:
+        """The stages between "over" and the goal, as (kind, point); most verbs have none."""
+        return []
 
     def offset(self, diff: np.ndarray, goal: Goal) -> np.ndarray:
         """The hand-minus-goal vector as the distance sees it (a funnel reshapes it); ``diff`` may be changed."""

@@ -27,7 +27,6 @@ import math
 import numpy as np
 
 from actionwords.tasks.base import (
-    STAGE_KINDS,
     Goal,
     Task,
     Verdict,
@@ -66,33 +65,33 @@ class Slide(Task):
         return Goal(self.name, target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
                     follow_max=float(config.push_follow_max))
 
+    def direction(self, goal: Goal, config) -> np.ndarray:
+        """The slide's direction on the table (a unit vector): with ``push_outward`` on the line from the
+        shoulder through the target's start (away for push, towards for pull), else along x."""
+        if config.push_outward and goal.shoulder is not None:
+            u = goal.start[:2] - goal.shoulder
+            return self.sign * u / np.sqrt(u @ u)
+        return np.array([self.sign, 0.0])
+
     def aim(self, goal: Goal, config) -> None:
         """With ``push_outward``, put the goal ``-push_reach`` behind the centre on the side the slide comes from."""
         if config.push_outward and goal.shoulder is not None:
-            u = goal.start[:2] - goal.shoulder
-            u = self.sign * u / np.sqrt(u @ u)  # the direction of the slide
+            u = self.direction(goal, config)
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])
 
-    def stages(self, goal, hand, top, centre, config):
-        """Rise (from below), over the target's centre, down behind it (``stage_behind`` back from the centre on
-        the line of the slide, ``stage_behind_height`` above the top), then low behind it (``stage_low_lift``
-        above the centre, at least ``stage_low_under_top`` below the top), where the slide starts."""
-        kinds, points = super().stages(goal, hand, top, centre, config)
-        kinds, points = kinds[:-1], points[:-1]  # over the centre rather than over the goal
-        safe = top + config.stage_height
-        if config.push_outward and goal.shoulder is not None:
-            u = centre[:2] - goal.shoulder
-            u = self.sign * u / math.sqrt(u @ u)  # the direction of the slide, on the line from the shoulder
-        else:
-            u = np.array([self.sign, 0.0])  # along x, as the goal itself (``aim``)
-        behind = centre[:2] - config.stage_behind * u
+    def over(self, goal, centre, safe):
+        """Over the target's centre, not over the goal behind it."""
+        return np.array([centre[0], centre[1], safe])
+
+    def approach(self, goal, top, centre, config):
+        """Down behind the target (``stage_behind`` back from its centre on the line of the slide,
+        ``stage_behind_height`` above the top), then low behind it (``stage_low_lift`` above the centre, at least
+        ``stage_low_under_top`` below the top), where the slide starts."""
+        behind = centre[:2] - config.stage_behind * self.direction(goal, config)
         low = centre[2] + min(config.stage_low_lift, top - centre[2] - config.stage_low_under_top)
-        kinds += [STAGE_KINDS.index("over"), STAGE_KINDS.index("behind"), STAGE_KINDS.index("low")]
-        points += [np.array([centre[0], centre[1], safe]),
-                   np.array([behind[0], behind[1], top + config.stage_behind_height]),
-                   np.array([behind[0], behind[1], low])]
-        return kinds, points
+        return [("behind", np.array([behind[0], behind[1], top + config.stage_behind_height])),
+                ("low", np.array([behind[0], behind[1], low]))]
 
     def gain(self, snap, goal) -> float:
         """How far the target went the right way: away from the shoulder for push, towards it for pull (m).

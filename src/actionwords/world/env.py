@@ -61,7 +61,7 @@ import numpy as np
 from gymnasium import spaces
 
 from actionwords.checks import is_real
-from actionwords.lexicon import DEFAULT_VOCABULARY, N_ACTIONS, N_SLOTS, Vocabulary, one_hot
+from actionwords.lexicon import DEFAULT_VOCABULARY, Vocabulary, one_hot
 from actionwords.rewards import (
     EpisodeMemory,
     Goal,
@@ -80,14 +80,10 @@ from actionwords.world.physics import TableWorld
 
 #: the arm's joints the actor moves: one action value, and one observed angle, each
 N_JOINTS = len(ARM_JOINTS)
-#: the observation's named blocks and their sizes, in order (the paper's 11 inputs, for the paper's verbs)
-OBS_BLOCKS: tuple[tuple[str, int], ...] = (("arm", N_JOINTS), ("touch", 1), ("action", N_ACTIONS),
-                                           ("target", N_SLOTS))
 #: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
 HAND_BLOCK = ("hand", 3)
 #: with ``stages``: the stage of the command's staged goal, one-hot (``STAGE_KINDS``)
 STAGE_BLOCK = ("stage", len(STAGE_KINDS))
-OBS_SIZE = sum(n for _, n in OBS_BLOCKS)
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -465,7 +461,7 @@ class ICubTableEnv(gym.Env):
         info["target_displacement"] = float(snap.displacement[self.goal.target])
         info["touch"] = snap.touch
         if self.goal.stages is not None:
-            info["stage"] = STAGE_KINDS[self.goal.stages.kind]
+            info["stage"] = self.goal.stages.name
         return info
 
     def render_view(self, camera: str, width: int, height: int) -> np.ndarray:
