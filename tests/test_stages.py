@@ -172,3 +172,38 @@ def test_a_run_folder_from_before_staged_goals_evaluates_to_its_own_metrics(tmp_
     from actionwords.jsonio import dumps
 
     assert json.loads(dumps(evaluate_run(out))) == json.loads((out / "metrics.json").read_text())
+
+
+def test_with_a_stillness_test_a_stage_ends_once_the_arm_has_stopped_short():
+    far = np.array([1.0, 1.0, 1.0])
+    s = Stages([0, 1], [p.copy() for p in P], GOAL, 0.0625, 50, still=0.01, still_steps=2, still_after=3)
+    s.advance(far)  # steps_in 1: no step to compare with yet
+    s.advance(far)  # steps_in 2, one still step
+    assert s.k == 0
+    s.advance(far)  # steps_in 3, two still steps in a row: stopped short
+    assert s.k == 1 and s.steps_in == 0 and s.still_run == 0
+    moving = [far + np.array([0.02 * i, 0.0, 0.0]) for i in range(1, 6)]
+    for hand in moving:  # a fingertip that keeps moving stays in its stage
+        s.advance(hand)
+    assert s.k == 1
+    plain = stages(patience=50)  # still = 0, the default: only the radius and the patience end a stage
+    for _ in range(10):
+        plain.advance(far)
+    assert plain.k == 0
+    with pytest.raises(ValueError, match="stage_still_steps"):
+        with_overrides(Config(), {"env.reward.stage_still_steps": 0})
+
+
+def test_a_slide_started_behind_its_target_may_go_straight_down_behind_it():
+    cfg = RewardConfig(stage_direct_behind=True)
+    top, centre = 0.2, np.array([0.3, 0.4, 0.17])
+    g = Goal.make("push", 0, np.array([*centre[:2], top]), centre, cfg, np.array([0.0, 0.0]))
+    near, beyond = np.array([0.15, 0.2, 0.5]), np.array([0.45, 0.6, 0.5])  # before and past it, seen from the shoulder
+    kinds, _ = get_task("push").stages(g, near, top, centre, cfg)
+    assert [STAGE_KINDS[k] for k in kinds] == ["behind", "low"]
+    kinds, _ = get_task("push").stages(g, beyond, top, centre, cfg)
+    assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
+    kinds, _ = get_task("pull").stages(g, beyond, top, centre, cfg)  # a pull comes from beyond: already there
+    assert [STAGE_KINDS[k] for k in kinds] == ["behind", "low"]
+    kinds, _ = get_task("push").stages(g, near, top, centre, RewardConfig())  # off, the default
+    assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]

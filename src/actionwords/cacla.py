@@ -63,10 +63,15 @@ class CaclaConfig:
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
     episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
+    hindsight: int = 0  # hindsight commands: at each step the actor also learns, by CACLA's rule and the critic's
+    # values, from what the step would have paid under this many other commands of the plan, drawn for each window
+    # (0: off, the paper's rule); the critic learns from the command given only
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
     def validate(self) -> None:
+        if int(self.hindsight) != self.hindsight or self.hindsight < 0:
+            raise ValueError(f"cacla.hindsight must be a whole number >= 0, got {self.hindsight!r}")
         for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"cacla.{name} must be >= 1")
@@ -211,6 +216,17 @@ class CaclaAgent:
         if c.variance_scaled:
             self.var = (1.0 - c.var_beta) * self.var + c.var_beta * delta * delta
         return n_updates
+
+    def hindsight_update(self, obs, action, reward: float, next_obs) -> int:
+        """CACLA's actor rule for a command that was not given (``hindsight``): the TD error of the step under it,
+        by the critic's values; the critic and the running variance are left as they are.  Returns the steps."""
+        delta = reward + self.config.gamma * self.value(next_obs) - self.value(obs)
+        if delta <= 0.0:
+            return 0
+        n = int(math.ceil(delta / math.sqrt(self.var))) if self.config.variance_scaled else 1
+        for _ in range(n):
+            self.actor_step(obs, action)
+        return n
 
     def actor_step(self, obs, target) -> None:
         """One gradient step of the actor at ``obs`` towards ``target``, at the actor's scheduled rate."""

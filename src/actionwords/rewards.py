@@ -102,6 +102,12 @@ class RewardConfig:
     stage_low_under_top: float = 0.005  # ... and at least this far below its top (a low shape)
     stage_radius: float = 0.02  # a stage ends when the fingertip is this near its point (m) ...
     stage_patience: int = 20  # ... or after this many control steps in it
+    stage_direct_behind: bool = False  # push, pull: no "over" stage when the fingertip starts on the side the
+    # slide comes from (it goes straight to "behind")
+    stage_still: float = 0.0  # ... or, after stage_still_after steps in it, once the fingertip has moved less than
+    # this (m) in each of stage_still_steps steps in a row: the arm has stopped short (0: off)
+    stage_still_steps: int = 3
+    stage_still_after: int = 5
     # success criteria (met now: the first-success protocol)
     point_tolerance: float = 0.03
     touch_max_displacement: float = 0.02
@@ -124,6 +130,9 @@ class RewardConfig:
             raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
         if self.stage_radius <= 0 or self.stage_patience < 1 or self.stage_patience != int(self.stage_patience):
             raise ValueError("reward.stage_radius must be > 0 and reward.stage_patience a whole number >= 1")
+        for name in ("stage_still_steps", "stage_still_after"):
+            if getattr(self, name) < 1 or getattr(self, name) != int(getattr(self, name)):
+                raise ValueError(f"reward.{name} must be a whole number >= 1")
 
 
 def hand_to_goal(snap: Snapshot, goal: Goal) -> float:

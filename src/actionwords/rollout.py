@@ -35,11 +35,15 @@ class Switch:
 
 def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, learn: bool = False,
             switch: Switch | None = None, switch_extends: bool = True, record: bool = False,
-            on_step: Callable[[int, np.ndarray, np.ndarray, dict], None] | None = None) -> dict:
+            on_step: Callable[[int, np.ndarray, np.ndarray, dict], None] | None = None,
+            others: list[tuple[int, int]] = (), after_switch: list[tuple[int, int]] = ()) -> dict:
     """Run ``steps`` control steps (more with a ``switch``) of the current command; judge it at the end.
 
     Explores (``rng`` drives the noise) when ``rng`` is given, acts greedily otherwise; learns by the
     agent's rule when ``learn``.  ``on_step(t, obs, action, info)`` is called after every step.
+    With ``learn`` and ``others`` (action, slot) commands not given, the actor also learns from what each step
+    would have paid under them (``CaclaAgent.hindsight_update``), from the window's start, or from a switch on
+    with ``after_switch``.
     With ``switch_extends`` off, a switched rollout keeps its ``steps`` (the first-success protocol's
     changed command, at half the episode); with a switch the env may not terminate before it.
     Returns ``success`` and ``reason`` (the judgement at the window's end), ``met_now`` (the success
@@ -55,6 +59,7 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
     if switch is not None:
         env.allow_termination = False  # the first command may not end the episode
     obs = env.observe()
+    followed = [env.other_command(a, s, obs) for a, s in others] if learn else []
     total, t = 0.0, 0
     terminated = False
     trace: dict[str, list] = {"obs": [], "al_hid": [], "hand": [env.world.hand_position()], "command": []}
@@ -66,6 +71,8 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
             env.allow_termination = True
             obs = env.observe()
             command = 1
+            if learn:
+                followed = [env.other_command(a, s, obs) for a, s in after_switch]
         if record:
             trace["obs"].append(obs)
             trace["al_hid"].append(agent.hidden(obs))
@@ -75,6 +82,9 @@ def rollout(env, agent, steps: int, *, rng: np.random.Generator | None = None, l
         if learn:
             learned = info["applied_action"] if agent.config.learn_applied_action else a
             agent.update(obs, learned, r, next_obs, terminated)
+            for other in followed:
+                before, after, r_other = env.other_step(other, next_obs)
+                agent.hindsight_update(before, learned, r_other, after)
         if on_step is not None:
             on_step(t, obs, a, info)
         if record:

@@ -108,6 +108,15 @@ def _options(a: int, s: int, scene, target_code: TargetCode | None, arm) -> dict
     return options
 
 
+def _hindsight(rng: np.random.Generator, combos: list[tuple[int, int]], given: tuple[int, int],
+               k: int) -> list[tuple[int, int]]:
+    """``k`` of the plan's other commands (all of them if there are no more), drawn for one window."""
+    pool = [c for c in combos if c != given]
+    if k >= len(pool):
+        return pool
+    return [pool[i] for i in sorted(rng.choice(len(pool), size=k, replace=False))]
+
+
 def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng: np.random.Generator,
                  protocol: ProtocolConfig, target_code: TargetCode | None = None,
                  progress: Callable[[dict], None] | None = None, attend: bool = False) -> list[dict]:
@@ -143,7 +152,14 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
                     switch.slot = attended
                 else:
                     switch.target_code = one_hot(switch.slot, len(switch.target_code))
-        res = rollout(env, agent, env.config.episode_steps, rng=rng, learn=True, switch=switch)
+        others, after_switch = (), ()
+        k = int(getattr(agent.config, "hindsight", 0))
+        if k > 0:
+            others = _hindsight(rng, combos, (a, goal_slot), k)
+            if switch is not None:
+                after_switch = _hindsight(rng, combos, (switch.action, switch.slot), k)
+        res = rollout(env, agent, env.config.episode_steps, rng=rng, learn=True, switch=switch, others=others,
+                      after_switch=after_switch)
         rec = {"episode": i, "action": a, "slot": s, "scene": si, "return": res["return"],
                "success": res["success"], "final_distance": res["final_distance"], "restart": restart}
         if goal_slot != s:

@@ -54,15 +54,19 @@ class Stages:
     verb's own goal, the stage it is in, and the distance left along that path.
 
     A stage ends when the fingertip comes within ``radius`` of its point or after ``patience`` control steps in
-    it, and stages never go back; after the last one the verb's own goal and distance hold.  The path distance
+    it (with ``still`` > 0 also, after ``still_after`` steps in it, once the fingertip has moved less than
+    ``still`` in each of ``still_steps`` steps in a row: the arm stopped short), and stages never go back; after the last one the verb's own goal and distance hold.  The path distance
     of stage ``k`` is the fingertip's distance to its point plus the lengths of the legs after it, to the goal's
     point, so it shrinks along the path; a stage that ends by waiting drops it by what the fingertip did not
     travel (the env measures that step's approach from the new stage, ``ICubTableEnv.step``).
     """
 
     def __init__(self, kinds: list[int], points: list[np.ndarray], goal_point: np.ndarray, radius: float,
-                 patience: int):
+                 patience: int, still: float = 0.0, still_steps: int = 3, still_after: int = 5):
         self.kinds, self.points, self.radius, self.patience = kinds, points, float(radius), int(patience)
+        self.still, self.still_steps, self.still_after = float(still), int(still_steps), int(still_after)
+        self.still_run = 0  # steps in a row the fingertip moved less than ``still``
+        self.last_hand: np.ndarray | None = None
         legs = [*points, np.asarray(goal_point, float)]
         self.rest = [sum(math.dist(legs[j], legs[j + 1]) for j in range(k, len(points))) for k in range(len(points))]
         self.k = 0  # the current stage's index in ``points``; len(points): the verb's own goal
@@ -82,10 +86,17 @@ class Stages:
         """End the stages the fingertip at ``hand`` has reached (or waited out); ``step``: a control step passed."""
         if step:
             self.steps_in += 1
+            if self.still > 0.0 and self.last_hand is not None:
+                self.still_run = self.still_run + 1 if math.dist(hand, self.last_hand) < self.still else 0
+        if self.still > 0.0:
+            self.last_hand = np.array(hand, dtype=float)
+        stopped = self.still > 0.0 and self.still_run >= self.still_steps and self.steps_in >= self.still_after
         while self.k < len(self.points) and (math.dist(hand, self.points[self.k]) < self.radius
-                                             or self.steps_in >= self.patience):
+                                             or self.steps_in >= self.patience or stopped):
             self.k += 1
             self.steps_in = 0
+            self.still_run = 0
+            stopped = False
 
     def distance(self, hand: np.ndarray) -> float | None:
         """The path distance left, or None once the verb's own goal holds."""
@@ -246,12 +257,17 @@ class Task:
         if hand[2] < safe - config.stage_radius:
             kinds.append(STAGE_KINDS.index("rise"))
             points.append(np.array([hand[0], hand[1], safe]))
-        kinds.append(STAGE_KINDS.index("over"))
-        points.append(self.over(goal, centre, safe))
+        if self.needs_over(goal, hand, centre, config):
+            kinds.append(STAGE_KINDS.index("over"))
+            points.append(self.over(goal, centre, safe))
         for kind, point in self.approach(goal, top, centre, config):
             kinds.append(STAGE_KINDS.index(kind))
             points.append(point)
         return kinds, points
+
+    def needs_over(self, goal: Goal, hand: np.ndarray, centre: np.ndarray, config: "RewardConfig") -> bool:
+        """Whether the stages pass over the target (most verbs: always)."""
+        return True
 
     def over(self, goal: Goal, centre: np.ndarray, safe: float) -> np.ndarray:
         """The "over" stage's point: over the goal, at the height ``safe`` (or the goal's, if higher)."""

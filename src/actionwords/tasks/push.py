@@ -80,6 +80,13 @@ class Slide(Task):
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])
 
+    def needs_over(self, goal, hand, centre, config):
+        """With ``stage_direct_behind``, not where the fingertip is already on the side the slide comes from
+        (behind the target's centre on the line of the slide): it goes straight to "behind"."""
+        if not config.stage_direct_behind:
+            return True
+        return float((np.asarray(hand[:2]) - centre[:2]) @ self.direction(goal, config)) >= 0.0
+
     def over(self, goal, centre, safe):
         """Over the target's centre, not over the goal behind it."""
         return np.array([centre[0], centre[1], safe])

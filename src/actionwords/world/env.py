@@ -177,6 +177,17 @@ class EnvConfig:
         self.reward.validate()
 
 
+@dataclass
+class OtherCommand:
+    """A command followed alongside the one given (``ICubTableEnv.other_command``)."""
+
+    action_index: int
+    slot: int
+    goal: Goal
+    memory: EpisodeMemory
+    obs: np.ndarray  # its observation now
+
+
 class ICubTableEnv(gym.Env):
     """The iCub at its table: point at, touch or push (or another verb of ``vocab``) the object in one slot."""
 
@@ -282,17 +293,8 @@ class ICubTableEnv(gym.Env):
         applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
         self.steps += 1
         snap = self.snapshot()
-        if stages is not None:
-            stage = stages.k
-            stages.advance(snap.hand)
-            if stages.k != stage:  # a new stage: this step's approach is the progress towards it, from where the
-                # hand was (the old stage's distance would pay the drop of a stage that ended by waiting)
-                self.memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), self.goal)
-        d = hand_to_goal(snap, self.goal)
-        terms = reward_terms(snap, self.goal, self.config.reward, self.memory.last_distance, d,
-                             self.memory.last_displacement, self.memory)
-        self.memory.update(snap)
-        self.memory.last_distance = d
+        self._last_step = (snap, hand_before)
+        d, terms = self._reward_terms(self.goal, self.memory, snap, hand_before)
         ok = self.is_success(snap)
         terminated = (ok and self.config.terminate_on_success and self.allow_termination
                       and self.vocab.actions[self.action_index] in self.config.terminate_actions)
@@ -308,6 +310,71 @@ class ICubTableEnv(gym.Env):
             verdict = self.judge(snap)
             info["window_success"], info["reason"] = verdict.success, verdict.reason
         return self._observe(snap), reward, terminated, truncated, info
+
+    def _reward_terms(self, goal: Goal, memory: EpisodeMemory, snap: Snapshot,
+                      hand_before: np.ndarray | None) -> tuple[float, dict[str, float]]:
+        """The step's distance and reward terms for the command of ``goal`` and ``memory`` (both advanced)."""
+        stages = goal.stages
+        if stages is not None:
+            stage = stages.k
+            stages.advance(snap.hand)
+            if stages.k != stage:  # a new stage: this step's approach is the progress towards it, from where the
+                # hand was (the old stage's distance would pay the drop of a stage that ended by waiting)
+                memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), goal)
+        d = hand_to_goal(snap, goal)
+        terms = reward_terms(snap, goal, self.config.reward, memory.last_distance, d, memory.last_displacement,
+                             memory)
+        memory.update(snap)
+        memory.last_distance = d
+        return d, terms
+
+    # ------------------------------------------------------------ other commands
+    def other_command(self, action: int | str, slot: int | str, obs: np.ndarray) -> "OtherCommand":
+        """A command the robot was not given, followed alongside the one it was (hindsight learning): from now,
+        ``other_step`` says what its observation and reward would have been.  Call right after ``set_command``
+        (its displacements count from the same moment); ``obs`` is the observation of the command given."""
+        w = self.world
+        a, s = self.vocab.action_index(action), self.vocab.slot_index(slot)
+        shape = w.shape_in_slot(s)
+        target = w.shapes.index(shape)
+        goal = Goal.make(self.vocab.actions[a], target, w.object_top(shape), w.start_positions[target],
+                         self.config.reward, w.shoulder)
+        memory = EpisodeMemory(len(w.shapes))
+        snap = self.snapshot()
+        if self.config.stages:
+            task, r = get_task(goal.action), self.config.reward
+            kinds, points = task.stages(goal, snap.hand, float(w.object_top(shape)[2]), w.start_positions[target], r)
+            goal.stages = Stages(kinds, points, goal.point, r.stage_radius, r.stage_patience,
+                                 r.stage_still, r.stage_still_steps, r.stage_still_after)
+            goal.stages.advance(snap.hand, step=False)
+        memory.fallen_at_start = snap.fallen.copy()
+        memory.last_distance = hand_to_goal(snap, goal)
+        memory.last_displacement = snap.displacement.copy()
+        other = OtherCommand(a, s, goal, memory, np.array(obs, dtype=float))
+        other.obs[self._slices["action"]] = one_hot(a, self.vocab.n_actions)
+        other.obs[self._slices["target"]] = (one_hot(s, self.vocab.n_slots) if self.config.target_input == "slot"
+                                             else self._target_position(one_hot(s, self.vocab.n_slots)))
+        self._write_stage(other.obs, goal)
+        return other
+
+    def other_step(self, other: "OtherCommand", obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """After a ``step`` whose observation is ``obs``: the other command's observation before the step, after
+        it, and the step's reward for it; ``other`` moves on."""
+        snap, hand_before = self._last_step
+        _, terms = self._reward_terms(other.goal, other.memory, snap, hand_before)
+        before = other.obs
+        after = obs.copy()
+        after[self._slices["action"]] = before[self._slices["action"]]
+        after[self._slices["target"]] = before[self._slices["target"]]
+        self._write_stage(after, other.goal)
+        other.obs = after
+        return before, after, float(sum(terms.values()))
+
+    def _write_stage(self, obs: np.ndarray, goal: Goal) -> None:
+        if "stage" in self._slices:
+            block = obs[self._slices["stage"]]
+            block[:] = 0.0
+            block[goal.stages.kind] = 1.0
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -347,7 +414,8 @@ class ICubTableEnv(gym.Env):
             task, r = get_task(self.goal.action), self.config.reward
             kinds, points = task.stages(self.goal, snap.hand, float(w.object_top(shape)[2]),
                                         w.start_positions[target], r)
-            self.goal.stages = Stages(kinds, points, self.goal.point, r.stage_radius, r.stage_patience)
+            self.goal.stages = Stages(kinds, points, self.goal.point, r.stage_radius, r.stage_patience,
+                                      r.stage_still, r.stage_still_steps, r.stage_still_after)
             self.goal.stages.advance(snap.hand, step=False)  # stages already reached
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
@@ -441,11 +509,11 @@ class ICubTableEnv(gym.Env):
         self._obs_action[self.action_index] = 1.0
         self._obs_target[:] = self._target_obs
 
-    def _target_position(self) -> np.ndarray:
-        """The table position the target code points at: the slots' centres weighted by the code (its
-        negative parts as 0), relative to the table's centre, in units of 25 cm, within [-1, 1]."""
+    def _target_position(self, code: np.ndarray | None = None) -> np.ndarray:
+        """The table position the target code (default: the command's) points at: the slots' centres weighted by
+        the code (its negative parts as 0), relative to the table's centre, in units of 25 cm, within [-1, 1]."""
         xy = self.world.slot_xy
-        w = np.maximum(self.target_code, 0.0)
+        w = np.maximum(self.target_code if code is None else code, 0.0)
         total = float(w.sum())
         point = w @ xy / total if total > 0 else xy.mean(axis=0)
         return np.clip((point - xy.mean(axis=0)) / 0.25, -1.0, 1.0)

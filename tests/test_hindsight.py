@@ -1,0 +1,57 @@
+"""Hindsight commands (``cacla.hindsight``): what a step would have paid under a command not given, and the
+actor-only rule that learns from it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from actionwords.cacla import CaclaAgent, CaclaConfig
+from actionwords.config import Config, with_overrides
+from actionwords.rollout import rollout
+from actionwords.world.env import ICubTableEnv
+
+
+def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given():
+    actions = [np.random.default_rng(7).uniform(-1, 1, 4) for _ in range(25)]
+    given = ICubTableEnv()
+    obs, _ = given.reset(seed=5, options={"action": "point", "slot": "left", "scene": given.vocab.scene_at(0)})
+    other = given.other_command("push", "middle", obs)
+    followed = []
+    for a in actions:
+        obs, *_ = given.step(a)
+        followed.append(given.other_step(other, obs))
+    truth = ICubTableEnv()  # the same movement, the push given
+    obs, _ = truth.reset(seed=5, options={"action": "push", "slot": "middle", "scene": given.vocab.scene_at(0)})
+    np.testing.assert_array_equal(followed[0][0], obs)
+    for a, (before, after, r) in zip(actions, followed):
+        np.testing.assert_array_equal(before, obs)
+        obs, reward, *_ = truth.step(a)
+        np.testing.assert_array_equal(after, obs)
+        assert r == pytest.approx(reward, abs=1e-12)
+    assert truth.goal.stages.k > 0  # the test passed through more than one stage
+
+
+def test_the_hindsight_rule_moves_only_the_actor_and_only_on_a_positive_td_error():
+    agent = CaclaAgent(3, 2, CaclaConfig(actor_hidden=5, critic_hidden=4), np.random.default_rng(0))
+    s, s2, a = np.array([0.1, 0.2, 0.3]), np.array([0.3, 0.2, 0.1]), np.array([0.5, -0.5])
+    critic, actor, var = agent.critic.W1.copy(), agent.actor.W1.copy(), agent.var
+    assert agent.hindsight_update(s, a, -100.0, s2) == 0
+    np.testing.assert_array_equal(agent.actor.W1, actor)
+    before = np.abs(a - agent.act(s)).sum()
+    assert agent.hindsight_update(s, a, 100.0, s2) >= 1
+    assert np.abs(a - agent.act(s)).sum() < before
+    np.testing.assert_array_equal(agent.critic.W1, critic)
+    assert agent.var == var
+
+
+def test_a_training_window_follows_its_hindsight_commands(monkeypatch):
+    env = ICubTableEnv()
+    agent = CaclaAgent(env.observation_space.shape[0], 4, CaclaConfig(hindsight=2), np.random.default_rng(0))
+    seen = []
+    monkeypatch.setattr(CaclaAgent, "hindsight_update", lambda self, *args: seen.append(args) or 0)
+    env.reset(seed=1, options={"action": 0, "slot": 1})
+    rollout(env, agent, 10, rng=np.random.default_rng(0), learn=True, others=[(1, 0), (2, 2)])
+    assert len(seen) == 20
+    with pytest.raises(ValueError, match="hindsight"):
+        with_overrides(Config(), {"cacla.hindsight": -1})
