@@ -382,15 +382,19 @@ def stream_eval_sizes(per_pair: int) -> dict:
     return {"chains": per_pair, "rest": max(1, math.ceil(per_pair / 4)), "switches": max(1, math.ceil(per_pair / 2))}
 
 
+#: ``--stages``: the stream's env with the default's staged goals (16 inputs) instead of the paper's 11 inputs
+STREAM = {"stages": False}
+
+
 def stream_env():
     """The stream's env, ``Config().env`` with the paper's 11 inputs and single goal (``stages`` off, as the stored
-    runs were measured): 60-step windows judged at their end, never terminated at success, first postures from
-    the whole workspace."""
+    runs of ``stream-baselines/`` were measured; with ``--stages`` the default's staged goals): 60-step windows
+    judged at their end, never terminated at success, first postures from the whole workspace."""
     from actionwords.config import Config
     from actionwords.world.env import ICubTableEnv
 
     env = Config().env
-    env.stages = False
+    env.stages = STREAM["stages"]
     return ICubTableEnv(env)
 
 
@@ -655,7 +659,8 @@ def run_stream(args, sb3_overrides: dict | None = None) -> dict:
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     final = ck.curve[-1]
     return {
-        "algo": args.algo, "seed": args.seed, "task": "stream", "planned_steps": args.steps, "env_steps": total,
+        "algo": args.algo, "seed": args.seed, "task": "stream", "stages": STREAM["stages"],
+        "planned_steps": args.steps, "env_steps": total,
         **{k: v for k, v in counts.items()},
         "eval_every": args.eval_every, "eval_per_pair": per_pair, "eval_sizes": stream_eval_sizes(per_pair),
         "eval_seed": args.eval_seed, "threads": args.threads, "target": "true slot (one-hot)",
@@ -928,6 +933,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--task", choices=(*TASKS, "stream"), default="fixed40",
                    help="fixed40: 40 steps, judged at the last (the stored baselines); default: today's task; "
                         "stream: the command-stream protocol (actionwords.stream)")
+    p.add_argument("--stages", action="store_true",
+                   help="--task stream: the default's staged goals (16 inputs); without it the paper's 11 inputs "
+                        "and single goals, as the runs of benchmarks/results/stream-baselines/")
     p.add_argument("--out", help="result JSON file")
     p.add_argument("--report", nargs="+", metavar="FILE", help="print the table of these result files (and plot)")
     p.add_argument("--png", help="with --report: write the success-vs-steps plot here")
@@ -953,6 +961,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.eval_every < 1:
         p.error("--eval-every must be at least 1")
     TASK["name"] = args.task
+    if args.stages and args.task != "stream":
+        p.error("--stages goes with --task stream")
+    STREAM["stages"] = bool(args.stages)
     if args.algo != "cacla":
         try:
             import stable_baselines3  # noqa: F401

@@ -207,3 +207,17 @@ def test_a_slide_started_behind_its_target_may_go_straight_down_behind_it():
     assert [STAGE_KINDS[k] for k in kinds] == ["behind", "low"]
     kinds, _ = get_task("push").stages(g, near, top, centre, RewardConfig())  # off, the default
     assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
+
+
+def test_a_rise_that_asks_only_for_its_height_ends_at_that_height_wherever_the_fingertip_is():
+    s = Stages([0, 1], [np.array([0.0, 0.0, 0.5]), np.array([0.3, 0.0, 0.5])], np.array([0.3, 0.0, 0.3]), 0.02, 20,
+               rise_height=True)
+    assert s.distance(np.array([0.0, 0.0, 0.3])) == pytest.approx(0.2 + 0.3 + 0.2)  # climb, over, down
+    assert s.distance(np.array([0.1, 0.0, 0.4])) == pytest.approx(0.1 + 0.2 + 0.2)  # moving on while climbing
+    s.advance(np.array([0.1, 0.0, 0.47]))
+    assert s.k == 0
+    s.advance(np.array([0.2, 0.0, 0.49]))  # at the height, 20 cm from the point above the start
+    assert s.k == 1
+    point = stages()  # the default: the point straight above the start
+    point.advance(np.array([0.2, 0.0, 0.49]))
+    assert point.k == 0

@@ -62,12 +62,18 @@ class Stages:
     """
 
     def __init__(self, kinds: list[int], points: list[np.ndarray], goal_point: np.ndarray, radius: float,
-                 patience: int, still: float = 0.0, still_steps: int = 3, still_after: int = 5):
+                 patience: int, still: float = 0.0, still_steps: int = 3, still_after: int = 5,
+                 rise_height: bool = False):
         self.kinds, self.points, self.radius, self.patience = kinds, points, float(radius), int(patience)
+        # a "rise" stage that asks only for its height: it ends once the fingertip is within the radius of it, and
+        # its distance is the height still to climb plus the way from the point at that height above the
+        # fingertip to the next stage's point
+        self.rise_height = bool(rise_height) and bool(kinds) and kinds[0] == STAGE_KINDS.index("rise")
         self.still, self.still_steps, self.still_after = float(still), int(still_steps), int(still_after)
         self.still_run = 0  # steps in a row the fingertip moved less than ``still``
         self.last_hand: np.ndarray | None = None
-        legs = [*points, np.asarray(goal_point, float)]
+        self._goal = np.asarray(goal_point, float)
+        legs = [*points, self._goal]
         self.rest = [sum(math.dist(legs[j], legs[j + 1]) for j in range(k, len(points))) for k in range(len(points))]
         self.k = 0  # the current stage's index in ``points``; len(points): the verb's own goal
         self.steps_in = 0  # control steps in the current stage
@@ -91,17 +97,27 @@ class Stages:
         if self.still > 0.0:
             self.last_hand = np.array(hand, dtype=float)
         stopped = self.still > 0.0 and self.still_run >= self.still_steps and self.steps_in >= self.still_after
-        while self.k < len(self.points) and (math.dist(hand, self.points[self.k]) < self.radius
-                                             or self.steps_in >= self.patience or stopped):
+        while self.k < len(self.points) and (self._near(hand) or self.steps_in >= self.patience or stopped):
             self.k += 1
             self.steps_in = 0
             self.still_run = 0
             stopped = False
 
+    def _near(self, hand: np.ndarray) -> bool:
+        point = self.points[self.k]
+        if self.k == 0 and self.rise_height:
+            return hand[2] > point[2] - self.radius
+        return math.dist(hand, point) < self.radius
+
     def distance(self, hand: np.ndarray) -> float | None:
         """The path distance left, or None once the verb's own goal holds."""
         if self.k >= len(self.points):
             return None
+        if self.k == 0 and self.rise_height:
+            height = self.points[0][2]
+            above = (hand[0], hand[1], max(hand[2], height))
+            nxt = self.points[1] if len(self.points) > 1 else self._goal
+            return max(0.0, height - hand[2]) + math.dist(above, nxt) + (self.rest[1] if len(self.points) > 1 else 0.0)
         return math.dist(hand, self.points[self.k]) + self.rest[self.k]
 
 

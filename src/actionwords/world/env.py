@@ -84,13 +84,16 @@ N_JOINTS = len(ARM_JOINTS)
 HAND_BLOCK = ("hand", 3)
 #: with ``stages``: the stage of the command's staged goal, one-hot (``STAGE_KINDS``)
 STAGE_BLOCK = ("stage", len(STAGE_KINDS))
+#: with ``observe_target``: the fingertip's position relative to the target object's centre now, in units of 25 cm
+TARGET_BLOCK = ("offset", 3)
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
     """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
     n_target = vocab.n_slots if config.target_input == "slot" else 2
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
-    return blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((STAGE_BLOCK,) if config.stages else ())
+    return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_target else ())
+            + ((STAGE_BLOCK,) if config.stages else ()))
 
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
@@ -125,6 +128,7 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
+    observe_target: bool = False  # add the fingertip's position relative to the target's centre now (3 more)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
@@ -226,6 +230,7 @@ class ICubTableEnv(gym.Env):
         self._obs_target = self._obs[self._slices["target"]]
         self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
         self._obs_stage = self._obs[self._slices["stage"]] if "stage" in self._slices else None
+        self._obs_offset = self._obs[self._slices["offset"]] if "offset" in self._slices else None
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -345,7 +350,7 @@ class ICubTableEnv(gym.Env):
             task, r = get_task(goal.action), self.config.reward
             kinds, points = task.stages(goal, snap.hand, float(w.object_top(shape)[2]), w.start_positions[target], r)
             goal.stages = Stages(kinds, points, goal.point, r.stage_radius, r.stage_patience,
-                                 r.stage_still, r.stage_still_steps, r.stage_still_after)
+                                 r.stage_still, r.stage_still_steps, r.stage_still_after, r.stage_rise_height)
             goal.stages.advance(snap.hand, step=False)
         memory.fallen_at_start = snap.fallen.copy()
         memory.last_distance = hand_to_goal(snap, goal)
@@ -367,6 +372,8 @@ class ICubTableEnv(gym.Env):
         after[self._slices["action"]] = before[self._slices["action"]]
         after[self._slices["target"]] = before[self._slices["target"]]
         self._write_stage(after, other.goal)
+        if "offset" in self._slices:
+            after[self._slices["offset"]] = np.clip((snap.hand - snap.positions[other.goal.target]) / 0.25, -1.0, 1.0)
         other.obs = after
         return before, after, float(sum(terms.values()))
 
@@ -415,7 +422,7 @@ class ICubTableEnv(gym.Env):
             kinds, points = task.stages(self.goal, snap.hand, float(w.object_top(shape)[2]),
                                         w.start_positions[target], r)
             self.goal.stages = Stages(kinds, points, self.goal.point, r.stage_radius, r.stage_patience,
-                                      r.stage_still, r.stage_still_steps, r.stage_still_after)
+                                      r.stage_still, r.stage_still_steps, r.stage_still_after, r.stage_rise_height)
             self.goal.stages.advance(snap.hand, step=False)  # stages already reached
         self.memory.fallen_at_start = snap.fallen.copy()
         self.memory.last_distance = hand_to_goal(snap, self.goal)
@@ -498,6 +505,8 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
+        if self._obs_offset is not None:
+            self._obs_offset[:] = np.clip((snap.hand - snap.positions[self.goal.target]) / 0.25, -1.0, 1.0)
         if self._obs_stage is not None:
             self._obs_stage[:] = 0.0
             self._obs_stage[self.goal.stages.kind] = 1.0
