@@ -241,6 +241,8 @@ def test_live_episode_left_alone_is_act(run, retina, command, scene, seed):
     trace, expected_trace = live.pop("trace"), expected.pop("trace")
     assert live == expected
     assert [(s["verb"], s["object"]) for s in trace] == [(s["verb"], s["object"]) for s in expected_trace]
+    assert [s["stage"] for s in trace] == [s["stage"] for s in expected_trace]  # staged goals, the default
+    assert step["stage"] == trace[-1]["stage"]
     np.testing.assert_allclose([s["verb_value"] for s in trace], [s["verb_value"] for s in expected_trace], atol=1e-9)
     assert step["done"] and step["success"] == expected["success"]
     if command.startswith("push"):
@@ -411,6 +413,7 @@ def test_page_runs_changes_and_chains_commands(browser, server, long_jobs):
         sentence = text(page, "#sentence").split()
         assert len(sentence) == 2 and sentence[0] in ("point", "touch", "push")
         assert page.locator("#slots .slot.attended").count() == 1
+        assert re.match(r"stage (rise|over|behind|low|goal) · hand to goal ", text(page, "#measures"))
         assert "the localizer says" in text(page, "#attended")
 
         # change the command mid-way: the first ends REPLACED, the second runs from where the arm is

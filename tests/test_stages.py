@@ -221,3 +221,14 @@ def test_a_rise_that_asks_only_for_its_height_ends_at_that_height_wherever_the_f
     point = stages()  # the default: the point straight above the start
     point.advance(np.array([0.2, 0.0, 0.49]))
     assert point.k == 0
+
+
+def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_target": True}).env)
+    assert [name for name, _ in env.blocks] == ["arm", "touch", "action", "target", "offset", "stage"]
+    obs, _ = env.reset(seed=2, options={"action": "push", "slot": "middle"})
+    offset = obs[11:14]
+    w = env.world
+    expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
+    np.testing.assert_allclose(offset, expected)
+    assert obs.shape == (19,) and np.count_nonzero(offset) == 3

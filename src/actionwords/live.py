@@ -261,6 +261,8 @@ class LiveEpisode:
         v, o = int(np.argmax(y[:n])), int(np.argmax(y[n:]))
         entry = {"step": len(self.trace), "verb": vocab.actions[v], "verb_value": float(y[v]),
                  "object": vocab.object_words[o], "object_value": float(y[n + o])}
+        if "stage" in self.info:  # staged goals: the stage the command is in after the step, as act's trace has it
+            entry["stage"] = self.info["stage"]
         self.trace.append(entry)
         done = bool(terminated) or len(self.trace) >= self.cfg.env.episode_steps
         self.last = {**entry, "outputs": [float(u) for u in y], "sentence": f"{entry['verb']} {entry['object']}",

@@ -153,7 +153,8 @@ function onStep(msg) {
   updateBars(msg.outputs);
   $("sentence").textContent = msg.sentence;
   $("step").textContent = `step ${msg.steps}/${current ? current.steps_allowed : "?"}`;
-  $("measures").textContent = `hand to goal ${(100 * msg.distance).toFixed(1)} cm · target moved `
+  $("measures").textContent = (msg.stage ? `stage ${msg.stage} · ` : "")
+    + `hand to goal ${(100 * msg.distance).toFixed(1)} cm · target moved `
     + `${(100 * msg.target_displacement).toFixed(1)} cm${msg.touch ? " · touching" : ""}`;
   drawHistory();
 }
