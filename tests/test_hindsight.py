@@ -12,16 +12,19 @@ from actionwords.rollout import rollout
 from actionwords.world.env import ICubTableEnv
 
 
-def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given():
-    actions = [np.random.default_rng(7).uniform(-1, 1, 4) for _ in range(25)]
-    given = ICubTableEnv()
+@pytest.mark.parametrize("overrides", [{}, {"env.observe_target": True}])
+def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given(overrides):
+    env_config = with_overrides(Config(), overrides).env
+    rng = np.random.default_rng(7)
+    actions = [rng.uniform(-1, 1, 4) for _ in range(25)]
+    given = ICubTableEnv(env_config)
     obs, _ = given.reset(seed=5, options={"action": "point", "slot": "left", "scene": given.vocab.scene_at(0)})
     other = given.other_command("push", "middle", obs)
     followed = []
     for a in actions:
         obs, *_ = given.step(a)
         followed.append(given.other_step(other, obs))
-    truth = ICubTableEnv()  # the same movement, the push given
+    truth = ICubTableEnv(env_config)  # the same movement, the push given
     obs, _ = truth.reset(seed=5, options={"action": "push", "slot": "middle", "scene": given.vocab.scene_at(0)})
     np.testing.assert_array_equal(followed[0][0], obs)
     for a, (before, after, r) in zip(actions, followed):

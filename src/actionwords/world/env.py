@@ -338,28 +338,10 @@ class ICubTableEnv(gym.Env):
         """A command the robot was not given, followed alongside the one it was (hindsight learning): from now,
         ``other_step`` says what its observation and reward would have been.  Call right after ``set_command``
         (its displacements count from the same moment); ``obs`` is the observation of the command given."""
-        w = self.world
         a, s = self.vocab.action_index(action), self.vocab.slot_index(slot)
-        shape = w.shape_in_slot(s)
-        target = w.shapes.index(shape)
-        goal = Goal.make(self.vocab.actions[a], target, w.object_top(shape), w.start_positions[target],
-                         self.config.reward, w.shoulder)
-        memory = EpisodeMemory(len(w.shapes))
-        snap = self.snapshot()
-        if self.config.stages:
-            task, r = get_task(goal.action), self.config.reward
-            kinds, points = task.stages(goal, snap.hand, float(w.object_top(shape)[2]), w.start_positions[target], r)
-            goal.stages = Stages(kinds, points, goal.point, r.stage_radius, r.stage_patience,
-                                 r.stage_still, r.stage_still_steps, r.stage_still_after, r.stage_rise_height)
-            goal.stages.advance(snap.hand, step=False)
-        memory.fallen_at_start = snap.fallen.copy()
-        memory.last_distance = hand_to_goal(snap, goal)
-        memory.last_displacement = snap.displacement.copy()
+        goal, memory = self._command_state(a, s)
         other = OtherCommand(a, s, goal, memory, np.array(obs, dtype=float))
-        other.obs[self._slices["action"]] = one_hot(a, self.vocab.n_actions)
-        other.obs[self._slices["target"]] = (one_hot(s, self.vocab.n_slots) if self.config.target_input == "slot"
-                                             else self._target_position(one_hot(s, self.vocab.n_slots)))
-        self._write_stage(other.obs, goal)
+        self._write_other(other, other.obs, self.snapshot())
         return other
 
     def other_step(self, other: "OtherCommand", obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -367,21 +349,22 @@ class ICubTableEnv(gym.Env):
         it, and the step's reward for it; ``other`` moves on."""
         snap, hand_before = self._last_step
         _, terms = self._reward_terms(other.goal, other.memory, snap, hand_before)
-        before = other.obs
-        after = obs.copy()
-        after[self._slices["action"]] = before[self._slices["action"]]
-        after[self._slices["target"]] = before[self._slices["target"]]
-        self._write_stage(after, other.goal)
-        if "offset" in self._slices:
-            after[self._slices["offset"]] = np.clip((snap.hand - snap.positions[other.goal.target]) / 0.25, -1.0, 1.0)
+        before, after = other.obs, np.array(obs, dtype=float)
+        self._write_other(other, after, snap)
         other.obs = after
         return before, after, float(sum(terms.values()))
 
-    def _write_stage(self, obs: np.ndarray, goal: Goal) -> None:
+    def _write_other(self, other: "OtherCommand", obs: np.ndarray, snap: Snapshot) -> None:
+        """Write the blocks of ``obs`` that tell the other command from the one given."""
+        code = one_hot(other.slot, self.vocab.n_slots)
+        obs[self._slices["action"]] = one_hot(other.action_index, self.vocab.n_actions)
+        obs[self._slices["target"]] = code if self.config.target_input == "slot" else self._target_position(code)
+        if "offset" in self._slices:
+            obs[self._slices["offset"]] = np.clip((snap.hand - snap.positions[other.goal.target]) / 0.25, -1.0, 1.0)
         if "stage" in self._slices:
             block = obs[self._slices["stage"]]
             block[:] = 0.0
-            block[goal.stages.kind] = 1.0
+            block[other.goal.stages.kind] = 1.0
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -409,24 +392,28 @@ class ICubTableEnv(gym.Env):
         self.target_code = target_code
         self._target_obs = target_code if self.config.target_input == "slot" else self._target_position()
         self._write_command_obs()
+        self.world.mark_start()
+        self.goal, self.memory = self._command_state(self.action_index, self.slot)
+
+    def _command_state(self, action_index: int, slot: int) -> tuple[Goal, EpisodeMemory]:
+        """The goal (with its stages) and a fresh memory of the command (action, slot), from the world now."""
         w = self.world
-        w.mark_start()
-        shape = w.shape_in_slot(self.slot)
+        shape = w.shape_in_slot(slot)
         target = w.shapes.index(shape)
-        self.goal = Goal.make(self.vocab.actions[self.action_index], target, w.object_top(shape),
-                              w.start_positions[target], self.config.reward, w.shoulder)
-        self.memory = EpisodeMemory(len(w.shapes))
+        goal = Goal.make(self.vocab.actions[action_index], target, w.object_top(shape), w.start_positions[target],
+                         self.config.reward, w.shoulder)
+        memory = EpisodeMemory(len(w.shapes))
         snap = self.snapshot()
         if self.config.stages:
-            task, r = get_task(self.goal.action), self.config.reward
-            kinds, points = task.stages(self.goal, snap.hand, float(w.object_top(shape)[2]),
-                                        w.start_positions[target], r)
-            self.goal.stages = Stages(kinds, points, self.goal.point, r.stage_radius, r.stage_patience,
-                                      r.stage_still, r.stage_still_steps, r.stage_still_after, r.stage_rise_height)
-            self.goal.stages.advance(snap.hand, step=False)  # stages already reached
-        self.memory.fallen_at_start = snap.fallen.copy()
-        self.memory.last_distance = hand_to_goal(snap, self.goal)
-        self.memory.last_displacement = snap.displacement.copy()
+            task, r = get_task(goal.action), self.config.reward
+            kinds, points = task.stages(goal, snap.hand, float(w.object_top(shape)[2]), w.start_positions[target], r)
+            goal.stages = Stages(kinds, points, goal.point, r.stage_radius, r.stage_patience,
+                                 r.stage_still, r.stage_still_steps, r.stage_still_after, r.stage_rise_height)
+            goal.stages.advance(snap.hand, step=False)  # stages already reached
+        memory.fallen_at_start = snap.fallen.copy()
+        memory.last_distance = hand_to_goal(snap, goal)
+        memory.last_displacement = snap.displacement.copy()
+        return goal, memory
 
     def sample_posture(self, rng: np.random.Generator, region: str = "box", max_tries: int = 20000) -> np.ndarray:
         """A random posture of ``region`` (``INIT_REGIONS``) with the arm clear of the table and the objects.
