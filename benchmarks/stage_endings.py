@@ -153,9 +153,13 @@ def plot(summary: dict, stages: list[dict], out: Path, title: str) -> None:
             jitter = np.random.default_rng(j).uniform(-0.25, 0.25, len(d))
             colours = ["#b03030" if st else "#3060b0" for st in stopped]
             bx.scatter(d, j + jitter, s=6, c=colours, alpha=0.5)
+    far = sum(s["end"] == "waited" and s["distance"] > 0.4 for s in stages)
+    bx.set_xlim(0, 40)
     bx.set_yticks(y, keys)
     bx.invert_yaxis()
-    bx.set_xlabel("fingertip to the stage's point when it was waited out (cm)")
+    bx.set_xlabel("fingertip to the stage's point when it was waited out (cm)"
+                  + (f"; {far} beyond 40 cm: a target left on the floor, the arm in its slot when the table was tidied"
+                     if far else ""), fontsize=8 if far else None)
     bx.set_title("waited out: red, the arm had stopped; blue, still moving", fontsize=10)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()

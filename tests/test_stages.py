@@ -232,3 +232,13 @@ def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
     expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
     np.testing.assert_allclose(offset, expected)
     assert obs.shape == (19,) and np.count_nonzero(offset) == 3
+
+
+def test_the_stage_time_input_counts_the_steps_in_the_stage_against_its_patience():
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_time": True}).env)
+    assert env.blocks[-2:] == (("stage", 5), ("stage_time", 1))
+    obs, _ = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
+    assert obs[-1] == 0.0
+    for step in range(1, 6):
+        obs, *_ = env.step(np.zeros(4))
+        assert obs[-1] == pytest.approx(step / env.config.reward.stage_patience)

@@ -86,6 +86,9 @@ HAND_BLOCK = ("hand", 3)
 STAGE_BLOCK = ("stage", len(STAGE_KINDS))
 #: with ``observe_target``: the fingertip's position relative to the target object's centre now, in units of 25 cm
 TARGET_BLOCK = ("offset", 3)
+#: with ``stages`` and ``observe_stage_time``: the steps spent in the current stage, as a share of its patience (at
+#: most 1)
+STAGE_TIME_BLOCK = ("stage_time", 1)
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -93,7 +96,13 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     n_target = vocab.n_slots if config.target_input == "slot" else 2
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
     return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_target else ())
-            + ((STAGE_BLOCK,) if config.stages else ()))
+            + ((STAGE_BLOCK,) if config.stages else ())
+            + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ()))
+
+
+def stage_time(stages: Stages) -> float:
+    """The steps spent in the current stage as a share of the stages' patience, at most 1."""
+    return min(1.0, stages.steps_in / stages.patience)
 
 
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
@@ -129,6 +138,7 @@ class EnvConfig:
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
     observe_target: bool = False  # add the fingertip's position relative to the target's centre now (3 more)
+    observe_stage_time: bool = False  # with stages: add the steps spent in the stage, as a share of its patience
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
@@ -231,6 +241,7 @@ class ICubTableEnv(gym.Env):
         self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
         self._obs_stage = self._obs[self._slices["stage"]] if "stage" in self._slices else None
         self._obs_offset = self._obs[self._slices["offset"]] if "offset" in self._slices else None
+        self._obs_stage_time = self._obs[self._slices["stage_time"]] if "stage_time" in self._slices else None
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -365,6 +376,8 @@ class ICubTableEnv(gym.Env):
             block = obs[self._slices["stage"]]
             block[:] = 0.0
             block[other.goal.stages.kind] = 1.0
+        if "stage_time" in self._slices:
+            obs[self._slices["stage_time"]] = stage_time(other.goal.stages)
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -497,6 +510,8 @@ class ICubTableEnv(gym.Env):
         if self._obs_stage is not None:
             self._obs_stage[:] = 0.0
             self._obs_stage[self.goal.stages.kind] = 1.0
+        if self._obs_stage_time is not None:
+            self._obs_stage_time[0] = stage_time(self.goal.stages)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:
