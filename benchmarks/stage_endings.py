@@ -47,65 +47,62 @@ from actionwords.world.env import ICubTableEnv  # noqa: E402
 
 class Watch:
     """Per command of a greedy stream: each stage's kind, how it ended, its steps, the fingertip's distance to its
-    point at its end and whether the arm had stopped."""
+    point at its end and whether the arm had stopped. Hooks ``env.set_command`` to see each command's stages as
+    they are laid out, and is ``run_chains``'s per-step hook."""
 
     def __init__(self, env: ICubTableEnv, still: float):
         self.env, self.still = env, still
         self.stages: list[dict] = []
-        self._i = None
+        given = env.set_command
+
+        def set_command(*args, **kwargs):
+            given(*args, **kwargs)
+            self._begin()
+
+        env.set_command = set_command
+
+    def _begin(self) -> None:
+        self._k = self.env.goal.stages.k  # the stage the command begins in (those already reached are skipped)
+        self._steps, self._sent = 0, []
+        self._verb = self.env.vocab.actions[self.env.action_index]
 
     def __call__(self, i: int, t: int, obs, action, info) -> None:
         stages = self.env.goal.stages
-        if i != self._i:  # a new command: close the last one's open stage
-            self.close()
-            self._i, self._k, self._steps, self._sent = i, None, 0, []
-            self._verb = self.env.vocab.actions[self.env.action_index]
-        k_now = stages.k
-        if self._k is None:
-            self._k, self._kind, self._point = k_now, None, None
         self._steps += 1
         self._sent.append(float(np.max(np.abs(info["applied_action"]))))
-        if self._kind is None:  # the stage the step began in (points of stages already passed are kept)
-            self._kind, self._point = self._stage_of(stages, self._k)
-        if k_now != self._k:  # the step ended one or more stages
-            hand = self.env.world.hand_position()
-            reached = self._point is not None and math.dist(hand, self._point) < stages.radius
-            self._end("reached" if reached else "waited", hand)
-            self._k = k_now
-            self._kind, self._point = self._stage_of(stages, k_now)
-            self._steps, self._sent = 0, []
+        hand = self.env.world.hand_position()
+        if stages.k != self._k:  # this step ended the stage (and any it reached at once after it)
+            for j in range(self._k, stages.k):
+                point = stages.points[j]
+                reached = math.dist(hand, point) < stages.radius
+                self._end(STAGE_KINDS[stages.kinds[j]], "reached" if reached else "waited", hand, point,
+                          self._steps if j == self._k else 0)
+            self._k, self._steps, self._sent = stages.k, 0, []
+        if t == self.env.config.episode_steps - 1 and self._k < len(stages.points):  # the window's end
+            self._end(STAGE_KINDS[stages.kinds[self._k]], "open", hand, stages.points[self._k], self._steps)
 
-    @staticmethod
-    def _stage_of(stages, k):
-        if k >= len(stages.points):
-            return "goal", None
-        return STAGE_KINDS[stages.kinds[k]], stages.points[k]
-
-    def _end(self, how: str, hand) -> None:
-        if self._kind in (None, "goal"):
-            return
+    def _end(self, kind: str, how: str, hand, point, steps: int) -> None:
         stopped = len(self._sent) >= 3 and max(self._sent[-3:]) < self.still
-        self.stages.append({"verb": self._verb, "stage": self._kind, "end": how, "steps": self._steps,
-                            "distance": float(math.dist(hand, self._point)), "stopped": bool(stopped)})
-
-    def close(self) -> None:
-        if self._i is not None and self._kind not in (None, "goal"):
-            self._end("open", self.env.world.hand_position())
-        self._i = None
+        self.stages.append({"verb": self._verb, "stage": kind, "end": how, "steps": steps,
+                            "distance": float(math.dist(hand, point)), "stopped": bool(stopped)})
 
 
-def watch_seed(run_dir: Path, still: float) -> list[dict]:
+def watch_seed(run_dir: Path, still: float) -> tuple[list[dict], list[bool]]:
+    """The stages of one run's greedy chains (``Watch``'s records, with the seed) and each command's success."""
     run = load_run(run_dir)
     cfg = run.config
     if not cfg.env.stages:
         raise ValueError(f"{str(run_dir)!r} was trained without staged goals (env.stages = false)")
+    r = cfg.env.reward
+    if r.stage_still or r.stage_rise_height:
+        raise ValueError(f"{str(run_dir)!r} ends its stages otherwise than by the radius or the patience "
+                         "(env.reward.stage_still, stage_rise_height): this count would call those waited out")
     env = ICubTableEnv(cfg.env, vocab=run.model.vocab)
     seed, pr, scenes = cfg.seed, cfg.protocol, all_scenes()
     plan = S.stream_plan(stream_probe.ALL_COMBOS, 20, component_rng(seed, "e1"), len(scenes), pr.chain_length)
     w = Watch(env, still)
     results = S.run_chains(env, run.model.agent, plan, pr.chain_length, scenes, component_rng(seed, "e2"), pr,
                            on_step=w)
-    w.close()
     for rec in w.stages:
         rec["seed"] = seed
     return w.stages, [bool(r["success"]) for r in results]

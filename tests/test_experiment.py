@@ -103,6 +103,8 @@ def test_quick_budget_overrides():
     ({"env": {"reward": {"w_distance": -1}}}, "env.reward.w_distance"),
     ({"env": {"reward": {"bogus": 1}}}, "env.reward.bogus"),
     ({"env": {"episode_steps": 0}}, "env.episode_steps"),
+    ({"env": {"episode_steps": 101}}, "env.episode_steps"),  # the stream's window is at most 100 steps
+    ({"env": {"observe_stage_time": True, "stages": False}}, "env.observe_stage_time"),
     ({"localizer": {"epochs": 0}}, "localizer.epochs"),
     ({"namer": {"units": 0}}, "namer.units"),
     ({"vision": {"blur": 2}}, "vision.blur"),

@@ -12,7 +12,8 @@ from actionwords.rollout import rollout
 from actionwords.world.env import ICubTableEnv
 
 
-@pytest.mark.parametrize("overrides", [{}, {"env.observe_target": True}])
+@pytest.mark.parametrize("overrides", [{}, {"env.observe_offset": True, "env.observe_stage_time": True},
+                                       {"env.stages": False}, {"env.target_input": "position"}])
 def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given(overrides):
     env_config = with_overrides(Config(), overrides).env
     rng = np.random.default_rng(7)
@@ -32,7 +33,8 @@ def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given(overrides):
         obs, reward, *_ = truth.step(a)
         np.testing.assert_array_equal(after, obs)
         assert r == pytest.approx(reward, abs=1e-12)
-    assert truth.goal.stages.k > 0  # the test passed through more than one stage
+    if truth.goal.stages is not None:
+        assert truth.goal.stages.k > 0  # the test passed through more than one stage
 
 
 def test_the_hindsight_rule_moves_only_the_actor_and_only_on_a_positive_td_error():
@@ -58,3 +60,37 @@ def test_a_training_window_follows_its_hindsight_commands(monkeypatch):
     assert len(seen) == 20
     with pytest.raises(ValueError, match="hindsight"):
         with_overrides(Config(), {"cacla.hindsight": -1})
+
+
+def test_hindsight_needs_the_stream_and_a_step_to_follow(tmp_path):
+    with pytest.raises(ValueError, match="hindsight"):
+        with_overrides(Config(), {"cacla.hindsight": 2, "protocol.name": "first_success",
+                                  "env.terminate_on_success": True})
+    env = ICubTableEnv()
+    obs, _ = env.reset(seed=1, options={"action": "touch", "slot": "left"})
+    other = env.other_command("push", "right", obs)
+    with pytest.raises(ValueError, match="other_step follows a step"):
+        env.other_step(other, obs)
+
+
+def test_training_draws_hindsight_commands_only_when_asked(monkeypatch):
+    from actionwords import stream as S
+    from actionwords.lexicon import all_scenes
+
+    cfg = Config()
+    drawn = []
+    real = S._hindsight
+    monkeypatch.setattr(S, "_hindsight",
+                        lambda rng, combos, given, k: drawn.append((given, k)) or real(rng, combos, given, k))
+    plan = [(0, 1, 0), (2, 0, 1), (1, 2, 2)]
+    for k in (0, 2):
+        env = ICubTableEnv(cfg.env)
+        agent = CaclaAgent(env.observation_space.shape[0], 4, CaclaConfig(hindsight=k), np.random.default_rng(0))
+        calls = []
+        monkeypatch.setattr(agent, "hindsight_update", lambda *args: calls.append(args) or 0)
+        S.train_stream(env, agent, plan, all_scenes(), np.random.default_rng(3), cfg.protocol)
+        assert bool(calls) == (k > 0)
+    assert drawn and all(k == 2 for _, k in drawn)
+    assert all(len(real(np.random.default_rng(0), [(0, 0), (0, 1), (1, 1)], (0, 1), 5)) == 2 for _ in range(3))
+    others = real(np.random.default_rng(0), [(a, s) for a in range(3) for s in range(3)], (0, 1), 2)
+    assert len(others) == 2 and (0, 1) not in others and len(set(others)) == 2

@@ -224,7 +224,7 @@ def test_a_rise_that_asks_only_for_its_height_ends_at_that_height_wherever_the_f
 
 
 def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
-    env = ICubTableEnv(with_overrides(Config(), {"env.observe_target": True}).env)
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_offset": True}).env)
     assert [name for name, _ in env.blocks] == ["arm", "touch", "action", "target", "offset", "stage"]
     obs, _ = env.reset(seed=2, options={"action": "push", "slot": "middle"})
     offset = obs[11:14]
@@ -232,6 +232,11 @@ def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
     expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
     np.testing.assert_allclose(offset, expected)
     assert obs.shape == (19,) and np.count_nonzero(offset) == 3
+    # a localizer that points elsewhere: the offset is that of the object it points at, as the eye would see it
+    obs, _ = env.reset(seed=2, options={"action": "push", "slot": "middle", "target_code": np.array([0.1, 0.2, 0.7])})
+    seen = w.shapes.index(w.shape_in_slot(2))
+    np.testing.assert_allclose(obs[11:14], np.clip((w.hand_position() - w.object_positions()[seen]) / 0.25, -1, 1))
+    assert seen != env.goal.target
 
 
 def test_the_stage_time_input_counts_the_steps_in_the_stage_against_its_patience():

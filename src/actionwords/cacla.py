@@ -219,7 +219,10 @@ class CaclaAgent:
 
     def hindsight_update(self, obs, action, reward: float, next_obs) -> int:
         """CACLA's actor rule for a command that was not given (``hindsight``): the TD error of the step under it,
-        by the critic's values; the critic and the running variance are left as they are.  Returns the steps."""
+        by the critic's values; the critic and the running variance are left as they are.  Returns the steps.
+
+        For the command stream only, whose windows never terminate (V(s') is always bootstrapped), and without the
+        centred rule's correction (a centred agent's R(s) is not read here)."""
         delta = reward + self.config.gamma * self.value(next_obs) - self.value(obs)
         if delta <= 0.0:
             return 0

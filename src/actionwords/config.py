@@ -260,8 +260,14 @@ class Config:
             if self.env.terminate_on_success:
                 raise ValueError("protocol.name = 'stream' judges each command at the end of its window: "
                                  "set env.terminate_on_success = false")
+            if self.env.episode_steps > 100:
+                raise ValueError(f"env.episode_steps = {self.env.episode_steps}: the command stream's window is at most "
+                                 "100 control steps (4 s)")
             if self.protocol.switch_last_step >= self.env.episode_steps:
                 raise ValueError("protocol.switch_last_step must be < env.episode_steps (the window)")
+        elif self.cacla.hindsight:
+            raise ValueError("cacla.hindsight follows other commands through the windows of the command stream: "
+                             "it needs protocol.name = 'stream'")
         return self
 
     def to_dict(self) -> dict[str, Any]:

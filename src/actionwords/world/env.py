@@ -84,7 +84,8 @@ N_JOINTS = len(ARM_JOINTS)
 HAND_BLOCK = ("hand", 3)
 #: with ``stages``: the stage of the command's staged goal, one-hot (``STAGE_KINDS``)
 STAGE_BLOCK = ("stage", len(STAGE_KINDS))
-#: with ``observe_target``: the fingertip's position relative to the target object's centre now, in units of 25 cm
+#: with ``observe_offset``: the fingertip's position relative to the centre, now, of the object the target code points
+#: at (in the full model the localizer's answer), in units of 25 cm
 TARGET_BLOCK = ("offset", 3)
 #: with ``stages`` and ``observe_stage_time``: the steps spent in the current stage, as a share of its patience (at
 #: most 1)
@@ -95,7 +96,7 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
     n_target = vocab.n_slots if config.target_input == "slot" else 2
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
-    return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_target else ())
+    return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_offset else ())
             + ((STAGE_BLOCK,) if config.stages else ())
             + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ()))
 
@@ -137,8 +138,10 @@ class EnvConfig:
     rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
     # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
     observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
-    observe_target: bool = False  # add the fingertip's position relative to the target's centre now (3 more)
+    observe_offset: bool = False  # add the fingertip's position relative to the centre, now, of the object the
+    # target code points at (3 more)
     observe_stage_time: bool = False  # with stages: add the steps spent in the stage, as a share of its patience
+    # (in the goal stage, which has no patience, it goes on to 1)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
@@ -176,6 +179,8 @@ class EnvConfig:
                              f"({', '.join(ARM_JOINTS)})")
         if any(lo > hi for lo, hi in zip(self.init_low_deg, self.init_high_deg)):
             raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
+        if self.observe_stage_time and not self.stages:
+            raise ValueError("env.observe_stage_time reads the stage the command is in: it needs env.stages = true")
         if not set(self.terminate_actions) <= set(registered()):
             raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
                              f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")
@@ -358,6 +363,8 @@ class ICubTableEnv(gym.Env):
     def other_step(self, other: "OtherCommand", obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """After a ``step`` whose observation is ``obs``: the other command's observation before the step, after
         it, and the step's reward for it; ``other`` moves on."""
+        if self._last_step is None:
+            raise ValueError("other_step follows a step of the command given; there was none since it was given")
         snap, hand_before = self._last_step
         _, terms = self._reward_terms(other.goal, other.memory, snap, hand_before)
         before, after = other.obs, np.array(obs, dtype=float)
@@ -407,6 +414,9 @@ class ICubTableEnv(gym.Env):
         self._write_command_obs()
         self.world.mark_start()
         self.goal, self.memory = self._command_state(self.action_index, self.slot)
+        w = self.world  # the object the code points at, whose offset the actor sees (observe_offset)
+        self._seen_target = w.shapes.index(w.shape_in_slot(int(np.argmax(target_code))))
+        self._last_step = None  # (snapshot, hand before) of the last step of this command (other_step)
 
     def _command_state(self, action_index: int, slot: int) -> tuple[Goal, EpisodeMemory]:
         """The goal (with its stages) and a fresh memory of the command (action, slot), from the world now."""
@@ -506,7 +516,7 @@ class ICubTableEnv(gym.Env):
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
         if self._obs_offset is not None:
-            self._obs_offset[:] = np.clip((snap.hand - snap.positions[self.goal.target]) / 0.25, -1.0, 1.0)
+            self._obs_offset[:] = np.clip((snap.hand - snap.positions[self._seen_target]) / 0.25, -1.0, 1.0)
         if self._obs_stage is not None:
             self._obs_stage[:] = 0.0
             self._obs_stage[self.goal.stages.kind] = 1.0
