@@ -117,7 +117,8 @@ def bench_env_repeated(n_steps: int = 2000, repeats: int = 3) -> dict:
 
 def bench_cacla(n: int = 5000, episodes: int = 20) -> dict:
     from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode
-    from actionwords.world.env import N_JOINTS, EnvConfig, ICubTableEnv, obs_size
+    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env_config import N_JOINTS, EnvConfig, obs_size
 
     rng = np.random.default_rng(0)
     n_obs = obs_size(EnvConfig())  # the default actor's inputs

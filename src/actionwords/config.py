@@ -47,7 +47,7 @@ from actionwords.localizer import LocalizerConfig
 from actionwords.namer import NamerConfig
 from actionwords.stream import ProtocolConfig
 from actionwords.vision import VisionConfig
-from actionwords.world.env import EnvConfig
+from actionwords.world.env_config import EnvConfig
 from actionwords.world.layout import DEFAULT_COLORS, DEFAULT_SHAPES, DEFAULT_SLOTS, Colour, Layout, Shape, Slot
 
 TARGET_SOURCES = ("localizer", "truth")

@@ -27,7 +27,7 @@ from actionwords.jsonio import read_json
 from actionwords.lexicon import Vocabulary
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
-from actionwords.world.env import N_JOINTS, obs_size
+from actionwords.world.env_config import N_JOINTS, obs_size
 
 #: the actor's outputs: a change of each arm joint
 N_JOINT_CHANGES = N_JOINTS

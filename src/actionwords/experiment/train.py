@@ -35,7 +35,8 @@ from actionwords.namer import ActionNamer
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.stream import train_stream
-from actionwords.world.env import ICubTableEnv, obs_size
+from actionwords.world.env import ICubTableEnv
+from actionwords.world.env_config import obs_size
 
 
 def curve_columns(curve: list[dict], words: list[str]) -> dict:

@@ -1,0 +1,123 @@
+"""The environment's settings (``EnvConfig``, the ``env`` section of a run's config) and the layout of its
+observation: which named blocks it holds, in what order, for a config and a world's verbs and slots
+(``observation_blocks``).  The environment itself is ``world.env.ICubTableEnv``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from actionwords.checks import is_real
+from actionwords.lexicon import DEFAULT_VOCABULARY, Vocabulary
+from actionwords.rewards import RewardConfig
+from actionwords.tasks import registered
+from actionwords.tasks.base import STAGE_KINDS
+from actionwords.world.kinematics import ARM_JOINTS
+
+#: the arm's joints the actor moves: one action value, and one observed angle, each
+N_JOINTS = len(ARM_JOINTS)
+#: with ``observe_hand``: the fingertip's position relative to the table's centre, in units of 25 cm
+HAND_BLOCK = ("hand", 3)
+#: with ``stages``: the stage of the command's staged goal, one-hot (``STAGE_KINDS``)
+STAGE_BLOCK = ("stage", len(STAGE_KINDS))
+#: with ``observe_offset``: the fingertip's position relative to the centre, now, of the object the target code points
+#: at (in the full model the localizer's answer), in units of 25 cm
+TARGET_BLOCK = ("offset", 3)
+#: with ``stages`` and ``observe_stage_time``: the steps spent in the current stage, as a share of its patience (at
+#: most 1)
+STAGE_TIME_BLOCK = ("stage_time", 1)
+
+
+def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
+    """The named blocks of the observation for ``config`` and the verbs of ``vocab``."""
+    n_target = vocab.n_slots if config.target_input == "slot" else 2
+    blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
+    return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_offset else ())
+            + ((STAGE_BLOCK,) if config.stages else ())
+            + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ()))
+
+
+def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
+    return sum(n for _, n in observation_blocks(config, vocab))
+
+
+#: how the actor sees the target (``EnvConfig.target_input``)
+TARGET_INPUTS = ("slot", "position")
+#: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
+INIT_REGIONS = ("box", "workspace", "rest")
+
+
+@dataclass
+class EnvConfig:
+    episode_steps: int = 60
+    frame_skip: int = 8  # physics steps (5 ms each) per control step: 40 ms
+    max_joint_delta_deg: float = 6.0  # largest joint change per step
+    action_base: str = "position"  # "position" (the paper) or "target" (the previous joint targets)
+    max_hand_step: float = 0.0  # a speed governor: a joint change that would move the fingertip farther than this
+    # (m, to first order) in one step is scaled down, its direction kept (0: off, the paper's arm)
+    governed_actions: tuple[str, ...] = ()  # ... while the command is one of these verbs (empty: every verb)
+    init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
+    init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
+    init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
+    # the box: a reaching arm, elbow 16-60 deg: the hand starts 9-14 cm beyond the objects, 12-28 cm above the table
+    init_min_hand_height: float = 0.12  # box: initial fingertip at least this high above the table (m)
+    workspace_low: tuple[float, float, float] = (0.05, -0.35, 0.03)  # workspace: the fingertip's x, y and height
+    workspace_high: tuple[float, float, float] = (0.45, 0.15, 0.35)  # above the table (m), any joint angles
+    rest_max_x: float = 0.17  # rest region: the fingertip at most this far in front of the body (world x, m);
+    # the objects' centres are at x = 0.25 and their near faces at about 0.22, so the hand is nearer the body
+    observe_hand: bool = False  # add the fingertip's position to the observation (3 more inputs than the paper's)
+    observe_offset: bool = False  # add the fingertip's position relative to the centre, now, of the object the
+    # target code points at (3 more)
+    observe_stage_time: bool = False  # with stages: add the steps spent in the stage, as a share of its patience
+    # (in the goal stage, which has no patience, it goes on to 1)
+    stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
+    # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
+    # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
+    # paper's 11 inputs and its reward's single goal (configs/paper_inputs.toml, configs/first_success.toml)
+    target_input: str = "slot"  # how the actor sees the target: "slot", one input per slot (the one-hot of the
+    # true slot or of the localizer's answer: the paper's); "position", the centre of the slot the code picks, x and
+    # y relative to the table's centre in units of 25 cm (a soft code weights the slots' centres): 2 inputs for
+    # any table
+    touch_threshold: float = 0.05  # newtons: the touch sensor reads 1 above this
+    terminate_on_success: bool = False  # the episode ends (terminated) at the first step the command succeeds
+    terminate_actions: tuple[str, ...] = ("point", "touch", "push")  # ... for these actions (verbs of registered
+    # tasks; those the run does not have never occur)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def validate(self) -> None:
+        if self.episode_steps < 1:
+            raise ValueError("env.episode_steps must be >= 1")
+        if self.frame_skip < 1:
+            raise ValueError("env.frame_skip must be >= 1")
+        if not 0 < self.max_joint_delta_deg <= 45:
+            raise ValueError("env.max_joint_delta_deg must be in (0, 45]")
+        if not (is_real(self.max_hand_step) and self.max_hand_step >= 0):
+            raise ValueError(f"env.max_hand_step must be a distance >= 0 (m), got {self.max_hand_step!r}")
+        if isinstance(self.governed_actions, str) or not all(isinstance(v, str) for v in self.governed_actions):
+            raise ValueError(f"env.governed_actions must be a list of verbs, got {self.governed_actions!r}")
+        if self.governed_actions and self.max_hand_step == 0:
+            raise ValueError("env.governed_actions names verbs to slow, but the speed governor is off "
+                             "(env.max_hand_step = 0)")
+        if self.action_base not in ("position", "target"):
+            raise ValueError("env.action_base must be 'position' or 'target'")
+        if self.target_input not in TARGET_INPUTS:
+            raise ValueError(f"env.target_input must be one of {', '.join(TARGET_INPUTS)}, got {self.target_input!r}")
+        if len(self.init_low_deg) != N_JOINTS or len(self.init_high_deg) != N_JOINTS:
+            raise ValueError(f"env.init_low_deg and env.init_high_deg need {N_JOINTS} angles each, one per arm joint "
+                             f"({', '.join(ARM_JOINTS)})")
+        if any(lo > hi for lo, hi in zip(self.init_low_deg, self.init_high_deg)):
+            raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
+        if self.observe_stage_time and not self.stages:
+            raise ValueError("env.observe_stage_time reads the stage the command is in: it needs env.stages = true")
+        if not set(self.terminate_actions) <= set(registered()):
+            raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
+                             f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")
+        if self.init_region not in INIT_REGIONS:
+            raise ValueError(f"env.init_region must be one of {', '.join(INIT_REGIONS)}, got {self.init_region!r}")
+        if len(self.workspace_low) != 3 or len(self.workspace_high) != 3 or any(
+                lo >= hi for lo, hi in zip(self.workspace_low, self.workspace_high)):
+            raise ValueError("env.workspace_low and env.workspace_high need 3 values each, low < high")
+        if not self.workspace_low[0] < self.rest_max_x <= self.workspace_high[0]:
+            raise ValueError("env.rest_max_x must lie in env.workspace_low[0]..env.workspace_high[0]")
+        if self.init_min_hand_height < 0 or self.touch_threshold < 0:
+            raise ValueError("env.init_min_hand_height and env.touch_threshold must be >= 0")
+        self.reward.validate()
