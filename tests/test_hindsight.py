@@ -91,6 +91,6 @@ def test_training_draws_hindsight_commands_only_when_asked(monkeypatch):
         S.train_stream(env, agent, plan, all_scenes(), np.random.default_rng(3), cfg.protocol)
         assert bool(calls) == (k > 0)
     assert drawn and all(k == 2 for _, k in drawn)
-    assert all(len(real(np.random.default_rng(0), [(0, 0), (0, 1), (1, 1)], (0, 1), 5)) == 2 for _ in range(3))
+    assert real(np.random.default_rng(0), [(0, 0), (0, 1), (1, 1)], (0, 1), 5) == [(0, 0), (1, 1)]  # all others
     others = real(np.random.default_rng(0), [(a, s) for a in range(3) for s in range(3)], (0, 1), 2)
     assert len(others) == 2 and (0, 1) not in others and len(set(others)) == 2

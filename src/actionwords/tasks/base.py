@@ -57,8 +57,9 @@ class Stages:
     it (with ``still`` > 0 also, after ``still_after`` steps in it, once the fingertip has moved less than
     ``still`` in each of ``still_steps`` steps in a row: the arm stopped short), and stages never go back; after
     the last one the verb's own goal and distance hold.  The path distance of stage ``k`` is the fingertip's
-    distance to its point plus the lengths of the legs after it, to the goal's point, so it shrinks along the path; a stage that ends by waiting drops it by what the fingertip did not
-    travel (the env measures that step's approach from the new stage, ``ICubTableEnv.step``).
+    distance to its point plus the lengths of the legs after it, to the goal's point, so it shrinks along the
+    path; a stage that ends by waiting drops it by what the fingertip did not travel (the env measures that
+    step's approach from the new stage, ``ICubTableEnv.step``).
     """
 
     def __init__(self, kinds: list[int], points: list[np.ndarray], goal_point: np.ndarray, radius: float,

@@ -87,6 +87,26 @@ def stage_time(stages: Stages) -> float:
     return min(1.0, stages.steps_in / stages.patience)
 
 
+def _write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: int, target_obs: np.ndarray) -> None:
+    """Write a command's action one-hot and target block into their views of an observation."""
+    action[:] = 0.0
+    action[action_index] = 1.0
+    target[:] = target_obs
+
+
+def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
+                       seen: int, snap: Snapshot) -> None:
+    """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
+    the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage."""
+    if offset is not None:
+        offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
+    if stage is not None:
+        stage[:] = 0.0
+        stage[goal.stages.kind] = 1.0
+    if time is not None:
+        time[0] = stage_time(goal.stages)
+
+
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
 _INFO_KEYS: dict[str, str] = {}
 
@@ -138,10 +158,9 @@ class ICubTableEnv(gym.Env):
         self._obs_touch = self._obs[self._slices["touch"]]
         self._obs_action = self._obs[self._slices["action"]]
         self._obs_target = self._obs[self._slices["target"]]
-        self._obs_hand = self._obs[self._slices["hand"]] if "hand" in self._slices else None
-        self._obs_stage = self._obs[self._slices["stage"]] if "stage" in self._slices else None
-        self._obs_offset = self._obs[self._slices["offset"]] if "offset" in self._slices else None
-        self._obs_stage_time = self._obs[self._slices["stage_time"]] if "stage_time" in self._slices else None
+        self._obs_hand = self._block(self._obs, "hand")
+        self._obs_stage = self._block(self._obs, "stage")
+        self._obs_offset, self._obs_stage_time = self._block(self._obs, "offset"), self._block(self._obs, "stage_time")
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = np.radians(self.config.max_joint_delta_deg)
@@ -250,9 +269,9 @@ class ICubTableEnv(gym.Env):
         ``other_step`` says what its observation and reward would have been.  Call right after ``set_command``
         (its displacements count from the same moment); ``obs`` is the observation of the command given."""
         a, s = self.vocab.action_index(action), self.vocab.slot_index(slot)
-        goal, memory = self._command_state(a, s)
+        goal, memory, snap = self._command_state(a, s)
         other = OtherCommand(a, s, goal, memory, np.array(obs, dtype=float))
-        self._write_other(other, other.obs, self.snapshot())
+        self._write_other(other, other.obs, snap)
         return other
 
     def other_step(self, other: "OtherCommand", obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -269,17 +288,14 @@ class ICubTableEnv(gym.Env):
 
     def _write_other(self, other: "OtherCommand", obs: np.ndarray, snap: Snapshot) -> None:
         """Write the blocks of ``obs`` that tell the other command from the one given."""
-        code = one_hot(other.slot, self.vocab.n_slots)
-        obs[self._slices["action"]] = one_hot(other.action_index, self.vocab.n_actions)
-        obs[self._slices["target"]] = code if self.config.target_input == "slot" else self._target_position(code)
-        if "offset" in self._slices:
-            obs[self._slices["offset"]] = np.clip((snap.hand - snap.positions[other.goal.target]) / 0.25, -1.0, 1.0)
-        if "stage" in self._slices:
-            block = obs[self._slices["stage"]]
-            block[:] = 0.0
-            block[other.goal.stages.kind] = 1.0
-        if "stage_time" in self._slices:
-            obs[self._slices["stage_time"]] = stage_time(other.goal.stages)
+        _write_command_blocks(obs[self._slices["action"]], obs[self._slices["target"]], other.action_index,
+                              self._target_block(one_hot(other.slot, self.vocab.n_slots)))
+        _write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
+                           other.goal, other.goal.target, snap)
+
+    def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
+        """The view of ``obs``'s block ``name``, or None if the observation has no such block."""
+        return obs[self._slices[name]] if name in self._slices else None
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -305,16 +321,17 @@ class ICubTableEnv(gym.Env):
         if target_code.shape != (n_slots,):
             raise ValueError(f"target_code must have {n_slots} values, got shape {target_code.shape}")
         self.target_code = target_code
-        self._target_obs = target_code if self.config.target_input == "slot" else self._target_position()
+        self._target_obs = self._target_block(target_code)
         self._write_command_obs()
         self.world.mark_start()
-        self.goal, self.memory = self._command_state(self.action_index, self.slot)
+        self.goal, self.memory, _ = self._command_state(self.action_index, self.slot)
         w = self.world  # the object the code points at, whose offset the actor sees (observe_offset)
         self._seen_target = w.shapes.index(w.shape_in_slot(int(np.argmax(target_code))))
         self._last_step = None  # (snapshot, hand before) of the last step of this command (other_step)
 
-    def _command_state(self, action_index: int, slot: int) -> tuple[Goal, EpisodeMemory]:
-        """The goal (with its stages) and a fresh memory of the command (action, slot), from the world now."""
+    def _command_state(self, action_index: int, slot: int) -> tuple[Goal, EpisodeMemory, Snapshot]:
+        """The goal (with its stages) and a fresh memory of the command (action, slot), from the world now, and
+        the snapshot they were made from."""
         w = self.world
         shape = w.shape_in_slot(slot)
         target = w.shapes.index(shape)
@@ -331,7 +348,7 @@ class ICubTableEnv(gym.Env):
         memory.fallen_at_start = snap.fallen.copy()
         memory.last_distance = hand_to_goal(snap, goal)
         memory.last_displacement = snap.displacement.copy()
-        return goal, memory
+        return goal, memory, snap
 
     def sample_posture(self, rng: np.random.Generator, region: str = "box", max_tries: int = 20000) -> np.ndarray:
         """A random posture of ``region`` (``INIT_REGIONS``) with the arm clear of the table and the objects.
@@ -410,26 +427,22 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
-        if self._obs_offset is not None:
-            self._obs_offset[:] = np.clip((snap.hand - snap.positions[self._seen_target]) / 0.25, -1.0, 1.0)
-        if self._obs_stage is not None:
-            self._obs_stage[:] = 0.0
-            self._obs_stage[self.goal.stages.kind] = 1.0
-        if self._obs_stage_time is not None:
-            self._obs_stage_time[0] = stage_time(self.goal.stages)
+        _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:
         """Write the command's blocks of the observation (action one-hot, target), which steps do not change."""
-        self._obs_action[:] = 0.0
-        self._obs_action[self.action_index] = 1.0
-        self._obs_target[:] = self._target_obs
+        _write_command_blocks(self._obs_action, self._obs_target, self.action_index, self._target_obs)
 
-    def _target_position(self, code: np.ndarray | None = None) -> np.ndarray:
-        """The table position the target code (default: the command's) points at: the slots' centres weighted by
-        the code (its negative parts as 0), relative to the table's centre, in units of 25 cm, within [-1, 1]."""
+    def _target_block(self, code: np.ndarray) -> np.ndarray:
+        """The target block for the target code ``code``: the code itself, or the table position it points at."""
+        return code if self.config.target_input == "slot" else self._target_position(code)
+
+    def _target_position(self, code: np.ndarray) -> np.ndarray:
+        """The table position the target code points at: the slots' centres weighted by the code (its negative
+        parts as 0), relative to the table's centre, in units of 25 cm, within [-1, 1]."""
         xy = self.world.slot_xy
-        w = np.maximum(self.target_code if code is None else code, 0.0)
+        w = np.maximum(code, 0.0)
         total = float(w.sum())
         point = w @ xy / total if total > 0 else xy.mean(axis=0)
         return np.clip((point - xy.mean(axis=0)) / 0.25, -1.0, 1.0)
