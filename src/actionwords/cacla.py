@@ -66,6 +66,8 @@ class CaclaConfig:
     hindsight: int = 0  # hindsight commands: at each step the actor also learns, by CACLA's rule and the critic's
     # values, from what the step would have paid under this many other commands of the plan, drawn for each window
     # (0: off, the paper's rule); the critic learns from the command given only
+    per_verb: bool = False  # one actor-critic of these sizes per verb (ActorPerVerb): the commanded verb's acts and
+    # learns, the others wait; off: the paper's one actor for every verb
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
@@ -240,34 +242,139 @@ class CaclaAgent:
         return [("actor", self.actor), ("critic", self.critic)] + (
             [("residual", self.residual)] if self.residual is not None else [])
 
+    def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """The weights (``actor_W1`` ... ``critic_b2``, with ``centred`` also ``residual_W1`` ...) and ``var``,
+        each name after ``prefix``."""
+        out = {f"{prefix}{name}_{k}": v for name, net in self._nets() for k, v in net.params().items()}
+        out[f"{prefix}var"] = np.array(self.var)
+        return out
+
+    def set_arrays(self, data: dict, path: str | os.PathLike, prefix: str = "") -> None:
+        """Read back what ``arrays(prefix)`` gave; ``ValueError`` naming ``path`` for a missing or misshapen one."""
+        for net_name, net in self._nets():
+            for k, v in net.params().items():
+                arr = data.get(f"{prefix}{net_name}_{k}")
+                if arr is None or arr.shape != v.shape:
+                    raise ValueError(f"action learner weights {os.fspath(path)!r}: {prefix}{net_name}_{k} missing "
+                                     "or of the wrong shape")
+                v[...] = arr
+        self.var = float(data.get(f"{prefix}var", 1.0))
+        self.sigma = self.config.sigma_end
+
     def save(self, path: str | os.PathLike) -> None:
-        """Actor and critic weights in one .npz (``actor_W1`` ... ``critic_b2``, with ``centred`` also
-        ``residual_W1`` ...; ``config`` as JSON); atomic."""
-        arrays = {f"{name}_{k}": v for name, net in self._nets() for k, v in net.params().items()}
-        arrays["config"] = np.array(json.dumps(asdict(self.config)))
-        arrays["shape"] = np.array([self.n_obs, self.n_act])
-        arrays["var"] = np.array(self.var)
-        write_npz(path, **arrays)
+        """Actor and critic weights in one .npz (``arrays()``; ``config`` as JSON, ``shape``); atomic."""
+        arrays = self.arrays()
+        var = arrays.pop("var")  # last, as the weights of earlier versions have it
+        write_npz(path, **arrays, config=np.array(json.dumps(asdict(self.config))),
+                  shape=np.array([self.n_obs, self.n_act]), var=var)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "CaclaAgent":
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                data = {k: z[k] for k in z.files}
-            cfg = CaclaConfig(**without_retired(json.loads(str(data["config"]))))  # older weights included
-            n_obs, n_act = (int(v) for v in data["shape"])
-        except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
-            raise ValueError(f"cannot read action learner weights {os.fspath(path)!r}: {exc}") from None
+        data, cfg, n_obs, n_act = _read_weights(path)
         agent = cls(n_obs, n_act, cfg, np.random.default_rng(0))
-        for net_name, net in agent._nets():
-            for k, v in net.params().items():
-                arr = data.get(f"{net_name}_{k}")
-                if arr is None or arr.shape != v.shape:
-                    raise ValueError(f"action learner weights {os.fspath(path)!r}: {net_name}_{k} missing or of the wrong shape")
-                v[...] = arr
-        agent.var = float(data.get("var", 1.0))
-        agent.sigma = cfg.sigma_end
+        agent.set_arrays(data, path)
         return agent
+
+
+def _read_weights(path: str | os.PathLike) -> tuple[dict, CaclaConfig, int, int]:
+    """An action learner's .npz: its arrays, config, and observation and action sizes; ``ValueError`` if unreadable."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+        cfg = CaclaConfig(**without_retired(json.loads(str(data["config"]))))  # older weights included
+        n_obs, n_act = (int(v) for v in data["shape"])
+    except Exception as exc:  # noqa: BLE001 - any failure to read is a corrupt file
+        raise ValueError(f"cannot read action learner weights {os.fspath(path)!r}: {exc}") from None
+    return data, cfg, n_obs, n_act
+
+
+class ActorPerVerb:
+    """One CACLA actor-critic (the configured sizes, CACLA's rule) per verb, chosen by the observation's action
+    one-hot (``cacla.per_verb``): the commanded verb's learner acts, and only it learns from the step, so what one
+    verb learns cannot overwrite another's.  The namer reads the 40 hidden units of the actor in force.
+
+    It offers what ``CaclaAgent`` offers to the rollouts, the training loops and the run folders; each method
+    goes to the learner whose verb the observation it is given commands.  The learners are made one after
+    another from ``rng``; the exploration and learning-rate schedule is the plan's, shared by all of them.
+    """
+
+    def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
+                 action_block: tuple[int, int]):
+        start, stop = (int(v) for v in action_block)
+        if not 0 <= start < stop <= int(n_obs):
+            raise ValueError(f"ActorPerVerb: action block {start}..{stop} outside the {n_obs} inputs")
+        object.__setattr__(self, "agents", [CaclaAgent(n_obs, n_act, config, rng) for _ in range(stop - start)])
+        self.block = slice(start, stop)
+        self.config, self.n_obs, self.n_act = config, int(n_obs), int(n_act)
+
+    def agent(self, obs: np.ndarray) -> CaclaAgent:
+        """The learner of the verb ``obs`` commands."""
+        return self.agents[int(np.argmax(obs[self.block]))]
+
+    def act(self, obs):
+        return self.agent(obs).act(obs)
+
+    def explore(self, obs, rng):
+        return self.agent(obs).explore(obs, rng)
+
+    def hidden(self, obs):
+        return self.agent(obs).hidden(obs)
+
+    def value(self, obs) -> float:
+        return self.agent(obs).value(obs)
+
+    def update(self, obs, action, reward, next_obs, terminated):
+        return self.agent(obs).update(obs, action, reward, next_obs, terminated)
+
+    def hindsight_update(self, obs, action, reward, next_obs):
+        return self.agent(obs).hindsight_update(obs, action, reward, next_obs)
+
+    def schedule(self, frac: float) -> None:
+        for a in self.agents:
+            a.schedule(frac)
+
+    def __setattr__(self, name, value):
+        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by the training loops
+            for a in self.agents:
+                setattr(a, name, value)
+        object.__setattr__(self, name, value)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """All learners in one .npz: learner ``i`` (the i-th verb) as ``verb{i}_actor_W1`` ..., with ``config``,
+        ``shape`` and ``action_block``; atomic."""
+        arrays = {k: v for i, a in enumerate(self.agents) for k, v in a.arrays(f"verb{i}_").items()}
+        write_npz(path, **arrays, config=np.array(json.dumps(asdict(self.config))),
+                  shape=np.array([self.n_obs, self.n_act]),
+                  action_block=np.array([self.block.start, self.block.stop]))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "ActorPerVerb":
+        data, cfg, n_obs, n_act = _read_weights(path)
+        if "action_block" not in data:
+            raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), tuple(data["action_block"]))
+        for i, a in enumerate(agent.agents):
+            a.set_arrays(data, path, f"verb{i}_")
+        return agent
+
+
+#: what acts and learns: the one shared actor-critic, or one per verb
+Learner = CaclaAgent | ActorPerVerb
+
+
+def make_learner(n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
+                 action_block: tuple[int, int]) -> Learner:
+    """The learner ``config`` asks for: ``ActorPerVerb`` with ``per_verb``, else the one ``CaclaAgent``
+    (``action_block``: where the observation's action one-hot lies, start and stop)."""
+    if config.per_verb:
+        return ActorPerVerb(n_obs, n_act, config, rng, action_block)
+    return CaclaAgent(n_obs, n_act, config, rng)
+
+
+def load_learner(path: str | os.PathLike) -> Learner:
+    """Weights saved by either learner, told apart by their config's ``per_verb``."""
+    _, cfg, _, _ = _read_weights(path)
+    return (ActorPerVerb if cfg.per_verb else CaclaAgent).load(path)
 
 
 def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator | None = None,

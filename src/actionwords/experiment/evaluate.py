@@ -18,7 +18,7 @@ import numpy as np
 
 from actionwords import dataset
 from actionwords.analysis.stats import PAPER, _rate, summarize
-from actionwords.cacla import CaclaAgent, evaluate
+from actionwords.cacla import Learner, evaluate
 from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
 from actionwords.experiment.jobs import Jobs, resolve, worker_progress
@@ -33,7 +33,7 @@ from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
 
 
-def run_greedy(env, agent: CaclaAgent, episodes, scenes, rng, target_code, bar, switch=None,
+def run_greedy(env, agent: Learner, episodes, scenes, rng, target_code, bar, switch=None,
                record: bool = False, chunk: int = 9) -> list[dict]:
     """``cacla.evaluate`` in chunks (so a bar can move); same numbers as one call."""
     results: list[dict] = []
@@ -119,7 +119,7 @@ def fresh_env(config: Config, **changes) -> ICubTableEnv:
     return ICubTableEnv(env_config, vocab=config.vocabulary)
 
 
-def condition_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+def condition_part(cfg: Config, agent: Learner, table: LocalizerTable, scenes, eval_seed: int,
                    progress: Progress, plan, source: str) -> tuple[dict, dict | None]:
     """The actor on ``plan`` told the ``source`` target position; returns (the summary, and for the headline
     source the trajectories for the plots, else None)."""
@@ -140,7 +140,7 @@ def condition_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes
     return summary, trajectories
 
 
-def held_to_end_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+def held_to_end_part(cfg: Config, agent: Learner, table: LocalizerTable, scenes, eval_seed: int,
                      progress: Progress, plan) -> dict:
     """Where episodes end at success, the same episodes run to the time limit."""
     ex = cfg.experiment
@@ -175,7 +175,7 @@ def action_metrics(cfg: Config, conditions: dict, held_to_end: dict | None, trai
     return action
 
 
-def heldout_part(cfg: Config, agent_heldout: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+def heldout_part(cfg: Config, agent_heldout: Learner, table: LocalizerTable, scenes, eval_seed: int,
                  progress: Progress) -> tuple[dict, dict]:
     """The held-out-pairs actor on the pairs it never trained on and on those it did; returns the summary of
     each."""
@@ -219,7 +219,7 @@ def heldout_summary(cfg: Config, hs: dict, ks: dict, head: dict) -> dict:
     }
 
 
-def switch_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, eval_seed: int,
+def switch_part(cfg: Config, agent: Learner, table: LocalizerTable, scenes, eval_seed: int,
                 progress: Progress) -> dict:
     """The changed-command experiment: half way through an episode the command becomes another pair's."""
     ex, vocab = cfg.experiment, cfg.vocabulary
@@ -250,7 +250,7 @@ def switch_part(cfg: Config, agent: CaclaAgent, table: LocalizerTable, scenes, e
     }
 
 
-def namer_part(cfg: Config, agent: CaclaAgent, namers: dict[str, ActionNamer], table: LocalizerTable, scenes,
+def namer_part(cfg: Config, agent: Learner, namers: dict[str, ActionNamer], table: LocalizerTable, scenes,
                eval_seed: int, progress: Progress) -> tuple[dict, dict, dict]:
     """The namers on new episodes of the trained actor; returns (naming, the comparison of the namers'
     activations, records for the plots)."""

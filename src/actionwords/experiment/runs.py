@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from actionwords import dataset
-from actionwords.cacla import RETIRED_KEYS as CACLA_RETIRED_KEYS, RETIRED_WITH as CACLA_RETIRED_WITH, CaclaAgent
+from actionwords.cacla import RETIRED_KEYS as CACLA_RETIRED_KEYS, RETIRED_WITH as CACLA_RETIRED_WITH
+from actionwords.cacla import Learner, load_learner
 from actionwords.config import Config, from_dict
 from actionwords.experiment.folder import check_run_dir
 from actionwords.jsonio import read_json
@@ -43,9 +44,9 @@ class Model:
 
     config: Config
     localizer: TargetLocalizer
-    agent: CaclaAgent
+    agent: Learner
     namers: dict[str, ActionNamer]  # activation -> namer; config.namer.activation is the main one
-    agent_heldout: CaclaAgent | None = None
+    agent_heldout: Learner | None = None
 
     @property
     def namer(self) -> ActionNamer:
@@ -215,10 +216,10 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     return Run(path, Model(config, localizer, agent, namers, heldout), metrics)
 
 
-def _load_agent(path: Path, n_obs: int) -> CaclaAgent:
+def _load_agent(path: Path, n_obs: int) -> Learner:
     if not path.exists():
         raise ValueError(f"action learner weights {str(path)!r} are missing")
-    agent = CaclaAgent.load(path)
+    agent = load_learner(path)
     if (agent.n_obs, agent.n_act) != (n_obs, N_JOINT_CHANGES):
         raise ValueError(f"{str(path)!r}: actor of shape {agent.n_obs}->{agent.n_act}, "
                          f"expected {n_obs}->{N_JOINT_CHANGES}")

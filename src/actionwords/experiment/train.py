@@ -20,7 +20,7 @@ import numpy as np
 
 from actionwords import dataset, report
 from actionwords.analysis.stats import training_summary
-from actionwords.cacla import CaclaAgent, train, training_plan
+from actionwords.cacla import Learner, make_learner, train, training_plan
 from actionwords.config import Config, from_dict
 from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_inputs, namer_plan
 from actionwords.experiment.evaluate import measure, run_greedy
@@ -36,7 +36,7 @@ from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.stream import train_stream
 from actionwords.world.env import ICubTableEnv
-from actionwords.world.env_config import obs_size
+from actionwords.world.env_config import action_block, obs_size
 
 
 def curve_columns(curve: list[dict], words: list[str]) -> dict:
@@ -59,10 +59,10 @@ def _check_target(out: Path) -> None:
 
 def train_actor(env, config: Config, table: LocalizerTable, scenes, progress: Progress, name: str,
                 combos=None, desc: str = "train actor (CACLA)"):
-    """One CACLA actor on its plan; returns (agent, curve, words)."""
+    """One action learner (CACLA: one actor-critic, or one per verb) on its plan; returns (agent, curve, words)."""
     seed, ex, vocab = config.seed, config.experiment, config.vocabulary
-    agent = CaclaAgent(obs_size(config.env, vocab), N_JOINT_CHANGES, config.cacla,
-                       component_rng(seed, f"{name}.init"))
+    agent = make_learner(obs_size(config.env, vocab), N_JOINT_CHANGES, config.cacla,
+                         component_rng(seed, f"{name}.init"), action_block(config.env, vocab))
     plan = training_plan(config.cacla.episodes_per_slot, component_rng(seed, f"{name}.plan"), n_scenes=len(scenes),
                          combos=combos, shares=config.cacla.action_shares, n_actions=vocab.n_actions,
                          n_slots=vocab.n_slots)
@@ -95,7 +95,7 @@ def train_actor_job(config: Config, table: LocalizerTable, scenes, progress: Pro
         env.close()
 
 
-def namer_job(config: Config, agent: CaclaAgent, table: LocalizerTable, scenes, progress: Progress
+def namer_job(config: Config, agent: Learner, table: LocalizerTable, scenes, progress: Progress
               ) -> dict[str, ActionNamer]:
     """Greedy episodes (or chains) of the trained actor over all commands in an env of its own, and the
     namers fitted on them: activation -> namer, the config's activation first."""

@@ -36,6 +36,16 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
             + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ()))
 
 
+def action_block(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[int, int]:
+    """Where the action one-hot lies in the observation: (start, stop)."""
+    start = 0
+    for name, n in observation_blocks(config, vocab):
+        if name == "action":
+            return start, start + n
+        start += n
+    raise AssertionError("every observation has an action block")
+
+
 def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int:
     return sum(n for _, n in observation_blocks(config, vocab))
 
