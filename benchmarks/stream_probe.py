@@ -28,50 +28,13 @@ import numpy as np
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.cacla import MLP, CaclaAgent, training_plan
+from actionwords.cacla import MLP, ActorPerVerb, CaclaAgent, make_learner, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.rewards import hand_to_goal
 from actionwords.seeding import component_rng
 from actionwords.world.env import ICubTableEnv
-
-
-class ActorPerVerb:
-    """One CACLA actor-critic of the configured sizes per verb, each acting and learning only while its verb is
-    commanded (chosen by the observation's action block).  A probe of whether the verbs interfere in the one
-    shared actor; measured and not adopted (docs/action.md), so it lives here and not in the package."""
-
-    def __init__(self, env, config, rng):
-        block = env._slices["action"]
-        self.block, self.config = block, config
-        n_obs, n_act = env.observation_space.shape[0], env.action_space.shape[0]
-        self.agents = [CaclaAgent(n_obs, n_act, config, rng) for _ in range(block.stop - block.start)]
-
-    def _agent(self, obs):
-        return self.agents[int(np.argmax(obs[self.block]))]
-
-    def act(self, obs):
-        return self._agent(obs).act(obs)
-
-    def explore(self, obs, rng):
-        return self._agent(obs).explore(obs, rng)
-
-    def hidden(self, obs):
-        return self._agent(obs).hidden(obs)
-
-    def update(self, obs, action, reward, next_obs, terminated):
-        return self._agent(obs).update(obs, action, reward, next_obs, terminated)
-
-    def schedule(self, frac):
-        for agent in self.agents:
-            agent.schedule(frac)
-
-    def __setattr__(self, name, value):
-        if name in ("sigma", "lr_scale"):  # the schedule's end values, set by train_stream
-            for agent in self.agents:
-                setattr(agent, name, value)
-        else:
-            object.__setattr__(self, name, value)
+from actionwords.world.env_config import action_block
 
 
 class CriticReplay(CaclaAgent):
@@ -1029,8 +992,9 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
         raise TypeError(f"learner variants go one at a time, got {sorted(k for k, v in variant.items() if v)}")
     rng = component_rng(seed, "cacla.init")
     chosen = next(((VARIANTS[k][0], v) for k, v in variant.items() if v), None)
-    if per_verb:
-        agent = ActorPerVerb(env, cfg.cacla, rng)
+    if per_verb or cfg.cacla.per_verb:
+        agent = ActorPerVerb(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng,
+                             action_block(cfg.env))
     elif chosen is not None:
         cls, value = chosen
         agent = cls(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng, value)
@@ -1038,8 +1002,9 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
             hook_new_command(env, agent)
         if hasattr(agent, "attach"):  # an agent that reads the env itself
             agent.attach(env)
-    else:
-        agent = CaclaAgent(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng)
+    else:  # the package's learner for the config (one CACLA agent unless cacla.critic_per_verb)
+        agent = make_learner(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng,
+                             action_block(cfg.env))
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes),
                          shares=cfg.cacla.action_shares)
     progress = window_verdicts(agent)
@@ -1107,7 +1072,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--actor-per-verb", action="store_true",
-                   help="one actor-critic per verb instead of one shared by all (a probe, not an option of the package)")
+                   help="one actor-critic per verb instead of one shared by all (as cacla.per_verb=true)")
     p.add_argument("--learn-commanded", action="store_true",
                    help="the actor learns the change it commanded, before the speed governor slowed it (a probe)")
     p.add_argument("--checkpoints", type=int, default=0, metavar="K",

@@ -303,3 +303,128 @@ def test_centred_cacla_steps_on_delta_less_the_error_expected_at_the_state_and_s
     centred.save(path)
     back = CaclaAgent.load(path)
     np.testing.assert_array_equal(back.residual.forward(obs), centred.residual.forward(obs))
+
+
+# ----------------------------------------------------------------- one learner per verb
+
+
+def _per_verb(seed: int = 1):
+    """Inputs [x, verb one-hot (2), y]; one learner per verb."""
+    cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, per_verb=True)
+    return cacla_module.make_learner(4, 2, cfg, np.random.default_rng(seed), (1, 3))
+
+
+def test_make_learner_gives_one_agent_unless_per_verb():
+    cfg = CaclaConfig(actor_hidden=5, critic_hidden=4)
+    one = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    assert type(one) is CaclaAgent
+    two = _per_verb()
+    assert isinstance(two, cacla_module.ActorPerVerb) and len(two.agents) == 2
+    with pytest.raises(ValueError, match="action block"):
+        cacla_module.ActorPerVerb(4, 2, cfg, np.random.default_rng(1), (3, 6))
+
+
+def test_per_verb_acts_and_learns_only_with_the_commanded_verbs_learner():
+    learner = _per_verb()
+    first, second = learner.agents
+    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    np.testing.assert_array_equal(learner.act(as_first), first.act(as_first))
+    np.testing.assert_array_equal(learner.act(as_second), second.act(as_second))
+    np.testing.assert_array_equal(learner.hidden(as_second), second.hidden(as_second))
+    assert not np.array_equal(learner.act(as_first), learner.act(np.array([0.2, 0.0, 1.0, -0.3])))
+    before = [{k: v.copy() for k, v in {**a.actor.params(), **{"c" + k: w for k, w in a.critic.params().items()}}.items()}
+              for a in learner.agents]
+    delta, n = learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)  # a positive TD error
+    assert delta > 0 and n == 1
+    after = [{**a.actor.params(), **{"c" + k: w for k, w in a.critic.params().items()}} for a in learner.agents]
+    assert all(np.array_equal(before[0][k], after[0][k]) for k in before[0])  # the other verb's learner: untouched
+    assert all(not np.array_equal(before[1][k], after[1][k]) for k in ("W1", "cW1"))  # its actor and critic moved
+
+
+def test_per_verb_schedule_and_end_values_reach_every_learner():
+    learner = _per_verb()
+    learner.schedule(1.0)
+    assert all(a.sigma == pytest.approx(a.config.sigma_end) for a in learner.agents)
+    learner.sigma, learner.lr_scale = 0.33, 0.25
+    assert [(a.sigma, a.lr_scale) for a in learner.agents] == [(0.33, 0.25)] * 2
+
+
+def test_per_verb_save_load_round_trip_and_refusals(tmp_path):
+    learner = _per_verb()
+    learner.update(np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.5, 0.5]), 9.0, np.zeros(4), True)
+    path = tmp_path / "ac.npz"
+    learner.save(path)
+    back = cacla_module.load_learner(path)
+    assert isinstance(back, cacla_module.ActorPerVerb)
+    for x in (np.array([0.3, 1.0, 0.0, 0.1]), np.array([0.3, 0.0, 1.0, 0.1])):
+        np.testing.assert_array_equal(learner.act(x), back.act(x))
+        assert learner.value(x) == back.value(x)
+    assert [a.var for a in back.agents] == [a.var for a in learner.agents]
+    assert type(cacla_module.load_learner(_saved_one(tmp_path))) is CaclaAgent
+    arrays = saved_arrays(learner, tmp_path / "ok.npz")
+    del arrays["verb1_critic_W2"]
+    np.savez(tmp_path / "wrong.npz", **arrays)
+    with pytest.raises(ValueError, match="verb1_critic_W2"):
+        cacla_module.load_learner(tmp_path / "wrong.npz")
+
+
+def _saved_one(tmp_path):
+    path = tmp_path / "one.npz"
+    _agent().save(path)
+    return path
+
+
+def test_per_verb_learns_each_verbs_own_goal():
+    """Two verbs on the same seen goal g ask for opposite places: x = g and x = -g. Each verb's learner learns
+    its own from reward alone, and both verbs reach their goals."""
+
+    class TwoVerbs(PointMass1D):
+        def reset(self, seed=None, options=None):
+            self.verb = (options or {}).get("verb", 0)
+            super().reset(seed, options)
+            self.seen, self.g = self.g, self.g if self.verb == 0 else -self.g
+            return self._obs(), self._info()
+
+        def _obs(self):
+            return np.array([self.x, float(self.verb == 0), float(self.verb == 1), getattr(self, "seen", self.g)])
+
+    env = TwoVerbs()
+    cfg = CaclaConfig(actor_hidden=10, critic_hidden=10, actor_lr=0.05, critic_lr=0.05, gamma=0.7, per_verb=True)
+    rng = np.random.default_rng(0)
+    learner = cacla_module.make_learner(4, 1, cfg, rng, (1, 3))
+    before = [np.mean([run_episode(env, learner, {"verb": v}, seed=1000 + i)["success"] for i in range(40)])
+              for v in (0, 1)]
+    for ep in range(600):
+        learner.sigma = 0.5 - 0.45 * ep / 599
+        run_episode(env, learner, {"verb": ep % 2}, rng=rng, learn=True, seed=ep)
+    after = [np.mean([run_episode(env, learner, {"verb": v}, seed=1000 + i)["success"] for i in range(40)])
+             for v in (0, 1)]
+    assert max(before) < 0.3 and min(after) >= 0.85, (before, after)
+
+
+def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp_path):
+    cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, critic_per_verb=True)
+    learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    assert isinstance(learner, cacla_module.CriticPerVerb) and len(learner.critics) == 2
+    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    first = {k: v.copy() for k, v in learner.critics[0].params().items()}
+    actor = learner.actor.W1.copy()
+    v_second = learner.value(as_second)
+    assert learner.value(as_first) != v_second  # two critics, each at its verb
+    delta, n = learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)
+    assert delta > 0 and n == 1
+    assert all(np.array_equal(first[k], w) for k, w in learner.critics[0].params().items())  # the other verb's critic
+    assert learner.value(as_second) > v_second and not np.array_equal(actor, learner.actor.W1)
+    np.testing.assert_array_equal(learner.act(as_first), learner.actor.forward(as_first))  # one actor for both
+    learner.save(tmp_path / "ac.npz")
+    back = cacla_module.load_learner(tmp_path / "ac.npz")
+    assert type(back) is cacla_module.CriticPerVerb
+    for x in (as_first, as_second):
+        assert back.value(x) == learner.value(x)
+        np.testing.assert_array_equal(back.act(x), learner.act(x))
+
+
+@pytest.mark.parametrize("bad", [{"per_verb": True, "critic_per_verb": True}, {"critic_per_verb": True, "centred": True}])
+def test_per_verb_switches_that_do_not_go_together_are_refused(bad):
+    with pytest.raises(ValueError, match="critic_per_verb"):
+        CaclaConfig(**bad).validate()

@@ -15,6 +15,7 @@ import pytest
 
 from actionwords import config as C
 from actionwords.analysis import stats
+from actionwords.cacla import ActorPerVerb
 from actionwords.experiment import commands, train
 from actionwords.experiment.act import act
 from actionwords.experiment import jobs as jobs_mod
@@ -270,6 +271,17 @@ def test_tiny_run_and_act(tmp_path):
     assert video.endswith("ep.gif") and (tmp_path / "ep.gif").stat().st_size > 1000
     with pytest.raises(ValueError, match="ending in .mp4 or .gif"):
         act(run, "touch ball", video=tmp_path / "ep.avi")
+
+
+def test_tiny_run_with_one_learner_per_verb(tmp_path):
+    """cacla.per_verb: the run folder holds one actor-critic per verb, which load_run gives back and act drives."""
+    out = train.train_run(C.with_overrides(tiny_config(seed=3), {"cacla.per_verb": True}), tmp_path / "run",
+                          progress=False)
+    run = load_run(out)
+    assert isinstance(run.model.agent, ActorPerVerb) and len(run.model.agent.agents) == 3
+    assert isinstance(run.model.agent_heldout, ActorPerVerb)
+    res = act(run, "touch ball", scene="blue cylinder, red ball, green block", seed=4)
+    assert len(res["trace"]) == res["steps"]
 
 
 def test_curve_and_summary_record_the_attended_goal():

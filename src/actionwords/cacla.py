@@ -68,6 +68,8 @@ class CaclaConfig:
     # (0: off, the paper's rule); the critic learns from the command given only
     per_verb: bool = False  # one actor-critic of these sizes per verb (ActorPerVerb): the commanded verb's acts and
     # learns, the others wait; off: the paper's one actor for every verb
+    critic_per_verb: bool = False  # one actor for every verb, one critic of critic_hidden units per verb
+    # (CriticPerVerb): each verb's values are learned apart, the actor's movements are shared
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
@@ -86,6 +88,10 @@ class CaclaConfig:
         shares = tuple(self.action_shares)
         if shares and (not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0):
             raise ValueError(f"cacla.action_shares must be finite weights >= 0 with a positive sum, got {shares!r}")
+        if self.per_verb and self.critic_per_verb:
+            raise ValueError("cacla.per_verb already gives each verb its own critic; leave cacla.critic_per_verb off")
+        if self.critic_per_verb and self.centred:
+            raise ValueError("cacla.critic_per_verb does not go with cacla.centred")
         if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
             raise ValueError("cacla.var_beta must be in (0, 1]")
 
@@ -288,6 +294,60 @@ def _read_weights(path: str | os.PathLike) -> tuple[dict, CaclaConfig, int, int]
     return data, cfg, n_obs, n_act
 
 
+def _checked_block(action_block, n_obs: int, who: str) -> slice:
+    start, stop = (int(v) for v in action_block)
+    if not 0 <= start < stop <= int(n_obs):
+        raise ValueError(f"{who}: action block {start}..{stop} outside the {n_obs} inputs")
+    return slice(start, stop)
+
+
+class CriticPerVerb(CaclaAgent):
+    """CACLA with the one actor for every verb and one critic per verb (``cacla.critic_per_verb``), chosen by the
+    observation's action one-hot: each verb's values, and so its TD errors, are learned apart, while what the
+    actor learns of the arm is shared by the verbs (so a verb can still act at a slot it was never trained at)."""
+
+    def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
+                 action_block: tuple[int, int]):
+        self.block = _checked_block(action_block, n_obs, "CriticPerVerb")
+        super().__init__(n_obs, n_act, config, rng)
+        self.critics = [self.critic] + [
+            MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
+            for _ in range(self.block.stop - self.block.start - 1)]
+
+    def _critic(self, obs) -> MLP:
+        return self.critics[int(np.argmax(obs[self.block]))]
+
+    def value(self, obs: np.ndarray) -> float:
+        return float(self._critic(obs).forward(obs)[0])
+
+    def learn_critic(self, obs, delta: float) -> float:
+        self._critic(obs).step(obs, np.array([delta]), self.config.critic_lr * self.lr_scale)
+        return 0.0
+
+    def _nets(self) -> list[tuple[str, MLP]]:
+        return [("actor", self.actor)] + [(f"critic{i}", c) for i, c in enumerate(self.critics)]
+
+    def save(self, path: str | os.PathLike) -> None:
+        """As ``CaclaAgent.save``, the critics as ``critic0_W1`` ..., with ``action_block``; atomic."""
+        arrays = self.arrays()
+        write_npz(path, **arrays, config=np.array(json.dumps(asdict(self.config))),
+                  shape=np.array([self.n_obs, self.n_act]),
+                  action_block=np.array([self.block.start, self.block.stop]))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "CriticPerVerb":
+        data, cfg, n_obs, n_act = _read_weights(path)
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), _saved_block(data, path))
+        agent.set_arrays(data, path)
+        return agent
+
+
+def _saved_block(data: dict, path) -> tuple[int, int]:
+    if "action_block" not in data:
+        raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
+    return tuple(int(v) for v in data["action_block"])
+
+
 class ActorPerVerb:
     """One CACLA actor-critic (the configured sizes, CACLA's rule) per verb, chosen by the observation's action
     one-hot (``cacla.per_verb``): the commanded verb's learner acts, and only it learns from the step, so what one
@@ -300,11 +360,10 @@ class ActorPerVerb:
 
     def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
                  action_block: tuple[int, int]):
-        start, stop = (int(v) for v in action_block)
-        if not 0 <= start < stop <= int(n_obs):
-            raise ValueError(f"ActorPerVerb: action block {start}..{stop} outside the {n_obs} inputs")
-        object.__setattr__(self, "agents", [CaclaAgent(n_obs, n_act, config, rng) for _ in range(stop - start)])
-        self.block = slice(start, stop)
+        block = _checked_block(action_block, n_obs, "ActorPerVerb")
+        object.__setattr__(self, "agents", [CaclaAgent(n_obs, n_act, config, rng)
+                                            for _ in range(block.stop - block.start)])
+        self.block = block
         self.config, self.n_obs, self.n_act = config, int(n_obs), int(n_act)
 
     def agent(self, obs: np.ndarray) -> CaclaAgent:
@@ -350,31 +409,32 @@ class ActorPerVerb:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "ActorPerVerb":
         data, cfg, n_obs, n_act = _read_weights(path)
-        if "action_block" not in data:
-            raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
-        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), tuple(data["action_block"]))
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), _saved_block(data, path))
         for i, a in enumerate(agent.agents):
             a.set_arrays(data, path, f"verb{i}_")
         return agent
 
 
-#: what acts and learns: the one shared actor-critic, or one per verb
+#: what acts and learns: the one shared actor-critic (with one critic per verb or not), or one per verb
 Learner = CaclaAgent | ActorPerVerb
 
 
 def make_learner(n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
                  action_block: tuple[int, int]) -> Learner:
-    """The learner ``config`` asks for: ``ActorPerVerb`` with ``per_verb``, else the one ``CaclaAgent``
-    (``action_block``: where the observation's action one-hot lies, start and stop)."""
+    """The learner ``config`` asks for: ``ActorPerVerb`` with ``per_verb``, ``CriticPerVerb`` with
+    ``critic_per_verb``, else the one ``CaclaAgent`` (``action_block``: where the observation's action one-hot
+    lies, start and stop)."""
     if config.per_verb:
         return ActorPerVerb(n_obs, n_act, config, rng, action_block)
+    if config.critic_per_verb:
+        return CriticPerVerb(n_obs, n_act, config, rng, action_block)
     return CaclaAgent(n_obs, n_act, config, rng)
 
 
 def load_learner(path: str | os.PathLike) -> Learner:
-    """Weights saved by either learner, told apart by their config's ``per_verb``."""
+    """Weights saved by any of the learners, told apart by their config's ``per_verb`` and ``critic_per_verb``."""
     _, cfg, _, _ = _read_weights(path)
-    return (ActorPerVerb if cfg.per_verb else CaclaAgent).load(path)
+    return (ActorPerVerb if cfg.per_verb else CriticPerVerb if cfg.critic_per_verb else CaclaAgent).load(path)
 
 
 def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator | None = None,
