@@ -866,37 +866,6 @@ def learn_commanded(env) -> None:
     env.step = commanded_step
 
 
-class VerbHeads(CaclaAgent):
-    """CACLA whose actor shares its hidden layer among the verbs and has one output layer per verb, chosen by the
-    observation's action one-hot: what the arm's movements have in common is learned once, and each verb's
-    changes are read out apart.  The namer's AL-HID is the shared hidden layer.  (The head in force is swapped
-    into the actor's MLP, whose in-place steps then update that head.)"""
-
-    def __init__(self, n_obs, n_act, config, rng, on=True):
-        super().__init__(n_obs, n_act, config, rng)
-        start, stop = action_block(Config().env)  # the action one-hot follows the arm and touch inputs
-        self.block = slice(start, stop)
-        c = config
-        self.heads = [(self.actor.W2, self.actor.b2)] + [
-            (rng.uniform(-c.init_scale, c.init_scale, self.actor.W2.shape), np.zeros_like(self.actor.b2))
-            for _ in range(stop - start - 1)]
-
-    def _use(self, obs) -> None:
-        self.actor.W2, self.actor.b2 = self.heads[int(np.argmax(obs[self.block]))]
-
-    def act(self, obs):
-        self._use(obs)
-        return super().act(obs)
-
-    def explore(self, obs, rng):
-        self._use(obs)
-        return super().explore(obs, rng)
-
-    def actor_step(self, obs, target):
-        self._use(obs)
-        super().actor_step(obs, target)
-
-
 def _valued(cls, metavar: str, help: str, type=int):
     return cls, dict(type=type, default=type(0), metavar=metavar, help=help + " (a probe; 0: off, CACLA's own rule)")
 
@@ -909,7 +878,6 @@ def _switch(cls, help: str):
 #: as ``cls(n_obs, n_act, config, rng, value)`` with the option's value its own parameter, and the option's argparse
 #: keywords
 VARIANTS = {
-    "verb_heads": _switch(VerbHeads, "one hidden layer of the actor for every verb, one output layer per verb"),
     "critic_replay": _valued(CriticReplay, "K", "K extra critic updates a step on replayed transitions"),
     "critic_lambda": _valued(CriticTraces, "L", "the critic learns by TD(L) with eligibility traces", float),
     "replay": _valued(FullReplay, "K", "K extra updates a step of the actor and the critic on replayed transitions"),

@@ -424,7 +424,33 @@ def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp
         np.testing.assert_array_equal(back.act(x), learner.act(x))
 
 
-@pytest.mark.parametrize("bad", [{"per_verb": True, "critic_per_verb": True}, {"critic_per_verb": True, "centred": True}])
+@pytest.mark.parametrize("bad", [{"per_verb": True, "critic_per_verb": True}, {"critic_per_verb": True, "centred": True},
+                                 {"verb_heads": True, "per_verb": True}])
 def test_per_verb_switches_that_do_not_go_together_are_refused(bad):
-    with pytest.raises(ValueError, match="critic_per_verb"):
+    with pytest.raises(ValueError, match="per_verb"):
         CaclaConfig(**bad).validate()
+
+
+def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apart(tmp_path):
+    cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, verb_heads=True)
+    learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    assert isinstance(learner, cacla_module.VerbHeads) and len(learner.heads) == 2
+    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    heads = [(W2.copy(), b2.copy()) for W2, b2 in learner.heads]
+    W1 = learner.actor.W1.copy()
+    for obs, (W2, b2) in zip((as_first, as_second), heads):  # each verb acts through its own output layer
+        np.testing.assert_allclose(learner.act(obs), np.tanh(W2 @ learner.hidden(obs) + b2))
+    learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)  # a positive TD error
+    assert np.array_equal(learner.heads[0][0], heads[0][0])  # the other verb's head: untouched
+    assert not np.array_equal(learner.heads[1][0], heads[1][0]) and not np.array_equal(learner.actor.W1, W1)
+    learner.save(tmp_path / "ac.npz")
+    back = cacla_module.load_learner(tmp_path / "ac.npz")
+    assert type(back) is cacla_module.VerbHeads
+    for x in (as_first, as_second, as_first):
+        np.testing.assert_array_equal(back.act(x), learner.act(x))
+        np.testing.assert_array_equal(back.hidden(x), learner.hidden(x))
+    arrays = saved_arrays(learner, tmp_path / "ok.npz")
+    del arrays["head1_b2"]
+    np.savez(tmp_path / "wrong.npz", **arrays)
+    with pytest.raises(ValueError, match="head1_b2"):
+        cacla_module.load_learner(tmp_path / "wrong.npz")

@@ -15,7 +15,7 @@ import pytest
 
 from actionwords import config as C
 from actionwords.analysis import stats
-from actionwords.cacla import ActorPerVerb
+from actionwords.cacla import ActorPerVerb, VerbHeads
 from actionwords.experiment import commands, train
 from actionwords.experiment.act import act
 from actionwords.experiment import jobs as jobs_mod
@@ -273,13 +273,13 @@ def test_tiny_run_and_act(tmp_path):
         act(run, "touch ball", video=tmp_path / "ep.avi")
 
 
-def test_tiny_run_with_one_learner_per_verb(tmp_path):
-    """cacla.per_verb: the run folder holds one actor-critic per verb, which load_run gives back and act drives."""
-    out = train.train_run(C.with_overrides(tiny_config(seed=3), {"cacla.per_verb": True}), tmp_path / "run",
+@pytest.mark.parametrize("key, kind", [("per_verb", ActorPerVerb), ("verb_heads", VerbHeads)])
+def test_tiny_run_with_a_learner_split_by_verb(tmp_path, key, kind):
+    """The run folder holds the learner the config asks for, which load_run gives back and act drives."""
+    out = train.train_run(C.with_overrides(tiny_config(seed=3), {f"cacla.{key}": True}), tmp_path / "run",
                           progress=False)
     run = load_run(out)
-    assert isinstance(run.model.agent, ActorPerVerb) and len(run.model.agent.agents) == 3
-    assert isinstance(run.model.agent_heldout, ActorPerVerb)
+    assert type(run.model.agent) is kind and type(run.model.agent_heldout) is kind
     res = act(run, "touch ball", scene="blue cylinder, red ball, green block", seed=4)
     assert len(res["trace"]) == res["steps"]
 

@@ -70,6 +70,7 @@ class CaclaConfig:
     # learns, the others wait; off: the paper's one actor for every verb
     critic_per_verb: bool = False  # one actor for every verb, one critic of critic_hidden units per verb
     # (CriticPerVerb): each verb's values are learned apart, the actor's movements are shared
+    verb_heads: bool = False  # the actor's hidden layer shared by every verb, one output layer per verb (VerbHeads)
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
@@ -88,8 +89,10 @@ class CaclaConfig:
         shares = tuple(self.action_shares)
         if shares and (not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0):
             raise ValueError(f"cacla.action_shares must be finite weights >= 0 with a positive sum, got {shares!r}")
-        if self.per_verb and self.critic_per_verb:
-            raise ValueError("cacla.per_verb already gives each verb its own critic; leave cacla.critic_per_verb off")
+        split = [k for k in ("per_verb", "critic_per_verb", "verb_heads") if getattr(self, k)]
+        if len(split) > 1:
+            raise ValueError(f"cacla.{split[0]} and cacla.{split[1]} are different ways to split the learner by "
+                             "verb; choose one")
         if self.critic_per_verb and self.centred:
             raise ValueError("cacla.critic_per_verb does not go with cacla.centred")
         if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
@@ -342,6 +345,77 @@ class CriticPerVerb(CaclaAgent):
         return agent
 
 
+class VerbHeads(CaclaAgent):
+    """CACLA whose actor has one hidden layer for every verb and one output layer per verb (``cacla.verb_heads``),
+    chosen by the observation's action one-hot: what the verbs' movements have in common (where the arm and the
+    target are) is learned by all of them in the shared units, while each verb's joint changes are read out, and
+    learned, apart.  The namer reads the shared hidden layer, AL-HID as in the paper.
+
+    The head of the verb in force is swapped into the actor's MLP before each use, so its in-place gradient
+    steps update that head (and the shared layer)."""
+
+    def __init__(self, n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
+                 action_block: tuple[int, int]):
+        self.block = _checked_block(action_block, n_obs, "VerbHeads")
+        super().__init__(n_obs, n_act, config, rng)
+        c = config
+        self.heads = [(self.actor.W2, self.actor.b2)] + [
+            (rng.uniform(-c.init_scale, c.init_scale, self.actor.W2.shape), np.zeros_like(self.actor.b2))
+            for _ in range(self.block.stop - self.block.start - 1)]
+
+    def _use(self, obs) -> None:
+        self._select(int(np.argmax(obs[self.block])))
+
+    def _select(self, verb: int) -> None:
+        self.actor.W2, self.actor.b2 = self.heads[verb]
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        self._use(obs)
+        return super().act(obs)
+
+    def explore(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        self._use(obs)
+        return super().explore(obs, rng)
+
+    def actor_step(self, obs, target) -> None:
+        self._use(obs)
+        super().actor_step(obs, target)
+
+    def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """As ``CaclaAgent.arrays``, the actor's output layers as ``head{i}_W2``, ``head{i}_b2`` (one per verb)."""
+        self._select(0)
+        out = super().arrays(prefix)
+        for i, (W2, b2) in enumerate(self.heads):
+            out[f"{prefix}head{i}_W2"], out[f"{prefix}head{i}_b2"] = W2, b2
+        del out[f"{prefix}actor_W2"], out[f"{prefix}actor_b2"]
+        return out
+
+    def set_arrays(self, data: dict, path: str | os.PathLike, prefix: str = "") -> None:
+        self._select(0)
+        for i, (W2, b2) in enumerate(self.heads):
+            for name, v in ((f"{prefix}head{i}_W2", W2), (f"{prefix}head{i}_b2", b2)):
+                arr = data.get(name)
+                if arr is None or arr.shape != v.shape:
+                    raise ValueError(f"action learner weights {os.fspath(path)!r}: {name} missing or of the wrong "
+                                     "shape")
+                v[...] = arr
+        super().set_arrays({**data, f"{prefix}actor_W2": self.heads[0][0], f"{prefix}actor_b2": self.heads[0][1]},
+                           path, prefix)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """As ``CaclaAgent.save``, with the heads (``arrays``) and ``action_block``; atomic."""
+        write_npz(path, **self.arrays(), config=np.array(json.dumps(asdict(self.config))),
+                  shape=np.array([self.n_obs, self.n_act]),
+                  action_block=np.array([self.block.start, self.block.stop]))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "VerbHeads":
+        data, cfg, n_obs, n_act = _read_weights(path)
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), _saved_block(data, path))
+        agent.set_arrays(data, path)
+        return agent
+
+
 def _saved_block(data: dict, path) -> tuple[int, int]:
     if "action_block" not in data:
         raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
@@ -422,19 +496,24 @@ Learner = CaclaAgent | ActorPerVerb
 def make_learner(n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
                  action_block: tuple[int, int]) -> Learner:
     """The learner ``config`` asks for: ``ActorPerVerb`` with ``per_verb``, ``CriticPerVerb`` with
-    ``critic_per_verb``, else the one ``CaclaAgent`` (``action_block``: where the observation's action one-hot
+    ``critic_per_verb``, ``VerbHeads`` with ``verb_heads``, else the one ``CaclaAgent`` (``action_block``: where the observation's action one-hot
     lies, start and stop)."""
     if config.per_verb:
         return ActorPerVerb(n_obs, n_act, config, rng, action_block)
     if config.critic_per_verb:
         return CriticPerVerb(n_obs, n_act, config, rng, action_block)
+    if config.verb_heads:
+        return VerbHeads(n_obs, n_act, config, rng, action_block)
     return CaclaAgent(n_obs, n_act, config, rng)
 
 
 def load_learner(path: str | os.PathLike) -> Learner:
-    """Weights saved by any of the learners, told apart by their config's ``per_verb`` and ``critic_per_verb``."""
+    """Weights saved by any of the learners, told apart by their config's ``per_verb``, ``critic_per_verb`` and
+    ``verb_heads``."""
     _, cfg, _, _ = _read_weights(path)
-    return (ActorPerVerb if cfg.per_verb else CriticPerVerb if cfg.critic_per_verb else CaclaAgent).load(path)
+    kind = (ActorPerVerb if cfg.per_verb else CriticPerVerb if cfg.critic_per_verb
+            else VerbHeads if cfg.verb_heads else CaclaAgent)
+    return kind.load(path)
 
 
 def run_episode(env, agent: CaclaAgent, options: dict, rng: np.random.Generator | None = None,
