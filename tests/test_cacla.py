@@ -454,3 +454,18 @@ def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apa
     np.savez(tmp_path / "wrong.npz", **arrays)
     with pytest.raises(ValueError, match="head1_b2"):
         cacla_module.load_learner(tmp_path / "wrong.npz")
+
+
+def test_verb_heads_that_hide_the_verb_code_a_state_alike_under_every_verb():
+    cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, verb_heads=True, heads_hide_verb=True)
+    learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    np.testing.assert_array_equal(learner.hidden(as_first), learner.hidden(as_second))
+    assert not np.array_equal(learner.act(as_first), learner.act(as_second))  # the heads tell them apart
+    columns = learner.actor.W1[:, 1:3].copy()
+    learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)
+    np.testing.assert_array_equal(learner.actor.W1[:, 1:3], columns)  # the shared layer never learns the verb
+    np.testing.assert_array_equal(learner.hidden(as_first), learner.hidden(as_second))
+    assert learner.value(as_first) != learner.value(as_second)  # the critic reads the verb
+    with pytest.raises(ValueError, match="needs cacla.verb_heads"):
+        CaclaConfig(heads_hide_verb=True).validate()

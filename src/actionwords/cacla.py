@@ -71,6 +71,8 @@ class CaclaConfig:
     critic_per_verb: bool = False  # one actor for every verb, one critic of critic_hidden units per verb
     # (CriticPerVerb): each verb's values are learned apart, the actor's movements are shared
     verb_heads: bool = False  # the actor's hidden layer shared by every verb, one output layer per verb (VerbHeads)
+    heads_hide_verb: bool = False  # with verb_heads: the actor's shared layer does not read the action one-hot (the
+    # verb only chooses the output layer), so its units code the same state alike under every verb
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
@@ -93,6 +95,8 @@ class CaclaConfig:
         if len(split) > 1:
             raise ValueError(f"cacla.{split[0]} and cacla.{split[1]} are different ways to split the learner by "
                              "verb; choose one")
+        if self.heads_hide_verb and not self.verb_heads:
+            raise ValueError("cacla.heads_hide_verb needs cacla.verb_heads")
         if self.critic_per_verb and self.centred:
             raise ValueError("cacla.critic_per_verb does not go with cacla.centred")
         if not 0.0 < self.var_beta <= 1.0 and self.variance_scaled:
@@ -351,6 +355,9 @@ class VerbHeads(CaclaAgent):
     target are) is learned by all of them in the shared units, while each verb's joint changes are read out, and
     learned, apart.  The namer reads the shared hidden layer, AL-HID as in the paper.
 
+    With ``heads_hide_verb`` the actor reads the observation with its action one-hot zeroed (the critic reads all
+    of it), so the shared units code a state alike under every verb and only the head tells the verbs apart.
+
     The head of the verb in force is swapped into the actor's MLP before each use, so its in-place gradient
     steps update that head (and the shared layer)."""
 
@@ -363,23 +370,29 @@ class VerbHeads(CaclaAgent):
             (rng.uniform(-c.init_scale, c.init_scale, self.actor.W2.shape), np.zeros_like(self.actor.b2))
             for _ in range(self.block.stop - self.block.start - 1)]
 
-    def _use(self, obs) -> None:
+    def _use(self, obs) -> np.ndarray:
+        """Swap in the head of the verb ``obs`` commands; returns what the actor reads of ``obs``."""
         self._select(int(np.argmax(obs[self.block])))
+        if not self.config.heads_hide_verb:
+            return obs
+        seen = np.array(obs, dtype=float)
+        seen[self.block] = 0.0
+        return seen
 
     def _select(self, verb: int) -> None:
         self.actor.W2, self.actor.b2 = self.heads[verb]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        self._use(obs)
-        return super().act(obs)
+        return super().act(self._use(obs))
 
     def explore(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        self._use(obs)
-        return super().explore(obs, rng)
+        return super().explore(self._use(obs), rng)
+
+    def hidden(self, obs: np.ndarray) -> np.ndarray:
+        return super().hidden(self._use(obs))
 
     def actor_step(self, obs, target) -> None:
-        self._use(obs)
-        super().actor_step(obs, target)
+        super().actor_step(self._use(obs), target)
 
     def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
         """As ``CaclaAgent.arrays``, the actor's output layers as ``head{i}_W2``, ``head{i}_b2`` (one per verb)."""
