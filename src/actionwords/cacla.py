@@ -25,6 +25,12 @@ residual there, theta_R <- theta_R + beta (delta - R(s)) dR(s)/dtheta_R), and
 the actor's rule reads delta - R(s) instead of delta, so that a state where
 the critic is wrong does not make every explored action there look good.
 
+Split by verb (all off by default; each chosen by the observation's action one-hot): ``per_verb``, one actor-critic
+per verb (``ActorPerVerb``); ``critic_per_verb``, one critic per verb and the one actor (``CriticPerVerb``);
+``verb_heads``, the actor's hidden layer shared and one output layer per verb (``VerbHeads``), with
+``heads_hide_verb`` its shared layer blind to the verb.  ``make_learner`` builds the one a config asks for,
+``load_learner`` reads any of them back.
+
 Nothing here knows the arm: the learner sees only its inputs and the reward.
 """
 
