@@ -119,15 +119,19 @@ def test_probe_failures_sums_each_probes_failures_over_its_seeds_and_refuses_an_
     assert proc.returncode == 2 and "no probe named nope" in proc.stderr and proc.stdout == ""
 
 
-def test_the_per_verb_probe_actor_acts_and_learns_with_its_verbs_actor_only(benchmarks_on_path):
+def test_the_per_verb_learner_reads_the_verb_where_the_env_writes_it():
+    """ActorPerVerb (cacla.per_verb, and the probe's --actor-per-verb) on the env's own observation: the action
+    block it reads is the env's, so a touch command acts and learns with the touch learner only."""
     import numpy as np
-    from stream_probe import ActorPerVerb
 
-    from actionwords.cacla import CaclaConfig
+    from actionwords.cacla import ActorPerVerb, CaclaConfig
     from actionwords.world.env import EnvConfig, ICubTableEnv
+    from actionwords.world.env_config import action_block
 
     env = ICubTableEnv(EnvConfig())
-    agent = ActorPerVerb(env, CaclaConfig(), np.random.default_rng(0))
+    block = action_block(env.config)
+    assert slice(*block) == env._slices["action"]
+    agent = ActorPerVerb(env.observation_space.shape[0], 4, CaclaConfig(), np.random.default_rng(0), block)
     assert len(agent.agents) == 3
     obs, _ = env.reset(seed=0, options={"action": "touch", "slot": "left"})
     touch = agent.agents[1]
