@@ -163,7 +163,7 @@ class ICubTableEnv(gym.Env):
         self._obs_offset, self._obs_stage_time = self._block(self._obs, "offset"), self._block(self._obs, "stage_time")
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
-        self._delta = np.radians(self.config.max_joint_delta_deg)
+        self._delta = float(np.radians(self.config.max_joint_delta_deg))
         self._governed = True  # the speed governor applies to the command in force (set_command)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
         self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
@@ -214,18 +214,23 @@ class ICubTableEnv(gym.Env):
         return self._observe(snap), self._info(snap, {})
 
     def step(self, action):
-        a = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
+        # the joint arithmetic on Python floats, one value per joint: the same operations in the same order as
+        # NumPy's on these four values, without a NumPy call's fixed cost for each
+        a = [min(max(x, -1.0), 1.0) for x in np.asarray(action, dtype=float).tolist()]
+        delta = self._delta
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
-            reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (self._delta * a)))
+            reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (delta * np.array(a))))
             if reach > self.config.max_hand_step:
                 scale = self.config.max_hand_step / reach
-                a = a * scale
-        base = self.world.arm_angles() if self.config.action_base == "position" else self.world.joint_targets()
+                a = [x * scale for x in a]
+        w = self.world
+        base = (w.arm_angles() if self.config.action_base == "position" else w.joint_targets()).tolist()
         stages = self.goal.stages
-        hand_before = None if stages is None else self.world.hand_position()  # a copy
-        sent = self.world.step(base + self._delta * a, self.config.frame_skip)  # clipped to the joint ranges
-        applied = (sent - base) / self._delta  # the change the arm was sent, joint limits applied
+        hand_before = None if stages is None else w.hand_position()  # a copy
+        sent = w.step([b + delta * x for b, x in zip(base, a)], self.config.frame_skip)  # clipped to the joint ranges
+        applied = np.array([(s - b) / delta for s, b in zip(sent, base)])  # the change the arm was sent, joint
+        # limits applied
         self.steps += 1
         snap = self.snapshot()
         self._last_step = (snap, hand_before)
@@ -423,7 +428,7 @@ class ICubTableEnv(gym.Env):
         return tuple(f"{colour[shape]} {shape}" for shape in self.world.shapes)
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
-        np.minimum(np.maximum(self.world.scaled_arm_angles(), -1.0), 1.0, out=self._obs_arm)
+        self._obs_arm[:] = [min(max(x, -1.0), 1.0) for x in self.world.scaled_arm_angles()]
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)

@@ -95,7 +95,9 @@ class TableWorld:
         self._arm_dof = np.array([m.jnt_dofadr[m.joint(j).id] for j in ARM_JOINTS])
         self.joint_low = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS], 0].copy()
         self.joint_high = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS], 1].copy()
-        self._joint_span = self.joint_high - self.joint_low
+        # the ranges as Python floats, for step's clip and scaled_arm_angles
+        self._low_list, self._high_list = self.joint_low.tolist(), self.joint_high.tolist()
+        self._span_list = (self.joint_high - self.joint_low).tolist()
         self._arm_q = _as_slice(self._arm_qpos)  # a slice where the addresses run on (cheaper than an index array)
         self._fingertip = m.site("r_fingertip").id
         self._jacp = np.zeros((3, m.nv))  # fingertip_jacobian's buffer (mj_jacSite fills every entry)
@@ -222,7 +224,8 @@ class TableWorld:
     def step(self, joint_targets: np.ndarray, n_substeps: int) -> np.ndarray:
         """Set the position actuators' targets and advance ``n_substeps`` physics steps.
 
-        Returns the targets the actuators were given: ``joint_targets`` clipped to the joint ranges.
+        Returns the targets the actuators were given: ``joint_targets`` clipped to the joint ranges, a list of
+        floats (one per joint).
 
         ``step_contacts`` holds each object any arm geom touched at any moment of
         the step, not only at its end (a brush between two control steps counts):
@@ -236,7 +239,10 @@ class TableWorld:
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
-        sent = np.minimum(np.maximum(joint_targets, self.joint_low), self.joint_high)
+        if isinstance(joint_targets, np.ndarray):
+            joint_targets = joint_targets.tolist()
+        # Python's max and min on floats (the one NumPy call here would cost more than the clip); the same values
+        sent = [min(max(t, lo), hi) for t, lo, hi in zip(joint_targets, self._low_list, self._high_list)]
         control, sensordata = self._control, self._sensordata
         if control is None or control.shape[1] != n_substeps:
             control, sensordata = self._rollout_buffers(n_substeps)
@@ -263,7 +269,7 @@ class TableWorld:
             self._found_steps = self._sensordata[0, :, self._contact]
         return self._control, self._sensordata
 
-    def _step_one_by_one(self, sent: np.ndarray, n: int, sensordata: np.ndarray) -> None:
+    def _step_one_by_one(self, sent: list[float], n: int, sensordata: np.ndarray) -> None:
         """Back to the state before ``step``'s rollout, then ``n`` calls of ``mj_step``, recording the sensors."""
         m, d = self.model, self.data
         mujoco.mj_setState(m, d, self._state0_row, _FULLPHYSICS)
@@ -281,9 +287,11 @@ class TableWorld:
     def joint_targets(self) -> np.ndarray:
         return self._ctrl.copy()
 
-    def scaled_arm_angles(self) -> np.ndarray:
-        """Arm angles mapped linearly from the joint ranges onto [-1, 1]."""
-        return 2.0 * (self._qpos[self._arm_q] - self.joint_low) / self._joint_span - 1.0
+    def scaled_arm_angles(self) -> list[float]:
+        """Arm angles mapped linearly from the joint ranges onto [-1, 1], as Python floats (the observation's
+        arm block is written from them, and four values cost less in Python than in NumPy calls)."""
+        return [2.0 * (q - lo) / span - 1.0
+                for q, lo, span in zip(self._qpos[self._arm_q].tolist(), self._low_list, self._span_list)]
 
     def hand_position(self) -> np.ndarray:
         """World position of the index fingertip (the effector)."""
