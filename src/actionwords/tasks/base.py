@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Callable, ClassVar
 
 import numpy as np
 
@@ -208,7 +208,13 @@ class Verdict:
     """A command judged at the end of its window: met or not, and why not in words."""
 
     success: bool
-    reason: str  # "" on success
+    why: str | Callable[[], str]  # the reason ("" on success), or a function that words it: the reward's hold
+    # term judges every step and reads only ``success``, so the words of a common failure wait until asked for
+
+    @property
+    def reason(self) -> str:
+        """Why the command was not met, in words ("" on success)."""
+        return self.why if isinstance(self.why, str) else self.why()
 
 
 @functools.lru_cache(maxsize=None)

@@ -48,8 +48,8 @@ class Point(Task):
     def judge(self, snap, memory, goal, config, names):
         d = self.miss(snap, goal)
         if d > config.point_tolerance:
-            return Verdict(False, f"fingertip {cm(d, config.point_tolerance)} cm from the spot above the "
-                                  f"{names[goal.target]} (at most {cm(config.point_tolerance)} allowed)")
+            return Verdict(False, lambda: f"fingertip {cm(d, config.point_tolerance)} cm from the spot above the "
+                                          f"{names[goal.target]} (at most {cm(config.point_tolerance)} allowed)")
         touching = np.flatnonzero(snap.arm_contacts)
         if touching.size:
             return Verdict(False, f"the arm touches the {names[touching[0]]} at the end")

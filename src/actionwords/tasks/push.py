@@ -144,13 +144,14 @@ class Slide(Task):
 
     def judge(self, snap, memory, goal, config, names):
         t = goal.target
-        fell = snap.fallen & ~memory.fallen_at_start  # an object left on the floor by an earlier command does not count
-        if np.count_nonzero(fell):
-            return Verdict(False, f"the {names[int(np.flatnonzero(fell)[0])]} fell off the table")
+        if np.count_nonzero(snap.fallen):  # most steps: nothing is off the table
+            fell = snap.fallen & ~memory.fallen_at_start  # one left on the floor by an earlier command does not count
+            if np.count_nonzero(fell):
+                return Verdict(False, f"the {names[int(np.flatnonzero(fell)[0])]} fell off the table")
         moved = float(snap.displacement[t])
         if moved < config.push_min_displacement:
             need = config.push_min_displacement
-            return Verdict(False, f"the {names[t]} moved {cm(moved, need)} of {cm(need)} cm")
+            return Verdict(False, lambda: f"the {names[t]} moved {cm(moved, need)} of {cm(need)} cm")
         out = self.gain(snap, goal)
         if out <= 0.0:
             return Verdict(False, self.wrong_way(names[t], -out))

@@ -49,8 +49,9 @@ class Touch(Task):
         if not snap.hand_contacts[t]:
             return Verdict(False, f"the hand does not touch the {names[t]} at the end")
         if snap.displacement[t] >= config.touch_max_displacement:
-            return Verdict(False, f"the {names[t]} moved {cm(snap.displacement[t], config.touch_max_displacement)} cm "
-                                  f"(a touch must move it less than {cm(config.touch_max_displacement)})")
+            moved = snap.displacement[t]
+            return Verdict(False, lambda: f"the {names[t]} moved {cm(moved, config.touch_max_displacement)} cm "
+                                          f"(a touch must move it less than {cm(config.touch_max_displacement)})")
         other = self.moved_others(snap, memory, goal, config.window_other_max_displacement, names)
         return Verdict(not other, other)
 
