@@ -167,10 +167,10 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
     task.terms(terms, snap, goal, config, last_displacement)
     terms["fallen"] = -config.fall_penalty * float(np.count_nonzero(snap.fallen) > 0)
     if config.disturb_penalty > 0 and memory is not None:
-        moved = np.maximum(memory.max_displacement, snap.displacement)
+        moved = np.maximum(memory.max_displacement, snap.displacement).tolist()
         if task.moves_target:  # point may not move even its target; the others may not move for anyone
-            moved[goal.target] = 0.0  # (moved is np.maximum's new array)
-        worst = float(np.maximum.reduce(moved))  # what .max() calls, without its Python wrapper
+            moved[goal.target] = 0.0
+        worst = max(moved)  # Python's max on the few floats: NumPy's maximum (displacements are never NaN)
         terms["disturbed"] = -config.disturb_penalty * min(worst / config.window_other_max_displacement, 2.0)
     if config.hold_bonus > 0 and memory is not None:
         terms["hold"] = config.hold_bonus * float(task.judge(snap, memory, goal, config,

@@ -45,6 +45,11 @@ class Snapshot:
     # last control step
 
 
+def _floats(x):
+    """The values of ``x`` (an array, or a sequence of numbers) as a sequence of Python numbers."""
+    return x.tolist() if isinstance(x, np.ndarray) else x
+
+
 #: the kinds of stage a staged goal passes through (``EnvConfig.stages``), in order; one observation unit each
 STAGE_KINDS = ("rise", "over", "behind", "low", "goal")
 
@@ -72,8 +77,11 @@ class Stages:
         self.rise_height = bool(rise_height) and bool(kinds) and kinds[0] == STAGE_KINDS.index("rise")
         self.still, self.still_steps, self.still_after = float(still), int(still_steps), int(still_after)
         self.still_run = 0  # steps in a row the fingertip moved less than ``still``
-        self.last_hand: np.ndarray | None = None
+        self.last_hand: list[float] | None = None
         self._goal = np.asarray(goal_point, float)
+        # the points as tuples of Python floats, which math.dist reads many times faster than arrays (the same values)
+        self._at = [tuple(np.asarray(p, float).tolist()) for p in points]
+        self._goal_at = tuple(self._goal.tolist())
         legs = [*points, self._goal]
         self.rest = [sum(math.dist(legs[j], legs[j + 1]) for j in range(k, len(points))) for k in range(len(points))]
         self.k = 0  # the current stage's index in ``points``; len(points): the verb's own goal
@@ -91,12 +99,13 @@ class Stages:
 
     def advance(self, hand: np.ndarray, step: bool = True) -> None:
         """End the stages the fingertip at ``hand`` has reached (or waited out); ``step``: a control step passed."""
+        hand = _floats(hand)
         if step:
             self.steps_in += 1
             if self.still > 0.0 and self.last_hand is not None:
                 self.still_run = self.still_run + 1 if math.dist(hand, self.last_hand) < self.still else 0
         if self.still > 0.0:
-            self.last_hand = np.array(hand, dtype=float)
+            self.last_hand = list(hand)
         stopped = self.still > 0.0 and self.still_run >= self.still_steps and self.steps_in >= self.still_after
         while self.k < len(self.points) and (self._near(hand) or self.steps_in >= self.patience or stopped):
             self.k += 1
@@ -104,8 +113,8 @@ class Stages:
             self.still_run = 0
             stopped = False
 
-    def _near(self, hand: np.ndarray) -> bool:
-        point = self.points[self.k]
+    def _near(self, hand: list[float]) -> bool:
+        point = self._at[self.k]
         if self.k == 0 and self.rise_height:
             return hand[2] > point[2] - self.radius
         return math.dist(hand, point) < self.radius
@@ -114,12 +123,13 @@ class Stages:
         """The path distance left, or None once the verb's own goal holds."""
         if self.k >= len(self.points):
             return None
+        hand = _floats(hand)
         if self.k == 0 and self.rise_height:
-            height = self.points[0][2]
+            height = self._at[0][2]
             above = (hand[0], hand[1], max(hand[2], height))
-            nxt = self.points[1] if len(self.points) > 1 else self._goal
+            nxt = self._at[1] if len(self.points) > 1 else self._goal_at
             return max(0.0, height - hand[2]) + math.dist(above, nxt) + (self.rest[1] if len(self.points) > 1 else 0.0)
-        return math.dist(hand, self.points[self.k]) + self.rest[self.k]
+        return math.dist(hand, self._at[self.k]) + self.rest[self.k]
 
 
 @dataclass
@@ -232,7 +242,10 @@ def planar_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 def contacts_in_step(snap: Snapshot) -> np.ndarray:
     """Contacts at the end of the step or at any physics step of it."""
-    return snap.arm_contacts if snap.arm_contacts_step is None else snap.arm_contacts | snap.arm_contacts_step
+    arm, step = snap.arm_contacts, snap.arm_contacts_step
+    if step is None or step is arm:  # most steps: both the world's one "no object touched" array
+        return arm
+    return arm | step
 
 
 def wrong_object(snap: Snapshot, goal: Goal, limit: float) -> bool:
