@@ -206,9 +206,7 @@ class EpisodeMemory:
             self.fallen_at_start = np.zeros(self.n_objects, dtype=bool)
 
     def update(self, snap: Snapshot) -> None:
-        self.ever_touched |= snap.arm_contacts
-        if snap.arm_contacts_step is not None:
-            self.ever_touched |= snap.arm_contacts_step
+        self.ever_touched |= contacts_in_step(snap)  # one OR on most steps, where nothing is touched
         np.maximum(self.max_displacement, snap.displacement, out=self.max_displacement)
         self.last_displacement = snap.displacement.copy()
 
@@ -317,13 +315,15 @@ class Task:
     def offset(self, diff: np.ndarray, goal: Goal) -> np.ndarray:
         """The hand-minus-goal vector as the distance sees it (a funnel reshapes it); ``diff`` may be changed."""
         if goal.cone > 0.0:  # the goal rises with the horizontal distance beyond the funnel's flat centre
-            diff[2] -= goal.cone * max(0.0, math.sqrt(diff[0] ** 2 + diff[1] ** 2) - goal.cone_radius)
+            dx, dy, dz = diff.tolist()  # Python floats: their ** is the same libm pow as NumPy scalars'
+            diff[2] = dz - goal.cone * max(0.0, math.sqrt(dx ** 2 + dy ** 2) - goal.cone_radius)
         return diff
 
     def distance(self, snap: Snapshot, goal: Goal) -> float:
         diff = self.offset(snap.hand - goal.position(snap), goal)
-        if self.manhattan:
-            return float(np.add.reduce(np.abs(diff)))  # what .sum() calls, without its Python wrapper
+        if self.manhattan:  # the three terms added in order, as NumPy's sum of three adds them
+            dx, dy, dz = diff.tolist()
+            return abs(dx) + abs(dy) + abs(dz)
         return math.sqrt(diff @ diff)
 
     def terms(self, terms: dict[str, float], snap: Snapshot, goal: Goal, config: "RewardConfig",
