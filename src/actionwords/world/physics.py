@@ -8,8 +8,9 @@ which objects the arm touches, how far each object has moved, whether
 anything fell off the table.  It knows nothing of rewards or learning
 (dm_control's Physics/Task split).
 
-Which objects the arm touches is measured by MuJoCo: the model gets one contact
-sensor (``data="found"``) per pair of an arm geom and an object, added to the
+Which objects the arm touches is measured by MuJoCo: the model gets two contact
+sensors (``data="found"``) per object, one for the arm's geoms and one for the
+hand's (the geoms of the subtrees of ``ARM_ROOT`` and ``HAND_ROOT``), added to the
 layout's model when it is compiled (``build_model``).  A control step runs
 its physics steps in one call to ``mujoco.rollout``, which records every
 sensor after every physics step, so a contact at any physics step of a control
@@ -32,41 +33,64 @@ from actionwords.world.layout import DEFAULT_LAYOUT, Layout
 #: geoms of the arm that can touch things; the hand is palm + index finger
 HAND_GEOMS: tuple[str, ...] = ("r_palm", "r_index")
 ARM_GEOMS: tuple[str, ...] = ("r_upper_arm", "r_forearm") + HAND_GEOMS
+#: the bodies whose subtrees hold the arm's and the hand's geoms: of the geoms that collide, exactly ``ARM_GEOMS``
+#: and ``HAND_GEOMS`` (``build_model`` checks it)
+ARM_ROOT, HAND_ROOT = "r_upper_arm", "r_hand"
 
 #: posture the arm takes while the eye camera photographs the table: hanging
 #: at the side, out of the camera's view (radians)
 REST_POSTURE = np.radians([0.0, 10.0, 0.0, 20.0])
 
 
-#: prefix of the contact sensors ``build_model`` adds, one per (arm geom, object)
+#: prefix of the contact sensors ``build_model`` adds, one per (``ARM_ROOT`` or ``HAND_ROOT``, object)
 CONTACT_SENSOR_PREFIX = "aw_contact"
 
 _FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 
 
-def contact_sensor_name(arm_geom: str, shape: str) -> str:
-    return f"{CONTACT_SENSOR_PREFIX}_{arm_geom}_{shape}"
+def contact_sensor_name(root: str, shape: str) -> str:
+    return f"{CONTACT_SENSOR_PREFIX}_{root}_{shape}"
 
 
 def build_model(layout: Layout = DEFAULT_LAYOUT) -> mujoco.MjModel:
-    """The layout's model plus one contact sensor per (arm geom, object), ``ARM_GEOMS`` x the shapes in order.
+    """The layout's model plus one contact sensor per (``ARM_ROOT`` then ``HAND_ROOT``, object), the shapes in order.
 
-    Each sensor reports ``found``: how many contacts in ``mjData.contact`` involve both geoms (either order,
-    excluded gap-zone contacts included), i.e. what a scan of the contact list finds.  Sensors do not act on
-    the physics: the model steps bit for bit as the layout's model alone does (for the paper's layout, the
-    scene file's).
+    Each sensor reports ``found``: how many contacts in ``mjData.contact`` involve the object and a geom of the
+    root's subtree (either order, excluded gap-zone contacts included), i.e. what a scan of the contact list for
+    ``ARM_GEOMS`` (``HAND_GEOMS``) finds: two sensors per object instead of one per arm geom, each physics step
+    scanning the list half as often.  Sensors do not act on the physics: the model steps bit for bit as the
+    layout's model alone does (for the paper's layout, the scene file's).
     """
     spec = build_spec(layout)
-    for geom in ARM_GEOMS:
+    for root in (ARM_ROOT, HAND_ROOT):
         for shape in layout.shape_names:
-            sensor = spec.add_sensor(name=contact_sensor_name(geom, shape), type=mujoco.mjtSensor.mjSENS_CONTACT,
-                                     objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom,
+            sensor = spec.add_sensor(name=contact_sensor_name(root, shape), type=mujoco.mjtSensor.mjSENS_CONTACT,
+                                     objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=root,  # the body's subtree
                                      reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=shape)
             sensor.intprm[0] = 1  # data="found" (bit 0 of the data fields)
             sensor.intprm[1] = 0  # reduce="none"
             sensor.intprm[2] = 1  # num="1"
-    return spec.compile()
+    model = spec.compile()
+    for root, geoms in ((ARM_ROOT, ARM_GEOMS), (HAND_ROOT, HAND_GEOMS)):
+        if colliding_geoms(model, root) != set(geoms):  # pragma: no cover - a change of the arm's model
+            raise RuntimeError(f"the colliding geoms under body {root!r} must be {', '.join(geoms)}")
+    return model
+
+
+def colliding_geoms(model: mujoco.MjModel, root: str) -> set[str]:
+    """The names of the geoms that can collide (contype or conaffinity set) in the subtree of body ``root``."""
+    top = model.body(root).id
+    found = set()
+    for g in range(model.ngeom):
+        if not (model.geom_contype[g] or model.geom_conaffinity[g]):
+            continue
+        b = int(model.geom_bodyid[g])
+        while b not in (top, 0):
+            b = int(model.body_parentid[b])
+        if b == top:
+            found.add(model.geom(g).name)
+    return found
 
 
 def _as_slice(index: np.ndarray) -> slice | np.ndarray:
@@ -113,12 +137,12 @@ class TableWorld:
         self.table_margin = float(table_margin)
         self._geom_is_arm = np.zeros(m.ngeom, dtype=bool)
         self._geom_is_arm[[m.geom(g).id for g in ARM_GEOMS]] = True
-        # the contact sensors: one block of len(ARM_GEOMS) x len(shapes) sensordata values, hand geoms last
-        adr = [m.sensor_adr[m.sensor(contact_sensor_name(g, s)).id] for g in ARM_GEOMS for s in shapes]
-        if adr != list(range(adr[0], adr[0] + len(adr))) or ARM_GEOMS[-len(HAND_GEOMS):] != HAND_GEOMS:
-            raise RuntimeError("the contact sensors must be one block, the hand's last")  # pragma: no cover
+        # the contact sensors: one block of 2 x len(shapes) sensordata values, the arm's then the hand's
+        adr = [m.sensor_adr[m.sensor(contact_sensor_name(r, s)).id] for r in (ARM_ROOT, HAND_ROOT) for s in shapes]
+        if adr != list(range(adr[0], adr[0] + len(adr))):
+            raise RuntimeError("the contact sensors must be one block")  # pragma: no cover
         self._contact = slice(adr[0], adr[0] + len(adr))
-        self._n_hand = len(HAND_GEOMS)
+        self._arm_contact = slice(adr[0], adr[0] + len(shapes))  # the arm's (the hand's geoms are among them)
         # mujoco.rollout's buffers (one rollout of n physics steps), made by _rollout_buffers
         self._rollout = mujoco.rollout.Rollout(nthread=0)
         self._roll_models, self._roll_datas = [m], [self.data]
@@ -255,9 +279,9 @@ class TableWorld:
         if np.count_nonzero(self._warnings):
             # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
             self._step_one_by_one(sent, n_substeps, sensordata)
-        found = self._found_steps  # (n_substeps, arm geoms x objects): contacts found, a view of sensordata
+        found = self._found_steps  # (n_substeps, objects): contacts of the arm found, a view of sensordata
         if np.count_nonzero(found):
-            self.step_contacts = np.logical_or.reduce(found.reshape(-1, self._n) > 0.0, axis=0)
+            self.step_contacts = np.logical_or.reduce(found > 0.0, axis=0)
         else:  # most steps touch nothing
             self.step_contacts = self._untouched
         return sent
@@ -266,7 +290,7 @@ class TableWorld:
         if self._control is None or self._control.shape[1] != n:
             self._control = np.empty((1, n, self.model.nu))
             self._sensordata = np.empty((1, n, self.model.nsensordata))
-            self._found_steps = self._sensordata[0, :, self._contact]
+            self._found_steps = self._sensordata[0, :, self._arm_contact]
         return self._control, self._sensordata
 
     def _step_one_by_one(self, sent: list[float], n: int, sensordata: np.ndarray) -> None:
@@ -323,8 +347,8 @@ class TableWorld:
         found = self._found_now
         if not np.count_nonzero(found):
             return self._untouched, self._untouched
-        found = found.reshape(len(ARM_GEOMS), self._n) > 0.0
-        return np.logical_or.reduce(found, axis=0), np.logical_or.reduce(found[-self._n_hand:], axis=0)
+        touched = found > 0.0
+        return touched[:self._n], touched[self._n:]
 
     def object_positions(self) -> np.ndarray:
         """(n, 3) centre positions of the objects (``shapes`` order: block, cylinder, ball on the paper's table)."""
