@@ -80,7 +80,7 @@ from actionwords.world.env_config import (  # noqa: F401 - also read from here (
     obs_size,
     observation_blocks,
 )
-from actionwords.world.physics import TableWorld
+from actionwords.world.physics import TableWorld, clip
 
 def stage_time(stages: Stages) -> float:
     """The steps spent in the current stage as a share of the stages' patience, at most 1."""
@@ -101,7 +101,7 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
     if offset is not None:
         offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
     if stage is not None:
-        stage[:] = 0.0
+        stage.fill(0.0)
         stage[goal.stages.kind] = 1.0
     if time is not None:
         time[0] = stage_time(goal.stages)
@@ -216,7 +216,7 @@ class ICubTableEnv(gym.Env):
     def step(self, action):
         # the joint arithmetic on Python floats, one value per joint: the same operations in the same order as
         # NumPy's on these four values, without a NumPy call's fixed cost for each
-        a = [min(max(x, -1.0), 1.0) for x in np.asarray(action, dtype=float).tolist()]
+        a = [clip(x, -1.0, 1.0) for x in np.asarray(action, dtype=float).tolist()]
         delta = self._delta
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
@@ -428,7 +428,7 @@ class ICubTableEnv(gym.Env):
         return tuple(f"{colour[shape]} {shape}" for shape in self.world.shapes)
 
     def _observe(self, snap: Snapshot) -> np.ndarray:
-        self._obs_arm[:] = [min(max(x, -1.0), 1.0) for x in self.world.scaled_arm_angles()]
+        self._obs_arm[:] = [clip(x, -1.0, 1.0) for x in self.world.scaled_arm_angles()]
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)

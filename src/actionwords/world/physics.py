@@ -49,6 +49,14 @@ _FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 
 
+def clip(x: float, low: float, high: float) -> float:
+    """``x`` clipped to ``low..high`` (NaN stays NaN), as NumPy's ``minimum(maximum(x, low), high)`` clips it.
+
+    On a few Python floats a conditional costs a fraction of NumPy's calls, or of Python's ``min`` and ``max``.
+    """
+    return low if x < low else high if x > high else x
+
+
 def contact_sensor_name(root: str, shape: str) -> str:
     return f"{CONTACT_SENSOR_PREFIX}_{root}_{shape}"
 
@@ -265,8 +273,7 @@ class TableWorld:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
         if isinstance(joint_targets, np.ndarray):
             joint_targets = joint_targets.tolist()
-        # Python's max and min on floats (the one NumPy call here would cost more than the clip); the same values
-        sent = [min(max(t, lo), hi) for t, lo, hi in zip(joint_targets, self._low_list, self._high_list)]
+        sent = [clip(t, lo, hi) for t, lo, hi in zip(joint_targets, self._low_list, self._high_list)]
         control, sensordata = self._control, self._sensordata
         if control is None or control.shape[1] != n_substeps:
             control, sensordata = self._rollout_buffers(n_substeps)
