@@ -10,9 +10,11 @@ word in ``world.actions`` (docs/world.md, "Adding an action").
 These run at every environment step on arrays of a few values, where a NumPy
 call's fixed cost outweighs its arithmetic: tests of "any" use
 ``np.count_nonzero`` (a fraction of ``ndarray.any``'s cost, the same answer),
-and what several of a step's terms need is computed once per snapshot
-(``Goal.memo``: values of the objects' positions, which a ``Snapshot``, a
-measurement, keeps as they were measured).
+a vector's inner product with itself is ``ndarray.dot`` (the same BLAS ``ddot``
+that ``@`` reaches through matmul's dispatch, at half the cost), and what
+several of a step's terms need is computed once per snapshot (``Goal.memo``:
+values of the objects' positions, which a ``Snapshot``, a measurement, keeps as
+they were measured).
 """
 
 from __future__ import annotations
@@ -169,7 +171,7 @@ class Goal:
             if p is None:
                 moved = snap.positions[self.target] - self.start
                 if self.follow_max > 0.0:
-                    n = math.sqrt(moved @ moved)
+                    n = math.sqrt(moved.dot(moved))
                     if n > self.follow_max:
                         moved = moved * (self.follow_max / n)
                 p = memo["position"] = self.point + moved
@@ -235,7 +237,7 @@ def others_mask(n: int, target: int) -> np.ndarray:
 
 def planar_distance(a: np.ndarray, b: np.ndarray) -> float:
     d = np.asarray(a, float)[:2] - np.asarray(b, float)[:2]
-    return math.sqrt(d @ d)
+    return math.sqrt(d.dot(d))
 
 
 def contacts_in_step(snap: Snapshot) -> np.ndarray:
@@ -324,7 +326,7 @@ class Task:
         if self.manhattan:  # the three terms added in order, as NumPy's sum of three adds them
             dx, dy, dz = diff.tolist()
             return abs(dx) + abs(dy) + abs(dz)
-        return math.sqrt(diff @ diff)
+        return math.sqrt(diff.dot(diff))
 
     def terms(self, terms: dict[str, float], snap: Snapshot, goal: Goal, config: "RewardConfig",
               last_displacement: np.ndarray | None) -> None:

@@ -39,7 +39,7 @@ class Point(Task):
         kept = memo.get("miss")
         if kept is None or kept[0] is not snap.hand:
             diff = snap.hand - goal.position(snap)
-            kept = memo["miss"] = (snap.hand, math.sqrt(diff @ diff))
+            kept = memo["miss"] = (snap.hand, math.sqrt(diff.dot(diff)))
         return kept[1]
 
     def success(self, snap, memory: EpisodeMemory, goal, config):

@@ -127,7 +127,7 @@ class Slide(Task):
             terms["progress"] = config.push_progress_weight * min(progress, 2.0 * config.push_min_displacement)
         pushed = moved >= config.push_min_displacement and (not config.push_outward or progress > 0.0)
         diff = snap.hand - goal.position(snap)  # "reached" is about the goal itself
-        reached = math.sqrt(diff @ diff) < config.push_reach_radius
+        reached = math.sqrt(diff.dot(diff)) < config.push_reach_radius
         terms["pushed"] = config.push_bonus * float(reached and pushed)
         stuck = snap.arm_contacts[t] and not pushed
         if stuck and config.push_stuck_step > 0 and last_displacement is not None:
