@@ -154,9 +154,11 @@ class MLP:
         z = self.W2 @ h + self.b2
         dz = err * (1.0 - np.tanh(z) ** 2) if self.bounded else err
         dh = (self.W2.T @ dz) * (1.0 - h * h)
-        self.W2 += lr * np.outer(dz, h)
+        # multiply.outer: np.outer's products without its Python wrapper (on these small arrays the wrapper costs
+        # more than the products)
+        self.W2 += lr * np.multiply.outer(dz, h)
         self.b2 += lr * dz
-        self.W1 += lr * np.outer(dh, x)
+        self.W1 += lr * np.multiply.outer(dh, x)
         self.b1 += lr * dh
 
     def params(self) -> dict[str, np.ndarray]:
