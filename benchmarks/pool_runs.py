@@ -6,8 +6,8 @@
 Prints the sweep table (``actionwords sweep``'s, mean, sd with ddof 1, 95% t interval) over all the runs
 given, with success by action with the true target and by push pair added, and how often each pair is
 the worst of its seed (outright, or tied). With ``--against`` it also prints the paired differences of
-the overall success (localizer's and true target), matched by seed: mean, standard error, and the
-seeds better and worse.
+the overall success (localizer's and true target), and of the command stream's measures where every run has
+them, matched by seed: mean, standard error, and the seeds better and worse.
 """
 
 from __future__ import annotations
@@ -26,6 +26,10 @@ from actionwords.lexicon import ACTIONS, SLOTS
 EXTRA = tuple(f"action.with_truth.by_action.{a}" for a in ACTIONS) + tuple(
     f"action.by_pair.push {s}" for s in SLOTS) + tuple(f"action.with_truth.by_pair.push {s}" for s in SLOTS)
 PAIRED = ("action.success_rate", "action.with_truth.success_rate")
+#: the command stream's measures, paired too where every run has them
+PAIRED_STREAM = tuple(f"action.by_action.{a}" for a in ACTIONS) + (
+    "action.from_rest.success_rate", "generalisation.switch.success_rate", "generalisation.heldout.success_rate",
+    "chains.mean_completed", "naming.sentence_accuracy", "naming.switch_latency_steps")
 
 
 def load(runs: list[str]) -> dict[int, dict]:
@@ -54,8 +58,11 @@ def worst_pairs(metrics: list[dict]) -> dict[str, dict[str, int]]:
 def paired(a: dict[int, dict], b: dict[int, dict]) -> dict[str, dict]:
     seeds = sorted(set(a) & set(b))
     out = {}
-    for key in PAIRED:
-        d = np.array([dig(b[s], key) - dig(a[s], key) for s in seeds])
+    for key in PAIRED + PAIRED_STREAM:
+        pairs = [(dig(a[s], key), dig(b[s], key)) for s in seeds]
+        if key not in PAIRED and any(x is None or y is None for x, y in pairs):
+            continue
+        d = np.array([y - x for x, y in pairs], dtype=float)
         se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else None
         out[key] = {"seeds": len(d), "mean": float(d.mean()), "se": se, "better": int((d > 0).sum()),
                     "worse": int((d < 0).sum())}
