@@ -316,7 +316,26 @@ def _checked_block(action_block, n_obs: int, who: str) -> slice:
     return slice(start, stop)
 
 
-class CriticPerVerb(CaclaAgent):
+class _SplitByVerb:
+    """Saving and loading for the learners split by verb: their ``arrays()`` with ``config``, ``shape`` and the
+    ``action_block`` they read the verb from, in one .npz (atomic)."""
+
+    def save(self, path: str | os.PathLike) -> None:
+        write_npz(path, **self.arrays(), config=np.array(json.dumps(asdict(self.config))),
+                  shape=np.array([self.n_obs, self.n_act]),
+                  action_block=np.array([self.block.start, self.block.stop]))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike):
+        data, cfg, n_obs, n_act = _read_weights(path)
+        if "action_block" not in data:
+            raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
+        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), tuple(int(v) for v in data["action_block"]))
+        agent.set_arrays(data, path)
+        return agent
+
+
+class CriticPerVerb(_SplitByVerb, CaclaAgent):
     """CACLA with the one actor for every verb and one critic per verb (``cacla.critic_per_verb``), chosen by the
     observation's action one-hot: each verb's values, and so its TD errors, are learned apart, while what the
     actor learns of the arm is shared by the verbs (so a verb can still act at a slot it was never trained at)."""
@@ -342,22 +361,8 @@ class CriticPerVerb(CaclaAgent):
     def _nets(self) -> list[tuple[str, MLP]]:
         return [("actor", self.actor)] + [(f"critic{i}", c) for i, c in enumerate(self.critics)]
 
-    def save(self, path: str | os.PathLike) -> None:
-        """As ``CaclaAgent.save``, the critics as ``critic0_W1`` ..., with ``action_block``; atomic."""
-        arrays = self.arrays()
-        write_npz(path, **arrays, config=np.array(json.dumps(asdict(self.config))),
-                  shape=np.array([self.n_obs, self.n_act]),
-                  action_block=np.array([self.block.start, self.block.stop]))
 
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> "CriticPerVerb":
-        data, cfg, n_obs, n_act = _read_weights(path)
-        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), _saved_block(data, path))
-        agent.set_arrays(data, path)
-        return agent
-
-
-class VerbHeads(CaclaAgent):
+class VerbHeads(_SplitByVerb, CaclaAgent):
     """CACLA whose actor has one hidden layer for every verb and one output layer per verb (``cacla.verb_heads``),
     chosen by the observation's action one-hot: what the verbs' movements have in common (where the arm and the
     target are) is learned by all of them in the shared units, while each verb's joint changes are read out, and
@@ -423,27 +428,8 @@ class VerbHeads(CaclaAgent):
         super().set_arrays({**data, f"{prefix}actor_W2": self.heads[0][0], f"{prefix}actor_b2": self.heads[0][1]},
                            path, prefix)
 
-    def save(self, path: str | os.PathLike) -> None:
-        """As ``CaclaAgent.save``, with the heads (``arrays``) and ``action_block``; atomic."""
-        write_npz(path, **self.arrays(), config=np.array(json.dumps(asdict(self.config))),
-                  shape=np.array([self.n_obs, self.n_act]),
-                  action_block=np.array([self.block.start, self.block.stop]))
 
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> "VerbHeads":
-        data, cfg, n_obs, n_act = _read_weights(path)
-        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), _saved_block(data, path))
-        agent.set_arrays(data, path)
-        return agent
-
-
-def _saved_block(data: dict, path) -> tuple[int, int]:
-    if "action_block" not in data:
-        raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
-    return tuple(int(v) for v in data["action_block"])
-
-
-class ActorPerVerb:
+class ActorPerVerb(_SplitByVerb):
     """One CACLA actor-critic (the configured sizes, CACLA's rule) per verb, chosen by the observation's action
     one-hot (``cacla.per_verb``): the commanded verb's learner acts, and only it learns from the step, so what one
     verb learns cannot overwrite another's.  The namer reads the 40 hidden units of the actor in force.
@@ -493,21 +479,13 @@ class ActorPerVerb:
                 setattr(a, name, value)
         object.__setattr__(self, name, value)
 
-    def save(self, path: str | os.PathLike) -> None:
-        """All learners in one .npz: learner ``i`` (the i-th verb) as ``verb{i}_actor_W1`` ..., with ``config``,
-        ``shape`` and ``action_block``; atomic."""
-        arrays = {k: v for i, a in enumerate(self.agents) for k, v in a.arrays(f"verb{i}_").items()}
-        write_npz(path, **arrays, config=np.array(json.dumps(asdict(self.config))),
-                  shape=np.array([self.n_obs, self.n_act]),
-                  action_block=np.array([self.block.start, self.block.stop]))
+    def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """Every learner's arrays, learner ``i`` (the i-th verb's) as ``verb{i}_actor_W1`` ..."""
+        return {k: v for i, a in enumerate(self.agents) for k, v in a.arrays(f"{prefix}verb{i}_").items()}
 
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> "ActorPerVerb":
-        data, cfg, n_obs, n_act = _read_weights(path)
-        agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), _saved_block(data, path))
-        for i, a in enumerate(agent.agents):
-            a.set_arrays(data, path, f"verb{i}_")
-        return agent
+    def set_arrays(self, data: dict, path: str | os.PathLike, prefix: str = "") -> None:
+        for i, a in enumerate(self.agents):
+            a.set_arrays(data, path, f"{prefix}verb{i}_")
 
 
 #: what acts and learns: the one shared actor-critic (with one critic per verb or not), or one per verb
