@@ -30,6 +30,8 @@ PAIRED = ("action.success_rate", "action.with_truth.success_rate")
 PAIRED_STREAM = tuple(f"action.by_action.{a}" for a in ACTIONS) + (
     "action.from_rest.success_rate", "generalisation.switch.success_rate", "generalisation.heldout.success_rate",
     "chains.mean_completed", "naming.sentence_accuracy", "naming.switch_latency_steps")
+#: measures where less is better: their "better" counts the seeds where the difference is negative
+LOWER_IS_BETTER = {"naming.switch_latency_steps"}
 
 
 def load(runs: list[str]) -> dict[int, dict]:
@@ -64,8 +66,9 @@ def paired(a: dict[int, dict], b: dict[int, dict]) -> dict[str, dict]:
             continue
         d = np.array([y - x for x, y in pairs], dtype=float)
         se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else None
-        out[key] = {"seeds": len(d), "mean": float(d.mean()), "se": se, "better": int((d > 0).sum()),
-                    "worse": int((d < 0).sum())}
+        gain = -d if key in LOWER_IS_BETTER else d
+        out[key] = {"seeds": len(d), "mean": float(d.mean()), "se": se, "better": int((gain > 0).sum()),
+                    "worse": int((gain < 0).sum())}
     return out
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.cacla import MLP, ActorPerVerb, CaclaAgent, make_learner, training_plan
+from actionwords.cacla import MLP, CaclaAgent, make_learner, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.rewards import hand_to_goal
@@ -992,17 +992,20 @@ def train_agent(seed: int, overrides: dict, per_verb: bool = False, commanded: b
         raise TypeError(f"learner variants go one at a time, got {sorted(k for k, v in variant.items() if v)}")
     rng = component_rng(seed, "cacla.init")
     chosen = next(((VARIANTS[k][0], v) for k, v in variant.items() if v), None)
-    if per_verb or cfg.cacla.per_verb:
-        agent = ActorPerVerb(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng,
-                             action_block(cfg.env))
-    elif chosen is not None:
+    if per_verb:
+        cfg = with_overrides(cfg, {"cacla.per_verb": True})
+    split = cfg.cacla.per_verb or cfg.cacla.critic_per_verb or cfg.cacla.verb_heads
+    if split and chosen is not None:
+        raise TypeError("a learner variant does not go with a learner split by verb (--actor-per-verb, "
+                        "cacla.per_verb, critic_per_verb or verb_heads)")
+    if chosen is not None:
         cls, value = chosen
         agent = cls(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng, value)
         if hasattr(agent, "new_command"):  # an agent that keeps a state through a command
             hook_new_command(env, agent)
         if hasattr(agent, "attach"):  # an agent that reads the env itself
             agent.attach(env)
-    else:  # the package's learner for the config (one CACLA agent unless cacla.critic_per_verb)
+    else:  # the package's learner for the config (one CACLA agent unless it is split by verb)
         agent = make_learner(env.observation_space.shape[0], env.action_space.shape[0], cfg.cacla, rng,
                              action_block(cfg.env))
     plan = training_plan(cfg.cacla.episodes_per_slot, component_rng(seed, "cacla.plan"), n_scenes=len(scenes),

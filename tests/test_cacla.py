@@ -308,6 +308,10 @@ def test_centred_cacla_steps_on_delta_less_the_error_expected_at_the_state_and_s
 # ----------------------------------------------------------------- one learner per verb
 
 
+#: one state under the first and under the second verb, for the learners split by verb (inputs [x, verb one-hot, y])
+AS_FIRST, AS_SECOND = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+
+
 def _per_verb(seed: int = 1):
     """Inputs [x, verb one-hot (2), y]; one learner per verb."""
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, per_verb=True)
@@ -327,16 +331,17 @@ def test_make_learner_gives_one_agent_unless_per_verb():
 def test_per_verb_acts_and_learns_only_with_the_commanded_verbs_learner():
     learner = _per_verb()
     first, second = learner.agents
-    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    as_first, as_second = AS_FIRST, AS_SECOND
     np.testing.assert_array_equal(learner.act(as_first), first.act(as_first))
     np.testing.assert_array_equal(learner.act(as_second), second.act(as_second))
     np.testing.assert_array_equal(learner.hidden(as_second), second.hidden(as_second))
-    assert not np.array_equal(learner.act(as_first), learner.act(np.array([0.2, 0.0, 1.0, -0.3])))
-    before = [{k: v.copy() for k, v in {**a.actor.params(), **{"c" + k: w for k, w in a.critic.params().items()}}.items()}
-              for a in learner.agents]
+    def weights(agent):
+        return {**agent.actor.params(), **{"c" + k: w for k, w in agent.critic.params().items()}}
+
+    before = [{k: v.copy() for k, v in weights(a).items()} for a in learner.agents]
     delta, n = learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)  # a positive TD error
     assert delta > 0 and n == 1
-    after = [{**a.actor.params(), **{"c" + k: w for k, w in a.critic.params().items()}} for a in learner.agents]
+    after = [weights(a) for a in learner.agents]
     assert all(np.array_equal(before[0][k], after[0][k]) for k in before[0])  # the other verb's learner: untouched
     assert all(not np.array_equal(before[1][k], after[1][k]) for k in ("W1", "cW1"))  # its actor and critic moved
 
@@ -406,14 +411,16 @@ def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, critic_per_verb=True)
     learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
     assert isinstance(learner, cacla_module.CriticPerVerb) and len(learner.critics) == 2
-    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    as_first, as_second = AS_FIRST, AS_SECOND
     first = {k: v.copy() for k, v in learner.critics[0].params().items()}
     actor = learner.actor.W1.copy()
     v_second = learner.value(as_second)
-    assert learner.value(as_first) != v_second  # two critics, each at its verb
+    for x, critic in ((as_first, learner.critics[0]), (as_second, learner.critics[1])):  # each verb's own critic
+        assert learner.value(x) == critic.forward(x)[0]
     delta, n = learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)
     assert delta > 0 and n == 1
-    assert all(np.array_equal(first[k], w) for k, w in learner.critics[0].params().items())  # the other verb's critic
+    # the other verb's critic is untouched
+    assert all(np.array_equal(first[k], w) for k, w in learner.critics[0].params().items())
     assert learner.value(as_second) > v_second and not np.array_equal(actor, learner.actor.W1)
     np.testing.assert_array_equal(learner.act(as_first), learner.actor.forward(as_first))  # one actor for both
     learner.save(tmp_path / "ac.npz")
@@ -424,8 +431,10 @@ def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp
         np.testing.assert_array_equal(back.act(x), learner.act(x))
 
 
-@pytest.mark.parametrize("bad", [{"per_verb": True, "critic_per_verb": True}, {"critic_per_verb": True, "centred": True},
-                                 {"verb_heads": True, "per_verb": True}])
+@pytest.mark.parametrize("bad", [{"per_verb": True, "critic_per_verb": True},
+                                 {"critic_per_verb": True, "centred": True},
+                                 {"verb_heads": True, "per_verb": True},
+                                 {"verb_heads": True, "critic_per_verb": True}])
 def test_per_verb_switches_that_do_not_go_together_are_refused(bad):
     with pytest.raises(ValueError, match="per_verb"):
         CaclaConfig(**bad).validate()
@@ -435,7 +444,7 @@ def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apa
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, verb_heads=True)
     learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
     assert isinstance(learner, cacla_module.VerbHeads) and len(learner.heads) == 2
-    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    as_first, as_second = AS_FIRST, AS_SECOND
     heads = [(W2.copy(), b2.copy()) for W2, b2 in learner.heads]
     W1 = learner.actor.W1.copy()
     for obs, (W2, b2) in zip((as_first, as_second), heads):  # each verb acts through its own output layer
@@ -459,8 +468,12 @@ def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apa
 def test_verb_heads_that_hide_the_verb_code_a_state_alike_under_every_verb():
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, verb_heads=True, heads_hide_verb=True)
     learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
-    as_first, as_second = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+    as_first, as_second = AS_FIRST, AS_SECOND
     np.testing.assert_array_equal(learner.hidden(as_first), learner.hidden(as_second))
+    for x, (W2, b2) in zip((as_first, as_second), learner.heads):  # the shared blind units through each verb's head
+        np.testing.assert_allclose(learner.act(x), np.tanh(W2 @ learner.hidden(x) + b2))
+        learner.sigma = 0.0
+        np.testing.assert_array_equal(learner.explore(x, np.random.default_rng(0)), learner.act(x))
     assert not np.array_equal(learner.act(as_first), learner.act(as_second))  # the heads tell them apart
     columns = learner.actor.W1[:, 1:3].copy()
     learner.update(as_second, np.array([0.9, -0.9]), 50.0, as_second, False)

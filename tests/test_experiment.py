@@ -15,7 +15,7 @@ import pytest
 
 from actionwords import config as C
 from actionwords.analysis import stats
-from actionwords.cacla import ActorPerVerb, VerbHeads
+from actionwords.cacla import ActorPerVerb, CriticPerVerb, VerbHeads
 from actionwords.experiment import commands, train
 from actionwords.experiment.act import act
 from actionwords.experiment import jobs as jobs_mod
@@ -273,7 +273,8 @@ def test_tiny_run_and_act(tmp_path):
         act(run, "touch ball", video=tmp_path / "ep.avi")
 
 
-@pytest.mark.parametrize("key, kind", [("per_verb", ActorPerVerb), ("verb_heads", VerbHeads)])
+@pytest.mark.parametrize("key, kind", [("per_verb", ActorPerVerb), ("critic_per_verb", CriticPerVerb),
+                                       ("verb_heads", VerbHeads)])
 def test_tiny_run_with_a_learner_split_by_verb(tmp_path, key, kind):
     """The run folder holds the learner the config asks for, which load_run gives back and act drives."""
     out = train.train_run(C.with_overrides(tiny_config(seed=3), {f"cacla.{key}": True}), tmp_path / "run",

@@ -78,7 +78,7 @@ class CaclaConfig:
     # (CriticPerVerb): each verb's values are learned apart, the actor's movements are shared
     verb_heads: bool = False  # the actor's hidden layer shared by every verb, one output layer per verb (VerbHeads)
     heads_hide_verb: bool = False  # with verb_heads: the actor's shared layer does not read the action one-hot (the
-    # verb only chooses the output layer), so its units code the same state alike under every verb
+    # verb chooses the output layer; the stage input still differs between the verbs' legs)
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
@@ -274,11 +274,7 @@ class CaclaAgent:
         """Read back what ``arrays(prefix)`` gave; ``ValueError`` naming ``path`` for a missing or misshapen one."""
         for net_name, net in self._nets():
             for k, v in net.params().items():
-                arr = data.get(f"{prefix}{net_name}_{k}")
-                if arr is None or arr.shape != v.shape:
-                    raise ValueError(f"action learner weights {os.fspath(path)!r}: {prefix}{net_name}_{k} missing "
-                                     "or of the wrong shape")
-                v[...] = arr
+                _copy_checked(v, data, f"{prefix}{net_name}_{k}", path)
         self.var = float(data.get(f"{prefix}var", 1.0))
         self.sigma = self.config.sigma_end
 
@@ -295,6 +291,14 @@ class CaclaAgent:
         agent = cls(n_obs, n_act, cfg, np.random.default_rng(0))
         agent.set_arrays(data, path)
         return agent
+
+
+def _copy_checked(into: np.ndarray, data: dict, name: str, path) -> None:
+    """``into[...] = data[name]``; ``ValueError`` naming ``path`` where it is missing or of another shape."""
+    arr = data.get(name)
+    if arr is None or arr.shape != into.shape:
+        raise ValueError(f"action learner weights {os.fspath(path)!r}: {name} missing or of the wrong shape")
+    into[...] = arr
 
 
 def _read_weights(path: str | os.PathLike) -> tuple[dict, CaclaConfig, int, int]:
@@ -317,8 +321,14 @@ def _checked_block(action_block, n_obs: int, who: str) -> slice:
 
 
 class _SplitByVerb:
-    """Saving and loading for the learners split by verb: their ``arrays()`` with ``config``, ``shape`` and the
-    ``action_block`` they read the verb from, in one .npz (atomic)."""
+    """What the learners split by verb share: the verb read from the observation's action block (``block``), and
+    saving and loading their ``arrays()`` with ``config``, ``shape`` and that block in one .npz (atomic)."""
+
+    block: slice
+
+    def _verb(self, obs) -> int:
+        """The index of the verb ``obs`` commands."""
+        return int(np.argmax(obs[self.block]))
 
     def save(self, path: str | os.PathLike) -> None:
         write_npz(path, **self.arrays(), config=np.array(json.dumps(asdict(self.config))),
@@ -349,7 +359,7 @@ class CriticPerVerb(_SplitByVerb, CaclaAgent):
             for _ in range(self.block.stop - self.block.start - 1)]
 
     def _critic(self, obs) -> MLP:
-        return self.critics[int(np.argmax(obs[self.block]))]
+        return self.critics[self._verb(obs)]
 
     def value(self, obs: np.ndarray) -> float:
         return float(self._critic(obs).forward(obs)[0])
@@ -369,7 +379,8 @@ class VerbHeads(_SplitByVerb, CaclaAgent):
     learned, apart.  The namer reads the shared hidden layer, AL-HID as in the paper.
 
     With ``heads_hide_verb`` the actor reads the observation with its action one-hot zeroed (the critic reads all
-    of it), so the shared units code a state alike under every verb and only the head tells the verbs apart.
+    of it): the shared units code a state alike under every verb but for what the other inputs carry of the verb
+    (the stage, whose legs differ between the verbs), and the head tells the verbs apart.
 
     The head of the verb in force is swapped into the actor's MLP before each use, so its in-place gradient
     steps update that head (and the shared layer)."""
@@ -385,7 +396,7 @@ class VerbHeads(_SplitByVerb, CaclaAgent):
 
     def _use(self, obs) -> np.ndarray:
         """Swap in the head of the verb ``obs`` commands; returns what the actor reads of ``obs``."""
-        self._select(int(np.argmax(obs[self.block])))
+        self._select(self._verb(obs))
         if not self.config.heads_hide_verb:
             return obs
         seen = np.array(obs, dtype=float)
@@ -419,12 +430,8 @@ class VerbHeads(_SplitByVerb, CaclaAgent):
     def set_arrays(self, data: dict, path: str | os.PathLike, prefix: str = "") -> None:
         self._select(0)
         for i, (W2, b2) in enumerate(self.heads):
-            for name, v in ((f"{prefix}head{i}_W2", W2), (f"{prefix}head{i}_b2", b2)):
-                arr = data.get(name)
-                if arr is None or arr.shape != v.shape:
-                    raise ValueError(f"action learner weights {os.fspath(path)!r}: {name} missing or of the wrong "
-                                     "shape")
-                v[...] = arr
+            _copy_checked(W2, data, f"{prefix}head{i}_W2", path)
+            _copy_checked(b2, data, f"{prefix}head{i}_b2", path)
         super().set_arrays({**data, f"{prefix}actor_W2": self.heads[0][0], f"{prefix}actor_b2": self.heads[0][1]},
                            path, prefix)
 
@@ -449,7 +456,7 @@ class ActorPerVerb(_SplitByVerb):
 
     def agent(self, obs: np.ndarray) -> CaclaAgent:
         """The learner of the verb ``obs`` commands."""
-        return self.agents[int(np.argmax(obs[self.block]))]
+        return self.agents[self._verb(obs)]
 
     def act(self, obs):
         return self.agent(obs).act(obs)
@@ -495,8 +502,8 @@ Learner = CaclaAgent | ActorPerVerb
 def make_learner(n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Generator,
                  action_block: tuple[int, int]) -> Learner:
     """The learner ``config`` asks for: ``ActorPerVerb`` with ``per_verb``, ``CriticPerVerb`` with
-    ``critic_per_verb``, ``VerbHeads`` with ``verb_heads``, else the one ``CaclaAgent`` (``action_block``: where the observation's action one-hot
-    lies, start and stop)."""
+    ``critic_per_verb``, ``VerbHeads`` with ``verb_heads``, else the one ``CaclaAgent`` (``action_block``:
+    where the observation's action one-hot lies, start and stop)."""
     if config.per_verb:
         return ActorPerVerb(n_obs, n_act, config, rng, action_block)
     if config.critic_per_verb:

@@ -28,7 +28,7 @@ from actionwords.jsonio import read_json
 from actionwords.lexicon import Vocabulary
 from actionwords.localizer import TargetLocalizer
 from actionwords.namer import ActionNamer
-from actionwords.world.env_config import N_JOINTS, obs_size
+from actionwords.world.env_config import N_JOINTS, action_block, obs_size
 
 #: the actor's outputs: a change of each arm joint
 N_JOINT_CHANGES = N_JOINTS
@@ -195,7 +195,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     config = load_config_file(path / "config.json")
     vocab = config.vocabulary
     localizer = TargetLocalizer.load(path / "localizer.npz", n_in=dataset.input_size(vocab), n_out=vocab.n_slots)
-    agent = _load_agent(path / "actor_critic.npz", obs_size(config.env, vocab))
+    agent = _load_agent(path / "actor_critic.npz", config)
     namers = {config.namer.activation: ActionNamer.load(path / "namer.npz", vocab)}
     other = other_activation(config.namer.activation)
     if (path / f"namer_{other}.npz").exists():
@@ -209,18 +209,26 @@ def load_run(run_dir: str | os.PathLike) -> Run:
                              f"the run's config world.actions {', '.join(vocab.actions)}")
     heldout = None
     if config.experiment.heldout:
-        heldout = _load_agent(path / "actor_critic_heldout.npz", obs_size(config.env, vocab))
+        heldout = _load_agent(path / "actor_critic_heldout.npz", config)
     metrics = read_json(path / "metrics.json", "metrics file")
     if not isinstance(metrics, dict):
         raise ValueError(f"metrics file {str(path / 'metrics.json')!r} is corrupt")
     return Run(path, Model(config, localizer, agent, namers, heldout), metrics)
 
 
-def _load_agent(path: Path, n_obs: int) -> Learner:
+def _load_agent(path: Path, config: Config) -> Learner:
+    """The action learner saved at ``path``, of the shape the run's config gives it; a learner split by verb must
+    read the verb where the config's observation has it."""
     if not path.exists():
         raise ValueError(f"action learner weights {str(path)!r} are missing")
     agent = load_learner(path)
+    n_obs = obs_size(config.env, config.vocabulary)
     if (agent.n_obs, agent.n_act) != (n_obs, N_JOINT_CHANGES):
         raise ValueError(f"{str(path)!r}: actor of shape {agent.n_obs}->{agent.n_act}, "
                          f"expected {n_obs}->{N_JOINT_CHANGES}")
+    block = getattr(agent, "block", None)
+    expected = action_block(config.env, config.vocabulary)
+    if block is not None and (block.start, block.stop) != expected:
+        raise ValueError(f"{str(path)!r}: reads the verb from inputs {block.start}..{block.stop}, "
+                         f"the run's config puts it at {expected[0]}..{expected[1]}")
     return agent

@@ -253,7 +253,7 @@ class TableWorld:
         self._start_positions = positions
         self._start_xy = [(float(x), float(y)) for x, y, _ in positions]  # for planar_displacements
 
-    def step(self, joint_targets: np.ndarray, n_substeps: int) -> np.ndarray:
+    def step(self, joint_targets: np.ndarray, n_substeps: int) -> list[float]:
         """Set the position actuators' targets and advance ``n_substeps`` physics steps.
 
         Returns the targets the actuators were given: ``joint_targets`` clipped to the joint ranges, a list of
