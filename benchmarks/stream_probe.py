@@ -28,11 +28,12 @@ import numpy as np
 
 from actionwords import stream as S
 from actionwords.analysis.stats import ALL_COMBOS
-from actionwords.cacla import MLP, CaclaAgent, make_learner, training_plan
+from actionwords.cacla import MLP, CaclaAgent, training_plan
 from actionwords.config import Config, with_overrides
 from actionwords.lexicon import all_scenes
 from actionwords.rewards import hand_to_goal
 from actionwords.seeding import component_rng
+from actionwords.verb_split import make_learner
 from actionwords.world.env import ICubTableEnv
 from actionwords.world.env_config import action_block
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import actionwords.cacla as cacla_module
+import actionwords.verb_split as verb_split
 from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, train, training_plan
 from helpers import saved_arrays
 
@@ -315,17 +316,17 @@ AS_FIRST, AS_SECOND = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, 
 def _per_verb(seed: int = 1):
     """Inputs [x, verb one-hot (2), y]; one learner per verb."""
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, per_verb=True)
-    return cacla_module.make_learner(4, 2, cfg, np.random.default_rng(seed), (1, 3))
+    return verb_split.make_learner(4, 2, cfg, np.random.default_rng(seed), (1, 3))
 
 
 def test_make_learner_gives_one_agent_unless_per_verb():
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4)
-    one = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    one = verb_split.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
     assert type(one) is CaclaAgent
     two = _per_verb()
-    assert isinstance(two, cacla_module.ActorPerVerb) and len(two.agents) == 2
+    assert isinstance(two, verb_split.ActorPerVerb) and len(two.agents) == 2
     with pytest.raises(ValueError, match="action block"):
-        cacla_module.ActorPerVerb(4, 2, cfg, np.random.default_rng(1), (3, 6))
+        verb_split.ActorPerVerb(4, 2, cfg, np.random.default_rng(1), (3, 6))
 
 
 def test_per_verb_acts_and_learns_only_with_the_commanded_verbs_learner():
@@ -359,18 +360,18 @@ def test_per_verb_save_load_round_trip_and_refusals(tmp_path):
     learner.update(np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.5, 0.5]), 9.0, np.zeros(4), True)
     path = tmp_path / "ac.npz"
     learner.save(path)
-    back = cacla_module.load_learner(path)
-    assert isinstance(back, cacla_module.ActorPerVerb)
+    back = verb_split.load_learner(path)
+    assert isinstance(back, verb_split.ActorPerVerb)
     for x in (np.array([0.3, 1.0, 0.0, 0.1]), np.array([0.3, 0.0, 1.0, 0.1])):
         np.testing.assert_array_equal(learner.act(x), back.act(x))
         assert learner.value(x) == back.value(x)
     assert [a.var for a in back.agents] == [a.var for a in learner.agents]
-    assert type(cacla_module.load_learner(_saved_one(tmp_path))) is CaclaAgent
+    assert type(verb_split.load_learner(_saved_one(tmp_path))) is CaclaAgent
     arrays = saved_arrays(learner, tmp_path / "ok.npz")
     del arrays["verb1_critic_W2"]
     np.savez(tmp_path / "wrong.npz", **arrays)
     with pytest.raises(ValueError, match="verb1_critic_W2"):
-        cacla_module.load_learner(tmp_path / "wrong.npz")
+        verb_split.load_learner(tmp_path / "wrong.npz")
 
 
 def _saved_one(tmp_path):
@@ -396,7 +397,7 @@ def test_per_verb_learns_each_verbs_own_goal():
     env = TwoVerbs()
     cfg = CaclaConfig(actor_hidden=10, critic_hidden=10, actor_lr=0.05, critic_lr=0.05, gamma=0.7, per_verb=True)
     rng = np.random.default_rng(0)
-    learner = cacla_module.make_learner(4, 1, cfg, rng, (1, 3))
+    learner = verb_split.make_learner(4, 1, cfg, rng, (1, 3))
     before = [np.mean([run_episode(env, learner, {"verb": v}, seed=1000 + i)["success"] for i in range(40)])
               for v in (0, 1)]
     for ep in range(600):
@@ -409,8 +410,8 @@ def test_per_verb_learns_each_verbs_own_goal():
 
 def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp_path):
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, critic_per_verb=True)
-    learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
-    assert isinstance(learner, cacla_module.CriticPerVerb) and len(learner.critics) == 2
+    learner = verb_split.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    assert isinstance(learner, verb_split.CriticPerVerb) and len(learner.critics) == 2
     as_first, as_second = AS_FIRST, AS_SECOND
     first = {k: v.copy() for k, v in learner.critics[0].params().items()}
     actor = learner.actor.W1.copy()
@@ -424,8 +425,8 @@ def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp
     assert learner.value(as_second) > v_second and not np.array_equal(actor, learner.actor.W1)
     np.testing.assert_array_equal(learner.act(as_first), learner.actor.forward(as_first))  # one actor for both
     learner.save(tmp_path / "ac.npz")
-    back = cacla_module.load_learner(tmp_path / "ac.npz")
-    assert type(back) is cacla_module.CriticPerVerb
+    back = verb_split.load_learner(tmp_path / "ac.npz")
+    assert type(back) is verb_split.CriticPerVerb
     for x in (as_first, as_second):
         assert back.value(x) == learner.value(x)
         np.testing.assert_array_equal(back.act(x), learner.act(x))
@@ -442,8 +443,8 @@ def test_per_verb_switches_that_do_not_go_together_are_refused(bad):
 
 def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apart(tmp_path):
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, verb_heads=True)
-    learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
-    assert isinstance(learner, cacla_module.VerbHeads) and len(learner.heads) == 2
+    learner = verb_split.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    assert isinstance(learner, verb_split.VerbHeads) and len(learner.heads) == 2
     as_first, as_second = AS_FIRST, AS_SECOND
     heads = [(W2.copy(), b2.copy()) for W2, b2 in learner.heads]
     W1 = learner.actor.W1.copy()
@@ -453,8 +454,8 @@ def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apa
     assert np.array_equal(learner.heads[0][0], heads[0][0])  # the other verb's head: untouched
     assert not np.array_equal(learner.heads[1][0], heads[1][0]) and not np.array_equal(learner.actor.W1, W1)
     learner.save(tmp_path / "ac.npz")
-    back = cacla_module.load_learner(tmp_path / "ac.npz")
-    assert type(back) is cacla_module.VerbHeads
+    back = verb_split.load_learner(tmp_path / "ac.npz")
+    assert type(back) is verb_split.VerbHeads
     for x in (as_first, as_second, as_first):
         np.testing.assert_array_equal(back.act(x), learner.act(x))
         np.testing.assert_array_equal(back.hidden(x), learner.hidden(x))
@@ -462,12 +463,12 @@ def test_verb_heads_share_the_hidden_layer_and_learn_each_verbs_output_layer_apa
     del arrays["head1_b2"]
     np.savez(tmp_path / "wrong.npz", **arrays)
     with pytest.raises(ValueError, match="head1_b2"):
-        cacla_module.load_learner(tmp_path / "wrong.npz")
+        verb_split.load_learner(tmp_path / "wrong.npz")
 
 
 def test_verb_heads_that_hide_the_verb_code_a_state_alike_under_every_verb():
     cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, variance_scaled=False, verb_heads=True, heads_hide_verb=True)
-    learner = cacla_module.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
+    learner = verb_split.make_learner(4, 2, cfg, np.random.default_rng(1), (1, 3))
     as_first, as_second = AS_FIRST, AS_SECOND
     np.testing.assert_array_equal(learner.hidden(as_first), learner.hidden(as_second))
     for x, (W2, b2) in zip((as_first, as_second), learner.heads):  # the shared blind units through each verb's head

@@ -15,7 +15,6 @@ import pytest
 
 from actionwords import config as C
 from actionwords.analysis import stats
-from actionwords.cacla import ActorPerVerb, CriticPerVerb, VerbHeads
 from actionwords.experiment import commands, train
 from actionwords.experiment.act import act
 from actionwords.experiment import jobs as jobs_mod
@@ -25,6 +24,7 @@ from actionwords.experiment.runs import load_run
 from actionwords.jsonio import dumps
 from actionwords.lexicon import Scene, all_commands, all_scenes
 from actionwords.progress import Progress
+from actionwords.verb_split import ActorPerVerb, CriticPerVerb, VerbHeads
 
 
 # ---------------------------------------------------------------------------- config

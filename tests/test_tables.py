@@ -124,7 +124,8 @@ def test_the_per_verb_learner_reads_the_verb_where_the_env_writes_it():
     block it reads is the env's, so a touch command acts and learns with the touch learner only."""
     import numpy as np
 
-    from actionwords.cacla import ActorPerVerb, CaclaConfig
+    from actionwords.cacla import CaclaConfig
+    from actionwords.verb_split import ActorPerVerb
     from actionwords.world.env import EnvConfig, ICubTableEnv
     from actionwords.world.env_config import action_block
 

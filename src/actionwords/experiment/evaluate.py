@@ -18,7 +18,7 @@ import numpy as np
 
 from actionwords import dataset
 from actionwords.analysis.stats import PAPER, _rate, summarize
-from actionwords.cacla import Learner, evaluate
+from actionwords.cacla import evaluate
 from actionwords.config import Config
 from actionwords.experiment.commands import CommandWords, LocalizerTable, combo_plan, namer_inputs, namer_plan
 from actionwords.experiment.jobs import Jobs, resolve, worker_progress
@@ -30,6 +30,7 @@ from actionwords.localizer import error_breakdown
 from actionwords.namer import ActionNamer, naming_metrics
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
+from actionwords.verb_split import Learner
 from actionwords.world.env import ICubTableEnv
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from actionwords import dataset
 from actionwords.cacla import RETIRED_KEYS as CACLA_RETIRED_KEYS, RETIRED_WITH as CACLA_RETIRED_WITH
-from actionwords.cacla import Learner, load_learner
+from actionwords.verb_split import Learner, load_learner
 from actionwords.config import Config, from_dict
 from actionwords.experiment.folder import check_run_dir
 from actionwords.jsonio import read_json

@@ -20,7 +20,7 @@ import numpy as np
 
 from actionwords import dataset, report
 from actionwords.analysis.stats import training_summary
-from actionwords.cacla import Learner, make_learner, train, training_plan
+from actionwords.cacla import train, training_plan
 from actionwords.config import Config, from_dict
 from actionwords.experiment.commands import CommandWords, LocalizerTable, namer_inputs, namer_plan
 from actionwords.experiment.evaluate import measure, run_greedy
@@ -35,6 +35,7 @@ from actionwords.namer import ActionNamer
 from actionwords.progress import Progress
 from actionwords.seeding import component_rng
 from actionwords.stream import train_stream
+from actionwords.verb_split import Learner, make_learner
 from actionwords.world.env import ICubTableEnv
 from actionwords.world.env_config import action_block, obs_size
 
