@@ -239,6 +239,44 @@ def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
     assert seen != env.goal.target
 
 
+def test_the_stage_offset_input_is_the_fingertip_from_the_point_of_its_stage():
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_offset": True, "env.episode_steps": 100}).env)
+    assert env.blocks[-2:] == (("stage", 5), ("stage_offset", 3))
+    obs, _ = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
+    stages, w = env.goal.stages, env.world
+    seen = []
+    for _ in range(100):  # the arm held still: each stage is waited out
+        point = stages.points[stages.k] if stages.k < len(stages.points) else env.goal.position(env.snapshot())
+        np.testing.assert_allclose(obs[-3:], np.tanh((w.hand_position() - point) / 0.1))
+        seen.append(stages.name)
+        obs, *_ = env.step(np.zeros(4))
+    assert {"rise", "over", "behind", "low", "goal"} <= set(seen)  # every stage, the goal's point last
+
+
+def test_the_stage_offset_follows_the_object_the_target_code_points_at():
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_offset": True}).env)
+    told = {"action": "touch", "slot": "middle", "scene": env.vocab.scene_at(4)}
+    wrong, _ = env.reset(seed=2, options={**told, "target_code": np.array([0.1, 0.2, 0.7])})
+    right, _ = env.reset(seed=2, options={**told, "slot": "right"})
+    np.testing.assert_array_equal(wrong[-3:], right[-3:])  # the sub-goals of the right slot, not of the truth
+    truth, _ = env.reset(seed=2, options=told)
+    assert not np.allclose(truth[-3:], wrong[-3:])
+    env2 = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_offset": True}).env)
+    env.reset(seed=2, options={**told, "target_code": np.array([0.1, 0.2, 0.7])})
+    env2.reset(seed=2, options={**told, "slot": "right"})
+    a = np.array([0.3, -0.2, 0.1, 0.2])
+    for _ in range(25):  # the seen goal's stages advance as the arm moves, into the goal stage
+        wrong, *_ = env.step(a)
+        right, *_ = env2.step(a)
+        np.testing.assert_array_equal(wrong[-3:], right[-3:])
+    assert env2.goal.stages.name == "goal"
+
+
+def test_the_stage_offset_needs_stages():
+    with pytest.raises(ValueError, match="observe_stage_offset"):
+        with_overrides(Config(), {"env.observe_stage_offset": True, "env.stages": False}).env.validate()
+
+
 def test_the_stage_time_input_counts_the_steps_in_the_stage_against_its_patience():
     env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_time": True}).env)
     assert env.blocks[-2:] == (("stage", 5), ("stage_time", 1))

@@ -95,9 +95,11 @@ def _write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: 
 
 
 def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
-                       seen: int, snap: Snapshot) -> None:
+                       seen: int, snap: Snapshot, stage_offset: np.ndarray | None = None,
+                       seen_goal: Goal | None = None) -> None:
     """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
-    the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage."""
+    the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage, and the
+    fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``)."""
     if offset is not None:
         offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
     if stage is not None:
@@ -105,6 +107,21 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
         stage[goal.stages.kind] = 1.0
     if time is not None:
         time[0] = stage_time(goal.stages)
+    if stage_offset is not None:
+        stage_offset[:] = np.tanh((snap.hand - stage_point(seen_goal or goal, snap)) / STAGE_OFFSET_SCALE)
+
+
+#: the distance (m) at which a coordinate of the stage offset (``observe_stage_offset``) reads tanh(1) = 0.76
+STAGE_OFFSET_SCALE = 0.1
+
+
+def stage_point(goal: Goal, snap: Snapshot) -> np.ndarray:
+    """Where the fingertip is sent now: the point of the stage it is in, or once the stages are done (or without
+    them) the verb's goal point (``Goal.position``)."""
+    stages = goal.stages
+    if stages is not None and stages.k < len(stages.points):
+        return stages.points[stages.k]
+    return goal.position(snap)
 
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
@@ -161,6 +178,9 @@ class ICubTableEnv(gym.Env):
         self._obs_hand = self._block(self._obs, "hand")
         self._obs_stage = self._block(self._obs, "stage")
         self._obs_offset, self._obs_stage_time = self._block(self._obs, "offset"), self._block(self._obs, "stage_time")
+        self._obs_stage_offset = self._block(self._obs, "stage_offset")
+        self._seen_goal: Goal | None = None  # the staged goal of the object the code points at, where that is not
+        # the commanded one (observe_stage_offset: the actor sees the sub-goals of what it was told, never the truth)
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = float(np.radians(self.config.max_joint_delta_deg))
@@ -235,6 +255,8 @@ class ICubTableEnv(gym.Env):
         snap = self.snapshot()
         self._last_step = (snap, hand_before)
         d, terms = self._reward_terms(self.goal, self.memory, snap, hand_before)
+        if self._seen_goal is not None:
+            self._seen_goal.stages.advance(snap.hand)
         ok = self.is_success(snap)
         terminated = (ok and self.config.terminate_on_success and self.allow_termination
                       and self.vocab.actions[self.action_index] in self.config.terminate_actions)
@@ -296,7 +318,7 @@ class ICubTableEnv(gym.Env):
         _write_command_blocks(obs[self._slices["action"]], obs[self._slices["target"]], other.action_index,
                               self._target_block(one_hot(other.slot, self.vocab.n_slots)))
         _write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
-                           other.goal, other.goal.target, snap)
+                           other.goal, other.goal.target, snap, self._block(obs, "stage_offset"))
 
     def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
         """The view of ``obs``'s block ``name``, or None if the observation has no such block."""
@@ -332,6 +354,9 @@ class ICubTableEnv(gym.Env):
         self.goal, self.memory, _ = self._command_state(self.action_index, self.slot)
         w = self.world  # the object the code points at, whose offset the actor sees (observe_offset)
         self._seen_target = w.shapes.index(w.shape_in_slot(int(np.argmax(target_code))))
+        seen_slot = int(np.argmax(target_code))
+        self._seen_goal = (self._command_state(self.action_index, seen_slot)[0]
+                           if self._obs_stage_offset is not None and seen_slot != self.slot else None)
         self._last_step = None  # (snapshot, hand before) of the last step of this command (other_step)
 
     def _command_state(self, action_index: int, slot: int) -> tuple[Goal, EpisodeMemory, Snapshot]:
@@ -432,7 +457,8 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
-        _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap)
+        _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
+                           self._obs_stage_offset, self._seen_goal)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:

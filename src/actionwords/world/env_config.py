@@ -25,6 +25,9 @@ TARGET_BLOCK = ("offset", 3)
 #: with ``stages`` and ``observe_stage_time``: the steps spent in the current stage, as a share of its patience (at
 #: most 1)
 STAGE_TIME_BLOCK = ("stage_time", 1)
+#: with ``stages`` and ``observe_stage_offset``: the fingertip's position relative to the current stage's point (in
+#: the goal stage, the verb's goal point now), each coordinate as tanh(offset / 10 cm)
+STAGE_OFFSET_BLOCK = ("stage_offset", 3)
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -33,7 +36,8 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     blocks = (("arm", N_JOINTS), ("touch", 1), ("action", vocab.n_actions), ("target", n_target))
     return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_offset else ())
             + ((STAGE_BLOCK,) if config.stages else ())
-            + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ()))
+            + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ())
+            + ((STAGE_OFFSET_BLOCK,) if config.stages and config.observe_stage_offset else ()))
 
 
 def action_block(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[int, int]:
@@ -79,6 +83,9 @@ class EnvConfig:
     # target code points at (3 more)
     observe_stage_time: bool = False  # with stages: add the steps spent in the stage, as a share of its patience
     # (in the goal stage, which has no patience, it goes on to 1)
+    observe_stage_offset: bool = False  # with stages: add the fingertip's position relative to the point of the
+    # stage it is in (in the goal stage, the verb's goal point now), 3 more: the sub-goal as the eye would see it,
+    # for the object the target code points at
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
@@ -118,6 +125,8 @@ class EnvConfig:
             raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
         if self.observe_stage_time and not self.stages:
             raise ValueError("env.observe_stage_time reads the stage the command is in: it needs env.stages = true")
+        if self.observe_stage_offset and not self.stages:
+            raise ValueError("env.observe_stage_offset reads the stage the command is in: it needs env.stages = true")
         if not set(self.terminate_actions) <= set(registered()):
             raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
                              f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")
