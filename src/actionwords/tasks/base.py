@@ -178,6 +178,14 @@ class Goal:
             return p
         return self.point
 
+    def sent_to(self, snap: Snapshot) -> np.ndarray:
+        """Where the fingertip is sent now: the point of the stage it is in, or once the stages are done (or
+        without them) the verb's goal point (``position``)."""
+        stages = self.stages
+        if stages is not None and stages.k < len(stages.points):
+            return stages.points[stages.k]
+        return self.position(snap)
+
     @classmethod
     def make(cls, action: str, target: int, target_top: np.ndarray, target_centre: np.ndarray,
              config: "RewardConfig", shoulder: np.ndarray | None = None) -> "Goal":

@@ -76,6 +76,7 @@ from actionwords.tasks.base import Stages
 from actionwords.world.env_config import (  # noqa: F401 - also read from here (tests, benchmarks)
     INIT_REGIONS,
     N_JOINTS,
+    STAGE_OFFSET_SCALE,
     EnvConfig,
     obs_size,
     observation_blocks,
@@ -108,20 +109,7 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
     if time is not None:
         time[0] = stage_time(goal.stages)
     if stage_offset is not None:
-        stage_offset[:] = np.tanh((snap.hand - stage_point(seen_goal or goal, snap)) / STAGE_OFFSET_SCALE)
-
-
-#: the distance (m) at which a coordinate of the stage offset (``observe_stage_offset``) reads tanh(1) = 0.76
-STAGE_OFFSET_SCALE = 0.1
-
-
-def stage_point(goal: Goal, snap: Snapshot) -> np.ndarray:
-    """Where the fingertip is sent now: the point of the stage it is in, or once the stages are done (or without
-    them) the verb's goal point (``Goal.position``)."""
-    stages = goal.stages
-    if stages is not None and stages.k < len(stages.points):
-        return stages.points[stages.k]
-    return goal.position(snap)
+        stage_offset[:] = np.tanh((snap.hand - (seen_goal or goal).sent_to(snap)) / STAGE_OFFSET_SCALE)
 
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step

@@ -28,6 +28,8 @@ STAGE_TIME_BLOCK = ("stage_time", 1)
 #: with ``stages`` and ``observe_stage_offset``: the fingertip's position relative to the current stage's point (in
 #: the goal stage, the verb's goal point now), each coordinate as tanh(offset / 10 cm)
 STAGE_OFFSET_BLOCK = ("stage_offset", 3)
+#: the distance (m) at which a coordinate of the stage offset reads tanh(1) = 0.76
+STAGE_OFFSET_SCALE = 0.1
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
