@@ -26,10 +26,8 @@ TARGET_BLOCK = ("offset", 3)
 #: most 1)
 STAGE_TIME_BLOCK = ("stage_time", 1)
 #: with ``stages`` and ``observe_stage_offset``: the fingertip's position relative to the current stage's point (in
-#: the goal stage, the verb's goal point now), each coordinate as tanh(offset / 10 cm)
+#: the goal stage, the verb's goal point now), each coordinate as tanh(offset / ``stage_offset_scale``)
 STAGE_OFFSET_BLOCK = ("stage_offset", 3)
-#: the distance (m) at which a coordinate of the stage offset reads tanh(1) = 0.76
-STAGE_OFFSET_SCALE = 0.1
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -88,6 +86,7 @@ class EnvConfig:
     observe_stage_offset: bool = False  # with stages: add the fingertip's position relative to the point of the
     # stage it is in (in the goal stage, the verb's goal point now), 3 more: the sub-goal as the eye would see it,
     # for the object the target code points at
+    stage_offset_scale: float = 0.1  # m: each coordinate of the stage offset is tanh(offset / this)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
@@ -127,6 +126,8 @@ class EnvConfig:
             raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
         if self.observe_stage_time and not self.stages:
             raise ValueError("env.observe_stage_time reads the stage the command is in: it needs env.stages = true")
+        if not (is_real(self.stage_offset_scale) and self.stage_offset_scale > 0):
+            raise ValueError(f"env.stage_offset_scale must be a distance > 0 (m), got {self.stage_offset_scale!r}")
         if self.observe_stage_offset and not self.stages:
             raise ValueError("env.observe_stage_offset reads the stage the command is in: it needs env.stages = true")
         if not set(self.terminate_actions) <= set(registered()):
