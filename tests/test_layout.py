@@ -116,7 +116,7 @@ def test_every_size_follows_the_table():
 
     env = ICubTableEnv(cfg.env, vocab=v)
     obs, info = env.reset(seed=0, options={"action": "pull", "slot": "right"})
-    assert obs.shape == (4 + 1 + 4 + 4 + 5,) and info["slot"] == 3  # joints, touch, verbs, slots, stage
+    assert obs.shape == (4 + 1 + 4 + 4 + 5 + 3,) and info["slot"] == 3  # joints, touch, verbs, slots, stage, offset
     assert len(env.object_names()) == 4
     env.close()
 
@@ -232,7 +232,7 @@ def test_a_four_verb_four_slot_world_trains_acts_and_reports(tmp_path, capsys):
     assert loc["n_train"] + loc["n_test"] == 16 * 8 and set(loc["test_errors"]["by_word"]) >= {"yellow", "capsule"}
     assert len(metrics["generalisation"]["heldout"]["pairs"]) == 4
     with np.load(out / "actor_critic.npz") as z:
-        assert list(z["shape"]) == [18, 4]  # 4 joints + touch + 4 verbs + 4 slots + 5 stages
+        assert list(z["shape"]) == [21, 4]  # 4 joints + touch + 4 verbs + 4 slots + 5 stages + 3 offset
     with np.load(out / "localizer.npz") as z:
         assert z["W1"].shape == (1224, 50) and z["W2"].shape == (50, 4)
     assert "action success: midleft slot" in (out / "report.html").read_text()

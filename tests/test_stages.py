@@ -98,9 +98,9 @@ def test_a_slide_comes_down_behind_the_target_on_the_side_it_moves_from(action, 
 
 def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():
     env = ICubTableEnv()  # staged goals are the default
-    assert env.observation_space.shape == (16,) and env.blocks[-1] == ("stage", 5)
+    assert env.observation_space.shape == (19,) and env.blocks[-2:] == (("stage", 5), ("stage_offset", 3))
     obs, info = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
-    assert obs[11:].sum() == 1.0 and STAGE_KINDS[int(np.argmax(obs[11:]))] == info["stage"] == "rise"
+    assert obs[11:16].sum() == 1.0 and STAGE_KINDS[int(np.argmax(obs[11:16]))] == info["stage"] == "rise"
     first = env.goal.stages.k
     patience = env.config.reward.stage_patience
     for step in range(patience):  # the arm held still: the stage ends by patience, on its last step
@@ -151,7 +151,7 @@ def test_a_stage_reached_ends_and_a_changed_command_lays_out_its_own():
     kinds = [STAGE_KINDS[k] for k in env.goal.stages.kinds]
     assert kinds[-3:] == ["over", "behind", "low"]
     obs = env.observe()
-    assert obs[11 + env.goal.stages.kind] == 1.0 and obs[11:].sum() == 1.0
+    assert obs[11 + env.goal.stages.kind] == 1.0 and obs[11:16].sum() == 1.0
 
 
 def test_a_run_folder_from_before_staged_goals_evaluates_to_its_own_metrics(tmp_path):
@@ -225,13 +225,13 @@ def test_a_rise_that_asks_only_for_its_height_ends_at_that_height_wherever_the_f
 
 def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
     env = ICubTableEnv(with_overrides(Config(), {"env.observe_offset": True}).env)
-    assert [name for name, _ in env.blocks] == ["arm", "touch", "action", "target", "offset", "stage"]
+    assert [name for name, _ in env.blocks] == ["arm", "touch", "action", "target", "offset", "stage", "stage_offset"]
     obs, _ = env.reset(seed=2, options={"action": "push", "slot": "middle"})
     offset = obs[11:14]
     w = env.world
     expected = np.clip((w.hand_position() - w.object_positions()[env.goal.target]) / 0.25, -1.0, 1.0)
     np.testing.assert_allclose(offset, expected)
-    assert obs.shape == (19,) and np.count_nonzero(offset) == 3
+    assert obs.shape == (22,) and np.count_nonzero(offset) == 3
     # a localizer that points elsewhere: the offset is that of the object it points at, as the eye would see it
     obs, _ = env.reset(seed=2, options={"action": "push", "slot": "middle", "target_code": np.array([0.1, 0.2, 0.7])})
     seen = w.shapes.index(w.shape_in_slot(2))
@@ -240,7 +240,7 @@ def test_the_target_offset_input_is_the_fingertip_from_the_targets_centre_now():
 
 
 def test_the_stage_offset_input_is_the_fingertip_from_the_point_of_its_stage():
-    env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_offset": True, "env.episode_steps": 100}).env)
+    env = ICubTableEnv(with_overrides(Config(), {"env.episode_steps": 100}).env)
     assert env.blocks[-2:] == (("stage", 5), ("stage_offset", 3))
     obs, _ = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
     stages, w = env.goal.stages, env.world
@@ -254,14 +254,14 @@ def test_the_stage_offset_input_is_the_fingertip_from_the_point_of_its_stage():
 
 
 def test_the_stage_offset_follows_the_object_the_target_code_points_at():
-    env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_offset": True}).env)
+    env = ICubTableEnv(Config().env)
     told = {"action": "touch", "slot": "middle", "scene": env.vocab.scene_at(4)}
     wrong, _ = env.reset(seed=2, options={**told, "target_code": np.array([0.1, 0.2, 0.7])})
     right, _ = env.reset(seed=2, options={**told, "slot": "right"})
     np.testing.assert_array_equal(wrong[-3:], right[-3:])  # the sub-goals of the right slot, not of the truth
     truth, _ = env.reset(seed=2, options=told)
     assert not np.allclose(truth[-3:], wrong[-3:])
-    env2 = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_offset": True}).env)
+    env2 = ICubTableEnv(Config().env)
     env.reset(seed=2, options={**told, "target_code": np.array([0.1, 0.2, 0.7])})
     env2.reset(seed=2, options={**told, "slot": "right"})
     a = np.array([0.3, -0.2, 0.1, 0.2])
@@ -272,16 +272,19 @@ def test_the_stage_offset_follows_the_object_the_target_code_points_at():
     assert env2.goal.stages.name == "goal"
 
 
-def test_the_stage_offset_needs_stages():
-    with pytest.raises(ValueError, match="observe_stage_offset"):
-        with_overrides(Config(), {"env.observe_stage_offset": True, "env.stages": False}).env.validate()
+def test_without_stages_there_is_no_stage_offset_and_the_observation_is_the_papers():
+    env = ICubTableEnv(with_overrides(Config(), {"env.stages": False}).env)
+    assert env.config.observe_stage_offset  # the default, which needs a stage to read
+    assert [name for name, _ in env.blocks] == ["arm", "touch", "action", "target"]
+    assert env.observation_space.shape == (11,)
 
 
 def test_the_stage_time_input_counts_the_steps_in_the_stage_against_its_patience():
     env = ICubTableEnv(with_overrides(Config(), {"env.observe_stage_time": True}).env)
-    assert env.blocks[-2:] == (("stage", 5), ("stage_time", 1))
+    assert env.blocks[-3:] == (("stage", 5), ("stage_time", 1), ("stage_offset", 3))
     obs, _ = env.reset(seed=3, options={"action": "push", "slot": "left", "arm": "rest"})
-    assert obs[-1] == 0.0
+    at = env._slices["stage_time"].start
+    assert obs[at] == 0.0
     for step in range(1, 6):
         obs, *_ = env.step(np.zeros(4))
-        assert obs[-1] == pytest.approx(step / env.config.reward.stage_patience)
+        assert obs[at] == pytest.approx(step / env.config.reward.stage_patience)

@@ -108,10 +108,11 @@ def test_a_fourth_verb_gets_its_share_and_its_observation_unit(tmp_path):
     config = load_config(toy_config(tmp_path))
     assert config.vocabulary.actions == tuple(FOUR)
     assert config.cacla.action_shares == (1.0,) * 4
-    assert obs_size(config.env, config.vocabulary) == 12 + 5  # the paper's blocks with a fourth verb, the stage
+    assert obs_size(config.env, config.vocabulary) == 12 + 5 + 3  # the paper's blocks with a fourth verb, the stage
+    # and the stage offset
     env = ICubTableEnv(config.env, vocab=config.vocabulary)
     obs, info = env.reset(seed=0, options={"action": "wave", "slot": "middle"})
-    assert obs.shape == (17,) and info["action"] == "wave"
+    assert obs.shape == (20,) and info["action"] == "wave"
     assert list(obs[env._slices["action"]]) == [0.0, 0.0, 0.0, 1.0]
     *_, info = env.step(np.zeros(env.action_space.shape))
     assert "reward_contact" in info

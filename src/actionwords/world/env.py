@@ -96,7 +96,7 @@ def _write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: 
 
 def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
                        seen: int, snap: Snapshot, stage_offset: np.ndarray | None = None,
-                       seen_goal: Goal | None = None, scale: float = 0.1) -> None:
+                       seen_goal: Goal | None = None, scales: tuple[float, ...] = (0.1,)) -> None:
     """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
     the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage, and the
     fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``)."""
@@ -108,7 +108,9 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
     if time is not None:
         time[0] = stage_time(goal.stages)
     if stage_offset is not None:
-        stage_offset[:] = np.tanh((snap.hand - (seen_goal or goal).sent_to(snap)) / scale)
+        offset = snap.hand - (seen_goal or goal).sent_to(snap)
+        for i, scale in enumerate(scales):
+            stage_offset[3 * i:3 * i + 3] = np.tanh(offset / scale)
 
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
@@ -306,7 +308,7 @@ class ICubTableEnv(gym.Env):
                               self._target_block(one_hot(other.slot, self.vocab.n_slots)))
         _write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
                            other.goal, other.goal.target, snap, self._block(obs, "stage_offset"),
-                           scale=self.config.stage_offset_scale)
+                           scales=self.config.stage_offset_scales)
 
     def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
         """The view of ``obs``'s block ``name``, or None if the observation has no such block."""
@@ -446,7 +448,7 @@ class ICubTableEnv(gym.Env):
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
         _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
-                           self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scale)
+                           self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scales)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:

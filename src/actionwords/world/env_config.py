@@ -26,8 +26,9 @@ TARGET_BLOCK = ("offset", 3)
 #: most 1)
 STAGE_TIME_BLOCK = ("stage_time", 1)
 #: with ``stages`` and ``observe_stage_offset``: the fingertip's position relative to the current stage's point (in
-#: the goal stage, the verb's goal point now), each coordinate as tanh(offset / ``stage_offset_scale``)
-STAGE_OFFSET_BLOCK = ("stage_offset", 3)
+#: the goal stage, the verb's goal point now), each coordinate as tanh(offset / scale), 3 values for each of the
+#: ``stage_offset_scales``
+STAGE_OFFSET = "stage_offset"
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -37,7 +38,8 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
     return (blocks + ((HAND_BLOCK,) if config.observe_hand else ()) + ((TARGET_BLOCK,) if config.observe_offset else ())
             + ((STAGE_BLOCK,) if config.stages else ())
             + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ())
-            + ((STAGE_OFFSET_BLOCK,) if config.stages and config.observe_stage_offset else ()))
+            + (((STAGE_OFFSET, 3 * len(config.stage_offset_scales)),) if config.stages and config.observe_stage_offset
+               else ()))
 
 
 def action_block(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[int, int]:
@@ -83,10 +85,11 @@ class EnvConfig:
     # target code points at (3 more)
     observe_stage_time: bool = False  # with stages: add the steps spent in the stage, as a share of its patience
     # (in the goal stage, which has no patience, it goes on to 1)
-    observe_stage_offset: bool = False  # with stages: add the fingertip's position relative to the point of the
-    # stage it is in (in the goal stage, the verb's goal point now), 3 more: the sub-goal as the eye would see it,
-    # for the object the target code points at
-    stage_offset_scale: float = 0.1  # m: each coordinate of the stage offset is tanh(offset / this)
+    observe_stage_offset: bool = True  # with stages: add the fingertip's position relative to the point of the
+    # stage it is in (in the goal stage, the verb's goal point now), 3 more: where the fingertip is sent, for the
+    # object the target code points at (without stages there is no stage, and no such input)
+    stage_offset_scales: tuple[float, ...] = (0.1,)  # m: each coordinate of the stage offset is tanh(offset /
+    # scale), for each of these scales (3 inputs each)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
@@ -126,10 +129,9 @@ class EnvConfig:
             raise ValueError("env.init_low_deg must be <= env.init_high_deg, joint by joint")
         if self.observe_stage_time and not self.stages:
             raise ValueError("env.observe_stage_time reads the stage the command is in: it needs env.stages = true")
-        if not (is_real(self.stage_offset_scale) and self.stage_offset_scale > 0):
-            raise ValueError(f"env.stage_offset_scale must be a distance > 0 (m), got {self.stage_offset_scale!r}")
-        if self.observe_stage_offset and not self.stages:
-            raise ValueError("env.observe_stage_offset reads the stage the command is in: it needs env.stages = true")
+        scales = self.stage_offset_scales
+        if isinstance(scales, (str, bytes)) or not scales or not all(is_real(x) and x > 0 for x in scales):
+            raise ValueError(f"env.stage_offset_scales must be a list of distances > 0 (m), got {scales!r}")
         if not set(self.terminate_actions) <= set(registered()):
             raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
                              f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")
