@@ -382,19 +382,22 @@ def stream_eval_sizes(per_pair: int) -> dict:
     return {"chains": per_pair, "rest": max(1, math.ceil(per_pair / 4)), "switches": max(1, math.ceil(per_pair / 2))}
 
 
-#: ``--stages``: the stream's env with the default's staged goals (16 inputs) instead of the paper's 11 inputs
-STREAM = {"stages": False}
+#: ``--stages``: the stream's env with staged goals (16 inputs) instead of the paper's 11 inputs; ``--stage-offset``
+#: also the stage offset, as the default (19 inputs)
+STREAM = {"stages": False, "stage_offset": False}
 
 
 def stream_env():
     """The stream's env, ``Config().env`` with the paper's 11 inputs and single goal (``stages`` off, as the stored
-    runs of ``stream-baselines/`` were measured; with ``--stages`` the default's staged goals): 60-step windows
+    runs of ``stream-baselines/`` were measured; with ``--stages`` staged goals, as the runs of
+    ``stream-baselines-staged/``, with ``--stage-offset`` the default's stage offset too): 60-step windows
     judged at their end, never terminated at success, first postures from the whole workspace."""
     from actionwords.config import Config
     from actionwords.world.env import ICubTableEnv
 
     env = Config().env
     env.stages = STREAM["stages"]
+    env.observe_stage_offset = STREAM["stage_offset"]
     return ICubTableEnv(env)
 
 
@@ -659,7 +662,7 @@ def run_stream(args, sb3_overrides: dict | None = None) -> dict:
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     final = ck.curve[-1]
     return {
-        "algo": args.algo, "seed": args.seed, "task": "stream", "stages": STREAM["stages"],
+        "algo": args.algo, "seed": args.seed, "task": "stream", "stages": STREAM["stages"], "stage_offset": STREAM["stage_offset"],
         "planned_steps": args.steps, "env_steps": total,
         **{k: v for k, v in counts.items()},
         "eval_every": args.eval_every, "eval_per_pair": per_pair, "eval_sizes": stream_eval_sizes(per_pair),
@@ -934,8 +937,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="fixed40: 40 steps, judged at the last (the stored baselines); default: today's task; "
                         "stream: the command-stream protocol (actionwords.stream)")
     p.add_argument("--stages", action="store_true",
-                   help="--task stream: the default's staged goals (16 inputs); without it the paper's 11 inputs "
-                        "and single goals, as the runs of benchmarks/results/stream-baselines/")
+                   help="--task stream: staged goals without the stage offset (16 inputs, as the runs of "
+                        "benchmarks/results/stream-baselines-staged/); without it the paper's 11 inputs and single "
+                        "goals, as the runs of benchmarks/results/stream-baselines/")
+    p.add_argument("--stage-offset", action="store_true",
+                   help="with --stages: the default's stage offset too (19 inputs)")
     p.add_argument("--out", help="result JSON file")
     p.add_argument("--report", nargs="+", metavar="FILE", help="print the table of these result files (and plot)")
     p.add_argument("--png", help="with --report: write the success-vs-steps plot here")
@@ -964,6 +970,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.stages and args.task != "stream":
         p.error("--stages goes with --task stream")
     STREAM["stages"] = bool(args.stages)
+    STREAM["stage_offset"] = bool(args.stage_offset)
+    if args.stage_offset and not args.stages:
+        p.error("--stage-offset needs --stages")
     if args.algo != "cacla":
         try:
             import stable_baselines3  # noqa: F401

@@ -10,7 +10,7 @@ config files and error messages::
     [env.reward]   rewards.RewardConfig        (reward constants and success criteria)
     [vision]       vision.VisionConfig         (edge filter)
     [localizer]    localizer.LocalizerConfig   (TL: 1215-50-3, 600 epochs)
-    [cacla]        cacla.CaclaConfig           (AL: actor 16-40-4, critic 16-20-1, budget)
+    [cacla]        cacla.CaclaConfig           (AL: actor 19-40-4, critic 19-20-1, budget)
     [namer]        namer.NamerConfig           (echo-state namer: 50 linear units)
     [protocol]     stream.ProtocolConfig       (how commands are given and judged: a stream or first success)
     [experiment]   ExperimentConfig            (below: evaluation budgets, which experiments run)
