@@ -186,6 +186,14 @@ class Goal:
             return stages.points[stages.k]
         return self.position(snap)
 
+    def offset_from_sent(self, snap: Snapshot, shaped: bool = False) -> np.ndarray:
+        """The fingertip minus where it is sent now (``sent_to``); ``shaped``: in the goal stage as the verb's
+        distance sees it (through point's and touch's funnel, ``Task.offset``)."""
+        diff = snap.hand - self.sent_to(snap)
+        if shaped and (self.stages is None or self.stages.k >= len(self.stages.points)):
+            diff = get_task(self.action).offset(diff, self)
+        return diff
+
     @classmethod
     def make(cls, action: str, target: int, target_top: np.ndarray, target_centre: np.ndarray,
              config: "RewardConfig", shoulder: np.ndarray | None = None) -> "Goal":

@@ -96,7 +96,8 @@ def _write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: 
 
 def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
                        seen: int, snap: Snapshot, stage_offset: np.ndarray | None = None,
-                       seen_goal: Goal | None = None, scales: tuple[float, ...] = (0.1,)) -> None:
+                       seen_goal: Goal | None = None, scales: tuple[float, ...] = (0.1,),
+                       shaped: bool = False) -> None:
     """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
     the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage, and the
     fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``)."""
@@ -108,7 +109,7 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
     if time is not None:
         time[0] = stage_time(goal.stages)
     if stage_offset is not None:
-        offset = snap.hand - (seen_goal or goal).sent_to(snap)
+        offset = (seen_goal or goal).offset_from_sent(snap, shaped)
         for i, scale in enumerate(scales):
             stage_offset[3 * i:3 * i + 3] = np.tanh(offset / scale)
 
@@ -308,7 +309,7 @@ class ICubTableEnv(gym.Env):
                               self._target_block(one_hot(other.slot, self.vocab.n_slots)))
         _write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
                            other.goal, other.goal.target, snap, self._block(obs, "stage_offset"),
-                           scales=self.config.stage_offset_scales)
+                           scales=self.config.stage_offset_scales, shaped=self.config.stage_offset_shaped)
 
     def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
         """The view of ``obs``'s block ``name``, or None if the observation has no such block."""
@@ -448,7 +449,8 @@ class ICubTableEnv(gym.Env):
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
         _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
-                           self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scales)
+                           self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scales,
+                           self.config.stage_offset_shaped)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:

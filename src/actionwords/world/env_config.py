@@ -90,6 +90,8 @@ class EnvConfig:
     # object the target code points at (without stages there is no stage, and no such input)
     stage_offset_scales: tuple[float, ...] = (0.1,)  # m: each coordinate of the stage offset is tanh(offset /
     # scale), for each of these scales (3 inputs each)
+    stage_offset_shaped: bool = False  # in the goal stage the offset as the verb's distance sees it: through point's
+    # and touch's funnel, which lifts the goal as the hand is farther from it horizontally (off: the goal point)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
     # way to the verb's goal (rise, over the target, for push and pull behind and low behind it;
     # ``tasks.base.Stages``, ``reward.stage_*``), and the stage it is in is 5 more inputs (one-hot); off: the
