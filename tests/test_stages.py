@@ -253,6 +253,24 @@ def test_the_stage_offset_input_is_the_fingertip_from_the_point_of_its_stage():
     assert {"rise", "over", "behind", "low", "goal"} <= set(seen)  # every stage, the goal's point last
 
 
+def test_a_shaped_stage_offset_sees_the_goal_through_the_funnel():
+    plain = ICubTableEnv(Config().env)
+    shaped = ICubTableEnv(with_overrides(Config(), {"env.stage_offset_shaped": True}).env)
+    obs = {}
+    for name, env in (("plain", plain), ("shaped", shaped)):
+        env.reset(seed=2, options={"action": "touch", "slot": "right", "arm": "rest"})
+        before = env.observe()[-3:]
+        env.goal.stages.k = len(env.goal.stages.points)  # the goal stage
+        obs[name] = (before, env.observe()[-3:])
+    np.testing.assert_array_equal(obs["plain"][0], obs["shaped"][0])  # before the goal stage: the same
+    hand, goal = plain.world.hand_position(), plain.goal
+    diff = hand - goal.point
+    lift = goal.cone * (math.hypot(diff[0], diff[1]) - goal.cone_radius)
+    assert lift > 0.05  # the hand starts far from the target: the funnel lifts the goal
+    np.testing.assert_allclose(obs["plain"][1], np.tanh(diff / 0.1))
+    np.testing.assert_allclose(obs["shaped"][1], np.tanh((diff - [0.0, 0.0, lift]) / 0.1))
+
+
 def test_the_stage_offset_follows_the_object_the_target_code_points_at():
     env = ICubTableEnv(Config().env)
     told = {"action": "touch", "slot": "middle", "scene": env.vocab.scene_at(4)}
