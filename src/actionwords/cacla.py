@@ -2,7 +2,7 @@
 
 Two small MLPs with tanh hidden units read the same inputs, the paper's 11
 s = [4 arm angles in [-1,1], touch, action one-hot (3 verbs), target slot one-hot (3)] and, with staged goals (the
-env's default), the stage one-hot (5 more):
+env's default), the stage one-hot (5 more) and the fingertip relative to the stage's point (3 more):
 
 - the actor  A(s) = tanh(W2 tanh(W1 s + b1) + b2)   (19-40-4; the paper's 11-40-4), the joint change in [-1, 1]^4
 - the critic V(s) = w2 . tanh(U1 s + c1) + c2       (19-20-1; the paper's 11-20-1), the value of the state

@@ -344,8 +344,8 @@ class ICubTableEnv(gym.Env):
         self.world.mark_start()
         self.goal, self.memory, _ = self._command_state(self.action_index, self.slot)
         w = self.world  # the object the code points at, whose offset the actor sees (observe_offset)
-        self._seen_target = w.shapes.index(w.shape_in_slot(int(np.argmax(target_code))))
         seen_slot = int(np.argmax(target_code))
+        self._seen_target = w.shapes.index(w.shape_in_slot(seen_slot))
         self._seen_goal = (self._command_state(self.action_index, seen_slot)[0]
                            if self._obs_stage_offset is not None and seen_slot != self.slot else None)
         self._last_step = None  # (snapshot, hand before) of the last step of this command (other_step)
