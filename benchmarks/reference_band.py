@@ -22,10 +22,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: protocol -> (the documented sweep, the config file its seeds were trained with; None: the defaults)
 SOURCES = {"first_success": ("docs/results/sweep30-defaults.json", "configs/first_success.toml"),
-           "stream": ("docs/results/sweep10-staged.json", None)}
+           "stream": ("docs/results/sweep10-stage-offset.json", None)}
+#: the command that makes a sweep today, where the one it was made with reads otherwise (the stream's sweep ran the
+#: stage offset as a config file before it became the default: the same settings)
+COMMANDS = {"stream": "actionwords sweep --seeds 10 --jobs 2 (made at commit c3c6b34 as --config "
+                      "configs/stage_offset.toml, the settings of today's defaults)"}
 
 
-def band(summary: dict, config: dict, source: str, config_file: str | None) -> dict:
+def band(summary: dict, config: dict, source: str, config_file: str | None, command: str | None = None) -> dict:
     metrics = {}
     for key, m in summary["metrics"].items():
         values = [v for v in m.get("values", []) if v is not None]
@@ -35,7 +39,7 @@ def band(summary: dict, config: dict, source: str, config_file: str | None) -> d
                         "n": len(values)}
     return {
         "source": source,
-        "command": summary.get("command"),
+        "command": command or summary.get("command"),
         "config_file": config_file,
         "seeds": summary.get("seeds"),
         "metrics": metrics,
@@ -56,7 +60,7 @@ def main(argv=None) -> int:
         config.pop("seed", None)
         if config["protocol"]["name"] != protocol:
             raise SystemExit(f"error: {config_file} is not of protocol {protocol!r}")
-        bands[protocol] = band(summary, config, source, config_file)
+        bands[protocol] = band(summary, config, source, config_file, COMMANDS.get(protocol))
     doc = {"about": "per protocol: the mean, the 95% confidence interval of the mean and the range over the seeds of "
                     "a documented sweep (benchmarks/reference_band.py writes this file)",
            "protocols": bands}
