@@ -943,6 +943,9 @@ def stages_ablated(env, part: str) -> None:
         raise ValueError("--stages-without needs staged goals: add env.stages=true")
     if part not in ("input", "reward"):
         raise ValueError(f"--stages-without: expected input or reward, got {part!r}")
+    if env.config.observe_stage_offset:
+        raise ValueError("--stages-without takes apart staged goals as they were before the stage offset: add "
+                         "env.observe_stage_offset=false")
     env._obs_stage = None  # _observe no longer writes the stage block
     if part == "input":
         return

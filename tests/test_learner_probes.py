@@ -548,7 +548,9 @@ def test_a_stage_ablation_takes_out_only_its_half(part):
     from actionwords.tasks import get_task
     from actionwords.world.env import ICubTableEnv
 
-    cfg = with_overrides(Config(), {"env.stages": True}).env
+    with pytest.raises(ValueError, match="observe_stage_offset"):
+        stages_ablated(ICubTableEnv(Config().env), part)  # the probes ran before the stage offset
+    cfg = with_overrides(Config(), {"env.stages": True, "env.observe_stage_offset": False}).env
     full, cut = ICubTableEnv(cfg), ICubTableEnv(cfg)
     stages_ablated(cut, part)
     options = {"action": "push", "slot": "middle", "arm": "rest"}

@@ -135,6 +135,28 @@ def test_a_run_from_before_staged_goals_loads_with_the_papers_inputs(tmp_path):
     assert load_config_file(tmp_path / "config.json").env.stages is True
 
 
+def test_a_run_from_before_the_stage_offset_loads_without_it(tmp_path):
+    import json
+
+    from actionwords.experiment.runs import load_config_file
+
+    values = json.loads(Config().to_json())
+    del values["env"]["observe_stage_offset"]  # written before the stage offset existed
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    old = load_config_file(tmp_path / "config.json")
+    assert old.env.observe_stage_offset is False and ICubTableEnv(old.env).observation_space.shape == (16,)
+    (tmp_path / "config.json").write_text(Config().to_json())
+    assert ICubTableEnv(load_config_file(tmp_path / "config.json").env).observation_space.shape == (19,)
+
+
+def test_two_offset_scales_give_two_blocks_of_three():
+    env = ICubTableEnv(with_overrides(Config(), {"env.stage_offset_scales": [0.1, 0.03]}).env)
+    assert env.blocks[-1] == ("stage_offset", 6) and env.observation_space.shape == (22,)
+    obs, _ = env.reset(seed=1, options={"action": "point", "slot": "left"})
+    diff = env.world.hand_position() - env.goal.sent_to(env.snapshot())
+    np.testing.assert_allclose(obs[-6:], np.concatenate([np.tanh(diff / 0.1), np.tanh(diff / 0.03)]))
+
+
 def test_a_stage_reached_ends_and_a_changed_command_lays_out_its_own():
     env = ICubTableEnv()
     env.reset(seed=5, options={"action": "touch", "slot": "middle", "arm": "rest"})

@@ -191,7 +191,8 @@ def test_a_run_learns_and_names_a_verb_added_at_run_time(tmp_path, capsys, monke
     assert "wave left" in metrics["generalisation"]["heldout"]["pairs"]  # seed 0: the a-th verb at slot a mod 3
     assert any(k.startswith("wave ") for k in metrics["action"]["by_pair"])
     with np.load(out / "actor_critic.npz") as z:
-        assert list(z["shape"]) == [17, 4] and z["actor_W1"].shape[1] == 17  # 12 with a fourth verb, + the stage
+        assert list(z["shape"]) == [20, 4] and z["actor_W1"].shape[1] == 20  # 12 with a fourth verb, + the stage (5)
+        # and the stage offset (3)
     namer = ActionNamer.load(out / "namer.npz")
     assert namer.vocab.actions == tuple(FOUR) and namer.n_outputs == 10 and namer.Wout.shape[0] == 10
     assert json.loads((out / "config.json").read_text())["world"]["actions"] == FOUR

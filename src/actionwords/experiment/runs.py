@@ -106,7 +106,9 @@ LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    (("env", "reward", "touch_clearance"), 0.005),
                    (("experiment", "heldout_rotation"), False),
                    # runs from before staged goals: the paper's 11 inputs and single goals
-                   (("env", "stages"), False))
+                   (("env", "stages"), False),
+                   # runs from before the stage offset: staged goals, 16 inputs
+                   (("env", "observe_stage_offset"), False))
 
 #: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
 RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,

@@ -1,12 +1,13 @@
 """The Gymnasium environment ``actionwords/ICubTable-v0``.
 
-Observation (16 values with the paper's three verbs; the first 11 are the paper's actor input)::
+Observation (19 values with the paper's three verbs; the first 11 are the paper's actor input)::
 
     [ 4 arm angles scaled to [-1, 1] | touch 0/1 | action one-hot (a unit per verb) | target slot one-hot (a unit per slot)
-      | stage one-hot (5: rise, over, behind, low, goal) ]
+      | stage one-hot (5: rise, over, behind, low, goal) | stage offset (3: tanh of the fingertip minus its stage's point,
+      over 10 cm) ]
 
-The stage block comes with staged goals (``stages``, the default; ``tasks.base.Stages``); without them the
-observation is the paper's 11 values.
+The stage blocks come with staged goals (``stages``, the default; ``tasks.base.Stages``; the offset with
+``observe_stage_offset``, the default); without them the observation is the paper's 11 values.
 
 The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
 ``world.actions``; the paper's point, touch and push by default), each acted
@@ -109,9 +110,9 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
     if time is not None:
         time[0] = stage_time(goal.stages)
     if stage_offset is not None:
-        offset = (seen_goal or goal).offset_from_sent(snap, shaped)
+        diff = (seen_goal or goal).offset_from_sent(snap, shaped)
         for i, scale in enumerate(scales):
-            stage_offset[3 * i:3 * i + 3] = np.tanh(offset / scale)
+            stage_offset[3 * i:3 * i + 3] = np.tanh(diff / scale)
 
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
@@ -170,7 +171,8 @@ class ICubTableEnv(gym.Env):
         self._obs_offset, self._obs_stage_time = self._block(self._obs, "offset"), self._block(self._obs, "stage_time")
         self._obs_stage_offset = self._block(self._obs, "stage_offset")
         self._seen_goal: Goal | None = None  # the staged goal of the object the code points at, where that is not
-        # the commanded one (observe_stage_offset: the actor sees the sub-goals of what it was told, never the truth)
+        # the commanded one (observe_stage_offset: the offset is to the sub-goals of what the actor was told; the
+        # stage one-hot still follows the commanded object's stages, docs/world.md)
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(start,), dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = float(np.radians(self.config.max_joint_delta_deg))
