@@ -13,7 +13,7 @@ from actionwords.world.env import ICubTableEnv
 
 
 @pytest.mark.parametrize("overrides", [{}, {"env.observe_offset": True, "env.observe_stage_time": True,
-                                        "env.observe_stage_offset": True},
+                                        "env.stage_offset_shaped": True},
                                        {"env.stages": False}, {"env.target_input": "position"}])
 def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given(overrides):
     env_config = with_overrides(Config(), overrides).env

@@ -283,7 +283,12 @@ class CaclaAgent:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "CaclaAgent":
-        data, cfg, n_obs, n_act = read_weights(path)
+        return cls.from_weights(*read_weights(path), path)
+
+    @classmethod
+    def from_weights(cls, data: dict, cfg: CaclaConfig, n_obs: int, n_act: int,
+                     path: str | os.PathLike) -> "CaclaAgent":
+        """The learner of what ``read_weights(path)`` gave (``path`` names the file in errors)."""
         agent = cls(n_obs, n_act, cfg, np.random.default_rng(0))
         agent.set_arrays(data, path)
         return agent

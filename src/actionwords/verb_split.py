@@ -46,7 +46,10 @@ class _SplitByVerb:
 
     @classmethod
     def load(cls, path: str | os.PathLike):
-        data, cfg, n_obs, n_act = read_weights(path)
+        return cls.from_weights(*read_weights(path), path)
+
+    @classmethod
+    def from_weights(cls, data: dict, cfg: CaclaConfig, n_obs: int, n_act: int, path: str | os.PathLike):
         if "action_block" not in data:
             raise ValueError(f"action learner weights {os.fspath(path)!r}: action_block missing")
         agent = cls(n_obs, n_act, cfg, np.random.default_rng(0), tuple(int(v) for v in data["action_block"]))
@@ -225,7 +228,7 @@ def make_learner(n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Gen
 def load_learner(path: str | os.PathLike) -> Learner:
     """Weights saved by any of the learners, told apart by their config's ``per_verb``, ``critic_per_verb`` and
     ``verb_heads``."""
-    _, cfg, _, _ = read_weights(path)
+    data, cfg, n_obs, n_act = read_weights(path)  # read once
     kind = (ActorPerVerb if cfg.per_verb else CriticPerVerb if cfg.critic_per_verb
             else VerbHeads if cfg.verb_heads else CaclaAgent)
-    return kind.load(path)
+    return kind.from_weights(data, cfg, n_obs, n_act, path)
