@@ -57,6 +57,9 @@ class RewardConfig:
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
     push_goal_follows: bool = True  # the push goal moves with the target, so the hand pressing on it keeps pressing
     push_follow_max: float = 0.08  # ... but only this far (m), so the hand stops once the push is done; 0: no limit
+    touch_goal_follows: bool = False  # the touch goal moves with the target, so a hand on a ball that starts to roll
+    # is sent after it rather than to where its top was
+    touch_follow_max: float = 0.03  # ... but only this far (m); 0: no limit
     touch_cone: float = 1.0  # touch: the goal rises by this many metres per metre of horizontal distance to it,
     # a funnel that brings the hand down onto the top from above instead of into the target's side
     point_cone: float = 1.0  # point: the spot, as the distance term sees it, rises by this many metres per metre of

@@ -2,7 +2,8 @@
 
 Goal: the target's top (``touch_clearance`` above it), seen through a funnel
 (``touch_cone``) so the hand comes down onto the top instead of into the
-target's side.  Euclidean distance.  Touching or moving another object is
+target's side; with ``touch_goal_follows`` it moves with the target, at most
+``touch_follow_max``.  Euclidean distance.  Touching or moving another object is
 penalised, and so is moving the target (graded); resting on it pays.
 
 Met now: the hand touches the target, the target moved less than
@@ -25,7 +26,8 @@ class Touch(Task):
 
     def goal(self, target, top, centre, config):
         return Goal("touch", target, top + np.array([0.0, 0.0, config.touch_clearance]),
-                    start=centre, cone=float(config.touch_cone), cone_radius=float(config.cone_radius))
+                    follows=bool(config.touch_goal_follows), start=centre, cone=float(config.touch_cone),
+                    cone_radius=float(config.cone_radius), follow_max=float(config.touch_follow_max))
 
     def terms(self, terms, snap, goal, config, last_displacement):
         t = goal.target

@@ -98,10 +98,12 @@ def _write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: 
 def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
                        seen: int, snap: Snapshot, stage_offset: np.ndarray | None = None,
                        seen_goal: Goal | None = None, scales: tuple[float, ...] = (0.1,),
-                       shaped: bool = False) -> None:
+                       shaped: bool = False, motion: np.ndarray | None = None, start: np.ndarray | None = None,
+                       motion_scale: float = 0.02) -> None:
     """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
     the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage, and the
-    fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``)."""
+    fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``), and how far the
+    object ``seen`` has moved from ``start`` (``observe_target_motion``)."""
     if offset is not None:
         offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
     if stage is not None:
@@ -113,6 +115,8 @@ def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time
         diff = (seen_goal or goal).offset_from_sent(snap, shaped)
         for i, scale in enumerate(scales):
             stage_offset[3 * i:3 * i + 3] = np.tanh(diff / scale)
+    if motion is not None:
+        motion[:] = np.tanh((snap.positions[seen] - start[seen]) / motion_scale)
 
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
@@ -170,6 +174,7 @@ class ICubTableEnv(gym.Env):
         self._obs_stage = self._block(self._obs, "stage")
         self._obs_offset, self._obs_stage_time = self._block(self._obs, "offset"), self._block(self._obs, "stage_time")
         self._obs_stage_offset = self._block(self._obs, "stage_offset")
+        self._obs_motion = self._block(self._obs, "target_motion")
         self._seen_goal: Goal | None = None  # the staged goal of the object the code points at, where that is not
         # the commanded one (observe_stage_offset: the offset is to the sub-goals of what the actor was told; the
         # stage one-hot still follows the commanded object's stages, docs/world.md)
@@ -311,7 +316,9 @@ class ICubTableEnv(gym.Env):
                               self._target_block(one_hot(other.slot, self.vocab.n_slots)))
         _write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
                            other.goal, other.goal.target, snap, self._block(obs, "stage_offset"),
-                           scales=self.config.stage_offset_scales, shaped=self.config.stage_offset_shaped)
+                           scales=self.config.stage_offset_scales, shaped=self.config.stage_offset_shaped,
+                           motion=self._block(obs, "target_motion"), start=self.world.start_positions,
+                           motion_scale=self.config.target_motion_scale)
 
     def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
         """The view of ``obs``'s block ``name``, or None if the observation has no such block."""
@@ -452,7 +459,8 @@ class ICubTableEnv(gym.Env):
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
         _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
                            self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scales,
-                           self.config.stage_offset_shaped)
+                           self.config.stage_offset_shaped, self._obs_motion, self.world.start_positions,
+                           self.config.target_motion_scale)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:

@@ -29,6 +29,9 @@ STAGE_TIME_BLOCK = ("stage_time", 1)
 #: the goal stage, the verb's goal point now), each coordinate as tanh(offset / scale), 3 values for each of the
 #: ``stage_offset_scales``
 STAGE_OFFSET = "stage_offset"
+#: with ``observe_target_motion``: how far the object the target code points at has moved since the command came,
+#: each coordinate as tanh(motion / target_motion_scale)
+TARGET_MOTION_BLOCK = ("target_motion", 3)
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -39,7 +42,8 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
             + ((STAGE_BLOCK,) if config.stages else ())
             + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ())
             + (((STAGE_OFFSET, 3 * len(config.stage_offset_scales)),) if config.stages and config.observe_stage_offset
-               else ()))
+               else ())
+            + ((TARGET_MOTION_BLOCK,) if config.observe_target_motion else ()))
 
 
 def action_block(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[int, int]:
@@ -90,6 +94,9 @@ class EnvConfig:
     # object the target code points at (without stages there is no stage, and no such input)
     stage_offset_scales: tuple[float, ...] = (0.1,)  # m: each coordinate of the stage offset is tanh(offset /
     # scale), for each of these scales (3 inputs each)
+    observe_target_motion: bool = False  # add how far the object the target code points at has moved since the
+    # command came (3 more): what a hand on a ball feels as it starts to roll, or a push as its target slides
+    target_motion_scale: float = 0.02  # m: each coordinate of that motion is tanh(motion / scale)
     stage_offset_shaped: bool = False  # in the goal stage the offset as the verb's distance sees it: through point's
     # and touch's funnel, which lifts the goal as the hand is farther from it horizontally (off: the goal point)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
@@ -134,6 +141,8 @@ class EnvConfig:
         scales = self.stage_offset_scales
         if isinstance(scales, (str, bytes)) or not scales or not all(is_real(x) and x > 0 for x in scales):
             raise ValueError(f"env.stage_offset_scales must be a list of distances > 0 (m), got {scales!r}")
+        if not (is_real(self.target_motion_scale) and self.target_motion_scale > 0):
+            raise ValueError(f"env.target_motion_scale must be a distance > 0 (m), got {self.target_motion_scale!r}")
         if not set(self.terminate_actions) <= set(registered()):
             raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
                              f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")
