@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -328,3 +329,37 @@ def test_the_stage_time_input_counts_the_steps_in_the_stage_against_its_patience
     for step in range(1, 6):
         obs, *_ = env.step(np.zeros(4))
         assert obs[at] == pytest.approx(step / env.config.reward.stage_patience)
+
+
+def test_the_target_motion_input_is_how_far_the_seen_object_moved_since_the_command():
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_target_motion": True}).env)
+    assert env.blocks[-1] == ("target_motion", 3)
+    told = {"action": "touch", "slot": "middle", "scene": env.vocab.scene_at(4), "arm": "rest"}
+    obs, _ = env.reset(seed=2, options=told)
+    w = env.world
+    np.testing.assert_allclose(obs[-3:], 0.0, atol=1e-6)  # nothing has moved yet
+    for slot, code in (("middle", None), ("right", np.array([0.1, 0.2, 0.7]))):  # the commanded object, then the
+        obs, _ = env.reset(seed=2, options={**told, "target_code": code})   # one a wrong code points at
+        seen = w.shapes.index(w.shape_in_slot(slot))
+        adr = w._obj_qadr[w.shapes[seen]]
+        w.data.qpos[adr:adr + 2] += (0.03, -0.01)  # it slid 3 cm away from the robot and 1 cm to its right
+        mujoco.mj_forward(w.model, w.data)
+        moved = w.object_positions()[seen] - w.start_positions[seen]
+        np.testing.assert_allclose(moved[:2], (0.03, -0.01), atol=1e-9)
+        np.testing.assert_allclose(env.observe()[-3:], np.tanh(moved / 0.02))
+    with pytest.raises(ValueError, match="target_motion_scale"):
+        with_overrides(Config(), {"env.target_motion_scale": 0.0})
+
+
+def test_a_following_touch_goal_moves_with_its_target_up_to_its_limit():
+    fixed = RewardConfig()
+    follows = RewardConfig(touch_goal_follows=True, touch_follow_max=0.03)
+    top, centre = np.array([0.25, 0.0, 0.6]), np.array([0.25, 0.0, 0.57])
+    positions = np.zeros((3, 3))
+    for moved, expected in (((0.01, 0.0), (0.01, 0.0)), ((0.06, 0.08), (0.018, 0.024))):  # the second capped at 3 cm
+        positions[1] = centre + (*moved, 0.0)
+        snap = Snapshot(hand=np.zeros(3), touch=0.0, arm_contacts=np.zeros(3, bool), hand_contacts=np.zeros(3, bool),
+                        displacement=np.zeros(3), positions=positions.copy(), fallen=np.zeros(3, bool))
+        g = Goal.make("touch", 1, top, centre, follows)
+        np.testing.assert_allclose(g.position(snap), g.point + (*expected, 0.0))
+        np.testing.assert_array_equal(Goal.make("touch", 1, top, centre, fixed).position(snap), g.point)

@@ -81,6 +81,10 @@ class RewardConfig:
     # success: 1)
     touch_bonus: float = 3.0  # touch: the hand is in contact with the target and it has not moved
     touch_push_penalty: float = 1.0  # touch: per touch_max_displacement the target has moved (capped at 2x)
+    touch_roll_penalty: float = 0.0  # touch: per touch_roll_step the target's displacement grew in this step (capped
+    # at 5x): a ball that a hand pressing off its top rolls away slowly costs at every step it rolls, not only once
+    # it is 2 cm away (0: off)
+    touch_roll_step: float = 0.001
     push_bonus: float = 2.0  # push: hand near the push goal and target pushed beyond the threshold
     push_progress_weight: float = 30.0  # push: per metre the target has moved along the table (a level, paid every
     # step, capped at twice push_min_displacement)
@@ -131,8 +135,8 @@ class RewardConfig:
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
         if self.approach_gamma > 1.0:
             raise ValueError(f"reward.approach_gamma must be in [0, 1], got {self.approach_gamma!r}")
-        if self.distance_scale <= 0 or self.near_scale <= 0:
-            raise ValueError("reward.distance_scale and reward.near_scale must be > 0")
+        if self.distance_scale <= 0 or self.near_scale <= 0 or self.touch_roll_step <= 0:
+            raise ValueError("reward.distance_scale, reward.near_scale and reward.touch_roll_step must be > 0")
         if self.stage_radius <= 0 or self.stage_patience < 1 or self.stage_patience != int(self.stage_patience):
             raise ValueError("reward.stage_radius must be > 0 and reward.stage_patience a whole number >= 1")
         for name in ("stage_still_steps", "stage_still_after"):
@@ -157,7 +161,7 @@ def reward_terms(snap: Snapshot, goal: Goal, config: RewardConfig, last_distance
 
     ``last_distance`` is the hand-to-goal distance before the step (for the approach term);
     ``distance`` this step's, if the caller has it already; ``last_displacement`` the objects'
-    displacements before the step (for ``push_stuck_step``); ``memory`` the command's memory
+    displacements before the step (for ``push_stuck_step`` and ``touch_roll_penalty``); ``memory`` the command's memory
     so far, for the holding term (``hold_bonus``).
     """
     task = get_task(goal.action)

@@ -4,7 +4,8 @@ Goal: the target's top (``touch_clearance`` above it), seen through a funnel
 (``touch_cone``) so the hand comes down onto the top instead of into the
 target's side; with ``touch_goal_follows`` it moves with the target, at most
 ``touch_follow_max``.  Euclidean distance.  Touching or moving another object is
-penalised, and so is moving the target (graded); resting on it pays.
+penalised, and so is moving the target (graded; with ``touch_roll_penalty`` also each step
+it moves on); resting on it pays.
 
 Met now: the hand touches the target, the target moved less than
 ``touch_max_displacement``, no other object was ever touched and none moved
@@ -37,6 +38,9 @@ class Touch(Task):
         moved = snap.displacement[t] / config.touch_max_displacement
         terms["pushed_target"] = -config.touch_push_penalty * min(moved, 2.0)
         terms["touching"] = config.touch_bonus * float(snap.hand_contacts[t] and moved < 1.0)
+        if config.touch_roll_penalty > 0.0 and last_displacement is not None:
+            grew = max(0.0, float(snap.displacement[t]) - float(last_displacement[t])) / config.touch_roll_step
+            terms["rolling"] = -config.touch_roll_penalty * min(grew, 5.0)
 
     def success(self, snap, memory, goal, config):
         t = goal.target

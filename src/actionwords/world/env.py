@@ -7,7 +7,9 @@ Observation (19 values with the paper's three verbs; the first 11 are the paper'
       over 10 cm) ]
 
 The stage blocks come with staged goals (``stages``, the default; ``tasks.base.Stages``; the offset with
-``observe_stage_offset``, the default); without them the observation is the paper's 11 values.
+``observe_stage_offset``, the default); without them the observation is the paper's 11 values.  Other blocks
+are options (``EnvConfig.observe_*``: the hand, the target's offset, the stage time, the target's motion),
+written after these (``world.observation``).
 
 The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
 ``world.actions``; the paper's point, touch and push by default), each acted
@@ -81,43 +83,8 @@ from actionwords.world.env_config import (  # noqa: F401 - also read from here (
     obs_size,
     observation_blocks,
 )
+from actionwords.world.observation import write_command_blocks, write_goal_blocks
 from actionwords.world.physics import TableWorld, clip
-
-def stage_time(stages: Stages) -> float:
-    """The steps spent in the current stage as a share of the stages' patience, at most 1."""
-    return min(1.0, stages.steps_in / stages.patience)
-
-
-def _write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: int, target_obs: np.ndarray) -> None:
-    """Write a command's action one-hot and target block into their views of an observation."""
-    action[:] = 0.0
-    action[action_index] = 1.0
-    target[:] = target_obs
-
-
-def _write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
-                       seen: int, snap: Snapshot, stage_offset: np.ndarray | None = None,
-                       seen_goal: Goal | None = None, scales: tuple[float, ...] = (0.1,),
-                       shaped: bool = False, motion: np.ndarray | None = None, start: np.ndarray | None = None,
-                       motion_scale: float = 0.02) -> None:
-    """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
-    the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage, and the
-    fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``), and how far the
-    object ``seen`` has moved from ``start`` (``observe_target_motion``)."""
-    if offset is not None:
-        offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
-    if stage is not None:
-        stage.fill(0.0)
-        stage[goal.stages.kind] = 1.0
-    if time is not None:
-        time[0] = stage_time(goal.stages)
-    if stage_offset is not None:
-        diff = (seen_goal or goal).offset_from_sent(snap, shaped)
-        for i, scale in enumerate(scales):
-            stage_offset[3 * i:3 * i + 3] = np.tanh(diff / scale)
-    if motion is not None:
-        motion[:] = np.tanh((snap.positions[seen] - start[seen]) / motion_scale)
-
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
 _INFO_KEYS: dict[str, str] = {}
@@ -312,9 +279,9 @@ class ICubTableEnv(gym.Env):
 
     def _write_other(self, other: "OtherCommand", obs: np.ndarray, snap: Snapshot) -> None:
         """Write the blocks of ``obs`` that tell the other command from the one given."""
-        _write_command_blocks(obs[self._slices["action"]], obs[self._slices["target"]], other.action_index,
+        write_command_blocks(obs[self._slices["action"]], obs[self._slices["target"]], other.action_index,
                               self._target_block(one_hot(other.slot, self.vocab.n_slots)))
-        _write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
+        write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
                            other.goal, other.goal.target, snap, self._block(obs, "stage_offset"),
                            scales=self.config.stage_offset_scales, shaped=self.config.stage_offset_shaped,
                            motion=self._block(obs, "target_motion"), start=self.world.start_positions,
@@ -457,7 +424,7 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
-        _write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
+        write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
                            self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scales,
                            self.config.stage_offset_shaped, self._obs_motion, self.world.start_positions,
                            self.config.target_motion_scale)
@@ -465,7 +432,7 @@ class ICubTableEnv(gym.Env):
 
     def _write_command_obs(self) -> None:
         """Write the command's blocks of the observation (action one-hot, target), which steps do not change."""
-        _write_command_blocks(self._obs_action, self._obs_target, self.action_index, self._target_obs)
+        write_command_blocks(self._obs_action, self._obs_target, self.action_index, self._target_obs)
 
     def _target_block(self, code: np.ndarray) -> np.ndarray:
         """The target block for the target code ``code``: the code itself, or the table position it points at."""
