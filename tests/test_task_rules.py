@@ -19,7 +19,8 @@ CFG = SimpleNamespace(
     point_clearance=0.0625, point_cone=0.5, cone_radius=0.03125, contact_penalty=4.0, point_tolerance=0.03125,
     window_other_max_displacement=0.0078125, touch_clearance=-0.0078125, touch_cone=1.5,
     touch_other_max_displacement=0.015625, wrong_object_penalty=6.0, touch_max_displacement=0.015625,
-    touch_push_penalty=1.25, touch_bonus=3.0)
+    touch_push_penalty=1.25, touch_bonus=3.0, touch_goal_follows=False, touch_follow_max=0.03, touch_roll_penalty=0.0,
+    touch_roll_step=0.001)
 TOP = np.array([0.25, -0.125, 0.625])
 CENTRE = np.array([0.25, -0.125, 0.5])
 T = 1
@@ -218,6 +219,23 @@ def test_touch_terms_grade_the_pushed_target_and_pay_for_resting_on_it(disp_t, t
     terms = {}
     task.terms(terms, snap(g.point, disp=(0.0, disp_t, 0.0), hand_touch=(False, touching, False)), g, CFG, None)
     assert terms == pytest.approx({"wrong_object": 0.0, "pushed_target": pushed, "touching": bonus})
+
+
+@pytest.mark.parametrize("before, now, rolling", [
+    (0.004, 0.004, 0.0),  # still: nothing
+    (0.004, 0.002, 0.0),  # rolled back towards its start: nothing
+    (0.004, 0.0055, -3.0),  # 1.5 steps of 1 mm, at 2 a step
+    (0.004, 0.012, -10.0),  # 8 mm in one step: the penalty stops at 5 steps' worth
+])
+def test_touch_roll_penalty_charges_each_step_the_target_moves_on(before, now, rolling):
+    task, g = get_task("touch"), goal("touch")
+    cfg = SimpleNamespace(**{**vars(CFG), "touch_roll_penalty": 2.0})
+    terms = {}
+    task.terms(terms, snap(g.point, disp=(0.0, now, 0.0)), g, cfg, np.array([0.0, before, 0.0]))
+    assert terms["rolling"] == pytest.approx(rolling)
+    terms = {}  # off (the default): no such term
+    task.terms(terms, snap(g.point, disp=(0.0, now, 0.0)), g, CFG, np.array([0.0, before, 0.0]))
+    assert "rolling" not in terms
 
 
 def test_touch_terms_penalise_the_wrong_object_by_touch_other_max_displacement():
