@@ -49,9 +49,10 @@ __all__ = ["RewardConfig", "Snapshot", "Goal", "EpisodeMemory", "Verdict", "hand
 class RewardConfig:
     # goals
     point_clearance: float = 0.05  # pointing spot: this far above the target's top (m)
-    touch_clearance: float = -0.01  # touch goal: the fingertip's centre this far above the target's top (m); the
-    # finger is 9 mm thick, so a goal 1 cm into the top makes the hand that holds it press down onto the target
-    # (the first-success protocol used 0.005: the hand passing the top ended the episode)
+    touch_clearance: float = 0.006  # touch goal: the fingertip's centre this far above the target's top (m); the
+    # finger's rounded end has a radius of 9 mm, so the hand that holds this goal rests on the target, pressing about
+    # 3 mm into its top (the default before was -0.01, a press of about 2 cm that rolled a ball away and swept a
+    # block; the first-success protocol used 0.005: the hand passing the top ended the episode)
     push_reach: float = -0.02  # push goal: this far beyond the target's centre, away from the robot (m); negative:
     # on the robot's side, inside the near face, so the hand that reaches it presses the target away along x
     push_height: float = 0.0  # push goal: this far above the target's centre (m)
