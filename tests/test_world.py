@@ -249,7 +249,7 @@ def test_a_run_from_before_the_command_stream_loads_with_its_own_protocol(tmp_pa
 #: knobs measured on the command stream and not adopted, as a run written before their removal has them
 REJECTED_KNOBS = {"env.reward": {"push_path": False, "push_approach_back": 0.045, "push_slide": 0.08,
                                  "push_approach_radius": 0.02, "push_corridor": 0.04, "push_approach_cone": 2.0,
-                                 "touch_goal_follows": False, "history_as_changes": False, "lift_weight": 0.0,
+                                 "history_as_changes": False, "lift_weight": 0.0,
                                  "lift_height": 0.06, "w_effort": 0.0, "approach_cap": 0.0},
                   "env": {"observe_target": False, "observe_phase": False, "action_exponent": 1.0,
                           "governor_radius": 0.0, "touch_input": "binary", "touch_scale": 0.5, "hold_gate": False,
@@ -279,7 +279,7 @@ def _old_config(changes: dict) -> dict:
     return values
 
 
-@pytest.mark.parametrize("key,used", [("env.reward.push_path", True), ("env.reward.touch_goal_follows", True),
+@pytest.mark.parametrize("key,used", [("env.reward.push_path", True),
                                       ("env.reward.history_as_changes", True), ("protocol.train_box_fraction", 0.5),
                                       ("cacla.actor_error", "preactivation"), ("cacla.critic_state", True),
                                       ("cacla.noise_correlation", 0.5), ("protocol.train_end_when_held", 10),

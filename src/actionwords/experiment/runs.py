@@ -108,13 +108,15 @@ LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    # runs from before staged goals: the paper's 11 inputs and single goals
                    (("env", "stages"), False),
                    # runs from before the stage offset: staged goals, 16 inputs
-                   (("env", "observe_stage_offset"), False))
+                   (("env", "observe_stage_offset"), False),
+                   # a following touch goal (touch_goal_follows, measured uncapped before the cap existed)
+                   (("env", "reward", "touch_follow_max"), 0.0))
 
 #: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
 RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,
            ("protocol", "eval_chains"): 36,  # the chains' count follows experiment.eval_episodes_per_combo
            # measured and not adopted (docs/action.md, "On the command stream: what was tried")
-           ("env", "reward", "push_path"): False, ("env", "reward", "touch_goal_follows"): False,
+           ("env", "reward", "push_path"): False,
            ("protocol", "train_box_fraction"): 0.0, ("env", "reward", "history_as_changes"): False,
            ("protocol", "train_end_when_held"): 0, ("env", "reward", "lift_weight"): 0.0,
            ("lift", "enabled"): False,

@@ -8,8 +8,9 @@ Observation (19 values with the paper's three verbs; the first 11 are the paper'
 
 The stage blocks come with staged goals (``stages``, the default; ``tasks.base.Stages``; the offset with
 ``observe_stage_offset``, the default); without them the observation is the paper's 11 values.  Other blocks
-are options (``EnvConfig.observe_*``: the hand, the target's offset, the stage time, the target's motion),
-written after these (``world.observation``).
+are options (``EnvConfig.observe_*``; ``env_config.observation_blocks`` gives the order): the fingertip and its
+offset from the target before the stage, the stage time after it, the target's motion last.  The blocks that
+follow a command are written by ``world.observation``.
 
 The verbs are the env's ``vocab`` (``lexicon.Vocabulary``, from the run's
 ``world.actions``; the paper's point, touch and push by default), each acted
