@@ -49,13 +49,15 @@ def test_toml_sets_nested_sections(tmp_path):
 
 
 @pytest.mark.parametrize("episodes", [400, 800])
-def test_the_shipped_budget_configs_load_and_change_only_the_budget(episodes):
+def test_the_shipped_budget_configs_load_and_change_only_the_budget_and_the_pinned_touch_goal(episodes):
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[1] / "configs" / f"budget{episodes}.toml"
     cfg = C.load_config(path)
     assert cfg.cacla.episodes_per_slot == episodes
+    assert cfg.env.reward.touch_clearance == -0.01  # the touch goal the curve was measured with, pinned
     cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
+    cfg.env.reward.touch_clearance = C.Config().env.reward.touch_clearance
     assert cfg.to_json() == C.Config().to_json()  # nothing else differs from the defaults
 
 

@@ -313,7 +313,7 @@ def test_a_synced_twin_steps_as_the_env_does_and_the_paired_learner_compares_wit
     a = agent.explore(obs, np.random.default_rng(1))
     nxt, r, term, _, info = env.step(a)
     agent.update(obs, a, r + 1.0, nxt, term)  # as if the explored change had paid 1 more than the greedy one
-    assert agent.pair_signal == 1.0
+    assert agent.pair_signal == pytest.approx(1.0, abs=1e-12)  # (r + 1) - r, rounded
 
 
 def test_the_paired_learner_behind_the_script_inputs_reads_the_twins_extra_inputs_too():
