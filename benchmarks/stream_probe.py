@@ -946,7 +946,7 @@ def stages_ablated(env, part: str) -> None:
     if env.config.observe_stage_offset:
         raise ValueError("--stages-without takes apart staged goals as they were before the stage offset: add "
                          "env.observe_stage_offset=false")
-    env._obs_stage = None  # _observe no longer writes the stage block
+    env._goal_views = env._goal_views._replace(stage=None)  # _observe no longer writes the stage block
     if part == "input":
         return
     block, shown = env._slices["stage"], {}

@@ -84,7 +84,7 @@ from actionwords.world.env_config import (  # noqa: F401 - also read from here (
     obs_size,
     observation_blocks,
 )
-from actionwords.world.observation import write_command_blocks, write_goal_blocks
+from actionwords.world.observation import GoalViews, write_command_blocks, write_goal_blocks
 from actionwords.world.physics import TableWorld, clip
 
 #: a reward term's key in ``info`` ("reward_<term>"), made once per term rather than once per step
@@ -139,10 +139,7 @@ class ICubTableEnv(gym.Env):
         self._obs_action = self._obs[self._slices["action"]]
         self._obs_target = self._obs[self._slices["target"]]
         self._obs_hand = self._block(self._obs, "hand")
-        self._obs_stage = self._block(self._obs, "stage")
-        self._obs_offset, self._obs_stage_time = self._block(self._obs, "offset"), self._block(self._obs, "stage_time")
-        self._obs_stage_offset = self._block(self._obs, "stage_offset")
-        self._obs_motion = self._block(self._obs, "target_motion")
+        self._goal_views = self._goal_block_views(self._obs)
         self._seen_goal: Goal | None = None  # the staged goal of the object the code points at, where that is not
         # the commanded one (observe_stage_offset: the offset is to the sub-goals of what the actor was told; the
         # stage one-hot still follows the commanded object's stages, docs/world.md)
@@ -282,11 +279,13 @@ class ICubTableEnv(gym.Env):
         """Write the blocks of ``obs`` that tell the other command from the one given."""
         write_command_blocks(obs[self._slices["action"]], obs[self._slices["target"]], other.action_index,
                               self._target_block(one_hot(other.slot, self.vocab.n_slots)))
-        write_goal_blocks(self._block(obs, "offset"), self._block(obs, "stage"), self._block(obs, "stage_time"),
-                           other.goal, other.goal.target, snap, self._block(obs, "stage_offset"),
-                           scales=self.config.stage_offset_scales, shaped=self.config.stage_offset_shaped,
-                           motion=self._block(obs, "target_motion"), start=self.world.start_positions,
-                           motion_scale=self.config.target_motion_scale)
+        write_goal_blocks(self._goal_block_views(obs), other.goal, other.goal.target, snap, self.config,
+                          self.world.start_positions)
+
+    def _goal_block_views(self, obs: np.ndarray) -> GoalViews:
+        """The views of ``obs``'s blocks that follow a command's goal."""
+        return GoalViews(*(self._block(obs, name) for name in ("offset", "stage", "stage_time", "stage_offset",
+                                                                "target_motion")))
 
     def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
         """The view of ``obs``'s block ``name``, or None if the observation has no such block."""
@@ -324,7 +323,7 @@ class ICubTableEnv(gym.Env):
         seen_slot = int(np.argmax(target_code))
         self._seen_target = w.shapes.index(w.shape_in_slot(seen_slot))
         self._seen_goal = (self._command_state(self.action_index, seen_slot)[0]
-                           if self._obs_stage_offset is not None and seen_slot != self.slot else None)
+                           if self._goal_views.stage_offset is not None and seen_slot != self.slot else None)
         self._last_step = None  # (snapshot, hand before) of the last step of this command (other_step)
 
     def _command_state(self, action_index: int, slot: int) -> tuple[Goal, EpisodeMemory, Snapshot]:
@@ -425,10 +424,8 @@ class ICubTableEnv(gym.Env):
         self._obs_touch[0] = snap.touch
         if self._obs_hand is not None:
             self._obs_hand[:] = np.clip((snap.hand - self._table_centre) / 0.25, -1.0, 1.0)
-        write_goal_blocks(self._obs_offset, self._obs_stage, self._obs_stage_time, self.goal, self._seen_target, snap,
-                           self._obs_stage_offset, self._seen_goal, self.config.stage_offset_scales,
-                           self.config.stage_offset_shaped, self._obs_motion, self.world.start_positions,
-                           self.config.target_motion_scale)
+        write_goal_blocks(self._goal_views, self.goal, self._seen_target, snap, self.config, self.world.start_positions,
+                          self._seen_goal)
         return self._obs.copy()  # the action and target blocks hold the command (_write_command_obs)
 
     def _write_command_obs(self) -> None:

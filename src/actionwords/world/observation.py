@@ -6,9 +6,24 @@ followed alongside (``ICubTableEnv.other_command``) are written by the same code
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 
 from actionwords.tasks.base import Goal, Snapshot, Stages
+
+if TYPE_CHECKING:  # pragma: no cover
+    from actionwords.world.env_config import EnvConfig
+
+
+class GoalViews(NamedTuple):
+    """Views of an observation's blocks that follow a command's goal (None: the observation has no such block)."""
+
+    offset: np.ndarray | None  # the fingertip from the object the code points at (observe_offset)
+    stage: np.ndarray | None  # the stage one-hot
+    time: np.ndarray | None  # the time in the stage (observe_stage_time)
+    stage_offset: np.ndarray | None  # the fingertip from its stage's point (observe_stage_offset)
+    motion: np.ndarray | None  # how far the object the code points at has moved (observe_target_motion)
 
 
 def stage_time(stages: Stages) -> float:
@@ -23,15 +38,12 @@ def write_command_blocks(action: np.ndarray, target: np.ndarray, action_index: i
     target[:] = target_obs
 
 
-def write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time: np.ndarray | None, goal: Goal,
-                       seen: int, snap: Snapshot, stage_offset: np.ndarray | None = None,
-                       seen_goal: Goal | None = None, scales: tuple[float, ...] = (0.1,),
-                       shaped: bool = False, motion: np.ndarray | None = None, start: np.ndarray | None = None,
-                       motion_scale: float = 0.02) -> None:
-    """Write the blocks that follow a command's goal into their views of an observation (None: not observed):
-    the fingertip from the object ``seen`` (``observe_offset``), the stage one-hot, the time in the stage, and the
-    fingertip from the point of the stage of ``seen_goal`` (``observe_stage_offset``; None: ``goal``), and how far the
-    object ``seen`` has moved from ``start`` (``observe_target_motion``)."""
+def write_goal_blocks(views: GoalViews, goal: Goal, seen: int, snap: Snapshot, config: "EnvConfig",
+                      start: np.ndarray, seen_goal: Goal | None = None) -> None:
+    """Write the blocks that follow a command's goal into their ``views``, as ``config`` observes them: the
+    fingertip from the object ``seen``, the stage one-hot, the time in the stage, the fingertip from the point of
+    the stage of ``seen_goal`` (None: ``goal``), and how far the object ``seen`` has moved from ``start``."""
+    offset, stage, time, stage_offset, motion = views
     if offset is not None:
         offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
     if stage is not None:
@@ -40,8 +52,8 @@ def write_goal_blocks(offset: np.ndarray | None, stage: np.ndarray | None, time:
     if time is not None:
         time[0] = stage_time(goal.stages)
     if stage_offset is not None:
-        diff = (seen_goal or goal).offset_from_sent(snap, shaped)
-        for i, scale in enumerate(scales):
+        diff = (seen_goal or goal).offset_from_sent(snap, config.stage_offset_shaped)
+        for i, scale in enumerate(config.stage_offset_scales):
             stage_offset[3 * i:3 * i + 3] = np.tanh(diff / scale)
     if motion is not None:
-        motion[:] = np.tanh((snap.positions[seen] - start[seen]) / motion_scale)
+        motion[:] = np.tanh((snap.positions[seen] - start[seen]) / config.target_motion_scale)
