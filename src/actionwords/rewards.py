@@ -110,6 +110,8 @@ class RewardConfig:
     stage_low_under_top: float = 0.005  # ... and at least this far below its top (a low shape)
     stage_radius: float = 0.02  # a stage ends when the fingertip is this near its point (m) ...
     stage_patience: int = 20  # ... or after this many control steps in it
+    stage_rise_back: float = 0.0  # the rise stage's point also this far back towards the shoulder from the
+    # fingertip, on the table plane: the hand withdraws from the objects as it climbs (m; 0: straight up)
     stage_rise_height: bool = False  # the rise stage asks only for its height, not for the point straight above
     # where the fingertip started (its distance: the height to climb plus the way on to the next stage's point)
     stage_direct_behind: bool = False  # push, pull: no "over" stage when the fingertip starts on the side the

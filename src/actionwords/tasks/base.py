@@ -300,7 +300,8 @@ class Task:
                config: "RewardConfig") -> tuple[list[int], list[np.ndarray]]:
         """The stages before the goal (``Stages``): their kinds (indices in ``STAGE_KINDS``) and points.
 
-        Every verb: rise straight up to ``stage_height`` above the target's top (only from below it), then go
+        Every verb: rise to ``stage_height`` above the target's top (only from below it; straight up, or also
+        back towards the shoulder by ``stage_rise_back``, ``rise``), then go
         over it at that height (``over``); then the verb's own approach (``approach``; most verbs: none).
         ``top`` is the target's top (z), ``centre`` its centre.
         """
@@ -308,7 +309,7 @@ class Task:
         kinds, points = [], []
         if hand[2] < safe - config.stage_radius:
             kinds.append(STAGE_KINDS.index("rise"))
-            points.append(np.array([hand[0], hand[1], safe]))
+            points.append(self.rise(goal, hand, safe, config))
         if self.needs_over(goal, hand, centre, config):
             kinds.append(STAGE_KINDS.index("over"))
             points.append(self.over(goal, centre, safe))
@@ -316,6 +317,19 @@ class Task:
             kinds.append(STAGE_KINDS.index(kind))
             points.append(point)
         return kinds, points
+
+    def rise(self, goal: Goal, hand: np.ndarray, safe: float, config: "RewardConfig") -> np.ndarray:
+        """The "rise" stage's point: at the height ``safe`` above the fingertip, or ``stage_rise_back`` back from
+        it towards the shoulder (at most to the shoulder's own spot on the table plane)."""
+        x, y = float(hand[0]), float(hand[1])
+        back = config.stage_rise_back
+        if back > 0.0 and goal.shoulder is not None:
+            dx, dy = float(goal.shoulder[0]) - x, float(goal.shoulder[1]) - y
+            n = math.hypot(dx, dy)
+            if n > 0.0:
+                f = min(back, n) / n
+                x, y = x + f * dx, y + f * dy
+        return np.array([x, y, safe])
 
     def needs_over(self, goal: Goal, hand: np.ndarray, centre: np.ndarray, config: "RewardConfig") -> bool:
         """Whether the stages pass over the target (most verbs: always)."""
