@@ -80,6 +80,19 @@ def test_point_and_touch_rise_from_below_then_go_over_the_goal(action):
     assert [STAGE_KINDS[k] for k in get_task(action).stages(g, high, top, centre, cfg)[0]] == ["over"]
 
 
+@pytest.mark.parametrize("action", ["point", "touch", "push"])
+def test_a_rise_with_a_withdrawal_climbs_back_towards_the_shoulder(action):
+    cfg = RewardConfig(stage_rise_back=0.05)
+    top, centre = 0.2, np.array([0.3, 0.4, 0.17])
+    g = Goal.make(action, 0, np.array([*centre[:2], top]), centre, cfg, np.zeros(2))
+    hand = np.array([0.3, 0.4, 0.18])  # 50 cm from the shoulder, on the line (0.6, 0.8)
+    kinds, points = get_task(action).stages(g, hand, top, centre, cfg)
+    assert STAGE_KINDS[kinds[0]] == "rise"
+    np.testing.assert_allclose(points[0], [0.27, 0.36, top + cfg.stage_height])
+    near = np.array([0.03, 0.04, 0.18])  # 5 cm from it: the point stops over the shoulder, not beyond
+    np.testing.assert_allclose(get_task(action).stages(g, near, top, centre, cfg)[1][0], [0.0, 0.0, top + 0.06])
+
+
 @pytest.mark.parametrize("action, sign", [("push", 1.0), ("pull", -1.0)])
 def test_a_slide_comes_down_behind_the_target_on_the_side_it_moves_from(action, sign):
     cfg = RewardConfig()
