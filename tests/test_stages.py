@@ -364,6 +364,27 @@ def test_the_target_motion_input_is_how_far_the_seen_object_moved_since_the_comm
         with_overrides(Config(), {"env.target_motion_scale": 0.0})
 
 
+def test_the_obstacle_input_is_the_fingertip_from_the_nearest_object_that_is_not_the_seen_one():
+    env = ICubTableEnv(with_overrides(Config(), {"env.observe_obstacle": True, "env.obstacle_scale": 0.05}).env)
+    assert env.blocks[-1] == ("obstacle", 3)
+    told = {"action": "touch", "slot": "middle", "scene": env.vocab.scene_at(4), "arm": "rest"}
+    obs, _ = env.reset(seed=2, options=told)
+    w = env.world
+    hand, centres = w.hand_position(), w.object_positions()
+    seen = w.shapes.index(w.shape_in_slot("middle"))
+    others = [i for i in range(len(centres)) if i != seen]
+    near = min(others, key=lambda i: np.linalg.norm(hand - centres[i]))
+    np.testing.assert_allclose(obs[-3:], np.tanh((hand - centres[near]) / 0.05))
+    # the object the code points at is left out even when it is the nearest: a command for the nearest one's slot
+    slot = w.layout.slot_names[w.scene.shapes.index(w.shapes[near])]
+    obs, _ = env.reset(seed=2, options={**told, "slot": slot})
+    second = min((i for i in range(len(centres)) if i != near), key=lambda i: np.linalg.norm(hand - centres[i]))
+    np.testing.assert_allclose(obs[-3:], np.tanh((hand - centres[second]) / 0.05))
+    assert not np.allclose(obs[-3:], np.tanh((hand - centres[near]) / 0.05))
+    with pytest.raises(ValueError, match="obstacle_scale"):
+        with_overrides(Config(), {"env.obstacle_scale": -1.0})
+
+
 def test_a_following_touch_goal_moves_with_its_target_up_to_its_limit():
     fixed = RewardConfig()
     follows = RewardConfig(touch_goal_follows=True, touch_follow_max=0.03)

@@ -285,7 +285,7 @@ class ICubTableEnv(gym.Env):
     def _goal_block_views(self, obs: np.ndarray) -> GoalViews:
         """The views of ``obs``'s blocks that follow a command's goal."""
         return GoalViews(*(self._block(obs, name) for name in ("offset", "stage", "stage_time", "stage_offset",
-                                                                "target_motion")))
+                                                                "target_motion", "obstacle")))
 
     def _block(self, obs: np.ndarray, name: str) -> np.ndarray | None:
         """The view of ``obs``'s block ``name``, or None if the observation has no such block."""

@@ -32,6 +32,9 @@ STAGE_OFFSET = "stage_offset"
 #: with ``observe_target_motion``: how far the object the target code points at has moved since the command came,
 #: each coordinate as tanh(motion / target_motion_scale)
 TARGET_MOTION_BLOCK = ("target_motion", 3)
+#: with ``observe_obstacle``: the fingertip's position relative to the centre of the nearest object other than the
+#: one the target code points at, each coordinate as tanh(offset / obstacle_scale)
+OBSTACLE_BLOCK = ("obstacle", 3)
 
 
 def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[tuple[str, int], ...]:
@@ -43,7 +46,8 @@ def observation_blocks(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULA
             + ((STAGE_TIME_BLOCK,) if config.stages and config.observe_stage_time else ())
             + (((STAGE_OFFSET, 3 * len(config.stage_offset_scales)),) if config.stages and config.observe_stage_offset
                else ())
-            + ((TARGET_MOTION_BLOCK,) if config.observe_target_motion else ()))
+            + ((TARGET_MOTION_BLOCK,) if config.observe_target_motion else ())
+            + ((OBSTACLE_BLOCK,) if config.observe_obstacle else ()))
 
 
 def action_block(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> tuple[int, int]:
@@ -97,6 +101,9 @@ class EnvConfig:
     observe_target_motion: bool = False  # add how far the object the target code points at has moved since the
     # command came (3 more): what a hand on a ball feels as it starts to roll, or a push as its target slides
     target_motion_scale: float = 0.02  # m: each coordinate of that motion is tanh(motion / scale)
+    observe_obstacle: bool = False  # add the fingertip's position relative to the nearest object that is not the
+    # target (3 more inputs): what the arm may knock on its way
+    obstacle_scale: float = 0.05  # m: each coordinate of that position is tanh(offset / scale)
     stage_offset_shaped: bool = False  # in the goal stage the offset as the verb's distance sees it: through point's
     # and touch's funnel, which lifts the goal as the hand is farther from it horizontally (off: the goal point)
     stages: bool = True  # staged goals: each command's reward leads the fingertip through a few sub-goals on the
@@ -143,6 +150,8 @@ class EnvConfig:
             raise ValueError(f"env.stage_offset_scales must be a list of distances > 0 (m), got {scales!r}")
         if not (is_real(self.target_motion_scale) and self.target_motion_scale > 0):
             raise ValueError(f"env.target_motion_scale must be a distance > 0 (m), got {self.target_motion_scale!r}")
+        if not (is_real(self.obstacle_scale) and self.obstacle_scale > 0):
+            raise ValueError(f"env.obstacle_scale must be a distance > 0 (m), got {self.obstacle_scale!r}")
         if not set(self.terminate_actions) <= set(registered()):
             raise ValueError(f"env.terminate_actions must name some of the registered tasks, "
                              f"{', '.join(registered())}, got {list(self.terminate_actions)!r}")

@@ -24,6 +24,7 @@ class GoalViews(NamedTuple):
     time: np.ndarray | None  # the time in the stage (observe_stage_time)
     stage_offset: np.ndarray | None  # the fingertip from its stage's point (observe_stage_offset)
     motion: np.ndarray | None  # how far the object the code points at has moved (observe_target_motion)
+    obstacle: np.ndarray | None  # the fingertip from the nearest other object (observe_obstacle)
 
 
 def stage_time(stages: Stages) -> float:
@@ -42,8 +43,9 @@ def write_goal_blocks(views: GoalViews, goal: Goal, seen: int, snap: Snapshot, c
                       start: np.ndarray, seen_goal: Goal | None = None) -> None:
     """Write the blocks that follow a command's goal into their ``views``, as ``config`` observes them: the
     fingertip from the object ``seen``, the stage one-hot, the time in the stage, the fingertip from the point of
-    the stage of ``seen_goal`` (None: ``goal``), and how far the object ``seen`` has moved from ``start``."""
-    offset, stage, time, stage_offset, motion = views
+    the stage of ``seen_goal`` (None: ``goal``), how far the object ``seen`` has moved from ``start``, and the
+    fingertip from the nearest object but ``seen``."""
+    offset, stage, time, stage_offset, motion, obstacle = views
     if offset is not None:
         offset[:] = np.clip((snap.hand - snap.positions[seen]) / 0.25, -1.0, 1.0)
     if stage is not None:
@@ -57,3 +59,14 @@ def write_goal_blocks(views: GoalViews, goal: Goal, seen: int, snap: Snapshot, c
             stage_offset[3 * i:3 * i + 3] = np.tanh(diff / scale)
     if motion is not None:
         motion[:] = np.tanh((snap.positions[seen] - start[seen]) / config.target_motion_scale)
+    if obstacle is not None:
+        obstacle[:] = np.tanh(nearest_other(snap.hand, snap.positions, seen) / config.obstacle_scale)
+
+
+def nearest_other(hand: np.ndarray, positions: np.ndarray, seen: int) -> np.ndarray:
+    """The fingertip ``hand`` minus the centre of the object nearest to it among ``positions`` but ``seen`` (zeros
+    when there is no other object)."""
+    diffs = hand - np.delete(positions, seen, axis=0)
+    if not len(diffs):
+        return np.zeros(3)
+    return diffs[int(np.argmin(np.einsum("ij,ij->i", diffs, diffs)))]
