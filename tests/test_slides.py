@@ -68,3 +68,18 @@ def test_a_pull_failure_is_filed_under_pull():
     g, cfg = goal("push")
     assert _reason_kind(judge(snap(CENTRE, -0.06), EpisodeMemory(), g, cfg, NAMES).reason, "push") == \
         "push: target pulled towards the robot"
+
+
+@pytest.mark.parametrize("action,sign", [("push", 1.0), ("pull", -1.0)])
+def test_with_push_lift_the_goal_rises_once_the_slide_is_done_and_stays_up(action, sign):
+    g, cfg = goal(action, push_lift=0.06)
+    plain, _ = goal(action)
+    need = cfg.push_min_displacement
+    for dx in (0.0, sign * (need - 0.002), -sign * (need + 0.01)):  # not yet, or the wrong way: the goal stays low
+        s = snap(CENTRE, dx)
+        assert np.array_equal(g.position(s), plain.position(s)) and not g.lifted
+    done = snap(CENTRE, sign * (need + 0.001))
+    assert g.position(done)[2] == pytest.approx(TOP[2] + 0.06)
+    assert g.position(done)[:2] == pytest.approx(plain.position(done)[:2])  # straight up from where it was
+    back = snap(CENTRE, sign * 0.01)  # the target pushed back afterwards: the goal stays up for the command
+    assert g.lifted and g.position(back)[2] == pytest.approx(TOP[2] + 0.06)

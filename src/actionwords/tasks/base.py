@@ -148,6 +148,11 @@ class Goal:
     shoulder: np.ndarray | None = None  # (2,) the shoulder's position on the table plane (push's direction)
     follow_max: float = 0.0  # a following goal follows the target this far at most (m); 0: without limit
     stages: Stages | None = None  # the sub-goals on the way to it (``EnvConfig.stages``); None: the goal alone
+    # the goal rises to this height (m, world z) once ``lift_when(snap, goal)`` first holds, and stays there for
+    # the rest of the command (``reward.push_lift``: a push done, the hand lifts off); 0: never
+    lift_to: float = 0.0
+    lift_when: Callable[[Snapshot, "Goal"], bool] | None = field(default=None, repr=False, compare=False)
+    lifted: bool = field(default=False, init=False)
     # the snapshot the memo holds values of, and the memo (``memo``)
     _memo_snap: Snapshot | None = field(default=None, init=False, repr=False, compare=False)
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -165,6 +170,8 @@ class Goal:
 
     def position(self, snap: Snapshot) -> np.ndarray:
         """Where the fingertip should be now."""
+        if self.lift_to > 0.0:
+            return self._lifted_position(snap)
         if self.follows:
             memo = self.memo(snap)
             p = memo.get("position")
@@ -177,6 +184,24 @@ class Goal:
                 p = memo["position"] = self.point + moved
             return p
         return self.point
+
+    def _lifted_position(self, snap: Snapshot) -> np.ndarray:
+        """``position`` of a goal that lifts (``lift_to``): the goal as it would be, raised to ``lift_to`` from
+        the first snapshot at which ``lift_when`` holds."""
+        memo = self.memo(snap)
+        p = memo.get("lifted_position")
+        if p is None:
+            lift, self.lift_to = self.lift_to, 0.0
+            try:
+                p = self.position(snap)
+            finally:
+                self.lift_to = lift
+            if not self.lifted and self.lift_when is not None and self.lift_when(snap, self):
+                self.lifted = True
+            if self.lifted:
+                p = np.array([p[0], p[1], lift])
+            memo["lifted_position"] = p
+        return p
 
     def sent_to(self, snap: Snapshot) -> np.ndarray:
         """Where the fingertip is sent now: the point of the stage it is in, or once the stages are done (or

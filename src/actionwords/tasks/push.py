@@ -62,8 +62,13 @@ class Slide(Task):
 
     def goal(self, target, top, centre, config):
         p = centre + np.array([self.sign * config.push_reach, 0.0, config.push_height])
-        return Goal(self.name, target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
+        goal = Goal(self.name, target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
                     follow_max=float(config.push_follow_max))
+        if config.push_lift > 0.0:  # the slide done, the hand lifts off it
+            need = float(config.push_min_displacement)
+            goal.lift_to = float(top[2]) + float(config.push_lift)
+            goal.lift_when = lambda snap, g: self.gain(snap, g) >= need
+        return goal
 
     def direction(self, goal: Goal, config) -> np.ndarray:
         """The slide's direction on the table (a unit vector): with ``push_outward`` on the line from the

@@ -238,7 +238,7 @@ class ICubTableEnv(gym.Env):
     def _reward_terms(self, goal: Goal, memory: EpisodeMemory, snap: Snapshot,
                       hand_before: np.ndarray | None) -> tuple[float, dict[str, float]]:
         """The step's distance and reward terms for the command of ``goal`` and ``memory`` (both advanced)."""
-        stages = goal.stages
+        stages, lifted = goal.stages, goal.lifted
         if stages is not None:
             stage = stages.k
             stages.advance(snap.hand)
@@ -246,6 +246,8 @@ class ICubTableEnv(gym.Env):
                 # hand was (the old stage's distance would pay the drop of a stage that ended by waiting)
                 memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), goal)
         d = hand_to_goal(snap, goal)
+        if goal.lifted and not lifted and hand_before is not None:  # the goal rose: measured from the new goal
+            memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), goal)
         terms = reward_terms(snap, goal, self.config.reward, memory.last_distance, d, memory.last_displacement,
                              memory)
         memory.update(snap)
