@@ -83,3 +83,10 @@ def test_with_push_lift_the_goal_rises_once_the_slide_is_done_and_stays_up(actio
     assert g.position(done)[:2] == pytest.approx(plain.position(done)[:2])  # straight up from where it was
     back = snap(CENTRE, sign * 0.01)  # the target pushed back afterwards: the goal stays up for the command
     assert g.lifted and g.position(back)[2] == pytest.approx(TOP[2] + 0.06)
+
+
+def test_push_lift_margin_waits_for_that_much_more_slide():
+    g, cfg = goal("push", push_lift=0.06, push_lift_margin=0.02)
+    need = cfg.push_min_displacement
+    assert not g.lifted and g.position(snap(CENTRE, need + 0.01))[2] < TOP[2]  # past the judge's 5 cm, not the margin
+    assert g.position(snap(CENTRE, need + 0.021))[2] == pytest.approx(TOP[2] + 0.06) and g.lifted

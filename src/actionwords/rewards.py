@@ -99,6 +99,7 @@ class RewardConfig:
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
     push_lift: float = 0.0  # push: once the target has slid push_min_displacement the right way, the goal rises to
     # this height above the target's top (m) for the rest of the command, so the hand lifts off; 0: off
+    push_lift_margin: float = 0.0  # push_lift: ... once it has slid this much farther than push_min_displacement (m)
     fall_penalty: float = 2.0  # any object fell off the table
     success_bonus: float = 5.0  # paid once, on the step that ends an episode by success (env.terminate_on_success)
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met

@@ -65,7 +65,7 @@ class Slide(Task):
         goal = Goal(self.name, target, p, bool(config.push_goal_follows), centre, 0.0, float(config.cone_radius),
                     follow_max=float(config.push_follow_max))
         if config.push_lift > 0.0:  # the slide done, the hand lifts off it
-            need = float(config.push_min_displacement)
+            need = float(config.push_min_displacement) + float(config.push_lift_margin)
             goal.lift_to = float(top[2]) + float(config.push_lift)
             goal.lift_when = lambda snap, g: self.gain(snap, g) >= need
         return goal
