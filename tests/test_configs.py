@@ -22,9 +22,11 @@ def test_each_config_trains_with_the_quick_budget(path, tmp_path):
     assert load_config(path, seed=1) != load_config(None, seed=1), "a named config must change something"
     config = load_config(path, seed=1, quick_budget=True)
     if config == load_config(None, seed=1, quick_budget=True):
-        # a budget config (configs/budget400.toml): --quick overrides all it sets, so its quick run is the
-        # default's, which other tests train; check that this is why
-        assert set(_flat(read_file(path))) <= set(QUICK_OVERRIDES)
+        # a budget config (configs/budget400.toml): --quick overrides the budget it sets and the rest pins the
+        # default's own values, so its quick run is the default's, which other tests train; check that this is why
+        defaults = _flat(Config().to_dict())
+        pinned = {k: v for k, v in _flat(read_file(path)).items() if k not in QUICK_OVERRIDES}
+        assert set(_flat(read_file(path))) - set(pinned) and all(defaults[k] == v for k, v in pinned.items())
         return
     out = train_run(config, tmp_path / "run", progress=False)
     metrics = json.loads((out / "metrics.json").read_text())

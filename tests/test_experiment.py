@@ -56,9 +56,21 @@ def test_the_shipped_budget_configs_load_and_change_only_the_budget_and_the_pinn
     cfg = C.load_config(path)
     assert cfg.cacla.episodes_per_slot == episodes
     assert cfg.env.reward.touch_clearance == -0.01  # the touch goal the curve was measured with, pinned
+    assert cfg.env.reward.push_lift == 0.0  # and the push goal that stays low
     cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
     cfg.env.reward.touch_clearance = C.Config().env.reward.touch_clearance
+    cfg.env.reward.push_lift = C.Config().env.reward.push_lift
     assert cfg.to_json() == C.Config().to_json()  # nothing else differs from the defaults
+
+
+@pytest.mark.parametrize("episodes", [100, 400, 800])
+def test_the_stream_budget_configs_change_only_the_budget_of_todays_default(episodes):
+    from pathlib import Path
+
+    cfg = C.load_config(Path(__file__).resolve().parents[1] / "configs" / f"stream_budget{episodes}.toml")
+    assert cfg.cacla.episodes_per_slot == episodes
+    cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
+    assert cfg.to_json() == C.Config().to_json()  # its pinned settings are today's defaults
 
 
 def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():

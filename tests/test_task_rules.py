@@ -299,7 +299,8 @@ def test_moved_others_names_the_first_other_object_beyond_the_limit():
 SLIDE = SimpleNamespace(**{**vars(CFG), **dict(
     push_reach=-0.03125, push_height=0.015625, push_goal_follows=True, push_follow_max=0.0625, push_outward=True,
     push_other_max_displacement=0.015625, push_progress_weight=32.0, push_min_displacement=0.0625,
-    push_reach_radius=0.03125, push_bonus=2.5, push_stuck_penalty=0.75, push_stuck_step=0.001953125)})
+    push_reach_radius=0.03125, push_bonus=2.5, push_stuck_penalty=0.75, push_stuck_step=0.001953125,
+    push_lift=0.0, push_lift_margin=0.0)})
 # the shoulder 0.625 straight behind the target along -x: a slide of dx along x changes the target's distance from
 # the shoulder by exactly dx, and (0.375, 0.5) from the shoulder is as far from it as the target's start
 SHOULDER = CENTRE[:2] - [0.625, 0.0]

@@ -97,7 +97,7 @@ class RewardConfig:
     # grew less than this (m);
     # 0 would count every step of contact, taxing the very contact a push needs on its way to the threshold
     push_reach_radius: float = 0.04  # push: "hand reached the goal" radius (m)
-    push_lift: float = 0.0  # push: once the target has slid push_min_displacement the right way, the goal rises to
+    push_lift: float = 0.10  # push: once the target has slid push_min_displacement the right way, the goal rises to
     # this height above the target's top (m) for the rest of the command, so the hand lifts off; 0: off
     push_lift_margin: float = 0.0  # push_lift: ... once it has slid this much farther than push_min_displacement (m)
     fall_penalty: float = 2.0  # any object fell off the table
