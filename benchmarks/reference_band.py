@@ -26,7 +26,7 @@ SOURCES = {"first_success": ("docs/results/sweep30-defaults.json", "configs/firs
 #: the command that makes a sweep today, where the one it was made with reads otherwise (the stream's sweep ran the
 #: lifting push as a config file before it became the default: the same settings)
 COMMANDS = {"stream": "actionwords sweep --seeds 10 --jobs 2 (made at commit 310d251 as --config "
-                      "configs/push_lift10.toml, the settings of today's defaults)"}
+                      "configs/push_lift10.toml, a file of commit 504b027: the settings of today's defaults)"}
 
 
 def band(summary: dict, config: dict, source: str, config_file: str | None, command: str | None = None) -> dict:
