@@ -172,6 +172,10 @@ class Goal:
         """Where the fingertip should be now."""
         if self.lift_to > 0.0:
             return self._lifted_position(snap)
+        return self._unlifted_position(snap)
+
+    def _unlifted_position(self, snap: Snapshot) -> np.ndarray:
+        """``position`` before any lift: the point, moved with the target if the goal follows it."""
         if self.follows:
             memo = self.memo(snap)
             p = memo.get("position")
@@ -191,15 +195,11 @@ class Goal:
         memo = self.memo(snap)
         p = memo.get("lifted_position")
         if p is None:
-            lift, self.lift_to = self.lift_to, 0.0
-            try:
-                p = self.position(snap)
-            finally:
-                self.lift_to = lift
+            p = self._unlifted_position(snap)
             if not self.lifted and self.lift_when is not None and self.lift_when(snap, self):
                 self.lifted = True
             if self.lifted:
-                p = np.array([p[0], p[1], lift])
+                p = np.array([p[0], p[1], self.lift_to])
             memo["lifted_position"] = p
         return p
 

@@ -238,15 +238,15 @@ class ICubTableEnv(gym.Env):
     def _reward_terms(self, goal: Goal, memory: EpisodeMemory, snap: Snapshot,
                       hand_before: np.ndarray | None) -> tuple[float, dict[str, float]]:
         """The step's distance and reward terms for the command of ``goal`` and ``memory`` (both advanced)."""
-        stages, lifted = goal.stages, goal.lifted
+        stages, lifted, moved_on = goal.stages, goal.lifted, False
         if stages is not None:
             stage = stages.k
             stages.advance(snap.hand)
-            if stages.k != stage:  # a new stage: this step's approach is the progress towards it, from where the
-                # hand was (the old stage's distance would pay the drop of a stage that ended by waiting)
-                memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), goal)
-        d = hand_to_goal(snap, goal)
-        if goal.lifted and not lifted and hand_before is not None:  # the goal rose: measured from the new goal
+            moved_on = stages.k != stage
+        d = hand_to_goal(snap, goal)  # (the goal may rise here: ``Goal.lifted``)
+        if (moved_on or goal.lifted != lifted) and hand_before is not None:
+            # a new stage, or the goal rose: this step's approach is the progress towards it from where the hand
+            # was (the old distance would pay the drop of a stage that ended by waiting, or charge the rise)
             memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), goal)
         terms = reward_terms(snap, goal, self.config.reward, memory.last_distance, d, memory.last_displacement,
                              memory)
