@@ -75,6 +75,7 @@ class CaclaConfig:
     verb_heads: bool = False  # the actor's hidden layer shared by every verb, one output layer per verb (VerbHeads)
     heads_hide_verb: bool = False  # with verb_heads: the actor's shared layer does not read the action one-hot (the
     # verb chooses the output layer; the stage input still differs between the verbs' legs)
+    actor_linear: bool = False  # the actor's outputs linear (the env clips them to [-1, 1]) instead of tanh
     imitate_steps: int = 0  # self-imitation (command stream only): after each training window, this many actor
     # steps towards actions the actor itself sent in recent windows that were judged a success at their end (0: off)
     imitate_windows: int = 10  # ... the successful windows kept per action-slot pair (the newest)
@@ -178,7 +179,8 @@ class CaclaAgent:
         config.validate()
         self.config = config
         self.n_obs, self.n_act = int(n_obs), int(n_act)
-        self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=True, init_scale=config.init_scale)
+        self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=not config.actor_linear,
+                         init_scale=config.init_scale)
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.residual = (MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
                          if config.centred else None)  # R(s), the TD error to expect at s
