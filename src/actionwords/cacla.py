@@ -75,21 +75,13 @@ class CaclaConfig:
     verb_heads: bool = False  # the actor's hidden layer shared by every verb, one output layer per verb (VerbHeads)
     heads_hide_verb: bool = False  # with verb_heads: the actor's shared layer does not read the action one-hot (the
     # verb chooses the output layer; the stage input still differs between the verbs' legs)
-    actor_linear: bool = False  # the actor's outputs linear (the env clips them to [-1, 1]) instead of tanh
-    imitate_steps: int = 0  # self-imitation (command stream only): after each training window, this many actor
-    # steps towards actions the actor itself sent in recent windows that were judged a success at their end (0: off)
-    imitate_windows: int = 10  # ... the successful windows kept per action-slot pair (the newest)
-    sigma_by_action: tuple[float, ...] = ()  # the exploration width of each verb of world.actions as a multiple of
-    # the schedule's (one factor per verb, in their order; empty: the same for every verb)
     action_shares: tuple[float, ...] = ()  # how a slot's episodes are split among the verbs of world.actions
     # (relative weights, one per verb, in their order); empty: equal (the run's config writes them out, all 1.0)
 
     def validate(self) -> None:
         if int(self.hindsight) != self.hindsight or self.hindsight < 0:
             raise ValueError(f"cacla.hindsight must be a whole number >= 0, got {self.hindsight!r}")
-        if int(self.imitate_steps) != self.imitate_steps or self.imitate_steps < 0:
-            raise ValueError(f"cacla.imitate_steps must be a whole number >= 0, got {self.imitate_steps!r}")
-        for name in ("actor_hidden", "critic_hidden", "episodes_per_slot", "imitate_windows"):
+        for name in ("actor_hidden", "critic_hidden", "episodes_per_slot"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"cacla.{name} must be >= 1")
         for name in ("actor_lr", "critic_lr", "sigma_start", "sigma_end", "var_beta", "init_scale", "lr_end_fraction"):
@@ -101,9 +93,6 @@ class CaclaConfig:
         shares = tuple(self.action_shares)
         if shares and (not all(is_real(v) and v >= 0 for v in shares) or sum(shares) <= 0):
             raise ValueError(f"cacla.action_shares must be finite weights >= 0 with a positive sum, got {shares!r}")
-        factors = tuple(self.sigma_by_action)
-        if factors and not all(is_real(v) and v >= 0 for v in factors):
-            raise ValueError(f"cacla.sigma_by_action must be finite factors >= 0, got {factors!r}")
         split = [k for k in ("per_verb", "critic_per_verb", "verb_heads") if getattr(self, k)]
         if len(split) > 1:
             raise ValueError(f"cacla.{split[0]} and cacla.{split[1]} are different ways to split the learner by "
@@ -179,15 +168,13 @@ class CaclaAgent:
         config.validate()
         self.config = config
         self.n_obs, self.n_act = int(n_obs), int(n_act)
-        self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=not config.actor_linear,
-                         init_scale=config.init_scale)
+        self.actor = MLP(n_obs, config.actor_hidden, n_act, rng, bounded=True, init_scale=config.init_scale)
         self.critic = MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
         self.residual = (MLP(n_obs, config.critic_hidden, 1, rng, bounded=False, init_scale=config.init_scale)
                          if config.centred else None)  # R(s), the TD error to expect at s
         self.var = 1.0
         self.sigma = config.sigma_start
         self.lr_scale = 1.0  # set by the training schedule
-        self.verb_block: tuple[int, int] | None = None  # where the observation's action one-hot lies (sigma_by_action)
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -195,13 +182,8 @@ class CaclaAgent:
         return self.actor.forward(obs)
 
     def explore(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Gaussian exploration around A(s), clipped to the action box (with ``sigma_by_action``, of the width
-        the commanded verb's factor gives)."""
-        sigma = self.sigma
-        if self.config.sigma_by_action and self.verb_block is not None:
-            lo, hi = self.verb_block
-            sigma = sigma * float(self.config.sigma_by_action[int(np.argmax(obs[lo:hi]))])
-        return np.clip(self.actor.forward(obs) + sigma * rng.standard_normal(self.n_act), -1.0, 1.0)
+        """Gaussian exploration around A(s), clipped to the action box."""
+        return np.clip(self.actor.forward(obs) + self.sigma * rng.standard_normal(self.n_act), -1.0, 1.0)
 
     def hidden(self, obs: np.ndarray) -> np.ndarray:
         """AL-HID: the actor's 40 hidden activations."""

@@ -105,8 +105,6 @@ class RewardConfig:
     hold_bonus: float = 2.0  # paid at every step at which the command, judged as at the end of a window, is met
     disturb_penalty: float = 3.0  # per step, per window_other_max_displacement the most-moved object that may not
     # move has moved so far in the window (capped at 2x): a knocked object costs until the window ends
-    contact_speed_penalty: float = 0.0  # per cm the fingertip travels in a step in which the arm touches an object
-    # that must stay put (any but a touch's or push's target), at most 3 cm counted: slow where it touches; 0: off
     # staged goals (env.stages): sub-goals on the way to the verb's goal, the reward's distance measured along them
     stage_height: float = 0.06  # rise to and travel at this height above the target's top (m)
     stage_behind: float = 0.03  # push, pull: come down this far behind the target's centre, on the line of the slide

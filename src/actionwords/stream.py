@@ -52,18 +52,8 @@ class ProtocolConfig:
     command per episode from the posture box, ended at the first step at which it succeeds."""
     train_restart_share: float = 0.2
     """training: share of commands that start a new stream from a random workspace posture."""
-    train_rest_share: float = 0.0
-    """training: share of the commands that start a new stream whose posture is drawn from the rest region
-    (the fingertip nearer the body than the objects) instead of the whole workspace, where about 1 in 100
-    postures lies in the rest region."""
     train_switch_share: float = 0.25
     """training: share of commands that change to another command in mid-window."""
-    train_focus: float = 0.0
-    """training: share of commands whose action-slot pair is drawn in proportion to how often that pair has
-    failed lately in training (a running mean of its windows' failures, ``train_focus_memory``), in place of
-    the plan's pair; the rest keep the plan's.  0: the plan alone (every pair equally often)."""
-    train_focus_memory: float = 0.1
-    """training: the weight of a pair's newest window in its running failure rate (``train_focus``)."""
     switch_first_step: int = 5
     switch_last_step: int = 30
     """the changed-command step is drawn uniformly in first..last (training and evaluation)."""
@@ -76,12 +66,10 @@ class ProtocolConfig:
     def validate(self) -> None:
         if self.name not in PROTOCOLS:
             raise ValueError(f"protocol.name must be one of {', '.join(PROTOCOLS)}, got {self.name!r}")
-        for key in ("train_restart_share", "train_rest_share", "train_switch_share", "train_focus"):
+        for key in ("train_restart_share", "train_switch_share"):
             v = getattr(self, key)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"protocol.{key} must be in [0, 1], got {v!r}")
-        if not 0.0 < self.train_focus_memory <= 1.0:
-            raise ValueError(f"protocol.train_focus_memory must be in (0, 1], got {self.train_focus_memory!r}")
         if not 0 <= self.switch_first_step <= self.switch_last_step:
             raise ValueError("protocol.switch_first_step <= protocol.switch_last_step needed, both >= 0")
         for key in ("chain_length", "rest_episodes_per_combo"):
@@ -129,51 +117,6 @@ def _hindsight(rng: np.random.Generator, combos: list[tuple[int, int]], given: t
     return [pool[i] for i in sorted(rng.choice(len(pool), size=k, replace=False))]
 
 
-class SelfImitation:
-    """Self-imitation for ``train_stream`` (``cacla.imitate_steps``): the steps of the newest windows judged a
-    success at their end, ``imitate_windows`` per action-slot pair, and after every window ``imitate_steps`` actor
-    steps towards what the actor sent in steps drawn from them (a pair drawn uniformly among those with one, then
-    a window, then a step), at the actor's scheduled rate.  The actor learns from its own successes, judged as
-    evaluation judges them, on top of CACLA's rule; the critic is untouched."""
-
-    def __init__(self, agent, combos: list[tuple[int, int]], rng: np.random.Generator):
-        self.agent, self.rng = agent, np.random.default_rng(rng.integers(2**63))
-        self.steps, self.windows = int(agent.config.imitate_steps), int(agent.config.imitate_windows)
-        self.kept: dict[tuple[int, int], list] = {c: [] for c in combos}
-        self.window: list[tuple[np.ndarray, np.ndarray]] = []
-
-    def start(self, first: int) -> Callable:
-        """A rollout's ``on_step`` that records the window's steps from step ``first`` on (the command judged)."""
-        self.window = []
-
-        def record(t, obs, action, info):
-            if t >= first:
-                sent = info["applied_action"] if self.agent.config.learn_applied_action else action
-                self.window.append((obs, np.array(sent, dtype=float)))
-        return record
-
-    def end(self, judged: tuple[int, int], success: bool) -> None:
-        """Keep the window if it succeeded, then make the imitation steps."""
-        if success and judged in self.kept and self.window:
-            kept = self.kept[judged]
-            kept.append(self.window)
-            del kept[:-self.windows]
-        pairs = [c for c, w in self.kept.items() if w]
-        for _ in range(self.steps if pairs else 0):
-            windows = self.kept[pairs[int(self.rng.integers(len(pairs)))]]
-            window = windows[int(self.rng.integers(len(windows)))]
-            obs, sent = window[int(self.rng.integers(len(window)))]
-            self.agent.actor_step(obs, sent)
-
-
-def _focus(rng: np.random.Generator, combos: list[tuple[int, int]], failing: dict) -> tuple[int, int]:
-    """A pair drawn in proportion to its running failure rate (uniformly while none is failing)."""
-    w = np.array([failing[c] for c in combos])
-    total = float(w.sum())
-    p = w / total if total > 0.0 else None
-    return combos[int(rng.choice(len(combos), p=p))]
-
-
 def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng: np.random.Generator,
                  protocol: ProtocolConfig, target_code: TargetCode | None = None,
                  progress: Callable[[dict], None] | None = None, attend: bool = False) -> list[dict]:
@@ -181,26 +124,17 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
 
     Exploration and learning rates decay linearly over the plan as in ``cacla.train``.  With ``attend``
     (the localizer's target code), a command's reward is about the object at the slot the code points at.
-    With ``protocol.train_focus``, that share of the commands trains the pair drawn in proportion to its
-    running failure rate instead of the plan's pair (the plan's scene and length stay).
     """
     n = len(plan)
     combos = sorted({(a, s) for a, s, _ in plan})
-    failing = {c: 1.0 for c in combos}  # each pair's running failure rate in training (train_focus)
-    imitation = SelfImitation(agent, combos, rng) if int(getattr(agent.config, "imitate_steps", 0)) > 0 else None
     curve = []
     for i, (a, s, si) in enumerate(plan):
         agent.schedule(i / max(1, n - 1))
-        if protocol.train_focus > 0.0 and rng.random() < protocol.train_focus:
-            a, s = _focus(rng, combos, failing)
         restart = i == 0 or rng.random() < protocol.train_restart_share
         if restart:
             scene_index = si  # a stream keeps its scene: the objects are tidied back, not swapped
         si = scene_index
-        arm = "keep"
-        if restart:
-            arm = "rest" if protocol.train_rest_share > 0.0 and rng.random() < protocol.train_rest_share else None
-        options = _options(a, s, scenes[si], target_code, arm)
+        options = _options(a, s, scenes[si], target_code, None if restart else "keep")
         goal_slot = s
         if attend and target_code is not None:
             goal_slot = int(np.argmax(options["target_code"]))
@@ -224,15 +158,8 @@ def train_stream(env, agent, plan: list[tuple[int, int, int]], scenes: list, rng
             others = _hindsight(rng, combos, (a, goal_slot), k)
             if switch is not None:
                 after_switch = _hindsight(rng, combos, (switch.action, switch.slot), k)
-        hook = None if imitation is None else imitation.start(switch.step if switch is not None else 0)
         res = rollout(env, agent, env.config.episode_steps, rng=rng, learn=True, switch=switch, others=others,
-                      after_switch=after_switch, on_step=hook)
-        judged = (switch.action, switch.slot) if switch is not None else (a, goal_slot)
-        if imitation is not None:
-            imitation.end(judged, res["success"])
-        if judged in failing:
-            m = protocol.train_focus_memory
-            failing[judged] = (1.0 - m) * failing[judged] + m * (0.0 if res["success"] else 1.0)
+                      after_switch=after_switch)
         rec = {"episode": i, "action": a, "slot": s, "scene": si, "return": res["return"],
                "success": res["success"], "final_distance": res["final_distance"], "restart": restart}
         if goal_slot != s:

@@ -222,9 +222,7 @@ def make_learner(n_obs: int, n_act: int, config: CaclaConfig, rng: np.random.Gen
         return CriticPerVerb(n_obs, n_act, config, rng, action_block)
     if config.verb_heads:
         return VerbHeads(n_obs, n_act, config, rng, action_block)
-    agent = CaclaAgent(n_obs, n_act, config, rng)
-    agent.verb_block = tuple(action_block)
-    return agent
+    return CaclaAgent(n_obs, n_act, config, rng)
 
 
 def load_learner(path: str | os.PathLike) -> Learner:

@@ -57,7 +57,6 @@ experiment does until its switch.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -251,13 +250,6 @@ class ICubTableEnv(gym.Env):
             memory.last_distance = hand_to_goal(dataclasses.replace(snap, hand=hand_before), goal)
         terms = reward_terms(snap, goal, self.config.reward, memory.last_distance, d, memory.last_displacement,
                              memory)
-        c = self.config.reward.contact_speed_penalty
-        if c > 0.0 and hand_before is not None:
-            touched = np.array(snap.arm_contacts_step, dtype=bool)
-            if get_task(goal.action).moves_target:
-                touched[goal.target] = False
-            travel = math.dist(snap.hand.tolist(), hand_before.tolist())
-            terms["contact_speed"] = -c * min(travel / 0.01, 3.0) * float(np.count_nonzero(touched) > 0)
         memory.update(snap)
         memory.last_distance = d
         return d, terms
