@@ -22,11 +22,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: protocol -> (the documented sweep, the config file its seeds were trained with; None: the defaults)
 SOURCES = {"first_success": ("docs/results/sweep30-defaults.json", "configs/first_success.toml"),
-           "stream": ("docs/results/sweep10-push-lift10.json", None)}
+           "stream": ("docs/results/sweep10-governor.json", None)}
 #: the command that makes a sweep today, where the one it was made with reads otherwise (the stream's sweep ran the
-#: lifting push as a config file before it became the default: the same settings)
-COMMANDS = {"stream": "actionwords sweep --seeds 10 --jobs 2 (made at commit 310d251 as --config "
-                      "configs/push_lift10.toml, a file of commit 504b027: the settings of today's defaults)"}
+#: speed governor on point and touch as a config file before it became the default: the same settings)
+COMMANDS = {"stream": "actionwords sweep --seeds 10 --jobs 2 (made at commit 51be25f as --config "
+                      "configs/governed_point_touch.toml: the settings of today's defaults)"}
 
 
 def band(summary: dict, config: dict, source: str, config_file: str | None, command: str | None = None) -> dict:

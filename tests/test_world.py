@@ -508,7 +508,7 @@ def test_the_target_as_a_position_is_the_slot_centre_its_code_points_at():
 def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     """``env.max_hand_step``: a change that would carry the fingertip farther than the limit in one step is
     scaled down to it (to first order), its direction kept and reported in ``applied_action``; a slow one
-    passes as commanded; 0 (the default) leaves every action alone."""
+    passes as commanded; 0 (the paper's arm) leaves every action alone."""
     limit = 0.02
     env = ICubTableEnv(first_success_env(max_hand_step=limit))
     w = env.world
@@ -548,15 +548,18 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     from actionwords.config import Config
 
     cfg = Config()
-    cfg.env.max_hand_step = limit
     cfg.env.governed_actions = ("push", "wave")
-    with pytest.raises(ValueError, match=r"env.governed_actions: 'wave' is not a verb of world.actions"):
+    with pytest.raises(ValueError, match=r"env.governed_actions: 'wave' is not a verb of a registered task"):
         cfg.validate()  # at load time, before anything is trained
     cfg.env.governed_actions = ("poke", "wave")
-    with pytest.raises(ValueError, match=r"'poke', 'wave' are not verbs of world.actions"):
+    with pytest.raises(ValueError, match=r"'poke', 'wave' are not verbs of a registered task"):
         cfg.validate()
-    with pytest.raises(ValueError, match="the speed governor is off"):
-        EnvConfig(governed_actions=("touch",)).validate()
+    cfg.env.governed_actions = ("pull",)  # a registered verb this world lacks: never in force, not an error
+    cfg.validate()
+    off = ICubTableEnv(first_success_env(max_hand_step=0.0, governed_actions=("point", "touch")))
+    off.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
+    *_, info = off.step(fast)  # 0 switches the governor off whatever verbs it names
+    np.testing.assert_allclose(info["applied_action"], fast, atol=1e-12)
 
 
 def test_the_fingertip_jacobian_predicts_a_small_joint_change():

@@ -115,11 +115,6 @@ class ICubTableEnv(gym.Env):
         self.vocab = DEFAULT_VOCABULARY if vocab is None else vocab
         for verb in self.vocab.actions:
             get_task(verb)  # a verb without a task is refused here, not at its first command
-        unknown = [v for v in self.config.governed_actions if v not in self.vocab.actions]
-        if unknown:
-            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} "
-                             f"{'is not a verb' if len(unknown) == 1 else 'are not verbs'} of this world "
-                             f"({', '.join(self.vocab.actions)})")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unsupported render_mode {render_mode!r}; use 'rgb_array' or None")
         self.render_mode = render_mode
