@@ -82,17 +82,20 @@ BASELINE_ENV = {"episode_steps": EPISODE_STEPS, "terminate_on_success": False,
                 # the starting-posture box the baselines were measured with (an older default than today's box);
                 # the objects' lighter mass and lower friction of a8bdca7 are in the shared scene and apply here too
                 "init_low_deg": (-60.0, 15.0, 0.0, 40.0), "init_high_deg": (-20.0, 50.0, 50.0, 100.0),
-                "stages": False}  # the paper's 11 inputs and single goal, as every stored baseline was measured
+                "stages": False,  # the paper's 11 inputs and single goal, as every stored baseline was measured
+                "max_hand_step": 0.0}  # and the arm at full speed (no speed governor)
 PAIRS = [(a, s) for a in range(len(ACTIONS)) for s in range(len(SLOTS))]
 SUCCESS_GOAL = 0.9
-#: CACLA's budgets in env steps: 200 episodes per slot (the paper's, today's default) and 600 (the earlier default)
+#: CACLA's budget as the stored baselines were measured: 200 episodes per slot (the paper's; today's default is 400)
+CACLA_EPISODES_PER_SLOT = 200
+#: CACLA's budgets in env steps: 200 episodes per slot (the paper's) and 600 (an earlier default)
 CACLA_BUDGETS = (200 * 3 * EPISODE_STEPS, 600 * 3 * EPISODE_STEPS)
 
 
 #: ``--task``: "fixed40" (the default here) is ``BASELINE_ENV``, the task the stored baselines were measured on;
 #: "default" is ``EnvConfig()`` with the paper's 11 inputs and single goal (``stages`` off), as its stored runs were
 #: measured
-TASKS = {"fixed40": BASELINE_ENV, "default": {"stages": False}}
+TASKS = {"fixed40": BASELINE_ENV, "default": {"stages": False, "max_hand_step": 0.0}}
 TASK = {"name": "fixed40"}  # set by main() from --task
 
 
@@ -284,7 +287,7 @@ def train_cacla(seed: int, steps: int, checkpoints_every: int, episodes: list[di
     from dataclasses import asdict
 
     from actionwords.cacla import CaclaAgent, CaclaConfig, train, training_plan
-    config = CaclaConfig()
+    config = CaclaConfig(episodes_per_slot=CACLA_EPISODES_PER_SLOT)
     default_steps = config.episodes_per_slot * 3 * EPISODE_STEPS
     if TASK["name"] != "fixed40":  # episodes end early: the plan is the default one, whatever its steps
         print(f"cacla: --task {TASK['name']} trains the default plan ({config.episodes_per_slot} episodes per slot); "
@@ -398,6 +401,7 @@ def stream_env():
     env = Config().env
     env.stages = STREAM["stages"]
     env.observe_stage_offset = STREAM["stage_offset"]
+    env.max_hand_step = 0.0  # the arm at full speed, as the stored runs were measured
     return ICubTableEnv(env)
 
 
@@ -603,6 +607,7 @@ def train_stream_cacla(seed: int, steps: int | None, every: int, eval_seed: int,
     from actionwords.config import Config
 
     cfg = Config()
+    cfg.cacla.episodes_per_slot = CACLA_EPISODES_PER_SLOT  # as the stored runs were measured
     if steps is not None:
         cfg.cacla.episodes_per_slot = max(1, math.ceil(steps / (3 * cfg.env.episode_steps)))
         print(f"cacla: --steps {steps} resizes the plan to episodes_per_slot={cfg.cacla.episodes_per_slot}",

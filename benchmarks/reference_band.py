@@ -22,11 +22,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: protocol -> (the documented sweep, the config file its seeds were trained with; None: the defaults)
 SOURCES = {"first_success": ("docs/results/sweep30-defaults.json", "configs/first_success.toml"),
-           "stream": ("docs/results/sweep10-governor.json", None)}
+           "stream": ("docs/results/sweep10-governor-budget400.json", None)}
 #: the command that makes a sweep today, where the one it was made with reads otherwise (the stream's sweep ran the
-#: speed governor on point and touch as a config file before it became the default: the same settings)
-COMMANDS = {"stream": "actionwords sweep --seeds 10 --jobs 2 (made at commit 51be25f as --config "
-                      "configs/governed_point_touch.toml: the settings of today's defaults)"}
+#: speed governor on point and touch at 400 commands per slot as a config file before it became the default: the same
+#: settings)
+COMMANDS = {"stream": "actionwords sweep --seeds 10 --jobs 2 (made at commit 58131a3 as --config "
+                      "configs/governor_budget400.toml, a file of commit f6035b1: the settings of today's defaults)"}
 
 
 def band(summary: dict, config: dict, source: str, config_file: str | None, command: str | None = None) -> dict:

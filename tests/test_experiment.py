@@ -48,6 +48,16 @@ def test_toml_sets_nested_sections(tmp_path):
     assert cfg.localizer.epochs == C.LocalizerConfig().epochs
 
 
+def _unpin_governor_and_budget(cfg, budget: bool = True):
+    """Undo the pins of a config measured before the speed governor (and, with ``budget``, before 400 commands per
+    slot) became the default, checking that they hold the values it was measured with."""
+    assert cfg.env.max_hand_step == 0.0  # the arm at full speed, as measured
+    cfg.env.max_hand_step = C.Config().env.max_hand_step
+    if budget:
+        assert cfg.cacla.episodes_per_slot == 200  # the paper's budget, as measured
+        cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
+
+
 @pytest.mark.parametrize("episodes", [400, 800])
 def test_the_shipped_budget_configs_load_and_change_only_the_budget_and_the_pinned_touch_goal(episodes):
     from pathlib import Path
@@ -57,20 +67,32 @@ def test_the_shipped_budget_configs_load_and_change_only_the_budget_and_the_pinn
     assert cfg.cacla.episodes_per_slot == episodes
     assert cfg.env.reward.touch_clearance == -0.01  # the touch goal the curve was measured with, pinned
     assert cfg.env.reward.push_lift == 0.0  # and the push goal that stays low
+    _unpin_governor_and_budget(cfg, budget=False)
     cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
     cfg.env.reward.touch_clearance = C.Config().env.reward.touch_clearance
     cfg.env.reward.push_lift = C.Config().env.reward.push_lift
     assert cfg.to_json() == C.Config().to_json()  # nothing else differs from the defaults
 
 
+@pytest.mark.parametrize("episodes", [100, 200, 800])
+def test_the_governor_budget_configs_change_only_the_budget_of_todays_default(episodes):
+    from pathlib import Path
+
+    cfg = C.load_config(Path(__file__).resolve().parents[1] / "configs" / f"governor_budget{episodes}.toml")
+    assert cfg.cacla.episodes_per_slot == episodes != C.Config().cacla.episodes_per_slot
+    cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
+    assert cfg.to_json() == C.Config().to_json()  # its pinned settings are today's defaults
+
+
 @pytest.mark.parametrize("episodes", [100, 400, 800])
-def test_the_stream_budget_configs_change_only_the_budget_of_todays_default(episodes):
+def test_the_stream_budget_configs_change_only_the_budget_of_the_lifting_push(episodes):
     from pathlib import Path
 
     cfg = C.load_config(Path(__file__).resolve().parents[1] / "configs" / f"stream_budget{episodes}.toml")
     assert cfg.cacla.episodes_per_slot == episodes
+    _unpin_governor_and_budget(cfg, budget=False)
     cfg.cacla.episodes_per_slot = C.Config().cacla.episodes_per_slot
-    assert cfg.to_json() == C.Config().to_json()  # its pinned settings are today's defaults
+    assert cfg.to_json() == C.Config().to_json()  # its other pinned settings are today's defaults
 
 
 def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
@@ -84,6 +106,7 @@ def test_the_shipped_localizer_config_changes_only_the_image_and_the_rate():
     assert (default.vision.normalize, default.localizer.learning_rate) == ("max", 0.5)
     cfg.vision = dataclasses.replace(cfg.vision, normalize=default.vision.normalize)
     cfg.localizer.learning_rate = default.localizer.learning_rate
+    _unpin_governor_and_budget(cfg)
     assert cfg.to_json() == default.to_json()  # nothing else differs from the defaults
 
 
@@ -96,6 +119,7 @@ def test_the_shipped_action_base_config_changes_only_the_action_base():
     default = C.Config()
     assert cfg.env.action_base == "target" and default.env.action_base == "position"
     cfg.env = dataclasses.replace(cfg.env, action_base=default.env.action_base)
+    _unpin_governor_and_budget(cfg)
     assert cfg.to_json() == default.to_json()  # nothing else differs from the defaults
 
 

@@ -17,6 +17,8 @@ from actionwords.world.env import ICubTableEnv
                                        {"env.stages": False}, {"env.target_input": "position"}])
 def test_a_followed_command_is_paid_and_seen_as_if_it_had_been_given(overrides):
     env_config = with_overrides(Config(), overrides).env
+    env_config.max_hand_step = 0.0  # the governor slows point and not push: the same actions would move the arm
+    # differently under the two commands (hindsight follows the movement that was made)
     rng = np.random.default_rng(7)
     actions = [rng.uniform(-1, 1, 4) for _ in range(25)]
     given = ICubTableEnv(env_config)

@@ -543,16 +543,16 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
         EnvConfig(max_hand_step=-0.01).validate()
     with pytest.raises(ValueError, match="governed_actions must be a list of verbs"):
         EnvConfig(governed_actions="touch").validate()
-    with pytest.raises(ValueError, match="governed_actions: 'wave' is not a verb"):
-        ICubTableEnv(first_success_env(max_hand_step=limit, governed_actions=("wave",)))
+    with pytest.raises(ValueError, match="governed_actions: 'juggle' is not a verb"):
+        ICubTableEnv(first_success_env(max_hand_step=limit, governed_actions=("juggle",)))
     from actionwords.config import Config
 
     cfg = Config()
-    cfg.env.governed_actions = ("push", "wave")
-    with pytest.raises(ValueError, match=r"env.governed_actions: 'wave' is not a verb of a registered task"):
+    cfg.env.governed_actions = ("push", "juggle")
+    with pytest.raises(ValueError, match=r"env.governed_actions: 'juggle' is not a verb of a registered task"):
         cfg.validate()  # at load time, before anything is trained
-    cfg.env.governed_actions = ("poke", "wave")
-    with pytest.raises(ValueError, match=r"'poke', 'wave' are not verbs of a registered task"):
+    cfg.env.governed_actions = ("poke", "juggle")
+    with pytest.raises(ValueError, match=r"'poke', 'juggle' are not verbs of a registered task"):
         cfg.validate()
     cfg.env.governed_actions = ("pull",)  # a registered verb this world lacks: never in force, not an error
     cfg.validate()

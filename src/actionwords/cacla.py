@@ -64,7 +64,8 @@ class CaclaConfig:
     centred: bool = False  # the actor's rule reads delta less the TD error a third network expects at the state
     var_beta: float = 0.001
     init_scale: float = 0.3  # initial weights ~ U(-init_scale, init_scale)
-    episodes_per_slot: int = 200  # training budget: episodes per target slot (the paper's ~200)
+    episodes_per_slot: int = 400  # training budget: commands per target slot (the paper's ~200; twice that with the
+    # speed governor gained +0.018 over twenty seeds, docs/RESULTS.md)
     hindsight: int = 0  # hindsight commands: at each step the actor also learns, by CACLA's rule and the critic's
     # values, from what the step would have paid under this many other commands of the plan, drawn for each window
     # (0: off, the paper's rule); the critic learns from the command given only
