@@ -25,10 +25,11 @@ steps are counted as they are taken.
 ``--task stream`` trains and measures every learner under the command-stream
 protocol (``actionwords.stream``, docs/protocol.md): commands one after
 another, the arm never reset, each command judged at the end of its 60-step
-window.  CACLA runs ``stream.train_stream`` over its default plan (200
-commands per slot, 600 in all: 36,000 steps and the changed commands' extra
-steps, about 38,800), with the random streams of ``benchmarks/stream_probe.py``
-for the same seed.  SB3 learners train on ``StreamCommands``: one window an episode, each
+window.  CACLA runs ``stream.train_stream`` over the plan its stored runs were
+measured with (200 commands per slot, 600 in all: 36,000 steps and the changed
+commands' extra steps, about 38,800; today's default is 400) with the arm at
+full speed (no speed governor), with the random streams that
+``benchmarks/stream_probe.py`` drew for the same seed at that budget.  SB3 learners train on ``StreamCommands``: one window an episode, each
 ``reset`` continuing the stream (``options["arm"] = "keep"``) except for the
 20% that start a new one, a quarter of the commands changed in mid-window,
 the env's reward step by step, episodes truncated, never terminated.  Every
@@ -597,8 +598,8 @@ class StreamCheckpoints:
 
 
 def train_stream_cacla(seed: int, steps: int | None, every: int, eval_seed: int, per_pair: int):
-    """``stream.train_stream`` over CACLA's default plan (``episodes_per_slot`` x 3 commands), as
-    ``benchmarks/stream_probe.py`` trains it (the same random streams for a seed); ``steps`` other than
+    """``stream.train_stream`` over CACLA's plan of the stored runs (``CACLA_EPISODES_PER_SLOT`` x 3 commands), as
+    ``benchmarks/stream_probe.py`` trained it at that budget (the same random streams for a seed); ``steps`` other than
     None resizes the plan to ``ceil(steps / 180)`` commands per slot."""
     from dataclasses import asdict
 

@@ -17,7 +17,7 @@ def test_cacla_on_the_default_task_counts_steps_and_episodes_as_taken(tmp_path):
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     r = json.loads(out.read_text())
-    assert r["task"] == "default" and r["episodes"] == 600  # the default plan: 200 episodes per slot
+    assert r["task"] == "default" and r["episodes"] == 600  # the plan of the stored baselines: 200 episodes per slot
     # at most 600 x 60 steps (fewer where an episode ends at success); checkpoints fall where a
     # multiple of --eval-every was crossed, and the last one at the end
     assert 600 <= r["env_steps"] <= 600 * 60

@@ -445,3 +445,19 @@ def test_usable_cpus_falls_back_to_the_cpu_count_without_affinity(monkeypatch):
     assert jobs_mod.usable_cpus() == 1
     monkeypatch.setattr(jobs_mod.os, "cpu_count", lambda: 6)
     assert jobs_mod.usable_cpus() == 6
+
+
+def test_a_run_from_before_the_speed_governor_loads_with_the_arm_at_full_speed(tmp_path):
+    """A run folder's config.json written before ``env.max_hand_step`` (or ``governed_actions``) existed loads with
+    the values it was trained with: no governor (and, once there was one, a governor on every verb)."""
+    from actionwords.experiment.runs import load_config_file
+
+    values = C.Config().to_dict()
+    del values["env"]["max_hand_step"], values["env"]["governed_actions"]
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    old = load_config_file(tmp_path / "config.json")
+    assert old.env.max_hand_step == 0.0 and old.env.governed_actions == ()
+    values["env"]["max_hand_step"] = 0.02
+    (tmp_path / "config.json").write_text(json.dumps(values))
+    assert load_config_file(tmp_path / "config.json").env.governed_actions == ()  # every verb, as then
+    assert C.Config().env.max_hand_step == 0.03 and C.Config().env.governed_actions == ("point", "touch")

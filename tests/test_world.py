@@ -554,8 +554,13 @@ def test_the_speed_governor_scales_a_fast_step_down_keeping_its_direction():
     cfg.env.governed_actions = ("poke", "juggle")
     with pytest.raises(ValueError, match=r"'poke', 'juggle' are not verbs of a registered task"):
         cfg.validate()
-    cfg.env.governed_actions = ("pull",)  # a registered verb this world lacks: never in force, not an error
-    cfg.validate()
+    cfg.env.governed_actions = ("pull",)  # a verb of a registered task, but not of this world: a slip
+    with pytest.raises(ValueError, match=r"env.governed_actions: 'pull' is not a verb of world.actions"):
+        cfg.validate()
+    from actionwords.config import with_overrides
+
+    without_point = with_overrides(Config(), {"world.actions": ["push", "pull"]})
+    without_point.validate()  # the default names point and touch, which this world lacks: never in force
     off = ICubTableEnv(first_success_env(max_hand_step=0.0, governed_actions=("point", "touch")))
     off.reset(seed=0, options={"scene": SCENE, "action": "point", "slot": "middle", "arm": mid})
     *_, info = off.step(fast)  # 0 switches the governor off whatever verbs it names

@@ -110,7 +110,11 @@ LEGACY_DEFAULTS = ((("env", "terminate_on_success"), False),
                    # runs from before the stage offset: staged goals, 16 inputs
                    (("env", "observe_stage_offset"), False),
                    # a following touch goal (touch_goal_follows, measured uncapped before the cap existed)
-                   (("env", "reward", "touch_follow_max"), 0.0))
+                   (("env", "reward", "touch_follow_max"), 0.0),
+                   # runs from before the speed governor existed: the arm at full speed; and from before it could
+                   # be limited to some verbs: a governor on every verb
+                   (("env", "max_hand_step"), 0.0),
+                   (("env", "governed_actions"), ()))
 
 #: keys that no longer exist, with the value at which they did nothing: an old run that had them so loads
 RETIRED = {("env", "reward", "push_cone"): 0.0, ("env", "reward", "push_drive"): 0.0,
