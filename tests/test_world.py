@@ -575,22 +575,3 @@ def test_the_fingertip_jacobian_predicts_a_small_joint_change():
     dq = np.radians([0.2, -0.1, 0.15, 0.1])
     w.pose_arm(mid + dq)
     np.testing.assert_allclose(w.hand_position() - before, jac @ dq, atol=2e-5)
-
-
-def test_a_governed_approach_slows_a_verb_only_before_its_goal_stage():
-    """``env.governed_approach``: a push is slowed while it is in a stage before its goal, and not once its goal
-    stage holds."""
-    limit = 0.02
-    env = ICubTableEnv(EnvConfig(max_hand_step=limit, governed_approach=("push",)))
-    w = env.world
-    mid = (w.joint_low + w.joint_high) / 2
-    env.reset(seed=0, options={"scene": SCENE, "action": "push", "slot": "middle", "arm": mid})
-    assert env.goal.stages.k < len(env.goal.stages.points)  # on its way
-    fast = np.array([1.0, -1.0, 1.0, 1.0])
-    *_, info = env.step(fast)
-    assert info["governor_scale"] < 1.0
-    env.goal.stages.k = len(env.goal.stages.points)  # the goal stage
-    *_, info = env.step(fast)
-    assert info["governor_scale"] == 1.0
-    with pytest.raises(ValueError, match="governed_approach: 'juggle' is not a verb"):
-        EnvConfig(governed_approach=("juggle",)).validate()

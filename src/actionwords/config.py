@@ -242,13 +242,11 @@ class Config:
             raise ValueError(f"experiment.n_train must be in 1..{n_inputs - 1} (the localizer's data set has "
                              f"{n_inputs} inputs: {self.world.n_scenes()} scenes x {vocab.n_object_words} object "
                              f"words), got {self.experiment.n_train!r}")
-        for key, verbs in (("governed_actions", self.env.governed_actions),
-                           ("governed_approach", self.env.governed_approach)):
-            if key == "governed_actions" and tuple(verbs) == EnvConfig().governed_actions:
-                continue  # the default names point and touch, which a world may lack; a list written must name its verbs
-            unknown = [v for v in verbs if v not in vocab.actions]
+        if tuple(self.env.governed_actions) != EnvConfig().governed_actions:  # (the default names point and touch,
+            # which a world may lack; a list the user wrote must name this world's verbs)
+            unknown = [v for v in self.env.governed_actions if v not in vocab.actions]
             if unknown:
-                raise ValueError(f"env.{key}: {', '.join(map(repr, unknown))} "
+                raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} "
                                  f"{'is not a verb' if len(unknown) == 1 else 'are not verbs'} of world.actions "
                                  f"({', '.join(vocab.actions)})")
         if len(self.cacla.action_shares) != vocab.n_actions:

@@ -142,7 +142,6 @@ class ICubTableEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(self.world.joint_low),), dtype=np.float64)
         self._delta = float(np.radians(self.config.max_joint_delta_deg))
         self._governed = True  # the speed governor applies to the command in force (set_command)
-        self._approach_governed = False  # ... or only before its goal stage (governed_approach)
         self._init_low = np.maximum(np.radians(self.config.init_low_deg), self.world.joint_low)
         self._init_high = np.minimum(np.radians(self.config.init_high_deg), self.world.joint_high)
         self._camera = None
@@ -197,9 +196,7 @@ class ICubTableEnv(gym.Env):
         a = [clip(x, -1.0, 1.0) for x in np.asarray(action, dtype=float).tolist()]
         delta = self._delta
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
-        if self.config.max_hand_step > 0.0 and (self._governed or (
-                self._approach_governed and self.goal.stages is not None
-                and self.goal.stages.k < len(self.goal.stages.points))):
+        if self.config.max_hand_step > 0.0 and self._governed:
             reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (delta * np.array(a))))
             if reach > self.config.max_hand_step:
                 scale = self.config.max_hand_step / reach
@@ -307,7 +304,6 @@ class ICubTableEnv(gym.Env):
         self.action_index = self.vocab.action_index(action)
         governed = self.config.governed_actions
         self._governed = not governed or self.vocab.actions[self.action_index] in governed
-        self._approach_governed = self.vocab.actions[self.action_index] in self.config.governed_approach
         self.slot = self.vocab.slot_index(slot)
         n_slots = self.vocab.n_slots
         if target_code is None:

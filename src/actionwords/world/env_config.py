@@ -80,8 +80,6 @@ class EnvConfig:
     # (m, to first order) in one step is scaled down, its direction kept (0: off, the paper's arm)
     governed_actions: tuple[str, ...] = ("point", "touch")  # ... while the command is one of these verbs (empty:
     # every verb); push and pull keep full speed, which a slide of 5 cm within a window needs
-    governed_approach: tuple[str, ...] = ()  # with stages: verbs governed only on their way, before their goal stage
-    # (a push slowed until it is low behind its target, then at full speed for the slide)
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
     init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
@@ -134,14 +132,11 @@ class EnvConfig:
             raise ValueError(f"env.max_hand_step must be a distance >= 0 (m), got {self.max_hand_step!r}")
         if isinstance(self.governed_actions, str) or not all(isinstance(v, str) for v in self.governed_actions):
             raise ValueError(f"env.governed_actions must be a list of verbs, got {self.governed_actions!r}")
-        if isinstance(self.governed_approach, str) or not all(isinstance(v, str) for v in self.governed_approach):
-            raise ValueError(f"env.governed_approach must be a list of verbs, got {self.governed_approach!r}")
-        for key, verbs in (("governed_actions", self.governed_actions), ("governed_approach", self.governed_approach)):
-            unknown = [v for v in verbs if v not in registered()]
-            if unknown:  # (a registered verb this world lacks is never in force: the default names point and touch)
-                raise ValueError(f"env.{key}: {', '.join(map(repr, unknown))} "
-                                 f"{'is not a verb' if len(unknown) == 1 else 'are not verbs'} of a registered task "
-                                 f"({', '.join(registered())})")
+        unknown = [v for v in self.governed_actions if v not in registered()]
+        if unknown:  # (a registered verb this world lacks is never in force: the default names point and touch)
+            raise ValueError(f"env.governed_actions: {', '.join(map(repr, unknown))} "
+                             f"{'is not a verb' if len(unknown) == 1 else 'are not verbs'} of a registered task "
+                             f"({', '.join(registered())})")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
         if self.target_input not in TARGET_INPUTS:
