@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -108,6 +109,24 @@ def test_a_slide_comes_down_behind_the_target_on_the_side_it_moves_from(action, 
     low = centre[2] + min(cfg.stage_low_lift, top - centre[2] - cfg.stage_low_under_top)
     np.testing.assert_allclose(points[2], [*behind, low])
     assert low == pytest.approx(centre[2] + 0.025)
+
+
+def test_a_pull_can_have_its_own_drag_height_distance_and_line():
+    top, centre = 0.2, np.array([0.3, 0.4, 0.17])
+    shoulder = np.array([0.0, 0.0])
+    own = dataclasses.replace(RewardConfig(), pull_stage_behind=0.04, pull_stage_low_lift=-0.01, pull_straight=True)
+    for action, cfg in (("push", own), ("pull", own), ("pull", RewardConfig())):
+        g = Goal.make(action, 0, np.array([*centre[:2], top]), centre, cfg, shoulder)
+        _, points = get_task(action).stages(g, np.array([0.0, 0.0, 0.5]), top, centre, cfg)
+        if action == "push" or cfg is not own:  # push keeps the shared stages; pull without its own keys too
+            u = (1.0 if action == "push" else -1.0) * np.array([0.6, 0.8])
+            np.testing.assert_allclose(points[2], [*(centre[:2] - 0.03 * u), centre[2] + 0.025])
+        else:  # 4 cm beyond the centre straight along x, 1 cm below the centre; the goal on that line too
+            np.testing.assert_allclose(points[2], [0.34, 0.4, 0.16])
+            np.testing.assert_allclose(g.point, [0.32, 0.4, 0.17])
+    with pytest.raises(ValueError, match="pull_stage_behind"):
+        dataclasses.replace(RewardConfig(), pull_stage_behind=-0.01).validate()
+    RewardConfig().validate()  # None: as push
 
 
 def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():

@@ -111,6 +111,12 @@ class RewardConfig:
     stage_behind_height: float = 0.03  # ... first to this height above the target's top (m) ...
     stage_low_lift: float = 0.025  # ... then to this height above its centre (m) ...
     stage_low_under_top: float = 0.005  # ... and at least this far below its top (a low shape)
+    pull_stage_behind: float | None = None  # pull: come down this far beyond the target's centre instead (m);
+    # None: stage_behind, as push
+    pull_stage_low_lift: float | None = None  # pull: drag from this height above the target's centre instead (m;
+    # negative: below it, low on the far face); None: stage_low_lift, as push
+    pull_straight: bool = False  # pull: the slide's line is straight towards the robot's body (-x) instead of the
+    # line to the shoulder, for its stages and its goal (progress and success still count the way to the shoulder)
     stage_radius: float = 0.02  # a stage ends when the fingertip is this near its point (m) ...
     stage_patience: int = 20  # ... or after this many control steps in it
     stage_rise_back: float = 0.0  # the rise stage's point also this far back towards the shoulder from the
@@ -134,9 +140,11 @@ class RewardConfig:
     window_other_max_displacement: float = 0.01
 
     def validate(self) -> None:
-        signed = {"touch_clearance", "push_reach", "push_height"}  # offsets, may be negative
+        signed = {"touch_clearance", "push_reach", "push_height", "pull_stage_low_lift"}  # offsets, may be negative
         for f in fields(self):
             v = getattr(self, f.name)
+            if v is None and f.name.startswith("pull_stage_"):
+                continue  # as push
             if not np.isfinite(v) or (v < 0 and f.name not in signed):
                 raise ValueError(f"reward.{f.name} must be a finite number >= 0, got {v!r}")
         if self.approach_gamma > 1.0:

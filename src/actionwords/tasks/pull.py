@@ -24,6 +24,17 @@ class Pull(Slide):
     name = "pull"
     sign = -1.0
 
+    def straight(self, config) -> bool:
+        return bool(config.pull_straight)
+
+    def behind(self, config) -> float:
+        own = config.pull_stage_behind
+        return config.stage_behind if own is None else own
+
+    def low_lift(self, config) -> float:
+        own = config.pull_stage_low_lift
+        return config.stage_low_lift if own is None else own
+
     @staticmethod
     def wrong_way(name: str, metres: float) -> str:
         return f"the {name} was pushed {cm(metres)} cm away from the robot, not pulled towards it"

@@ -73,14 +73,28 @@ class Slide(Task):
     def direction(self, goal: Goal, config) -> np.ndarray:
         """The slide's direction on the table (a unit vector): with ``push_outward`` on the line from the
         shoulder through the target's start (away for push, towards for pull), else along x."""
+        if self.straight(config):
+            return np.array([self.sign, 0.0])
         if config.push_outward and goal.shoulder is not None:
             u = goal.start[:2] - goal.shoulder
             return self.sign * u / np.sqrt(u @ u)
         return np.array([self.sign, 0.0])
 
+    def straight(self, config) -> bool:
+        """Whether the slide's line is along x whatever ``push_outward`` says (pull's ``pull_straight``)."""
+        return False
+
+    def behind(self, config) -> float:
+        """How far behind the target's centre the slide starts, on its line (m)."""
+        return config.stage_behind
+
+    def low_lift(self, config) -> float:
+        """How high above the target's centre the slide starts (m), before ``stage_low_under_top``'s cap."""
+        return config.stage_low_lift
+
     def aim(self, goal: Goal, config) -> None:
         """With ``push_outward``, put the goal ``-push_reach`` behind the centre on the side the slide comes from."""
-        if config.push_outward and goal.shoulder is not None:
+        if (config.push_outward and goal.shoulder is not None) or self.straight(config):
             u = self.direction(goal, config)
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])
@@ -100,8 +114,8 @@ class Slide(Task):
         """Down behind the target (``stage_behind`` back from its centre on the line of the slide,
         ``stage_behind_height`` above the top), then low behind it (``stage_low_lift`` above the centre, at least
         ``stage_low_under_top`` below the top), where the slide starts."""
-        behind = centre[:2] - config.stage_behind * self.direction(goal, config)
-        low = centre[2] + min(config.stage_low_lift, top - centre[2] - config.stage_low_under_top)
+        behind = centre[:2] - self.behind(config) * self.direction(goal, config)
+        low = centre[2] + min(self.low_lift(config), top - centre[2] - config.stage_low_under_top)
         return [("behind", np.array([behind[0], behind[1], top + config.stage_behind_height])),
                 ("low", np.array([behind[0], behind[1], low]))]
 
