@@ -84,6 +84,7 @@ from actionwords.world.env_config import (  # noqa: F401 - also read from here (
     obs_size,
     observation_blocks,
 )
+from actionwords.world.fingertip_control import joint_change, null_direction
 from actionwords.world.observation import GoalViews, write_command_blocks, write_goal_blocks
 from actionwords.world.physics import TableWorld, clip
 
@@ -195,19 +196,31 @@ class ICubTableEnv(gym.Env):
         # NumPy's on these four values, without a NumPy call's fixed cost for each
         a = [clip(x, -1.0, 1.0) for x in np.asarray(action, dtype=float).tolist()]
         delta = self._delta
+        w = self.world
+        base = (w.arm_angles() if self.config.action_base == "position" else w.joint_targets()).tolist()
+        fingertip = None
+        if self.config.action_space == "fingertip":  # the outputs move the fingertip: the joint changes that do it
+            jac = w.fingertip_jacobian()
+            fingertip = (jac, null_direction(jac))
+            change = joint_change(jac, np.array(base), w.joint_low, w.joint_high,
+                                  self.config.fingertip_step * np.array(a[:3]), delta * a[3], fingertip[1]) / delta
+            most = float(np.max(np.abs(change)))
+            a = (change / most if most > 1.0 else change).tolist()  # the arm's top speed: slower, same direction
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
             reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (delta * np.array(a))))
             if reach > self.config.max_hand_step:
                 scale = self.config.max_hand_step / reach
                 a = [x * scale for x in a]
-        w = self.world
-        base = (w.arm_angles() if self.config.action_base == "position" else w.joint_targets()).tolist()
         stages = self.goal.stages
         hand_before = None if stages is None else w.hand_position()  # a copy
         sent = w.step([b + delta * x for b, x in zip(base, a)], self.config.frame_skip)  # clipped to the joint ranges
         applied = np.array([(s - b) / delta for s, b in zip(sent, base)])  # the change the arm was sent, joint
         # limits applied
+        if fingertip is not None:  # ... as the actor's outputs: the fingertip's change and the elbow's swing
+            jac, null = fingertip
+            moved = delta * applied
+            applied = np.clip(np.append(jac @ moved / self.config.fingertip_step, null @ moved / delta), -1.0, 1.0)
         self.steps += 1
         snap = self.snapshot()
         self._last_step = (snap, hand_before)

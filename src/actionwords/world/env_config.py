@@ -66,6 +66,8 @@ def obs_size(config: "EnvConfig", vocab: Vocabulary = DEFAULT_VOCABULARY) -> int
 
 #: how the actor sees the target (``EnvConfig.target_input``)
 TARGET_INPUTS = ("slot", "position")
+#: what the actor's outputs move (``EnvConfig.action_space``)
+ACTION_SPACES = ("joints", "fingertip")
 #: where a first posture may be drawn: the joint box, the whole workspace over the table, its rest region
 INIT_REGIONS = ("box", "workspace", "rest")
 
@@ -80,6 +82,11 @@ class EnvConfig:
     # (m, to first order) in one step is scaled down, its direction kept (0: off, the paper's arm)
     governed_actions: tuple[str, ...] = ("point", "touch")  # ... while the command is one of these verbs (empty:
     # every verb); push and pull keep full speed, which a slide of 5 cm within a window needs
+    action_space: str = "joints"  # what the actor's four outputs are: "joints", each arm joint's change, in units
+    # of max_joint_delta_deg (the paper's); "fingertip", the fingertip's change along x, y and z, in units of
+    # fingertip_step, and the elbow's swivel about the shoulder-fingertip line (the arm's one spare degree of
+    # freedom) in units of max_joint_delta_deg, turned into joint changes through the fingertip's Jacobian
+    fingertip_step: float = 0.03  # action_space "fingertip": the fingertip's change per step at an output of 1 (m)
     init_region: str = "workspace"  # where first postures come from: "workspace" or "box" (the joint box below)
     init_low_deg: tuple[float, ...] = (-70.0, 15.0, 0.0, 16.0)  # one angle per arm joint (ARM_JOINTS)
     init_high_deg: tuple[float, ...] = (-30.0, 50.0, 50.0, 60.0)
@@ -139,6 +146,10 @@ class EnvConfig:
                              f"({', '.join(registered())})")
         if self.action_base not in ("position", "target"):
             raise ValueError("env.action_base must be 'position' or 'target'")
+        if self.action_space not in ACTION_SPACES:
+            raise ValueError(f"env.action_space must be one of {', '.join(ACTION_SPACES)}, got {self.action_space!r}")
+        if not (is_real(self.fingertip_step) and self.fingertip_step > 0):
+            raise ValueError(f"env.fingertip_step must be a distance > 0 (m), got {self.fingertip_step!r}")
         if self.target_input not in TARGET_INPUTS:
             raise ValueError(f"env.target_input must be one of {', '.join(TARGET_INPUTS)}, got {self.target_input!r}")
         if len(self.init_low_deg) != N_JOINTS or len(self.init_high_deg) != N_JOINTS:
