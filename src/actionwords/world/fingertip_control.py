@@ -13,9 +13,9 @@ the posture (a singular-value decomposition would flip its sign at random).  A j
 past its limit is held at the limit and the fingertip's change asked of the others, as a scripted arm does
 (``benchmarks/stream_ceiling.py``): the arm's clipping would otherwise bend the fingertip's path into more limits.
 
-The learner is still told nothing of where to go: the reward alone says that; this module is the low-level
-motor map (a cerebellar forward model, in the developmental literature's terms) that the paper's actor, which
-sends joint changes, has to learn along with the task.
+The learner is still told nothing of where to go or how: the reward alone says that.  This module is only the
+low-level motor map (an inverse model of the arm, to first order) that the paper's actor, which sends joint
+changes, has to learn along with the task.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import numpy as np
 
 #: damping of the least-squares inverse (m): keeps the joint change bounded near a singular posture
 DAMPING = 0.01
+_DAMP = DAMPING ** 2 * np.eye(3)
 
 
 def null_direction(jac: np.ndarray) -> np.ndarray:
@@ -32,9 +33,27 @@ def null_direction(jac: np.ndarray) -> np.ndarray:
     Its components are the signed 3 x 3 minors of ``jac`` (the four-dimensional cross product of its rows), so
     its orientation follows the posture continuously.  Zero where ``jac`` has rank below 3.
     """
-    minors = np.array([(-1.0) ** i * np.linalg.det(np.delete(jac, i, axis=1)) for i in range(jac.shape[1])])
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = jac.tolist()  # Python floats: four 3 x 3 minors
+
+    def det(a, b, c, d, e, f, g, h, i):
+        return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+    minors = np.array([det(a1, a2, a3, b1, b2, b3, c1, c2, c3), -det(a0, a2, a3, b0, b2, b3, c0, c2, c3),
+                       det(a0, a1, a3, b0, b1, b3, c0, c1, c3), -det(a0, a1, a2, b0, b1, b2, c0, c1, c2)])
     norm = float(np.sqrt(minors @ minors))
     return minors / norm if norm > 0.0 else minors
+
+
+def solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``x`` with ``a x = b`` for a (3, 3) matrix ``a`` (Cramer's rule on Python floats: a NumPy solve's fixed cost
+    is several times the arithmetic)."""
+    (p, q, r), (s, t, u), (v, w, x) = a.tolist()
+    b0, b1, b2 = b.tolist()
+    c0, c1, c2 = t * x - u * w, u * v - s * x, s * w - t * v  # cofactors of the first row
+    det = p * c0 + q * c1 + r * c2
+    return np.array([b0 * c0 + b1 * (r * w - q * x) + b2 * (q * u - r * t),
+                     b0 * c1 + b1 * (p * x - r * v) + b2 * (r * s - p * u),
+                     b0 * c2 + b1 * (q * v - p * w) + b2 * (p * t - q * s)]) / det
 
 
 def joint_change(jac: np.ndarray, q: np.ndarray, low: np.ndarray, high: np.ndarray, move: np.ndarray,
@@ -45,6 +64,10 @@ def joint_change(jac: np.ndarray, q: np.ndarray, low: np.ndarray, high: np.ndarr
     A joint the change would carry past its range is held at its limit and the move is asked of the others
     (then without the swing: three joints or fewer have no spare degree of freedom), at most once per joint.
     """
+    change = jac.T @ solve3(jac @ jac.T + _DAMP, move) + swivel * null  # no joint held: most steps
+    new = q + change
+    if not ((new > high) | (new < low)).any():
+        return change
     n = len(q)
     free = np.ones(n, dtype=bool)
     held = np.zeros(n)
@@ -53,7 +76,7 @@ def joint_change(jac: np.ndarray, q: np.ndarray, low: np.ndarray, high: np.ndarr
         jf = jac[:, free]
         rest = move - jac[:, ~free] @ held[~free]
         change = held.copy()
-        change[free] = jf.T @ np.linalg.solve(jf @ jf.T + DAMPING ** 2 * np.eye(len(move)), rest)
+        change[free] = jf.T @ solve3(jf @ jf.T + _DAMP, rest)
         if free.all():
             change = change + swivel * null
         new = q + change
