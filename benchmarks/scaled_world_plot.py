@@ -3,7 +3,7 @@
     python benchmarks/scaled_world_plot.py "joints=runs/scaled-governor" "fingertip=runs/scaled-fingertip" \
         --png docs/img/scaled_world.png
 
-Each argument is LABEL=SWEEP_DIR (its finished ``seedN`` folders). Three panels: success by verb (mean over the
+Each argument is LABEL=SWEEP_DIR[+SWEEP_DIR...] (their finished ``seedN`` folders, pooled). Three panels: success by verb (mean over the
 seeds with a 95% t interval, one bar per sweep), success by (verb, slot) pair of the last sweep (mean over its
 seeds), and the last sweep's failures by reason (all seeds' evaluation commands together).
 """
@@ -21,7 +21,11 @@ from actionwords.analysis.stats import mean_ci
 from actionwords.jsonio import read_json
 
 
-def _metrics(path: str) -> list[dict]:
+def _metrics(paths: str) -> list[dict]:
+    return [m for path in paths.split("+") for m in _sweep(path)]
+
+
+def _sweep(path: str) -> list[dict]:
     dirs = sorted((p for p in Path(path).glob("seed*") if re.fullmatch(r"seed\d+", p.name) and (p / "COMPLETE").exists()),
                   key=lambda p: int(p.name[4:]))
     if not dirs:
@@ -31,7 +35,7 @@ def _metrics(path: str) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("sweeps", nargs="+", help="LABEL=SWEEP_DIR")
+    parser.add_argument("sweeps", nargs="+", help="LABEL=SWEEP_DIR[+SWEEP_DIR...]")
     parser.add_argument("--png", required=True)
     args = parser.parse_args(argv)
     import matplotlib

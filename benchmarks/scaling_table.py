@@ -3,7 +3,8 @@
     python benchmarks/scaling_table.py "paper's world=runs/sweep10-stream-today:0-4" \
         "4 verbs=runs/sweep5-four-verbs:0-4"
 
-Each argument is LABEL=SWEEP_DIR[:FIRST-LAST] (the seeds to take; default all finished ones).  Prints the Markdown
+Each argument is LABEL=SWEEP_DIR[:FIRST-LAST] (the seeds to take; default all finished ones), or several such
+joined by ``+``.  Prints the Markdown
 rows of docs/RESULTS.md's table (the seeds, then the measures; the last cell: a run's training time in seconds,
 median and range, from timings.json) and, per row, the
 localizer's epochs to its best test accuracy and the actor's training commands (from learning_curve.json).
@@ -28,7 +29,10 @@ KEYS = ("localizer.test_accuracy", "action.success_rate", "action.by_action.poin
 
 
 def _dirs(spec: str) -> list[Path]:
-    """The finished seed folders (``seedN`` with a ``COMPLETE`` marker) of ``SWEEP_DIR[:FIRST-LAST]``."""
+    """The finished seed folders (``seedN`` with a ``COMPLETE`` marker) of ``SWEEP_DIR[:FIRST-LAST]``, or of
+    several such joined by ``+`` (one row pooling sweeps made of different seeds)."""
+    if "+" in spec:
+        return [d for part in spec.split("+") for d in _dirs(part)]
     path, _, seeds = spec.partition(":")
     dirs = sorted((p for p in Path(path).glob("seed*") if re.fullmatch(r"seed\d+", p.name) and (p / "COMPLETE").exists()),
                   key=lambda p: int(p.name[4:]))

@@ -202,11 +202,12 @@ def test_the_scripted_arm_pushes_and_pulls_every_shape_of_the_scaled_world_holdi
     import numpy as np
     from stream_ceiling import ScriptedArm
 
-    from actionwords.config import load_config
+    from actionwords.config import load_config, with_overrides
     from actionwords.rollout import rollout
     from actionwords.world.env import ICubTableEnv
 
-    cfg = load_config(ROOT / "configs" / "scaled.toml")
+    cfg = with_overrides(load_config(ROOT / "configs" / "scaled.toml"), {"env.action_space": "joints"})  # the
+    # script sends joint changes (as stream_ceiling.py runs it)
     env = ICubTableEnv(cfg.env, vocab=cfg.vocabulary)
     arm, w = ScriptedArm(env), env.world
     for verb in ("push", "pull"):
