@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     verbs = list(sweeps[-1][1][0]["action"]["by_action"])
     slots = list(sweeps[-1][1][0]["action"]["by_position"])
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.4, 1.0, 1.2]})
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.4), gridspec_kw={"width_ratios": [1.4, 1.0, 1.2]})
     ax = axes[0]
     width = 0.8 / len(sweeps)
     for k, (label, runs) in enumerate(sweeps):
@@ -68,8 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_xticks(np.arange(len(verbs) + 1), ["overall", *verbs])
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success at the window's end")
-    ax.set_title("by verb (bars: 0.85 overall, 0.80 per verb)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("by verb (lines: the bars, 0.85 overall and 0.80 per verb)", fontsize=10)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=1)
 
     label, runs = sweeps[-1]
     grid = np.array([[np.mean([m["action"]["by_pair"][f"{v} {s}"] for m in runs]) for s in slots] for v in verbs])
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
             ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", fontsize=8)
     ax.set_xticks(range(len(slots)), slots, fontsize=8)
     ax.set_yticks(range(len(verbs)), verbs)
-    ax.set_title(f"{label}: by pair")
+    ax.set_title("the last sweep, by pair")
     fig.colorbar(im, ax=ax, fraction=0.046)
 
     reasons: dict[str, int] = {}
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     ax = axes[2]
     ax.barh([r for r, _ in ordered], [100.0 * n / total for _, n in ordered])
     ax.set_xlabel(f"% of the {total} evaluation commands")
-    ax.set_title(f"{label}: failures by reason")
+    ax.set_title("the last sweep: failures by reason")
     ax.tick_params(axis="y", labelsize=7)
     fig.tight_layout()
     fig.savefig(args.png, dpi=110)
