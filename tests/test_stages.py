@@ -129,21 +129,6 @@ def test_a_pull_can_have_its_own_drag_height_distance_and_line():
     RewardConfig().validate()  # None: as push
 
 
-def test_pull_alone_may_go_straight_behind_from_the_far_side():
-    top, centre = 0.2, np.array([0.3, 0.0, 0.17])
-    cfg = dataclasses.replace(RewardConfig(), pull_stage_direct_behind=True, pull_straight=True)
-    far = np.array([0.4, 0.0, 0.3])  # beyond the target, the side a pull comes from
-    g = Goal.make("pull", 0, np.array([*centre[:2], top]), centre, cfg, np.array([0.0, 0.0]))
-    kinds, _ = get_task("pull").stages(g, far, top, centre, cfg)
-    assert [STAGE_KINDS[k] for k in kinds] == ["behind", "low"]
-    near = np.array([0.1, 0.0, 0.3])  # on the robot's side: over the target first
-    kinds, _ = get_task("pull").stages(g, near, top, centre, cfg)
-    assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
-    g = Goal.make("push", 0, np.array([*centre[:2], top]), centre, cfg, np.array([0.0, 0.0]))
-    kinds, _ = get_task("push").stages(g, near, top, centre, cfg)  # push keeps stage_direct_behind's off
-    assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
-
-
 def test_the_env_shows_the_stage_as_five_inputs_and_waits_out_a_stage():
     env = ICubTableEnv()  # staged goals are the default
     assert env.observation_space.shape == (19,) and env.blocks[-2:] == (("stage", 5), ("stage_offset", 3))

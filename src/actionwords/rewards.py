@@ -115,8 +115,6 @@ class RewardConfig:
     # None: stage_behind, as push
     pull_stage_low_lift: float | None = None  # pull: drag from this height above the target's centre instead (m;
     # negative: below it, low on the far face); None: stage_low_lift, as push
-    pull_stage_direct_behind: bool | None = None  # pull: stage_direct_behind for pull alone; None: as
-    # stage_direct_behind
     pull_straight: bool = False  # pull: the slide's line is straight towards the robot's body (-x) instead of the
     # line to the shoulder, for its stages and its goal (progress and success still count the way to the shoulder)
     stage_radius: float = 0.02  # a stage ends when the fingertip is this near its point (m) ...

@@ -27,10 +27,6 @@ class Pull(Slide):
     def straight(self, config) -> bool:
         return bool(config.pull_straight)
 
-    def direct_behind(self, config) -> bool:
-        own = config.pull_stage_direct_behind
-        return bool(config.stage_direct_behind if own is None else own)
-
     def behind(self, config) -> float:
         own = config.pull_stage_behind
         return config.stage_behind if own is None else own

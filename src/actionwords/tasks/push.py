@@ -84,10 +84,6 @@ class Slide(Task):
         """Whether the slide's line is along x whatever ``push_outward`` says (pull's ``pull_straight``)."""
         return False
 
-    def direct_behind(self, config) -> bool:
-        """Whether a fingertip already on the side the slide comes from skips "over" (``stage_direct_behind``)."""
-        return bool(config.stage_direct_behind)
-
     def behind(self, config) -> float:
         """How far behind the target's centre the slide starts, on its line (m)."""
         return config.stage_behind
@@ -106,7 +102,7 @@ class Slide(Task):
     def needs_over(self, goal, hand, centre, config):
         """With ``stage_direct_behind``, not where the fingertip is already on the side the slide comes from
         (behind the target's centre on the line of the slide): it goes straight to "behind"."""
-        if not self.direct_behind(config):
+        if not config.stage_direct_behind:
             return True
         return float((np.asarray(hand[:2]) - centre[:2]) @ self.direction(goal, config)) >= 0.0
 
