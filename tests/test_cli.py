@@ -369,6 +369,30 @@ def test_main_interrupted_returns_130_and_leaves_no_folder(tmp_path, monkeypatch
     assert [line.split(":")[0] for line in err[:-1]] == ["render scenes", "train localizer"]
 
 
+def test_ctrl_c_inside_a_ctypes_call_is_an_interruption_too(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while rendering reaches Python inside PyOpenGL's EGL call, which ctypes reports as an ArgumentError
+    naming the KeyboardInterrupt; any other ArgumentError is a bug and is raised."""
+    import ctypes
+
+    def interrupt_in_ctypes(*args, **kwargs):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise ctypes.ArgumentError("argument 1: KeyboardInterrupt: ") from None
+
+    monkeypatch.setattr(train, "train_actor", interrupt_in_ctypes)
+    assert cli.main(["train", "--quick", "--no-progress", "--jobs", "1", "--out", str(tmp_path / "run")]) == 130
+    assert list(tmp_path.iterdir()) == []
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "actionwords: interrupted"
+
+    def wrong_argument(*args, **kwargs):
+        raise ctypes.ArgumentError("argument 1: TypeError: wrong type")
+
+    monkeypatch.setattr(train, "train_actor", wrong_argument)
+    with pytest.raises(ctypes.ArgumentError):
+        cli.main(["train", "--quick", "--no-progress", "--jobs", "1", "--out", str(tmp_path / "run2")])
+
+
 def test_a_worker_that_dies_is_one_line_and_exit_1_and_leaves_no_folder(tmp_path, monkeypatch, capsys):
     from concurrent.futures.process import BrokenProcessPool
 

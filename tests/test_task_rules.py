@@ -300,7 +300,7 @@ SLIDE = SimpleNamespace(**{**vars(CFG), **dict(
     push_reach=-0.03125, push_height=0.015625, push_goal_follows=True, push_follow_max=0.0625, push_outward=True,
     push_other_max_displacement=0.015625, push_progress_weight=32.0, push_min_displacement=0.0625,
     push_reach_radius=0.03125, push_bonus=2.5, push_stuck_penalty=0.75, push_stuck_step=0.001953125,
-    push_lift=0.0, push_lift_margin=0.0)})
+    push_lift=0.0, push_lift_margin=0.0, pull_straight=False, pull_stage_behind=None, pull_stage_low_lift=None)})
 # the shoulder 0.625 straight behind the target along -x: a slide of dx along x changes the target's distance from
 # the shoulder by exactly dx, and (0.375, 0.5) from the shoulder is as far from it as the target's start
 SHOULDER = CENTRE[:2] - [0.625, 0.0]
@@ -323,6 +323,16 @@ def slid(dx, *, hand=None, disp=None, others=(0.0, 0.0), arm=F3, fallen=F3, dy=0
 
 def cfg_with(**changes):
     return SimpleNamespace(**{**vars(SLIDE), **changes})
+
+
+def test_a_straight_pull_aims_along_x_whatever_the_shoulder():
+    shoulder = CENTRE[:2] - [0.5, 0.375]  # off the x axis: the line to it is not along x
+    g = slide_goal("pull", cfg_with(pull_straight=True), shoulder)
+    np.testing.assert_allclose(g.point, CENTRE + [0.03125, 0.0, 0.015625])  # -push_reach along +x: the far side
+    bent = slide_goal("pull", SLIDE, shoulder)
+    assert abs(bent.point[1] - CENTRE[1]) > 0.01  # on the line to the shoulder
+    push = slide_goal("push", cfg_with(pull_straight=True), shoulder)
+    assert abs(push.point[1] - CENTRE[1]) > 0.01  # push keeps the shoulder's line
 
 
 @SLIDES

@@ -21,6 +21,7 @@ prints one line per finished stage instead of bars.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import sys
 from typing import Sequence
 
@@ -391,6 +392,11 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"rerun with --jobs 1 to see where", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except ctypes.ArgumentError as exc:  # Ctrl-C inside a ctypes call (the EGL context of offscreen rendering)
+        if "KeyboardInterrupt" not in str(exc) and not isinstance(exc.__context__, KeyboardInterrupt):
+            raise
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
 
