@@ -3,7 +3,8 @@
     python benchmarks/scaled_world_plot.py "joints=runs/scaled-governor" "fingertip=runs/scaled-fingertip" \
         --png docs/img/scaled_world.png
 
-Each argument is LABEL=SWEEP_DIR[+SWEEP_DIR...] (their finished ``seedN`` folders, pooled). Three panels: success by verb (mean over the
+Each argument is LABEL=SWEEP_DIR[:FIRST-LAST][+SWEEP_DIR...], as ``scaling_table.py`` reads it (the finished ``seedN``
+folders, several sweeps pooled). Three panels: success by verb (mean over the
 seeds with a 95% t interval, one bar per sweep), success by (verb, slot) pair of the last sweep (mean over its
 seeds), and the last sweep's failures by reason (all seeds' evaluation commands together).
 """
@@ -11,25 +12,20 @@ seeds), and the last sweep's failures by reason (all seeds' evaluation commands 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
-from pathlib import Path
 
 import numpy as np
+
+from scaling_table import seed_dirs  # this folder
 
 from actionwords.analysis.stats import mean_ci
 from actionwords.jsonio import read_json
 
 
-def _metrics(paths: str) -> list[dict]:
-    return [m for path in paths.split("+") for m in _sweep(path)]
-
-
-def _sweep(path: str) -> list[dict]:
-    dirs = sorted((p for p in Path(path).glob("seed*") if re.fullmatch(r"seed\d+", p.name) and (p / "COMPLETE").exists()),
-                  key=lambda p: int(p.name[4:]))
+def _metrics(spec: str) -> list[dict]:
+    dirs = seed_dirs(spec)
     if not dirs:
-        raise ValueError(f"{path}: no finished seed folders")
+        raise ValueError(f"{spec}: no finished seed folders")
     return [read_json(d / "metrics.json", "a run's metrics") for d in dirs]
 
 

@@ -28,11 +28,11 @@ KEYS = ("localizer.test_accuracy", "action.success_rate", "action.by_action.poin
         "generalisation.heldout.success_rate", "naming.sentence_accuracy", "naming.indecisive_rate")
 
 
-def _dirs(spec: str) -> list[Path]:
+def seed_dirs(spec: str) -> list[Path]:
     """The finished seed folders (``seedN`` with a ``COMPLETE`` marker) of ``SWEEP_DIR[:FIRST-LAST]``, or of
     several such joined by ``+`` (one row pooling sweeps made of different seeds)."""
     if "+" in spec:
-        return [d for part in spec.split("+") for d in _dirs(part)]
+        return [d for part in spec.split("+") for d in seed_dirs(part)]
     path, _, seeds = spec.partition(":")
     dirs = sorted((p for p in Path(path).glob("seed*") if re.fullmatch(r"seed\d+", p.name) and (p / "COMPLETE").exists()),
                   key=lambda p: int(p.name[4:]))
@@ -55,7 +55,7 @@ def _cell(values: list[float]) -> str:
 
 
 def row(label: str, spec: str) -> str:
-    dirs = _dirs(spec)
+    dirs = seed_dirs(spec)
     metrics = [json.loads((d / "metrics.json").read_text()) for d in dirs]
     first, last = dirs[0].name[4:], dirs[-1].name[4:]
     cells = [first if first == last else f"{first}–{last}"] if len(dirs) == int(last) - int(first) + 1 else \
@@ -91,7 +91,7 @@ def plot(rows: list[tuple[str, str]], png: str) -> None:
     fig, ax = plt.subplots(figsize=(8.0, 3.6))
     width = 0.8 / len(rows)
     for k, (label, spec) in enumerate(rows):
-        metrics = [json.loads((d / "metrics.json").read_text()) for d in _dirs(spec)]
+        metrics = [json.loads((d / "metrics.json").read_text()) for d in seed_dirs(spec)]
         means, errs, xs = [], [], []
         for i, (key, _) in enumerate(PLOTTED):
             values = [dig(m, key) for m in metrics]

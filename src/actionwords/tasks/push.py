@@ -72,10 +72,9 @@ class Slide(Task):
 
     def direction(self, goal: Goal, config) -> np.ndarray:
         """The slide's direction on the table (a unit vector): with ``push_outward`` on the line from the
-        shoulder through the target's start (away for push, towards for pull), else along x."""
-        if self.straight(config):
-            return np.array([self.sign, 0.0])
-        if config.push_outward and goal.shoulder is not None:
+        shoulder through the target's start (away for push, towards for pull), else (or for a ``straight`` slide)
+        along x."""
+        if config.push_outward and goal.shoulder is not None and not self.straight(config):
             u = goal.start[:2] - goal.shoulder
             return self.sign * u / np.sqrt(u @ u)
         return np.array([self.sign, 0.0])
@@ -94,7 +93,7 @@ class Slide(Task):
 
     def aim(self, goal: Goal, config) -> None:
         """With ``push_outward``, put the goal ``-push_reach`` behind the centre on the side the slide comes from."""
-        if (config.push_outward and goal.shoulder is not None) or self.straight(config):
+        if config.push_outward and goal.shoulder is not None:  # (a straight slide: along x, as ``goal`` put it)
             u = self.direction(goal, config)
             goal.point = goal.start + np.array([config.push_reach * u[0], config.push_reach * u[1],
                                                 config.push_height])

@@ -198,17 +198,17 @@ class ICubTableEnv(gym.Env):
         delta = self._delta
         w = self.world
         base = (w.arm_angles() if self.config.action_base == "position" else w.joint_targets()).tolist()
-        fingertip = None
+        jac = null = None  # the fingertip's Jacobian at this posture, and its null direction (fingertip actions)
         if self.config.action_space == "fingertip":  # the outputs move the fingertip: the joint changes that do it
             jac = w.fingertip_jacobian()
-            fingertip = (jac, null_direction(jac))
+            null = null_direction(jac)
             change = joint_change(jac, np.array(base), w.joint_low, w.joint_high,
-                                  self.config.fingertip_step * np.array(a[:3]), delta * a[3], fingertip[1]) / delta
+                                  self.config.fingertip_step * np.array(a[:3]), delta * a[3], null) / delta
             most = float(np.max(np.abs(change)))
             a = (change / most if most > 1.0 else change).tolist()  # the arm's top speed: slower, same direction
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
-            reach = float(np.linalg.norm(self.world.fingertip_jacobian() @ (delta * np.array(a))))
+            reach = float(np.linalg.norm((w.fingertip_jacobian() if jac is None else jac) @ (delta * np.array(a))))
             if reach > self.config.max_hand_step:
                 scale = self.config.max_hand_step / reach
                 a = [x * scale for x in a]
@@ -217,8 +217,7 @@ class ICubTableEnv(gym.Env):
         sent = w.step([b + delta * x for b, x in zip(base, a)], self.config.frame_skip)  # clipped to the joint ranges
         applied = np.array([(s - b) / delta for s, b in zip(sent, base)])  # the change the arm was sent, joint
         # limits applied
-        if fingertip is not None:  # ... as the actor's outputs: the fingertip's change and the elbow's swing
-            jac, null = fingertip
+        if jac is not None:  # ... as the actor's outputs: the fingertip's change and the elbow's swing
             moved = delta * applied
             applied = np.clip(np.append(jac @ moved / self.config.fingertip_step, null @ moved / delta), -1.0, 1.0)
         self.steps += 1
