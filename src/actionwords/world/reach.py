@@ -95,32 +95,44 @@ def goals(layout: Layout, table_z: float) -> list[tuple[str, str, np.ndarray]]:
     return out
 
 
+class Reacher:
+    """How near the fingertip of a layout's arm comes to a point (the search of ``unreachable``)."""
+
+    def __init__(self, layout: Layout):
+        self.arm = arm = _Arm(layout)
+        rng = np.random.default_rng(SEED)
+        postures = rng.uniform(arm.low, arm.high, (N_SAMPLES, len(ARM_JOINTS)))
+        tips = np.array([arm.fingertip(q) for q in postures])
+        above = tips[:, 2] > arm.table_z + 0.02
+        self.postures, self.tips = postures[above], tips[above]
+
+    def nearest(self, goal: np.ndarray, starts: int = N_STARTS) -> tuple[float, float]:
+        """How near the fingertip came to ``goal`` (m): with the arm clear of the table, and at all.  The search
+        stops at the first posture within ``TOLERANCE`` and clear of the table."""
+        clear_err = any_err = np.inf
+        for i in np.argsort(np.sum((self.tips - goal) ** 2, axis=1))[:starts]:
+            q, err = self.arm.solve(goal, self.postures[i].copy())
+            any_err = min(any_err, err)
+            if self.arm.clear_of_table(q):
+                clear_err = min(clear_err, err)
+                if err <= TOLERANCE:
+                    break
+        return clear_err, any_err
+
+
 @functools.lru_cache(maxsize=32)
 def unreachable(layout: Layout) -> tuple[str, ...]:
     """One line per slot the arm cannot reach (empty: every slot is reachable)."""
-    arm = _Arm(layout)
-    rng = np.random.default_rng(SEED)
-    postures = rng.uniform(arm.low, arm.high, (N_SAMPLES, len(ARM_JOINTS)))
-    tips = np.array([arm.fingertip(q) for q in postures])
-    above = tips[:, 2] > arm.table_z + 0.02
-    postures, tips = postures[above], tips[above]
+    reacher = Reacher(layout)
     where = {s.name: s for s in layout.slots}
     problems, failed = [], set()
-    for slot, what, goal in goals(layout, arm.table_z):
+    for slot, what, goal in goals(layout, reacher.arm.table_z):
         if slot in failed:
             continue
-        reached, best, on_table = False, np.inf, False
-        for i in np.argsort(np.sum((tips - goal) ** 2, axis=1))[:N_STARTS]:
-            q, err = arm.solve(goal, postures[i].copy())
-            if err <= TOLERANCE:
-                if arm.clear_of_table(q):
-                    reached = True
-                    break
-                on_table = True
-            best = min(best, err)
-        if not reached:
-            why = "only with the arm on the table" if on_table else \
-                f"the fingertip comes no nearer than {100 * best:.1f} cm"
+        clear_err, any_err = reacher.nearest(goal)
+        if clear_err > TOLERANCE:
+            why = "only with the arm on the table" if any_err <= TOLERANCE else \
+                f"the fingertip comes no nearer than {100 * any_err:.1f} cm"
             s = where[slot]
             problems.append(f"world.slots: the arm cannot reach slot {slot!r} at x = {s.x:.3f}, y = {s.y:.3f}: "
                             f"{what}: {why}")
