@@ -6,9 +6,9 @@ the table (the search of the reachability check made at load time, ``world.reach
 
 One line per (verb, stage) and slot: the farthest miss over the shapes, in cm, and the shape it belongs to; a
 miss above the check's tolerance (1.5 cm) is marked "OUT OF REACH".  ``--all`` prints every shape.  A stage
-whose point is out of reach ends only by waiting (``reward.stage_patience``), so the fingertip presses towards
-it, wherever the arm stops, until the stage times out: what docs/RESULTS.md found of pull's low stage at the
-left slot.
+whose point is out of reach is never reached: it ends by waiting (``reward.stage_patience``), the fingertip
+pressing towards the point wherever the arm stops, or, with ``reward.stage_still``, once the arm has stalled.
+What docs/RESULTS.md found of pull's low stage at the scaled world's left slot.
 """
 
 from __future__ import annotations
