@@ -23,7 +23,7 @@ def test_the_reacher_comes_to_a_point_over_a_slot_and_misses_one_out_of_reach():
     far, far_any = reacher.nearest(np.array([slot.x + 0.6, slot.y, z + 0.1]))
     assert near <= TOLERANCE
     assert far > 0.3 and far_any > 0.3
-    under, under_any = reacher.nearest(np.array([slot.x, slot.y, z - 0.05]))  # under the table top
+    under, _ = reacher.nearest(np.array([slot.x, slot.y, z - 0.05]))  # under the table top
     assert under > TOLERANCE
 
 

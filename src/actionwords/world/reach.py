@@ -113,8 +113,8 @@ class Reacher:
         for i in np.argsort(np.sum((self.tips - goal) ** 2, axis=1))[:starts]:
             q, err = self.arm.solve(goal, self.postures[i].copy())
             any_err = min(any_err, err)
-            if self.arm.clear_of_table(q):
-                clear_err = min(clear_err, err)
+            if err < clear_err and self.arm.clear_of_table(q):  # (a larger miss cannot lower clear_err)
+                clear_err = err
                 if err <= TOLERANCE:
                     break
         return clear_err, any_err
