@@ -9,6 +9,10 @@ miss above the check's tolerance (1.5 cm) is marked "OUT OF REACH".  ``--all`` p
 whose point is out of reach is never reached: it ends by waiting (``reward.stage_patience``), the fingertip
 pressing towards the point wherever the arm stops, or, with ``reward.stage_still``, once the arm has stalled.
 What docs/RESULTS.md found of pull's low stage at the scaled world's left slot.
+
+Every command starts from the posture ``ICubTableEnv.reset(seed=0)`` draws. The points of "over", "behind", "low"
+and the goal depend only on the target; "rise" (and whether "over" is asked for at all) depends on where the
+fingertip starts, so its row speaks for that one start.
 """
 
 from __future__ import annotations
