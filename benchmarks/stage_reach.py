@@ -5,7 +5,10 @@ the table (the search of the reachability check made at load time, ``world.reach
     python benchmarks/stage_reach.py --config configs/scaled.toml [--verbs push pull] [--all]
 
 One line per (verb, stage) and slot: the farthest miss over the shapes, in cm, and the shape it belongs to; a
-miss above the check's tolerance (1.5 cm) is marked "OUT OF REACH".  ``--all`` prints every shape.  A stage
+miss above the check's tolerance (1.5 cm) is marked "OUT OF REACH".  ``--all`` prints every shape.  For push
+and pull a last row, "slid", is the goal carried along the slide's line as far as the target must slide
+(``reward.push_min_displacement``): a slot whose "slid" point is out of reach cannot be pushed or pulled far
+enough by this arm (the five-slot world's right slot, for push).  A stage
 whose point is out of reach is never reached: it ends by waiting (``reward.stage_patience``), the fingertip
 pressing towards the point wherever the arm stops, or, with ``reward.stage_still``, once the arm has stalled.
 What docs/RESULTS.md found of pull's low stage at the scaled world's left slot.
@@ -20,20 +23,31 @@ from __future__ import annotations
 import argparse
 import sys
 
+import numpy as np
+
 from actionwords.config import load_config
-from actionwords.tasks.base import STAGE_KINDS
+from actionwords.tasks.base import STAGE_KINDS, get_task
+from actionwords.tasks.push import Slide
 from actionwords.world.env import ICubTableEnv
 from actionwords.world.reach import TOLERANCE, Reacher
 
 
 def stage_points(env: ICubTableEnv, verb: str, slot: int, scene) -> list[tuple[str, object]]:
-    """(stage name, point) of the command (verb, slot) in ``scene``, the verb's own goal last."""
+    """(stage name, point) of the command (verb, slot) in ``scene``, the verb's own goal next, and for a slide
+    the goal's point carried ``push_min_displacement`` along the slide's line ("slid"): where the fingertip must
+    get to for the target to have slid far enough."""
     env.reset(seed=0, options={"scene": scene, "action": verb, "slot": slot})
     goal = env.goal
     out = []
     if goal.stages is not None:
         out = [(STAGE_KINDS[k], p) for k, p in zip(goal.stages.kinds, goal.stages.points)]
-    return out + [("goal", goal.point)]
+    out.append(("goal", goal.point))
+    task, reward = get_task(verb), env.config.reward
+    if isinstance(task, Slide):
+        slid = np.array(goal.point, dtype=float)
+        slid[:2] += reward.push_min_displacement * task.direction(goal, reward)
+        out.append(("slid", slid))
+    return out
 
 
 def reach_table(config, verbs: list[str] | None = None) -> list[tuple[str, str, str, str, float]]:

@@ -12,7 +12,8 @@ from actionwords.world.layout import DEFAULT_LAYOUT
 from actionwords.world.reach import TOLERANCE, Reacher
 
 pytestmark = pytest.mark.usefixtures("benchmarks_on_path")  # tests/conftest.py
-SCALED = Path(__file__).resolve().parents[1] / "configs" / "scaled.toml"
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+SCALED = CONFIGS / "scaled.toml"
 
 
 def test_the_reacher_comes_to_a_point_over_a_slot_and_misses_one_out_of_reach():
@@ -37,6 +38,18 @@ def test_pulls_low_stage_a_centimetre_under_the_centre_is_out_of_reach_at_the_le
                 for low, r in rows.items()}
     assert low_left[-0.01] > TOLERANCE >= low_left[0.0]
     stages = [stage for verb, stage, slot, shape, m in rows[0.0] if slot == "right" and shape == "block"]
-    assert stages[-3:] == ["behind", "low", "goal"]
+    assert stages[-4:] == ["behind", "low", "goal", "slid"]
     # every other slot's low stage is within reach either way
     assert all(m <= TOLERANCE for r in rows.values() for v, stage, slot, s, m in r if stage == "low" and slot != "left")
+
+
+def test_a_slide_that_would_carry_the_fingertip_out_of_reach_is_found_at_the_five_slot_worlds_right_slot():
+    from stage_reach import reach_table
+
+    def slid(config_name):
+        rows = reach_table(load_config(CONFIGS / config_name), ["push"])
+        return {slot: m for verb, stage, slot, shape, m in rows if stage == "slid" and shape == "block"}
+
+    four, five = slid("scaled.toml"), slid("scaled5_per_verb.toml")
+    assert set(four) == {"left", "midleft", "midright", "right"} and max(four.values()) <= TOLERANCE
+    assert five["right"] > 3 * TOLERANCE and max(m for s, m in five.items() if s != "right") <= TOLERANCE
