@@ -62,8 +62,9 @@ def reach_table(config, verbs: list[str] | None = None) -> list[tuple[str, str, 
     reacher = Reacher(config.world.layout())
     where: dict[tuple[int, str], object] = {}  # a scene with each shape in each slot
     for i in range(vocab.n_scenes):
-        for slot, shape in enumerate(vocab.scene_at(i).shapes):
-            where.setdefault((slot, shape), vocab.scene_at(i))
+        scene = vocab.scene_at(i)
+        for slot, shape in enumerate(scene.shapes):
+            where.setdefault((slot, shape), scene)
         if len(where) == vocab.n_slots * len(vocab.shapes):
             break
     rows = []

@@ -193,9 +193,8 @@ def main(argv=None) -> int:
     if args.config and args.against_learner:
         p.error("--against-learner measures the paper's world only; leave out --config")
     base = load_config(args.config) if args.config else Config()
-    cfg = with_overrides(base, {"seed": args.seed, **overrides})
-    cfg = with_overrides(cfg, {"env.action_space": "joints"})  # the script sends joint changes (a world config may
-    # move the fingertip)
+    # the script sends joint changes (a world config may move the fingertip)
+    cfg = with_overrides(base, {"seed": args.seed, **overrides, "env.action_space": "joints"})
     env = ICubTableEnv(cfg.env, vocab=cfg.vocabulary)
     over = {**({"config": args.config} if args.config else {}), **overrides}
     print(json.dumps(measure(env, ScriptedArm(env), args.seed, cfg.protocol, "scripted", over,

@@ -65,27 +65,17 @@ def joint_change(jac: np.ndarray, q: np.ndarray, low: np.ndarray, high: np.ndarr
     (then without the swing: three joints or fewer have no spare degree of freedom), at most once per joint.
     """
     change = jac.T @ solve3(jac @ jac.T + _DAMP, move) + swivel * null  # no joint held: most steps
-    new = q + change
-    if not ((new > high) | (new < low)).any():
-        return change
-    n = len(q)
-    free = np.ones(n, dtype=bool)
-    held = np.zeros(n)
-    change = held
-    for _ in range(n):
-        jf = jac[:, free]
-        rest = move - jac[:, ~free] @ held[~free]
-        change = held.copy()
-        change[free] = jf.T @ solve3(jf @ jf.T + _DAMP, rest)
-        if free.all():
-            change = change + swivel * null
+    free = np.ones(len(q), dtype=bool)
+    held = np.zeros(len(q))
+    while True:  # each pass holds at least one more joint
         new = q + change
         over = free & ((new > high) | (new < low))
         if not over.any():
-            break
+            return change
         held[over] = np.clip(new[over], low[over], high[over]) - q[over]
         free &= ~over
         if not free.any():
-            change = held.copy()
-            break
-    return change
+            return held.copy()
+        jf = jac[:, free]
+        change = held.copy()
+        change[free] = jf.T @ solve3(jf @ jf.T + _DAMP, move - jac[:, ~free] @ held[~free])
