@@ -388,7 +388,7 @@ def stream_eval_sizes(per_pair: int) -> dict:
 
 #: ``--stages``: the stream's env with staged goals (16 inputs) instead of the paper's 11 inputs; ``--stage-offset``
 #: also the stage offset, as the default (19 inputs)
-STREAM = {"stages": False, "stage_offset": False}
+STREAM = {"stages": False, "stage_offset": False, "defaults": False}
 
 
 def stream_env():
@@ -400,6 +400,8 @@ def stream_env():
     from actionwords.world.env import ICubTableEnv
 
     env = Config().env
+    if STREAM["defaults"]:  # --defaults: the default env as it is (staged goals, stage offset, speed governor)
+        return ICubTableEnv(env)
     env.stages = STREAM["stages"]
     env.observe_stage_offset = STREAM["stage_offset"]
     env.max_hand_step = 0.0  # the arm at full speed, as the stored runs were measured
@@ -608,7 +610,8 @@ def train_stream_cacla(seed: int, steps: int | None, every: int, eval_seed: int,
     from actionwords.config import Config
 
     cfg = Config()
-    cfg.cacla.episodes_per_slot = CACLA_EPISODES_PER_SLOT  # as the stored runs were measured
+    if not STREAM["defaults"]:  # --defaults keeps the default plan (``Config().cacla.episodes_per_slot``)
+        cfg.cacla.episodes_per_slot = CACLA_EPISODES_PER_SLOT  # as the stored runs were measured
     if steps is not None:
         cfg.cacla.episodes_per_slot = max(1, math.ceil(steps / (3 * cfg.env.episode_steps)))
         print(f"cacla: --steps {steps} resizes the plan to episodes_per_slot={cfg.cacla.episodes_per_slot}",
@@ -669,6 +672,7 @@ def run_stream(args, sb3_overrides: dict | None = None) -> dict:
     final = ck.curve[-1]
     return {
         "algo": args.algo, "seed": args.seed, "task": "stream", "stages": STREAM["stages"], "stage_offset": STREAM["stage_offset"],
+        "defaults": STREAM["defaults"],
         "planned_steps": args.steps, "env_steps": total,
         **{k: v for k, v in counts.items()},
         "eval_every": args.eval_every, "eval_per_pair": per_pair, "eval_sizes": stream_eval_sizes(per_pair),
@@ -948,6 +952,10 @@ def main(argv: list[str] | None = None) -> int:
                         "goals, as the runs of benchmarks/results/stream-baselines/")
     p.add_argument("--stage-offset", action="store_true",
                    help="with --stages: the default's stage offset too (19 inputs)")
+    p.add_argument("--defaults", action="store_true",
+                   help="--task stream: the default env and CACLA's default plan as they are (staged goals, the "
+                        "stage offset, the speed governor, 400 commands per slot), as the runs of "
+                        "benchmarks/results/stream-baselines-default/")
     p.add_argument("--out", help="result JSON file")
     p.add_argument("--report", nargs="+", metavar="FILE", help="print the table of these result files (and plot)")
     p.add_argument("--png", help="with --report: write the success-vs-steps plot here")
@@ -979,6 +987,9 @@ def main(argv: list[str] | None = None) -> int:
     STREAM["stage_offset"] = bool(args.stage_offset)
     if args.stage_offset and not args.stages:
         p.error("--stage-offset needs --stages")
+    if args.defaults and (args.task != "stream" or args.stages):
+        p.error("--defaults goes with --task stream, without --stages")
+    STREAM["defaults"] = bool(args.defaults)
     if args.algo != "cacla":
         try:
             import stable_baselines3  # noqa: F401

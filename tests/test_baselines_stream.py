@@ -108,3 +108,20 @@ def test_the_sb3_actor_acts_as_predict_does():
         for o in obs:
             np.testing.assert_allclose(actor.act(o), model.predict(o, deterministic=True)[0], atol=1e-6)
         assert actor.hidden(obs[0]).ndim == 1
+
+
+def test_defaults_gives_the_default_env_unchanged_and_the_old_flags_their_pinned_env():
+    from actionwords.config import Config
+
+    bl = load_baselines()
+    default = Config().env
+    try:
+        bl.STREAM.update(stages=False, stage_offset=False, defaults=True)
+        assert bl.stream_env().config == default  # staged goals, stage offset and the speed governor, as trained
+        bl.STREAM["defaults"] = False
+        pinned = bl.stream_env().config
+        assert (pinned.stages, pinned.max_hand_step) == (False, 0.0) and default.max_hand_step > 0.0
+    finally:
+        bl.STREAM.update(stages=False, stage_offset=False, defaults=False)
+    with pytest.raises(SystemExit):
+        bl.main(["--task", "stream", "--defaults", "--stages", "--algo", "cacla", "--out", "/dev/null"])

@@ -483,3 +483,19 @@ def test_verb_heads_that_hide_the_verb_code_a_state_alike_under_every_verb():
     assert learner.value(as_first) != learner.value(as_second)  # the critic reads the verb
     with pytest.raises(ValueError, match="needs cacla.verb_heads"):
         CaclaConfig(heads_hide_verb=True).validate()
+
+
+def test_step_towards_is_step_towards_the_forward_error_bit_for_bit():
+    from actionwords.cacla import MLP
+
+    rng = np.random.default_rng(0)
+    for bounded, shape in ((True, (19, 40, 4)), (False, (19, 20, 1)), (True, (11, 40, 4))):
+        a = MLP(*shape, np.random.default_rng(1), bounded=bounded, init_scale=0.3)
+        b = MLP(*shape, np.random.default_rng(1), bounded=bounded, init_scale=0.3)
+        for _ in range(200):
+            x, target = rng.standard_normal(shape[0]), rng.uniform(-1, 1, shape[2])
+            a.step(x, target - a.forward(x), 0.05)
+            b.step_towards(x, target, 0.05)
+        for k, v in a.params().items():
+            assert np.array_equal(v, b.params()[k]), k
+        assert not np.array_equal(a.W1, MLP(*shape, np.random.default_rng(1), bounded=bounded, init_scale=0.3).W1)

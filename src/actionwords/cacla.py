@@ -148,8 +148,22 @@ class MLP:
     def step(self, x: np.ndarray, err: np.ndarray, lr: float) -> None:
         """One online gradient step towards y + err at the single input x."""
         h = np.tanh(self.W1 @ x + self.b1)
+        dz = err * (1.0 - np.tanh(self.W2 @ h + self.b2) ** 2) if self.bounded else err
+        self._backward(x, h, dz, lr)
+
+    def step_towards(self, x: np.ndarray, target: np.ndarray, lr: float) -> None:
+        """``step(x, target - forward(x), lr)`` with one forward pass instead of two (``W1 @ x`` and
+        ``x @ W1.T`` give the same bits for a single input, so the result is ``step``'s)."""
+        h = np.tanh(self.W1 @ x + self.b1)
         z = self.W2 @ h + self.b2
-        dz = err * (1.0 - np.tanh(z) ** 2) if self.bounded else err
+        if self.bounded:
+            y = np.tanh(z)
+            dz = (target - y) * (1.0 - y ** 2)
+        else:
+            dz = target - z
+        self._backward(x, h, dz, lr)
+
+    def _backward(self, x: np.ndarray, h: np.ndarray, dz: np.ndarray, lr: float) -> None:
         dh = (self.W2.T @ dz) * (1.0 - h * h)
         # multiply.outer: np.outer's products without its Python wrapper (on these small arrays the wrapper costs
         # more than the products)
@@ -184,7 +198,9 @@ class CaclaAgent:
 
     def explore(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Gaussian exploration around A(s), clipped to the action box."""
-        return np.clip(self.actor.forward(obs) + self.sigma * rng.standard_normal(self.n_act), -1.0, 1.0)
+        # np.clip's values by two ufuncs: its Python wrapper costs more than the clip on four values
+        return np.minimum(np.maximum(self.actor.forward(obs) + self.sigma * rng.standard_normal(self.n_act), -1.0),
+                          1.0)
 
     def hidden(self, obs: np.ndarray) -> np.ndarray:
         """AL-HID: the actor's 40 hidden activations."""
@@ -253,7 +269,7 @@ class CaclaAgent:
 
     def actor_step(self, obs, target) -> None:
         """One gradient step of the actor at ``obs`` towards ``target``, at the actor's scheduled rate."""
-        self.actor.step(obs, target - self.actor.forward(obs), self.config.actor_lr * self.lr_scale)
+        self.actor.step_towards(obs, target, self.config.actor_lr * self.lr_scale)
 
     # -------------------------------------------------------------- save/load
     def _nets(self) -> list[tuple[str, MLP]]:

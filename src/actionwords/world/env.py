@@ -57,6 +57,7 @@ experiment does until its switch.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -208,7 +209,8 @@ class ICubTableEnv(gym.Env):
             a = (change / most if most > 1.0 else change).tolist()  # the arm's top speed: slower, same direction
         scale = 1.0  # the speed governor's factor (1: the change as commanded)
         if self.config.max_hand_step > 0.0 and self._governed:
-            reach = float(np.linalg.norm((w.fingertip_jacobian() if jac is None else jac) @ (delta * np.array(a))))
+            move = (w.fingertip_jacobian() if jac is None else jac) @ (delta * np.array(a))
+            reach = math.sqrt(move.dot(move))  # np.linalg.norm's arithmetic for a vector, without its wrapper
             if reach > self.config.max_hand_step:
                 scale = self.config.max_hand_step / reach
                 a = [x * scale for x in a]
