@@ -86,7 +86,9 @@ def measure(model: Model, data: dataset.LocalizerData, split, eval_seed: int, pr
         parts["heldout"] = jobs.submit(heldout_part, cfg, model.agent_heldout, *common)
     if ex.switch:
         parts["switch"] = jobs.submit(switch_part, cfg, model.agent, *common)
-    parts["namer"] = jobs.submit(namer_part, cfg, model.agent, model.namers, *common)
+    # the namers' test episodes need only the actor; the namers are read here once they are fitted
+    parts["namer"] = jobs.submit_here(namer_metrics, cfg, model.namers, scenes,
+                                      jobs.submit(namer_test_part, cfg, model.agent, *common))
 
     records: dict[str, Any] = {}
     metrics: dict[str, Any] = {"seed": cfg.seed, "eval_seed": int(eval_seed), "quick": ex.quick,
@@ -251,10 +253,10 @@ def switch_part(cfg: Config, agent: Learner, table: LocalizerTable, scenes, eval
     }
 
 
-def namer_part(cfg: Config, agent: Learner, namers: dict[str, ActionNamer], table: LocalizerTable, scenes,
-               eval_seed: int, progress: Progress) -> tuple[dict, dict, dict]:
-    """The namers on new episodes of the trained actor; returns (naming, the comparison of the namers'
-    activations, records for the plots)."""
+def namer_test_part(cfg: Config, agent: Learner, table: LocalizerTable, scenes, eval_seed: int,
+                    progress: Progress) -> tuple[list[dict], list, list]:
+    """The new episodes the namers are tested on: they wait only on the actor, so they run while the namers
+    train.  Returns (each episode's action, scene and success, the namer's input sequences, the commands)."""
     ex = cfg.experiment
     nplan, nwords = namer_plan(ex.namer_test_episodes, component_rng(eval_seed, "eval.namer.plan"), scenes,
                                vocab=cfg.vocabulary)
@@ -266,6 +268,14 @@ def namer_part(cfg: Config, agent: Learner, namers: dict[str, ActionNamer], tabl
     finally:
         env.close()
     inputs, commands = namer_inputs(nres, nwords, table, scenes, cfg.vocabulary)
+    return [{k: r[k] for k in ("action", "scene", "success")} for r in nres], inputs, commands
+
+
+def namer_metrics(cfg: Config, namers: dict[str, ActionNamer], scenes, test) -> tuple[dict, dict, dict]:
+    """The namers on the episodes of ``namer_test_part``; returns (naming, the comparison of the namers'
+    activations, records for the plots)."""
+    ex = cfg.experiment
+    nres, inputs, commands = test
     naming = naming_metrics(namers[cfg.namer.activation], inputs, commands)
     naming["n_train_episodes"] = ex.namer_train_episodes
     naming["n_test_episodes"] = len(inputs)

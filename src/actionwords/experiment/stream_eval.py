@@ -65,7 +65,9 @@ def measure_stream(model: Model, data: dataset.LocalizerData, split, eval_seed: 
     if heldout:
         parts["heldout"] = jobs.submit(heldout_part, cfg, model.agent_heldout, *common, "held-out")
         parts["heldout_full"] = jobs.submit(heldout_part, cfg, model.agent, *common, "full")
-    parts["namer"] = jobs.submit(namer_part, cfg, model.agent, model.namers, *common)
+    # the namers' test chains need only the actor; the namers are read here once they are fitted
+    parts["namer"] = jobs.submit_here(namer_metrics, cfg, model.namers, scenes,
+                                      jobs.submit(namer_test_part, cfg, model.agent, *common))
 
     records: dict[str, Any] = {}
     metrics: dict[str, Any] = {
@@ -223,9 +225,9 @@ def namer_chains(cfg, agent, env, table, scenes, n: int, rng_seed: int, name: st
     return res, inputs, targets, windows
 
 
-def namer_part(cfg, agent, namers: dict, table, scenes, eval_seed: int, progress: Progress):
-    """The namers through whole chains without reset; returns (naming, the comparison of the namers'
-    activations, records for the plots)."""
+def namer_test_part(cfg, agent, table, scenes, eval_seed: int, progress: Progress):
+    """The greedy chains the namers are tested on: they wait only on the actor, so they run while the namers
+    train.  Returns (each command's success and scene, the namer's input sequences, their windows)."""
     ex = cfg.experiment
     env = fresh_env(cfg)
     try:
@@ -233,6 +235,14 @@ def namer_part(cfg, agent, namers: dict, table, scenes, eval_seed: int, progress
                                                "eval.namer", progress, "evaluate namer (chains)")
     finally:
         env.close()
+    return [{"success": r["success"], "scene": r["scene"]} for r in res], inputs, windows
+
+
+def namer_metrics(cfg, namers: dict, scenes, test) -> tuple[dict, dict, dict]:
+    """The namers on the test chains of ``namer_test_part``; returns (naming, the comparison of the namers'
+    activations, records for the plots)."""
+    ex = cfg.experiment
+    res, inputs, windows = test
     main = namers[cfg.namer.activation]
     naming = stream.stream_naming_metrics(main, inputs, windows)
     naming["n_train_commands"] = ex.namer_train_episodes
