@@ -17,16 +17,30 @@ def test_there_are_named_configs():
     assert {p.stem for p in CONFIGS} >= {"first_success"}
 
 
-@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
-def test_each_config_trains_with_the_quick_budget(path, tmp_path):
-    assert load_config(path, seed=1) != load_config(None, seed=1), "a named config must change something"
-    config = load_config(path, seed=1, quick_budget=True)
+def _quick_groups() -> list[list[Path]]:
+    """The configs grouped by their --quick run: configs that differ only in what --quick overrides (a budget)
+    have one quick config, so one train stands for the group."""
+    groups: dict[str, list[Path]] = {}
+    for path in CONFIGS:
+        groups.setdefault(load_config(path, seed=1, quick_budget=True).to_json(), []).append(path)
+    return list(groups.values())
+
+
+QUICK_GROUPS = _quick_groups()
+
+
+@pytest.mark.parametrize("group", QUICK_GROUPS, ids=["+".join(p.stem for p in g) for g in QUICK_GROUPS])
+def test_each_config_trains_with_the_quick_budget(group, tmp_path):
+    for path in group:
+        assert load_config(path, seed=1) != load_config(None, seed=1), "a named config must change something"
+    config = load_config(group[0], seed=1, quick_budget=True)
     if config == load_config(None, seed=1, quick_budget=True):
-        # a budget config (configs/budget400.toml): --quick overrides the budget it sets and the rest pins the
-        # default's own values, so its quick run is the default's, which other tests train; check that this is why
+        # budget configs (configs/budget400.toml): --quick overrides the budget they set and the rest pins the
+        # default's own values, so their quick run is the default's, which other tests train; check that this is why
         defaults = _flat(Config().to_dict())
-        pinned = {k: v for k, v in _flat(read_file(path)).items() if k not in QUICK_OVERRIDES}
-        assert set(_flat(read_file(path))) - set(pinned) and all(defaults[k] == v for k, v in pinned.items())
+        for path in group:
+            pinned = {k: v for k, v in _flat(read_file(path)).items() if k not in QUICK_OVERRIDES}
+            assert set(_flat(read_file(path))) - set(pinned) and all(defaults[k] == v for k, v in pinned.items())
         return
     out = train_run(config, tmp_path / "run", progress=False)
     metrics = json.loads((out / "metrics.json").read_text())
