@@ -38,8 +38,8 @@ import sys
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Callable
 
-#: beyond two processes a train gains little: the main actor, then the namer, then the namer's test, run one
-#: after another (about half of a two-process train's time)
+#: beyond two processes a train gains little: the main actor, then the namer's episodes, run one after another
+#: (more than half of a two-process train's time)
 MAX_DEFAULT_JOBS = 2
 
 
