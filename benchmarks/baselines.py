@@ -37,7 +37,9 @@ checkpoint runs ``stream_probe.py``'s greedy evaluation with its streams drawn
 from ``--eval-seed`` (36 chains of 5 commands, 45 first commands from the rest
 region, 90 changed commands at ``--eval-per-pair 20``) and records the CPU
 (process time) and wall seconds spent training so far; the last checkpoint,
-at the end, is the final result.
+at the end, is the final result.  ``--defaults`` trains and measures every learner on the default env as it
+is (staged goals, the stage offset, the speed governor) and gives CACLA the default plan (400 commands per slot,
+about 77,600 steps), as ``actionwords train`` trains its actor, with the true target.
 
 Run one learner::
 

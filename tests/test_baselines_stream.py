@@ -125,3 +125,34 @@ def test_defaults_gives_the_default_env_unchanged_and_the_old_flags_their_pinned
         bl.STREAM.update(stages=False, stage_offset=False, defaults=False)
     with pytest.raises(SystemExit):
         bl.main(["--task", "stream", "--defaults", "--stages", "--algo", "cacla", "--out", "/dev/null"])
+
+
+def test_defaults_trains_cacla_on_the_default_plan(monkeypatch):
+    from actionwords import stream as S
+    from actionwords.config import Config
+
+    bl = load_baselines()
+    planned = []
+
+    class Planned(Exception):
+        pass
+
+    def stop(env, agent, plan, *args, **kwargs):
+        planned.append(len(plan))
+        raise Planned
+
+    class NoCheckpoints:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __call__(self, *args):
+            pass
+
+    monkeypatch.setattr(S, "train_stream", stop)
+    monkeypatch.setattr(bl, "StreamCheckpoints", NoCheckpoints)
+    for defaults in (True, False):
+        monkeypatch.setitem(bl.STREAM, "defaults", defaults)
+        with pytest.raises(Planned):
+            bl.train_stream_cacla(0, None, 1000, 0, 1)
+    assert planned == [3 * Config().cacla.episodes_per_slot, 3 * bl.CACLA_EPISODES_PER_SLOT]
+    assert planned[0] != planned[1]
