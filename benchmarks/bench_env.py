@@ -24,6 +24,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     p.add_argument("--train", action="store_true", help="also time a whole default train run (child process)")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (and a --quick train)")
+    p.add_argument("--config", metavar="FILE", help="config file: its env for the environment figures, its run "
+                                                    "for --train")
     p.add_argument("--cpu-clock", action="store_true",
                    help="time with this process's CPU clock instead of the wall clock (a machine shared with "
                         "other jobs); env, CACLA and module figures only")
@@ -31,15 +33,18 @@ def main(argv=None) -> int:
     if args.cpu_clock:
         # every figure of actionwords.bench is a time.perf_counter() difference: read the CPU clock instead
         bench.time = types.SimpleNamespace(perf_counter=time.process_time)
+        from actionwords.config import load_config
+
+        env_config = load_config(args.config).env if args.config else None
         figures = {"loadavg_1min_start": bench.loadavg()}
-        figures.update(bench.bench_env_repeated(500 if args.quick else 2000, 3))
+        figures.update(bench.bench_env_repeated(500 if args.quick else 2000, 3, env_config))
         figures.update(bench.bench_cacla(1000 if args.quick else 5000, 3 if args.quick else 20))
         figures.update(bench.bench_modules())
         figures["loadavg_1min_end"] = bench.loadavg()
         figures["machine"] = bench.machine()
         figures["clock"] = "process_time"
     else:
-        figures = bench.run(train=args.train, quick=args.quick)
+        figures = bench.run(train=args.train, quick=args.quick, config=args.config)
     if args.json:
         print(json.dumps(figures, indent=2, sort_keys=True))
     else:

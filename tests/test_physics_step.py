@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from actionwords.lexicon import SHAPES, Scene
-from actionwords.world.physics import ARM_GEOMS, HAND_GEOMS, TableWorld
+from actionwords.world.physics import ARM_GEOMS, HAND_GEOMS, TableWorld, scene_xml_path
 
 SCENE = "red block, green cylinder, blue ball"
 #: a fast sweep of the arm across the objects (radians per control step far beyond the env's 6 degrees)
@@ -103,3 +103,41 @@ def test_a_warning_mid_step_steps_on_as_mj_step_does(tmp_path, monkeypatch):
     assert world.data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0
     assert same_state(world.data, twin)
     np.testing.assert_array_equal(world.step_contacts, touched)
+
+
+def test_sleeping_objects_leave_the_physics_and_wake_at_the_arm_s_touch():
+    """With MuJoCo's sleeping islands the objects at rest fall asleep (the arm, actuated, never does); the
+    sweep of the arm wakes what it touches, the contact is seen, and the step is still the mj_step loop."""
+    world = TableWorld(sleep=True)
+    n_objects = len(SHAPES)
+    world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    assert world.data.ntree_awake == world.model.ntree == n_objects + 1  # every tree awake after a reset
+    hold = world.arm_angles()
+    for _ in range(30):  # the arm held still, away from the objects
+        world.step(hold, 8)
+    assert world.data.ntree_awake == 1  # only the arm
+    start = world.object_positions().copy()
+    twin = mujoco.MjData(world.model)
+    mujoco.mj_copyData(twin, world.model, world.data)  # the whole data: the sleep state is not in mj_getState
+    woke = 0
+    for q in [np.radians(q) for q in SWEEP_DEG]:
+        world.step(q, 8)
+        touched = plain_step(world, twin, q, 8)
+        assert same_state(world.data, twin)
+        np.testing.assert_array_equal(world.step_contacts, touched)
+        woke = max(woke, world.data.ntree_awake - 1)
+    assert woke > 0
+    assert np.abs(world.object_positions() - start).max() > 1e-3  # what woke was moved by the arm
+
+
+def test_sleep_off_is_the_scene_file_s_physics():
+    """The flag and the timestep are only set when asked: by default the model steps as the scene file's."""
+    world = TableWorld()
+    file_model = mujoco.MjModel.from_xml_path(scene_xml_path())
+    assert world.model.opt.timestep == file_model.opt.timestep == 0.005
+    assert not world.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    fast = TableWorld(timestep=0.01, sleep=True)
+    assert fast.model.opt.timestep == 0.01 and fast.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    fast.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    fast.step(fast.arm_angles(), 4)
+    assert fast.data.time == pytest.approx(0.04)

@@ -575,3 +575,17 @@ def test_the_fingertip_jacobian_predicts_a_small_joint_change():
     dq = np.radians([0.2, -0.1, 0.15, 0.1])
     w.pose_arm(mid + dq)
     np.testing.assert_allclose(w.hand_position() - before, jac @ dq, atol=2e-5)
+
+
+def test_the_env_s_physics_settings_reach_the_world_and_bad_ones_are_refused():
+    env = ICubTableEnv(EnvConfig(timestep=0.01, frame_skip=4, sleep=True))
+    assert env.world.model.opt.timestep == 0.01
+    assert env.world.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    env.reset(seed=0)
+    t0 = env.world.data.time
+    env.step(np.zeros(4))
+    assert env.world.data.time - t0 == pytest.approx(0.04)  # a control step lasts frame_skip x timestep
+    for bad, named in (({"timestep": 0.0}, "env.timestep"), ({"timestep": 0.05}, "env.timestep"),
+                       ({"sleep": "yes"}, "env.sleep")):
+        with pytest.raises(ValueError, match=named):
+            EnvConfig(**bad).validate()

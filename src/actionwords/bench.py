@@ -55,27 +55,41 @@ def replay_data(world, model):
     return d
 
 
-def bench_env(n_steps: int = 2000, block: int = 50) -> dict:
+def bare_model(env_config=None):
+    """The scene file's own model with the physics settings of ``env_config`` (its timestep, sleeping): what
+    ``bench_env`` replays the env's substeps on."""
+    import mujoco
+
+    from actionwords.world.physics import scene_xml_path
+
+    model = mujoco.MjModel.from_xml_path(scene_xml_path())
+    if env_config is not None:
+        model.opt.timestep = env_config.timestep
+        if env_config.sleep:
+            model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    return model
+
+
+def bench_env(n_steps: int = 2000, block: int = 50, env_config=None) -> dict:
     """One timing of the environment step against the bare physics of the same substeps.
 
     The env takes ``n_steps`` steps of random actions (an episode's step count is reset instead of the
     episode, so the arm wanders on); the targets it sent are replayed with ``mj_step(nstep=frame_skip)`` on a
-    second ``MjData`` of the scene file's own model (without the world's contact sensors), from the same
-    state and warm start, so the bare physics computes the very same substeps (checked: the final positions
-    are bit-identical).  The two alternate in blocks of ``block`` steps, so that a load change on a shared
-    machine falls on both.
+    second ``MjData`` of the scene file's own model (without the world's contact sensors; ``env_config``'s
+    timestep and sleeping, the default's without one), from the same state and warm start, so the bare physics
+    computes the very same substeps (checked: the final positions are bit-identical).  The two alternate in
+    blocks of ``block`` steps, so that a load change on a shared machine falls on both.
     """
     import mujoco
 
     from actionwords.world.env import ICubTableEnv
-    from actionwords.world.physics import scene_xml_path
 
-    env = ICubTableEnv()
+    env = ICubTableEnv(env_config)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (n_steps, env.action_space.shape[0]))
     env.reset(seed=0)
     w = env.world
-    bare_m = mujoco.MjModel.from_xml_path(scene_xml_path())
+    bare_m = bare_model(env.config)
     bare_d = replay_data(w, bare_m)
     frame_skip = env.config.frame_skip
     sent = np.empty((n_steps, w.model.nu))
@@ -104,10 +118,10 @@ def bench_env(n_steps: int = 2000, block: int = 50) -> dict:
             "env_overhead_ratio": env_s / bare_s, "frame_skip": frame_skip}
 
 
-def bench_env_repeated(n_steps: int = 2000, repeats: int = 3) -> dict:
+def bench_env_repeated(n_steps: int = 2000, repeats: int = 3, env_config=None) -> dict:
     """``bench_env`` ``repeats`` times: each figure is the median of the runs; ``env_overhead_ratio_runs`` lists
     every run's ratio."""
-    runs = [bench_env(n_steps) for _ in range(repeats)]
+    runs = [bench_env(n_steps, env_config=env_config) for _ in range(repeats)]
     figures = {k: float(np.median([r[k] for r in runs])) for k in runs[0] if k != "frame_skip"}
     figures["frame_skip"] = runs[0]["frame_skip"]
     figures["env_overhead_ratio_runs"] = [r["env_overhead_ratio"] for r in runs]
@@ -197,20 +211,29 @@ def machine() -> dict:
             "cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 
 
-def run(train: bool = False, quick: bool = False) -> dict:
+def run(train: bool = False, quick: bool = False, config: str | None = None) -> dict:
+    """Every figure; ``config``: a config file whose env the environment figures use and whose run ``--train``
+    times (the default's without one); the learner and module figures are the default's either way."""
+    env_config = None
+    if config is not None:
+        from actionwords.config import load_config
+
+        env_config = load_config(config).env
     figures = {"loadavg_1min_start": loadavg()}
-    figures.update(bench_env_repeated(500 if quick else 2000, 3))
+    if config is not None:
+        figures["config"] = config
+    figures.update(bench_env_repeated(500 if quick else 2000, 3, env_config))
     figures.update(bench_cacla(1000 if quick else 5000, 3 if quick else 20))
     figures.update(bench_modules())
     if train:
-        figures.update(bench_train(["--quick"] if quick else None))
+        figures.update(bench_train((["--quick"] if quick else []) + (["--config", config] if config else [])))
     figures["loadavg_1min_end"] = loadavg()
     figures["machine"] = machine()
     return figures
 
 
-def main(json_output: bool = False, train: bool = False, quick: bool = False) -> int:
-    figures = run(train=train, quick=quick)
+def main(json_output: bool = False, train: bool = False, quick: bool = False, config: str | None = None) -> int:
+    figures = run(train=train, quick=quick, config=config)
     if json_output:
         print(json.dumps(figures, indent=2, sort_keys=True))
     else:

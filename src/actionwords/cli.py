@@ -7,7 +7,7 @@
     actionwords report DIR
     actionwords sweep --seeds N [--jobs J] [--out DIR] [--quick] [--config FILE] [--no-progress]
                       [--backend local|ray] [--address ADDR]
-    actionwords bench [--json] [--train] [--quick]
+    actionwords bench [--json] [--train] [--quick] [--config FILE]
     actionwords serve DIR [--host 127.0.0.1] [--port 8000]
 
 Bad input (unknown words, a malformed command or scene, a missing or corrupt
@@ -117,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     b.add_argument("--train", action="store_true", help="also time a whole train run (in a child process)")
     b.add_argument("--quick", action="store_true", help="fewer repetitions (and a --quick train)")
+    b.add_argument("--config", metavar="FILE", help="config file: its env for the environment figures, its run "
+                                                    "for --train (default: the default config)")
     w = sub.add_parser("serve", help="command the robot from a web page (a local web server)")
     w.add_argument("run_dir", metavar="DIR")
     w.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1: this machine only)")
@@ -350,7 +352,7 @@ def cmd_bench(args) -> int:
 
     params = inspect.signature(bench.main).parameters
     kwargs = {"json_output" if "json_output" in params else "json": args.json}
-    for flag in ("train", "quick"):
+    for flag in ("train", "quick", "config"):
         if flag in params:
             kwargs[flag] = getattr(args, flag)
         elif getattr(args, flag):

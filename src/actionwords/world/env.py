@@ -122,7 +122,8 @@ class ICubTableEnv(gym.Env):
         self.render_mode = render_mode
         self.render_camera = render_camera
         self.render_size = render_size
-        self.world = TableWorld(touch_threshold=self.config.touch_threshold, layout=self.vocab.layout)
+        self.world = TableWorld(touch_threshold=self.config.touch_threshold, layout=self.vocab.layout,
+                                timestep=self.config.timestep, sleep=self.config.sleep)
         self.blocks = observation_blocks(self.config, self.vocab)
         self._slices, start = {}, 0
         for name, n in self.blocks:

@@ -115,11 +115,16 @@ class TableWorld:
     Objects are indexed in the layout's shape order (``shapes``) in every array it returns.
     """
 
-    def __init__(self, touch_threshold: float = 0.05, table_margin: float = 0.05, layout: Layout = DEFAULT_LAYOUT):
+    def __init__(self, touch_threshold: float = 0.05, table_margin: float = 0.05, layout: Layout = DEFAULT_LAYOUT,
+                 timestep: float | None = None, sleep: bool = False):
         self.layout = layout
         self.shapes = shapes = layout.shape_names
         self._rgba = {c.name: c.rgba for c in layout.colors}
         self.model = build_model(layout)
+        if timestep is not None:
+            self.model.opt.timestep = timestep
+        if sleep:  # set before the data is made: MuJoCo computes the static bodies' quantities at its making
+            self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.touch_threshold = float(touch_threshold)
