@@ -35,9 +35,10 @@ def main(argv=None) -> int:
         bench.time = types.SimpleNamespace(perf_counter=time.process_time)
         from actionwords.config import load_config
 
-        env_config = load_config(args.config).env if args.config else None
+        loaded = load_config(args.config) if args.config else None
         figures = {"loadavg_1min_start": bench.loadavg()}
-        figures.update(bench.bench_env_repeated(500 if args.quick else 2000, 3, env_config))
+        figures.update(bench.bench_env_repeated(500 if args.quick else 2000, 3, loaded and loaded.env,
+                                                loaded and loaded.vocabulary))
         figures.update(bench.bench_cacla(1000 if args.quick else 5000, 3 if args.quick else 20))
         figures.update(bench.bench_modules())
         figures["loadavg_1min_end"] = bench.loadavg()

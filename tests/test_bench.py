@@ -22,6 +22,17 @@ def test_the_bare_replay_steps_the_env_s_physics(env_config):
     assert figures["env_overhead_ratio"] == pytest.approx(figures["env_step_us"] / figures["mujoco_us_per_env_step"])
 
 
+def test_the_bare_replay_steps_a_config_s_own_world():
+    """configs/scaled.toml: four slots, four shapes, the fingertip as the action; the replay is on its table."""
+    from pathlib import Path
+
+    from actionwords.config import load_config
+
+    config = load_config(Path(__file__).resolve().parents[1] / "configs" / "scaled.toml")
+    figures = bench.bench_env(n_steps=100, block=25, env_config=config.env, vocab=config.vocabulary)
+    assert figures["env_step_us"] > 0
+
+
 def test_the_bare_model_takes_the_config_s_timestep_and_sleeping():
     model = bench.bare_model(EnvConfig(sleep=True, timestep=0.01))
     assert model.opt.timestep == 0.01 and model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)

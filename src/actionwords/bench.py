@@ -55,14 +55,20 @@ def replay_data(world, model):
     return d
 
 
-def bare_model(env_config=None):
-    """The scene file's own model with the physics settings of ``env_config`` (its timestep, sleeping): what
-    ``bench_env`` replays the env's substeps on."""
+def bare_model(env_config=None, layout=None):
+    """What ``bench_env`` replays the env's substeps on: the scene file's own model (``layout``'s, built from it,
+    where a layout other than the paper's is given), without the world's contact sensors, with the physics
+    settings of ``env_config`` (its timestep, sleeping)."""
     import mujoco
 
+    from actionwords.world.build import build_spec
+    from actionwords.world.layout import DEFAULT_LAYOUT
     from actionwords.world.physics import scene_xml_path
 
-    model = mujoco.MjModel.from_xml_path(scene_xml_path())
+    if layout is None or layout == DEFAULT_LAYOUT:
+        model = mujoco.MjModel.from_xml_path(scene_xml_path())
+    else:
+        model = build_spec(layout).compile()
     if env_config is not None:
         model.opt.timestep = env_config.timestep
         if env_config.sleep:
@@ -70,13 +76,13 @@ def bare_model(env_config=None):
     return model
 
 
-def bench_env(n_steps: int = 2000, block: int = 50, env_config=None) -> dict:
+def bench_env(n_steps: int = 2000, block: int = 50, env_config=None, vocab=None) -> dict:
     """One timing of the environment step against the bare physics of the same substeps.
 
     The env takes ``n_steps`` steps of random actions (an episode's step count is reset instead of the
     episode, so the arm wanders on); the targets it sent are replayed with ``mj_step(nstep=frame_skip)`` on a
-    second ``MjData`` of the scene file's own model (without the world's contact sensors; ``env_config``'s
-    timestep and sleeping, the default's without one), from the same state and warm start, so the bare physics
+    second ``MjData`` of the scene file's own model (``bare_model``: the world of ``vocab``, ``env_config``'s
+    timestep and sleeping, the default's without them), from the same state and warm start, so the bare physics
     computes the very same substeps (checked: the final positions are bit-identical).  The two alternate in
     blocks of ``block`` steps, so that a load change on a shared machine falls on both.
     """
@@ -84,12 +90,12 @@ def bench_env(n_steps: int = 2000, block: int = 50, env_config=None) -> dict:
 
     from actionwords.world.env import ICubTableEnv
 
-    env = ICubTableEnv(env_config)
+    env = ICubTableEnv(env_config, vocab=vocab)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (n_steps, env.action_space.shape[0]))
     env.reset(seed=0)
     w = env.world
-    bare_m = bare_model(env.config)
+    bare_m = bare_model(env.config, env.vocab.layout)
     bare_d = replay_data(w, bare_m)
     frame_skip = env.config.frame_skip
     sent = np.empty((n_steps, w.model.nu))
@@ -118,10 +124,10 @@ def bench_env(n_steps: int = 2000, block: int = 50, env_config=None) -> dict:
             "env_overhead_ratio": env_s / bare_s, "frame_skip": frame_skip}
 
 
-def bench_env_repeated(n_steps: int = 2000, repeats: int = 3, env_config=None) -> dict:
+def bench_env_repeated(n_steps: int = 2000, repeats: int = 3, env_config=None, vocab=None) -> dict:
     """``bench_env`` ``repeats`` times: each figure is the median of the runs; ``env_overhead_ratio_runs`` lists
     every run's ratio."""
-    runs = [bench_env(n_steps, env_config=env_config) for _ in range(repeats)]
+    runs = [bench_env(n_steps, env_config=env_config, vocab=vocab) for _ in range(repeats)]
     figures = {k: float(np.median([r[k] for r in runs])) for k in runs[0] if k != "frame_skip"}
     figures["frame_skip"] = runs[0]["frame_skip"]
     figures["env_overhead_ratio_runs"] = [r["env_overhead_ratio"] for r in runs]
@@ -212,17 +218,18 @@ def machine() -> dict:
 
 
 def run(train: bool = False, quick: bool = False, config: str | None = None) -> dict:
-    """Every figure; ``config``: a config file whose env the environment figures use and whose run ``--train``
-    times (the default's without one); the learner and module figures are the default's either way."""
-    env_config = None
+    """Every figure; ``config``: a config file whose env and world the environment figures use and whose run
+    ``--train`` times (the default's without one); the learner and module figures are the default's either way."""
+    env_config = vocab = None
     if config is not None:
         from actionwords.config import load_config
 
-        env_config = load_config(config).env
+        loaded = load_config(config)
+        env_config, vocab = loaded.env, loaded.vocabulary
     figures = {"loadavg_1min_start": loadavg()}
     if config is not None:
         figures["config"] = config
-    figures.update(bench_env_repeated(500 if quick else 2000, 3, env_config))
+    figures.update(bench_env_repeated(500 if quick else 2000, 3, env_config, vocab))
     figures.update(bench_cacla(1000 if quick else 5000, 3 if quick else 20))
     figures.update(bench_modules())
     if train:
