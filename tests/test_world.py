@@ -85,10 +85,20 @@ def test_hand_reaches_above_onto_and_beside_every_slot(slot):
 
 
 # -------------------------------------------------------------------- physics
+def _asleep_first(env, sleep: bool) -> None:
+    """With sleeping objects: hold the arm still until every object sleeps (the arm never does)."""
+    if sleep:
+        for _ in range(5):  # they fall asleep after the fourth control step
+            env.step(np.zeros(4))
+        assert env.world.data.ntree_awake == 1
+
+
+@pytest.mark.parametrize("sleep", [False, True], ids=["awake", "asleep"])
 @pytest.mark.parametrize("slot", [0, 1, 2])
-def test_pressing_down_on_an_object_turns_touch_on_and_names_it(slot):
-    env = ICubTableEnv(first_success_env())
+def test_pressing_down_on_an_object_turns_touch_on_and_names_it(slot, sleep):
+    env = ICubTableEnv(first_success_env(sleep=sleep))
     env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "touch"})
+    _asleep_first(env, sleep)
     shape = env.world.shape_in_slot(slot)
     top = env.world.object_top(shape)
     # down onto the touch goal (5 mm above the top: the 9 mm finger then presses on it)
@@ -108,11 +118,13 @@ PUSH_PATHS = {
 }
 
 
+@pytest.mark.parametrize("sleep", [False, True], ids=["awake", "asleep"])
 @pytest.mark.parametrize("slot", [0, 1, 2])
 @pytest.mark.parametrize("direction", sorted(PUSH_PATHS))
-def test_driving_through_an_object_moves_it_and_leaves_the_others(direction, slot):
-    env = ICubTableEnv(first_success_env())
+def test_driving_through_an_object_moves_it_and_leaves_the_others(direction, slot, sleep):
+    env = ICubTableEnv(first_success_env(sleep=sleep))
     env.reset(seed=0, options={"scene": SCENE, "slot": slot, "action": "push"})
+    _asleep_first(env, sleep)
     target = env.goal.target
     c = env.world.start_positions[target]
     snap = drive_through(env, [c + p for p in PUSH_PATHS[direction]])
