@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -49,3 +50,23 @@ def test_a_bad_config_is_refused_before_any_timing(tmp_path):
         assert proc.returncode != 0
         assert named in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
         assert proc.stdout == ""
+
+
+def test_the_stage_plot_reads_bench_runs_and_refuses_a_bench_without_a_train(tmp_path):
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_stages.py"
+    run = {"train_seconds": 30.0, "env_step_us": 150.0, "mujoco_us_per_env_step": 100.0, "env_overhead_ratio": 1.5,
+           "stage_localizer_s": 3.0, "stage_action_s": 18.0, "stage_namer_s": 4.0, "stage_evaluation_s": 3.0,
+           "stage_report_s": 1.0}
+    runs = tmp_path / "runs.json"
+    runs.write_text(json.dumps({"runs": [run, dict(run, config="configs/sleep.toml", train_seconds=22.0)]}))
+    out = tmp_path / "stages.png"
+    proc = subprocess.run([sys.executable, str(script), str(runs), "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    env_only = tmp_path / "env.json"
+    env_only.write_text(json.dumps({"env_step_us": 150.0}))
+    proc = subprocess.run([sys.executable, str(script), str(env_only), "--out", str(tmp_path / "no.png")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "without --train" in proc.stderr and not (tmp_path / "no.png").exists()
