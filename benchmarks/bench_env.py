@@ -22,7 +22,8 @@ from actionwords import bench
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description="actionwords performance benchmark (see docs/PERFORMANCE.md)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
-    p.add_argument("--train", action="store_true", help="also time a whole default train run (child process)")
+    p.add_argument("--train", action="store_true", help="also time a whole train run (child process): the "
+                                                         "default's, or --config's")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (and a --quick train)")
     p.add_argument("--config", metavar="FILE", help="config file: its env for the environment figures, its run "
                                                     "for --train")
@@ -30,12 +31,19 @@ def main(argv=None) -> int:
                    help="time with this process's CPU clock instead of the wall clock (a machine shared with "
                         "other jobs); env, CACLA and module figures only")
     args = p.parse_args(argv)
+    if args.config:
+        from actionwords.config import load_config
+
+        try:
+            loaded = load_config(args.config)  # refused here, before any timing
+        except (OSError, ValueError) as exc:
+            print(f"bench_env: error: {exc}", file=sys.stderr)
+            return 2
+    else:
+        loaded = None
     if args.cpu_clock:
         # every figure of actionwords.bench is a time.perf_counter() difference: read the CPU clock instead
         bench.time = types.SimpleNamespace(perf_counter=time.process_time)
-        from actionwords.config import load_config
-
-        loaded = load_config(args.config) if args.config else None
         figures = {"loadavg_1min_start": bench.loadavg()}
         figures.update(bench.bench_env_repeated(500 if args.quick else 2000, 3, loaded and loaded.env,
                                                 loaded and loaded.vocabulary))

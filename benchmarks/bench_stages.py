@@ -29,13 +29,20 @@ COLORS = {"localizer": "#8da0cb", "action": "#fc8d62", "namer": "#66c2a5", "eval
 TRAIN_TARGET_S, RATIO_TARGET = 20.0, 1.2
 
 
+NEEDED = ("train_seconds", "env_step_us", "mujoco_us_per_env_step", "env_overhead_ratio")
+
+
 def read_runs(paths: list[Path]) -> list[dict]:
     runs = []
     for path in paths:
         doc = json.loads(path.read_text(encoding="utf-8"))
-        for run in doc.get("runs", [doc]):
-            if "train_seconds" not in run or "env_step_us" not in run:
-                raise ValueError(f"{str(path)!r} holds a bench without --train figures")
+        found = doc.get("runs", [doc]) if isinstance(doc, dict) else None
+        if not isinstance(found, list) or not all(isinstance(r, dict) for r in found):
+            raise ValueError(f"{str(path)!r} is not a bench's JSON (an object, or one whose \"runs\" lists them)")
+        for run in found:
+            missing = [k for k in NEEDED if not isinstance(run.get(k), (int, float))]
+            if missing:
+                raise ValueError(f"{str(path)!r} holds a bench without --train figures (no {', '.join(missing)})")
             runs.append(run)
     if not runs:
         raise ValueError("no bench run given")
@@ -78,7 +85,8 @@ def main(argv=None) -> int:
         ax2.text(step + 3, y, f"ratio {run['env_overhead_ratio']:.2f}", va="center", fontsize=8)
     ax1.axvline(TRAIN_TARGET_S, color="k", ls="--", lw=1, label=f"{TRAIN_TARGET_S:.0f} s (the target)")
     ax1.set_yticks(list(ys), labels)
-    ax1.set_xlabel("seconds of a default-budget train (wall, --jobs 2)")
+    jobs = sorted({str(r.get("train_jobs", "?")) for r in runs})
+    ax1.set_xlabel(f"seconds of a train (wall, --jobs {'/'.join(jobs)})")
     ax1.set_xlim(0, max(r["train_seconds"] for r in runs) * 1.18)
     ax1.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4)
     ax2.set_xlabel("microseconds of an environment step")

@@ -16,11 +16,19 @@ from actionwords.world.env_config import EnvConfig
 @pytest.mark.parametrize("env_config", [None, EnvConfig(sleep=True, timestep=0.01, frame_skip=4)],
                          ids=["default", "sleep-10ms"])
 def test_the_bare_replay_steps_the_env_s_physics(env_config):
-    # bench_env raises if the bare replay leaves the env's trajectory: with the scene file's plain physics under a
-    # sleeping, 10-ms env it would
+    # bench_env raises if the bare replay leaves the env's trajectory (test_a_replay_on_other_physics_is_caught)
     figures = bench.bench_env(n_steps=150, block=25, env_config=env_config)
     assert figures["frame_skip"] == (8 if env_config is None else 4)
     assert figures["env_overhead_ratio"] == pytest.approx(figures["env_step_us"] / figures["mujoco_us_per_env_step"])
+
+
+@pytest.mark.parametrize("env_config", [EnvConfig(sleep=True), EnvConfig(timestep=0.01, frame_skip=4)],
+                         ids=["sleep", "10ms"])
+def test_a_replay_on_other_physics_is_caught(env_config, monkeypatch):
+    plain = bench.bare_model
+    monkeypatch.setattr(bench, "bare_model", lambda config=None, layout=None: plain())  # the settings ignored
+    with pytest.raises(RuntimeError, match="left the environment's trajectory"):
+        bench.bench_env(n_steps=150, block=25, env_config=env_config)
 
 
 def test_the_bare_replay_steps_a_config_s_own_world():
@@ -70,3 +78,34 @@ def test_the_stage_plot_reads_bench_runs_and_refuses_a_bench_without_a_train(tmp
     proc = subprocess.run([sys.executable, str(script), str(env_only), "--out", str(tmp_path / "no.png")],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "without --train" in proc.stderr and not (tmp_path / "no.png").exists()
+    a_list = tmp_path / "list.json"
+    a_list.write_text("[1, 2]")
+    proc = subprocess.run([sys.executable, str(script), str(a_list), "--out", str(tmp_path / "no.png")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "not a bench's JSON" in proc.stderr
+
+
+def test_the_bench_script_refuses_a_bad_config_in_one_line(tmp_path):
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_env.py"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[env]\ntimestep = 0.5\n")
+    proc = subprocess.run([sys.executable, str(script), "--quick", "--config", str(bad)], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.count("\n") == 1 and "env.timestep" in proc.stderr, proc.stderr
+
+
+def test_the_step_loop_timing_times_both_ways_with_and_without_sleep():
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "step_loop_timing.py"
+    proc = subprocess.run([sys.executable, str(script), "--steps", "5", "--repeats", "1"], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert [ln.split(":")[0] for ln in lines] == ["sleep off", "sleep on "]
+    assert all("rollout" in ln and "mj_step loop" in ln for ln in lines)
+    proc = subprocess.run([sys.executable, str(script), "--steps", "0"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "--steps" in proc.stderr

@@ -48,7 +48,7 @@ def plain_step(world: TableWorld, data: mujoco.MjData, targets: np.ndarray, n: i
 def same_state(a: mujoco.MjData, b: mujoco.MjData) -> bool:
     return (a.time == b.time and np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel)
             and np.array_equal(a.qacc_warmstart, b.qacc_warmstart) and np.array_equal(a.xpos, b.xpos)
-            and np.array_equal(a.sensordata, b.sensordata))
+            and np.array_equal(a.sensordata, b.sensordata) and np.array_equal(a.tree_asleep, b.tree_asleep))
 
 
 @pytest.mark.parametrize("n_substeps", [1, 8])
@@ -89,18 +89,27 @@ def test_contacts_after_forward_are_the_contact_lists():
     assert seen > 0
 
 
-def test_a_warning_mid_step_steps_on_as_mj_step_does(tmp_path, monkeypatch):
-    """rollout stops at a warning; the world then redoes the step with mj_step, which carries on."""
+@pytest.mark.parametrize("sleep", [False, True], ids=["awake", "sleeping-islands"])
+def test_a_warning_mid_step_steps_on_as_mj_step_does(tmp_path, monkeypatch, sleep):
+    """rollout stops at a warning; the world then redoes the step with mj_step, which carries on (with sleeping
+    islands the world steps with mj_step throughout)."""
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT here
-    world = TableWorld()
+    world = TableWorld(sleep=sleep)
     world.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))
+    if sleep:
+        for _ in range(5):  # the objects fall asleep
+            world.step(world.arm_angles(), 8)
+        assert world.data.ntree_awake == 1
     world.data.qvel[-1] = 1e11  # the ball's spin beyond mjMAXVAL: mj_step warns and resets the data
     twin = mujoco.MjData(world.model)
     mujoco.mj_copyData(twin, world.model, world.data)
     q = np.radians([-20, 30, 40, 60])
     world.step(q, 8)
     touched = plain_step(world, twin, q, 8)
-    assert world.data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0
+    # awake, mj_step finds the bad velocity; with the ball asleep the check skips it, the ball wakes, and the
+    # acceleration is found bad instead: a warning and a reset either way
+    bad = mujoco.mjtWarning.mjWARN_BADQACC if sleep else mujoco.mjtWarning.mjWARN_BADQVEL
+    assert world.data.warning[bad].number > 0
     assert same_state(world.data, twin)
     np.testing.assert_array_equal(world.step_contacts, touched)
 
@@ -130,12 +139,15 @@ def test_sleeping_objects_leave_the_physics_and_wake_at_the_arm_s_touch():
     assert np.abs(world.object_positions() - start).max() > 1e-3  # what woke was moved by the arm
 
 
-def test_sleep_off_is_the_scene_file_s_physics():
-    """The flag and the timestep are only set when asked: by default the model steps as the scene file's."""
-    world = TableWorld()
+def test_the_default_env_steps_the_scene_file_s_physics():
+    """The default env's timestep is the scene file's and sleeping is off: the model steps as the file's."""
+    from actionwords.world.env import ICubTableEnv
+
+    world = ICubTableEnv().world
     file_model = mujoco.MjModel.from_xml_path(scene_xml_path())
-    assert world.model.opt.timestep == file_model.opt.timestep == 0.005
-    assert not world.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    assert world.model.opt.timestep == file_model.opt.timestep
+    assert world.model.opt.enableflags == file_model.opt.enableflags
+    assert not world.sleep
     fast = TableWorld(timestep=0.01, sleep=True)
     assert fast.model.opt.timestep == 0.01 and fast.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     fast.reset(Scene.parse(SCENE), np.radians([-30, 30, 20, 50]))

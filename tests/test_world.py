@@ -597,7 +597,8 @@ def test_the_env_s_physics_settings_reach_the_world_and_bad_ones_are_refused():
     t0 = env.world.data.time
     env.step(np.zeros(4))
     assert env.world.data.time - t0 == pytest.approx(0.04)  # a control step lasts frame_skip x timestep
-    for bad, named in (({"timestep": 0.0}, "env.timestep"), ({"timestep": 0.05}, "env.timestep"),
+    for bad, named in (({"timestep": 0.0}, "env.timestep"), ({"timestep": 1e-9}, "env.timestep"),
+                       ({"timestep": 0.05}, "env.timestep"),
                        ({"sleep": "yes"}, "env.sleep")):
         with pytest.raises(ValueError, match=named):
             EnvConfig(**bad).validate()

@@ -115,7 +115,7 @@ def bench_env(n_steps: int = 2000, block: int = 50, env_config=None, vocab=None)
             bare_d.ctrl[:] = sent[i]
             mujoco.mj_step(bare_m, bare_d, nstep=frame_skip)
         bare_s += time.perf_counter() - t
-    if not np.array_equal(bare_d.qpos, w.data.qpos):  # pragma: no cover
+    if not np.array_equal(bare_d.qpos, w.data.qpos):
         raise RuntimeError("the bare replay left the environment's trajectory")
     env_s /= n_steps
     bare_s /= n_steps

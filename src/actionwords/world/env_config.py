@@ -76,8 +76,9 @@ INIT_REGIONS = ("box", "workspace", "rest")
 class EnvConfig:
     episode_steps: int = 60
     frame_skip: int = 8  # physics steps (``timestep`` each) per control step: 40 ms
-    timestep: float = 0.005  # seconds of one physics step (the scene file's 5 ms); a control step lasts
-    # frame_skip x timestep
+    timestep: float = 0.005  # seconds of one physics step (the scene file's 5 ms, a test holds them equal); a
+    # control step lasts frame_skip x timestep, and the limits per step (max_joint_delta_deg, max_hand_step) are
+    # per control step: change frame_skip with it to keep 40 ms
     sleep: bool = False  # MuJoCo's sleeping islands: an object at rest leaves the physics until something awake
     # touches it (or the world moves it), and its contacts with the table are skipped while it sleeps
     max_joint_delta_deg: float = 6.0  # largest joint change per step
@@ -137,8 +138,8 @@ class EnvConfig:
             raise ValueError("env.episode_steps must be >= 1")
         if self.frame_skip < 1:
             raise ValueError("env.frame_skip must be >= 1")
-        if not (is_real(self.timestep) and 0 < self.timestep <= 0.02):
-            raise ValueError(f"env.timestep must be a time in (0, 0.02] (s), got {self.timestep!r}")
+        if not (is_real(self.timestep) and 1e-4 <= self.timestep <= 0.02):
+            raise ValueError(f"env.timestep must be a time from 0.0001 to 0.02 (s), got {self.timestep!r}")
         if not isinstance(self.sleep, bool):
             raise ValueError(f"env.sleep must be true or false, got {self.sleep!r}")
         if not 0 < self.max_joint_delta_deg <= 45:

@@ -123,6 +123,8 @@ class TableWorld:
         self.model = build_model(layout)
         if timestep is not None:
             self.model.opt.timestep = timestep
+        #: sleeping islands on: ``step`` then calls ``mj_step`` one by one (see there)
+        self.sleep = bool(sleep)
         if sleep:  # set before the data is made: MuJoCo computes the static bodies' quantities at its making
             self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
@@ -273,6 +275,11 @@ class TableWorld:
         rollout also zeroes ``qfrc_applied`` and ``xfrc_applied`` and puts mocap
         bodies and equality constraints back to the model's values; this world
         uses none of them.
+
+        With sleeping islands on (``sleep``) the physics steps are ``mj_step`` calls one by one, the sensors
+        recorded after each: which bodies sleep is not part of the state a rollout starts from (only a copy of
+        the whole ``MjData`` holds it), so the redo at a warning could not restore it. The loop costs about
+        3 µs more a control step (``benchmarks/step_loop_timing.py``).
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
@@ -282,15 +289,18 @@ class TableWorld:
         control, sensordata = self._control, self._sensordata
         if control is None or control.shape[1] != n_substeps:
             control, sensordata = self._rollout_buffers(n_substeps)
-        control[0] = sent  # the same targets at every physics step
-        mujoco.mj_getState(self.model, self.data, self._state0_row, _FULLPHYSICS)
-        self._warmstart0_row[:] = self._qacc_warmstart
-        self._rollout.rollout(self._roll_models, self._roll_datas, self._state0, control, control_spec=_CTRL,
-                              skip_checks=True, nstep=n_substeps, initial_warmstart=self._warmstart0,
-                              sensordata=sensordata)
-        if np.count_nonzero(self._warnings):
-            # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
-            self._step_one_by_one(sent, n_substeps, sensordata)
+        if self.sleep:
+            self._step_one_by_one(sent, n_substeps, sensordata, restore=False)
+        else:
+            control[0] = sent  # the same targets at every physics step
+            mujoco.mj_getState(self.model, self.data, self._state0_row, _FULLPHYSICS)
+            self._warmstart0_row[:] = self._qacc_warmstart
+            self._rollout.rollout(self._roll_models, self._roll_datas, self._state0, control, control_spec=_CTRL,
+                                  skip_checks=True, nstep=n_substeps, initial_warmstart=self._warmstart0,
+                                  sensordata=sensordata)
+            if np.count_nonzero(self._warnings):
+                # rollout stops stepping at a warning (a diverging simulation); mj_step steps on: redo it so
+                self._step_one_by_one(sent, n_substeps, sensordata)
         found = self._found_steps  # (n_substeps, objects): contacts of the arm found, a view of sensordata
         if np.count_nonzero(found):
             self.step_contacts = np.logical_or.reduce(found > 0.0, axis=0)
@@ -305,11 +315,13 @@ class TableWorld:
             self._found_steps = self._sensordata[0, :, self._arm_contact]
         return self._control, self._sensordata
 
-    def _step_one_by_one(self, sent: list[float], n: int, sensordata: np.ndarray) -> None:
-        """Back to the state before ``step``'s rollout, then ``n`` calls of ``mj_step``, recording the sensors."""
+    def _step_one_by_one(self, sent: list[float], n: int, sensordata: np.ndarray, restore: bool = True) -> None:
+        """``n`` calls of ``mj_step``, recording the sensors; ``restore``: first back to the state before
+        ``step``'s rollout."""
         m, d = self.model, self.data
-        mujoco.mj_setState(m, d, self._state0_row, _FULLPHYSICS)
-        d.qacc_warmstart[:] = self._warmstart0_row
+        if restore:
+            mujoco.mj_setState(m, d, self._state0_row, _FULLPHYSICS)
+            d.qacc_warmstart[:] = self._warmstart0_row
         d.ctrl[:] = sent
         for i in range(n):
             mujoco.mj_step(m, d)
@@ -336,7 +348,7 @@ class TableWorld:
     def fingertip_jacobian(self) -> np.ndarray:
         """(3, 4): how the fingertip's position changes with each arm joint angle.
 
-        At the posture MuJoCo last computed positions for: after a step, the start of its last 5 ms physics
+        At the posture MuJoCo last computed positions for: after a step, the start of its last physics
         step (``mj_step`` computes positions, then integrates), which is close enough for a first-order bound."""
         mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self._fingertip)
         return self._jacp[:, self._arm_dof]  # a copy (index array): the buffer is overwritten next call

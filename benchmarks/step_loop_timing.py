@@ -1,0 +1,56 @@
+"""A control step of the world as one ``mujoco.rollout`` call against ``mj_step`` called one by one (the sensors
+recorded after each), with sleeping islands off and on: the timing behind docs/PERFORMANCE.md's choice of the loop
+for sleeping objects.
+
+    python benchmarks/step_loop_timing.py --steps 3000 --repeats 4
+
+The arm moves between random targets (a new one every 20 control steps, the same ones for both ways); the two
+ways alternate, each in a fresh world from the same reset. Prints microseconds per control step, every repeat.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+
+def time_steps(sleep: bool, rollout: bool, steps: int) -> float:
+    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env_config import EnvConfig
+
+    env_reset = ICubTableEnv(EnvConfig(sleep=sleep))
+    env_reset.reset(seed=0)
+    world = env_reset.world
+    world.sleep = not rollout  # TableWorld.step: the rollout, or mj_step one by one
+    rng = np.random.default_rng(1)
+    start = world.arm_angles()
+    targets = [np.clip(start + rng.uniform(-0.4, 0.4, 4), world.joint_low, world.joint_high) for _ in range(50)]
+    t = time.perf_counter()
+    for i in range(steps):
+        world.step(targets[(i // 20) % 50], 8)
+    return (time.perf_counter() - t) / steps * 1e6
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--steps", type=int, default=3000)
+    p.add_argument("--repeats", type=int, default=4)
+    args = p.parse_args(argv)
+    if args.steps < 1 or args.repeats < 1:
+        print("step_loop_timing: error: --steps and --repeats must be >= 1", file=sys.stderr)
+        return 2
+    for sleep in (False, True):
+        times: dict[str, list[float]] = {"rollout": [], "mj_step loop": []}
+        for _ in range(args.repeats):
+            times["rollout"].append(time_steps(sleep, True, args.steps))
+            times["mj_step loop"].append(time_steps(sleep, False, args.steps))
+        print(f"sleep {'on ' if sleep else 'off'}: " + "; ".join(
+            f"{k} {', '.join(f'{x:.1f}' for x in v)} µs" for k, v in times.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
