@@ -3,9 +3,12 @@ recorded after each), with sleeping islands off and on: the timing behind docs/P
 for sleeping objects.
 
     python benchmarks/step_loop_timing.py --steps 3000 --repeats 4
+    python benchmarks/step_loop_timing.py --env --steps 3000 --repeats 5   # whole env steps, on the CPU clock
 
 The arm moves between random targets (a new one every 20 control steps, the same ones for both ways); the two
 ways alternate, each in a fresh world from the same reset. Prints microseconds per control step, every repeat.
+With ``--env`` each repeat times whole ``ICubTableEnv`` steps of the same random actions (one episode's step
+count reset instead of the episode, as ``actionwords bench`` does) on the process's CPU clock.
 """
 
 from __future__ import annotations
@@ -15,6 +18,22 @@ import sys
 import time
 
 import numpy as np
+
+
+def time_env_steps(sleep: bool, rollout: bool, steps: int) -> float:
+    from actionwords.world.env import ICubTableEnv
+    from actionwords.world.env_config import EnvConfig
+
+    env = ICubTableEnv(EnvConfig(sleep=sleep))
+    env.reset(seed=0)
+    env.world.sleep = not rollout
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 4))
+    t = time.process_time()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.steps = 0
+    return (time.process_time() - t) / steps * 1e6
 
 
 def time_steps(sleep: bool, rollout: bool, steps: int) -> float:
@@ -38,15 +57,17 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=3000)
     p.add_argument("--repeats", type=int, default=4)
+    p.add_argument("--env", action="store_true", help="time whole env steps (CPU clock) instead of the world's")
     args = p.parse_args(argv)
     if args.steps < 1 or args.repeats < 1:
         print("step_loop_timing: error: --steps and --repeats must be >= 1", file=sys.stderr)
         return 2
+    timer = time_env_steps if args.env else time_steps
     for sleep in (False, True):
         times: dict[str, list[float]] = {"rollout": [], "mj_step loop": []}
         for _ in range(args.repeats):
-            times["rollout"].append(time_steps(sleep, True, args.steps))
-            times["mj_step loop"].append(time_steps(sleep, False, args.steps))
+            times["rollout"].append(timer(sleep, True, args.steps))
+            times["mj_step loop"].append(timer(sleep, False, args.steps))
         print(f"sleep {'on ' if sleep else 'off'}: " + "; ".join(
             f"{k} {', '.join(f'{x:.1f}' for x in v)} µs" for k, v in times.items()))
     return 0
