@@ -14,7 +14,8 @@ hand's (the geoms of the subtrees of ``ARM_ROOT`` and ``HAND_ROOT``), added to t
 layout's model when it is compiled (``build_model``).  A control step runs
 its physics steps in one call to ``mujoco.rollout``, which records every
 sensor after every physics step, so a contact at any physics step of a control
-step is seen without a Python loop over the steps.
+step is seen without a Python loop over the steps (with MuJoCo's sleeping
+islands on, ``mj_step`` one by one: see ``TableWorld.step``).
 """
 
 from __future__ import annotations
