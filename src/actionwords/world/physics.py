@@ -279,8 +279,8 @@ class TableWorld:
 
         With sleeping islands on (``sleep``) the physics steps are ``mj_step`` calls one by one, the sensors
         recorded after each: which bodies sleep is not part of the state a rollout starts from (only a copy of
-        the whole ``MjData`` holds it), so the redo at a warning could not restore it. The loop costs about
-        3 µs more a control step (``benchmarks/step_loop_timing.py``).
+        the whole ``MjData`` holds it), so the redo at a warning could not restore it. The loop costs 1-3 µs
+        more a control step (``benchmarks/step_loop_timing.py``).
         """
         if n_substeps < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
