@@ -20,13 +20,20 @@ import time
 import numpy as np
 
 
-def time_env_steps(sleep: bool, rollout: bool, steps: int) -> float:
+def reset_env(sleep: bool, rollout: bool):
+    """A default env (sleeping islands on or off) after a reset, its world stepping by one rollout a control step
+    or by ``mj_step`` one by one (``TableWorld.step`` chooses by ``world.sleep``)."""
     from actionwords.world.env import ICubTableEnv
     from actionwords.world.env_config import EnvConfig
 
     env = ICubTableEnv(EnvConfig(sleep=sleep))
     env.reset(seed=0)
     env.world.sleep = not rollout
+    return env
+
+
+def time_env_steps(sleep: bool, rollout: bool, steps: int) -> float:
+    env = reset_env(sleep, rollout)
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, 4))
     t = time.process_time()
     for a in actions:
@@ -37,13 +44,7 @@ def time_env_steps(sleep: bool, rollout: bool, steps: int) -> float:
 
 
 def time_steps(sleep: bool, rollout: bool, steps: int) -> float:
-    from actionwords.world.env import ICubTableEnv
-    from actionwords.world.env_config import EnvConfig
-
-    env_reset = ICubTableEnv(EnvConfig(sleep=sleep))
-    env_reset.reset(seed=0)
-    world = env_reset.world
-    world.sleep = not rollout  # TableWorld.step: the rollout, or mj_step one by one
+    world = reset_env(sleep, rollout).world
     rng = np.random.default_rng(1)
     start = world.arm_angles()
     targets = [np.clip(start + rng.uniform(-0.4, 0.4, 4), world.joint_low, world.joint_high) for _ in range(50)]

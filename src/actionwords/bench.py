@@ -63,17 +63,15 @@ def bare_model(env_config=None, layout=None):
 
     from actionwords.world.build import build_spec
     from actionwords.world.layout import DEFAULT_LAYOUT
-    from actionwords.world.physics import scene_xml_path
+    from actionwords.world.physics import scene_xml_path, set_physics
 
     if layout is None or layout == DEFAULT_LAYOUT:
         model = mujoco.MjModel.from_xml_path(scene_xml_path())
     else:
         model = build_spec(layout).compile()
-    if env_config is not None:
-        model.opt.timestep = env_config.timestep
-        if env_config.sleep:
-            model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-    return model
+    if env_config is None:
+        return model
+    return set_physics(model, env_config.timestep, env_config.sleep)
 
 
 def bench_env(n_steps: int = 2000, block: int = 50, env_config=None, vocab=None) -> dict:

@@ -62,6 +62,17 @@ def contact_sensor_name(root: str, shape: str) -> str:
     return f"{CONTACT_SENSOR_PREFIX}_{root}_{shape}"
 
 
+def set_physics(model: mujoco.MjModel, timestep: float | None = None, sleep: bool = False) -> mujoco.MjModel:
+    """``model`` with the env's physics settings: its physics step (``timestep`` seconds; None: the model's own)
+    and MuJoCo's sleeping islands (``sleep``). Call it before making the model's ``MjData``: MuJoCo computes the
+    static bodies' quantities for sleeping when the data is made."""
+    if timestep is not None:
+        model.opt.timestep = timestep
+    if sleep:
+        model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    return model
+
+
 def build_model(layout: Layout = DEFAULT_LAYOUT) -> mujoco.MjModel:
     """The layout's model plus one contact sensor per (``ARM_ROOT`` then ``HAND_ROOT``, object), the shapes in order.
 
@@ -121,13 +132,9 @@ class TableWorld:
         self.layout = layout
         self.shapes = shapes = layout.shape_names
         self._rgba = {c.name: c.rgba for c in layout.colors}
-        self.model = build_model(layout)
-        if timestep is not None:
-            self.model.opt.timestep = timestep
+        self.model = set_physics(build_model(layout), timestep, sleep)
         #: sleeping islands on: ``step`` then calls ``mj_step`` one by one (see there)
         self.sleep = bool(sleep)
-        if sleep:  # set before the data is made: MuJoCo computes the static bodies' quantities at its making
-            self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.touch_threshold = float(touch_threshold)
