@@ -5,8 +5,10 @@ the speed targets (a train of 20 s, an env step at most 1.2 times its bare physi
 
 Each FILE is one bench's JSON, or an object whose ``runs`` lists several (in the order they ran). Left: each run's
 ``train_seconds`` split into its stages (``stage_*_s``; what is left is the process's start and the writing of the
-run folder). Right: each run's env step split into the bare physics of the same substeps and the env's Python, with
-the step the overhead target allows (1.2 times the bare physics) marked.
+run folder), with the least a train of that much CPU could take on the machine's cores (``train_cpu_s`` over
+``machine.cpus``: both cores busy from start to end) marked. Right: each run's env step split into the bare physics
+of the same substeps and the rest (the env's Python, the rollout around the physics, the contact sensors), with the
+step the overhead target allows (1.2 times the bare physics) marked.
 """
 
 from __future__ import annotations
@@ -49,6 +51,14 @@ def read_runs(paths: list[Path]) -> list[dict]:
     return runs
 
 
+def cpu_floor(run: dict) -> float | None:
+    """The least wall time of a train of ``train_cpu_s`` on ``machine.cpus`` cores (None without both)."""
+    cpu, cpus = run.get("train_cpu_s"), (run.get("machine") or {}).get("cpus")
+    if not isinstance(cpu, (int, float)) or not isinstance(cpus, int) or cpus < 1:
+        return None
+    return float(cpu) / cpus
+
+
 def label(i: int, run: dict) -> str:
     config = run.get("config") or "default"
     return f"{i + 1}: {Path(config).stem if config != 'default' else config}"
@@ -66,7 +76,9 @@ def main(argv=None) -> int:
         return 2
     labels = [label(i, r) for i, r in enumerate(runs)]
     ys = range(len(runs))[::-1]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 0.45 * len(runs) + 1.8), sharey=True)
+    height = 0.45 * len(runs) + 2.4
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, height), sharey=True)
+    below = -0.6 / (height - 1.9)  # the legends' top, in axes units: about 0.6 inch below each axes
     for y, run in zip(ys, runs):
         left = 0.0
         for stage in STAGES:
@@ -77,9 +89,13 @@ def main(argv=None) -> int:
         ax1.barh(y, rest, left=left, color=COLORS["rest"], edgecolor="white",
                  label="start, folder" if y == ys[0] else None)
         ax1.text(run["train_seconds"] + 0.4, y, f"{run['train_seconds']:.1f} s", va="center", fontsize=8)
+        floor = cpu_floor(run)
+        if floor is not None:
+            ax1.plot([floor] * 2, [y - 0.4, y + 0.4], color="k", lw=1.5,
+                     label="CPU s / cores (the least)" if y == ys[0] else None)
         bare, step = run["mujoco_us_per_env_step"], run["env_step_us"]
         ax2.barh(y, bare, color="#555555", label="bare physics" if y == ys[0] else None)
-        ax2.barh(y, step - bare, left=bare, color="#fdb462", label="the env's Python" if y == ys[0] else None)
+        ax2.barh(y, step - bare, left=bare, color="#fdb462", label="the rest of the env step" if y == ys[0] else None)
         ax2.plot([RATIO_TARGET * bare] * 2, [y - 0.4, y + 0.4], color="k", lw=1.5,
                  label=f"{RATIO_TARGET} x bare (the target)" if y == ys[0] else None)
         ax2.text(step + 3, y, f"ratio {run['env_overhead_ratio']:.2f}", va="center", fontsize=8)
@@ -88,10 +104,10 @@ def main(argv=None) -> int:
     jobs = sorted({str(r.get("train_jobs", "?")) for r in runs})
     ax1.set_xlabel(f"seconds of a train (wall, --jobs {'/'.join(jobs)})")
     ax1.set_xlim(0, max(r["train_seconds"] for r in runs) * 1.18)
-    ax1.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4)
+    ax1.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, below), ncol=3)
     ax2.set_xlabel("microseconds of an environment step")
     ax2.set_xlim(0, max(r["env_step_us"] for r in runs) * 1.3)
-    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3)
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, below), ncol=3)
     fig.suptitle("actionwords bench --json --train, runs in the order they ran", fontsize=10)
     save_figure(fig, args.out)
     print(f"wrote {args.out}")

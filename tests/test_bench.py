@@ -85,6 +85,21 @@ def test_the_stage_plot_reads_bench_runs_and_refuses_a_bench_without_a_train(tmp
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "not a bench's JSON" in proc.stderr
 
 
+def test_the_stage_plot_marks_the_least_time_a_train_of_its_cpu_could_take():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_stages.py"
+    spec = importlib.util.spec_from_file_location("bench_stages", path)
+    stages = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(stages)
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "machine": {"cpus": 2}}) == 31.25
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "machine": {"cpus": 4}}) == 15.625
+    for run in ({"train_cpu_s": 62.5}, {"machine": {"cpus": 2}}, {"train_cpu_s": 62.5, "machine": {"cpus": 0}},
+                {"train_cpu_s": "62.5", "machine": {"cpus": 2}}):
+        assert stages.cpu_floor(run) is None
+
+
 def test_the_bench_script_refuses_a_bad_config_in_one_line(tmp_path):
     from pathlib import Path
 
