@@ -5,8 +5,8 @@ the speed targets (a train of 20 s, an env step at most 1.2 times its bare physi
 
 Each FILE is one bench's JSON, or an object whose ``runs`` lists several (in the order they ran). Left: each run's
 ``train_seconds`` split into its stages (``stage_*_s``; what is left is the process's start and the writing of the
-run folder), with the least a train of that much CPU could take on the machine's cores (``train_cpu_s`` over
-``machine.cpus``: both cores busy from start to end) marked. Right: each run's env step split into the bare physics
+run folder), with the least a train of that much CPU could take on the cores it could use (``train_cpu_s`` over
+them: every one busy from start to end, ``cpu_floor``) marked. Right: each run's env step split into the bare physics
 of the same substeps and the rest (the env's Python, the rollout around the physics, the contact sensors), with the
 step the overhead target allows (1.2 times the bare physics) marked.
 """
@@ -52,11 +52,15 @@ def read_runs(paths: list[Path]) -> list[dict]:
 
 
 def cpu_floor(run: dict) -> float | None:
-    """The least wall time of a train of ``train_cpu_s`` on ``machine.cpus`` cores (None without both)."""
+    """The least wall time of a train of ``train_cpu_s`` on the cores it could use: ``machine.cpus``, but one with
+    ``train_jobs`` 1 (one process) and at most ``train_jobs`` + 1 otherwise (the workers and the main process,
+    which runs parts of the evaluation beside them); None without the figures."""
     cpu, cpus = run.get("train_cpu_s"), (run.get("machine") or {}).get("cpus")
+    jobs = run.get("train_jobs", 1)
     if not isinstance(cpu, (int, float)) or not isinstance(cpus, int) or cpus < 1:
         return None
-    return float(cpu) / cpus
+    usable = 1 if not isinstance(jobs, int) or jobs <= 1 else min(cpus, jobs + 1)
+    return float(cpu) / usable
 
 
 def label(i: int, run: dict) -> str:
@@ -78,7 +82,8 @@ def main(argv=None) -> int:
     ys = range(len(runs))[::-1]
     height = 0.45 * len(runs) + 2.4
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, height), sharey=True)
-    below = -0.6 / (height - 1.9)  # the legends' top, in axes units: about 0.6 inch below each axes
+    axes_height = height * (fig.subplotpars.top - fig.subplotpars.bottom)
+    below = -0.6 / axes_height  # the legends' top, in axes units: 0.6 inch below each axes
     for y, run in zip(ys, runs):
         left = 0.0
         for stage in STAGES:
@@ -92,7 +97,7 @@ def main(argv=None) -> int:
         floor = cpu_floor(run)
         if floor is not None:
             ax1.plot([floor] * 2, [y - 0.4, y + 0.4], color="k", lw=1.5,
-                     label="CPU s / cores (the least)" if y == ys[0] else None)
+                     label="CPU s / usable cores (the least)" if y == ys[0] else None)
         bare, step = run["mujoco_us_per_env_step"], run["env_step_us"]
         ax2.barh(y, bare, color="#555555", label="bare physics" if y == ys[0] else None)
         ax2.barh(y, step - bare, left=bare, color="#fdb462", label="the rest of the env step" if y == ys[0] else None)

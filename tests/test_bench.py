@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import mujoco
+import numpy as np
 import pytest
 
 from actionwords import bench
@@ -93,10 +94,14 @@ def test_the_stage_plot_marks_the_least_time_a_train_of_its_cpu_could_take():
     spec = importlib.util.spec_from_file_location("bench_stages", path)
     stages = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(stages)
-    assert stages.cpu_floor({"train_cpu_s": 62.5, "machine": {"cpus": 2}}) == 31.25
-    assert stages.cpu_floor({"train_cpu_s": 62.5, "machine": {"cpus": 4}}) == 15.625
-    for run in ({"train_cpu_s": 62.5}, {"machine": {"cpus": 2}}, {"train_cpu_s": 62.5, "machine": {"cpus": 0}},
-                {"train_cpu_s": "62.5", "machine": {"cpus": 2}}):
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "train_jobs": 2, "machine": {"cpus": 2}}) == 31.25
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "train_jobs": 4, "machine": {"cpus": 4}}) == 15.625
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "train_jobs": 2, "machine": {"cpus": 8}}) == 62.5 / 3
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "train_jobs": 1, "machine": {"cpus": 2}}) == 62.5
+    assert stages.cpu_floor({"train_cpu_s": 62.5, "machine": {"cpus": 2}}) == 62.5  # no jobs figure: one process
+    for run in ({"train_cpu_s": 62.5, "train_jobs": 2}, {"machine": {"cpus": 2}, "train_jobs": 2},
+                {"train_cpu_s": 62.5, "train_jobs": 2, "machine": {"cpus": 0}},
+                {"train_cpu_s": "62.5", "train_jobs": 2, "machine": {"cpus": 2}}):
         assert stages.cpu_floor(run) is None
 
 
@@ -124,3 +129,42 @@ def test_the_step_loop_timing_times_both_ways_with_and_without_sleep():
     assert all("rollout" in ln and "mj_step loop" in ln for ln in lines)
     proc = subprocess.run([sys.executable, str(script), "--steps", "0"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "--steps" in proc.stderr
+
+
+def test_the_physics_share_times_every_rollout_call_and_puts_rollout_back(monkeypatch, tmp_path):
+    import importlib.util
+    import os
+    from pathlib import Path
+
+    import mujoco.rollout
+
+    import actionwords.experiment.train as train_module
+    from actionwords.lexicon import all_scenes
+    from actionwords.world.physics import TableWorld
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "physics_share.py"
+    spec = importlib.util.spec_from_file_location("physics_share", path)
+    share = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(share)
+
+    def three_steps(config, out, progress=False, jobs=1):  # a "train" of three control steps
+        world = TableWorld()
+        world.reset(all_scenes()[0], np.zeros(4))
+        for _ in range(3):
+            world.step(world.arm_angles() + 0.01, 8)
+        os.makedirs(out)
+        with open(os.path.join(out, "timings.json"), "w") as f:
+            json.dump({"action": 1.0, "total": 2.0, "jobs": 1}, f)
+        return out
+
+    monkeypatch.setattr(train_module, "train_run", three_steps)
+    original = mujoco.rollout.Rollout.rollout
+    figures = share.measure()
+    assert figures["control_steps"] == 3
+    assert 0.0 < figures["rollout_s"] <= figures["train_wall_s"]
+    assert figures["stages_s"] == {"action": 1.0, "total": 2.0}
+    assert mujoco.rollout.Rollout.rollout is original
+    sleepy = tmp_path / "sleep.toml"
+    sleepy.write_text("[env]\nsleep = true\n")
+    with pytest.raises(ValueError, match="env.sleep"):
+        share.measure(str(sleepy))

@@ -247,7 +247,12 @@ def main(json_output: bool = False, train: bool = False, quick: bool = False, co
                 continue
             if isinstance(v, list):
                 v = " ".join(f"{x:.3g}" for x in v)
-            print(f"{k:32s} {v:12.4g}" if isinstance(v, float) else f"{k:32s} {v}")
+            if isinstance(v, float):
+                print(f"{k:32s} {v:12.4g}")
+            elif isinstance(v, (int, str)) and not isinstance(v, bool):
+                print(f"{k:32s} {v!s:>12}")  # numbers and lists right-aligned as the floats are
+            else:
+                print(f"{k:32s} {v}")
         m = figures["machine"]
         print(f"machine: {m['cpus']} CPUs, {m['processor']}, Python {m['python']}")
     return 0
