@@ -21,10 +21,10 @@ import time
 
 
 def measure(config_path: str | None = None, seed: int = 0, quick: bool = False) -> dict:
-    import mujoco.rollout
-
-    from actionwords.config import load_config
+    from actionwords.config import load_config  # first: actionwords picks the offscreen GL before MuJoCo loads
     from actionwords.experiment.train import train_run
+
+    import mujoco.rollout
 
     config = load_config(config_path, seed=seed, quick_budget=quick)
     if config.env.sleep:
