@@ -97,3 +97,39 @@ def test_training_draws_hindsight_commands_only_when_asked(monkeypatch):
     assert real(np.random.default_rng(0), [(0, 0), (0, 1), (1, 1)], (0, 1), 5) == [(0, 0), (1, 1)]  # all others
     others = real(np.random.default_rng(0), [(a, s) for a in range(3) for s in range(3)], (0, 1), 2)
     assert len(others) == 2 and (0, 1) not in others and len(set(others)) == 2
+
+
+@pytest.mark.parametrize("variance_scaled, steps", [(True, 2), (False, 1)])
+def test_the_hindsight_rule_by_hand(variance_scaled, steps):
+    """delta = r + gamma V(s') - V(s) with the critic's values; no step at delta <= 0; otherwise ceil(delta / sd)
+    actor steps towards the action (CACLA+Var) or one, each the actor's own step."""
+    cfg = CaclaConfig(actor_hidden=5, critic_hidden=4, gamma=0.5, variance_scaled=variance_scaled)
+    agent = CaclaAgent(3, 2, cfg, np.random.default_rng(0))
+    agent.var = 0.0625  # sd 0.25
+    s, s2, a = np.array([0.1, 0.2, 0.3]), np.array([0.3, 0.2, 0.1]), np.array([0.5, -0.5])
+    agent.value = lambda x: 0.5 if x is s else 0.2 if x is s2 else float("nan")  # V(s) = 0.5, V(s') = 0.2
+    twin = CaclaAgent(3, 2, cfg, np.random.default_rng(0))
+    critic, var = agent.critic.W1.copy(), agent.var
+    for reward in (0.4, -0.3):  # delta = 0.4 + 0.1 - 0.5 = 0 exactly, then below 0: no step
+        assert agent.hindsight_update(s, a, reward, s2) == 0
+        np.testing.assert_array_equal(agent.actor.W1, twin.actor.W1)
+    assert agent.hindsight_update(s, a, 0.7, s2) == steps  # delta = 0.3: 0.3 / 0.25 = 1.2, two steps with Var
+    for _ in range(steps):
+        twin.actor_step(s, a)
+    for name in ("W1", "b1", "W2", "b2"):
+        np.testing.assert_array_equal(getattr(agent.actor, name), getattr(twin.actor, name))
+    np.testing.assert_array_equal(agent.critic.W1, critic)
+    assert agent.var == var
+
+
+def test_the_hindsight_commands_are_distinct_others_and_all_of_them_leave_the_draws_alone():
+    from actionwords import stream as S
+
+    combos = [(a, s) for a in range(3) for s in range(3)]
+    rng = np.random.default_rng(0)
+    state = rng.bit_generator.state
+    assert S._hindsight(rng, combos, (0, 1), 8) == [c for c in combos if c != (0, 1)]  # k = all the others
+    assert rng.bit_generator.state == state  # taking all of them draws nothing
+    for _ in range(300):
+        others = S._hindsight(rng, combos, (1, 1), 7)
+        assert len(set(others)) == 7 and (1, 1) not in others and others == sorted(others)
