@@ -3,6 +3,7 @@
     nice -n 15 mutmut run --max-children 1
     python benchmarks/mutation_score.py              # the table
     python benchmarks/mutation_score.py --survivors  # and each surviving mutant with its changed lines
+    mutmut run --max-children 2 $(python benchmarks/mutation_score.py --unchecked)   # only the counted mutants
 
 Reads ``mutmut results --all true``. The score is killed / (killed + survived), a timeout counting as
 killed and a mutant that no selected test reaches ("no tests") as survived. In ``stream.py`` only the
@@ -51,6 +52,8 @@ def changed_lines(name: str) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--survivors", action="store_true", help="list the surviving mutants and their changes")
+    ap.add_argument("--unchecked", action="store_true",
+                    help="print the names of the counted mutants not checked yet, one a line (for `mutmut run`)")
     ap.add_argument("--results", help="a saved `mutmut results --all true` output instead of running it")
     args = ap.parse_args(argv)
     if args.results:
@@ -60,6 +63,9 @@ def main(argv: list[str] | None = None) -> int:
         text = subprocess.run([sys.executable, "-m", "mutmut", "results", "--all", "true"], capture_output=True,
                               text=True, check=True).stdout
     rows = [r for r in parse(text) if counted(r[0], r[1])]
+    if args.unchecked:
+        print("\n".join(name for *_, status, name in rows if status == "not checked"))
+        return 0
     if not rows:
         print("no mutants: run `mutmut run` first", file=sys.stderr)
         return 1
