@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         score = f"{c['killed'] / n:.1%}" if n else "-"
         print(f"{key:34s} {c['killed']:6d} {c['survived']:8d} {c['no tests']:10d} {score:>6s}")
     if other:
-        print(f"\nnot counted ({len(other)}, the run did not finish?): " + ", ".join(other))
+        print(f"\nnot counted: {len(other)} mutants not checked (a run that did not finish; --unchecked names them)")
     if args.survivors:
         for name, status in survivors:
             print(f"\n{name} ({status})")

@@ -34,7 +34,7 @@ def test_the_score_counts_timeouts_as_killed_and_no_tests_as_survived_and_leaves
     assert rows["actionwords.cacla"] == ["2", "2", "1", "50.0%"]
     assert rows["actionwords.stream"] == ["(summaries)", "1", "0", "0", "100.0%"]
     assert rows["all"] == ["3", "2", "1", "60.0%"]
-    assert "not counted (1" in proc.stdout and "MLPǁstep__mutmut_2" in proc.stdout  # a run not finished
+    assert "not counted: 1 mutants not checked" in proc.stdout  # a run that did not finish
     assert "train_stream" not in proc.stdout
 
 
