@@ -11,7 +11,6 @@ the same reason.
 """
 
 import argparse
-import json
 import sys
 import time
 import types
@@ -54,14 +53,7 @@ def main(argv=None) -> int:
         figures["clock"] = "process_time"
     else:
         figures = bench.run(train=args.train, quick=args.quick, config=args.config)
-    if args.json:
-        print(json.dumps(figures, indent=2, sort_keys=True))
-    else:
-        for k, v in figures.items():
-            if k != "machine":
-                if isinstance(v, list):
-                    v = " ".join(f"{x:.3g}" for x in v)
-                print(f"{k:32s} {v:12.4g}" if isinstance(v, float) else f"{k:32s} {v}")
+    bench.print_figures(figures, args.json)
     return 0
 
 

@@ -237,22 +237,26 @@ def run(train: bool = False, quick: bool = False, config: str | None = None) -> 
     return figures
 
 
-def main(json_output: bool = False, train: bool = False, quick: bool = False, config: str | None = None) -> int:
-    figures = run(train=train, quick=quick, config=config)
+def print_figures(figures: dict, json_output: bool = False) -> None:
+    """The figures as one JSON object, or as aligned text rows and a line naming the machine."""
     if json_output:
         print(json.dumps(figures, indent=2, sort_keys=True))
-    else:
-        for k, v in figures.items():
-            if k == "machine":
-                continue
-            if isinstance(v, list):
-                v = " ".join(f"{x:.3g}" for x in v)
-            if isinstance(v, float):
-                print(f"{k:32s} {v:12.4g}")
-            elif isinstance(v, (int, str)) and not isinstance(v, bool):
-                print(f"{k:32s} {v!s:>12}")  # numbers and lists right-aligned as the floats are
-            else:
-                print(f"{k:32s} {v}")
-        m = figures["machine"]
-        print(f"machine: {m['cpus']} CPUs, {m['processor']}, Python {m['python']}")
+        return
+    for k, v in figures.items():
+        if k == "machine":
+            continue
+        if isinstance(v, list):
+            v = " ".join(f"{x:.3g}" for x in v)
+        if isinstance(v, float):
+            print(f"{k:32s} {v:12.4g}")
+        elif isinstance(v, (int, str)) and not isinstance(v, bool):
+            print(f"{k:32s} {v!s:>12}")  # numbers and lists right-aligned as the floats are
+        else:
+            print(f"{k:32s} {v}")
+    m = figures["machine"]
+    print(f"machine: {m['cpus']} CPUs, {m['processor']}, Python {m['python']}")
+
+
+def main(json_output: bool = False, train: bool = False, quick: bool = False, config: str | None = None) -> int:
+    print_figures(run(train=train, quick=quick, config=config), json_output)
     return 0
