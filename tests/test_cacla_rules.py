@@ -390,6 +390,14 @@ def test_training_plan_keeps_the_budget_per_pair_and_draws_every_scene_index():
     assert [sum(1 for a, *_ in plan if a == k) for k in range(3)] == [3, 5, 2]  # a tie goes to the first action
 
 
+def test_shares_give_the_number_of_verbs_unless_it_is_named():
+    plan = training_plan(8, np.random.default_rng(0), shares=(1.0, 1.0, 1.0, 1.0))  # four verbs, three slots
+    assert len(plan) == 8 * 12 // 4 and {a for a, _, _ in plan} == {0, 1, 2, 3}
+    assert len(training_plan(8, np.random.default_rng(0), shares=(1.0, 1.0, 2.0, 2.0), n_slots=2)) == 16
+    with pytest.raises(ValueError, match=r"^training_plan: 2 shares for 3 actions$"):
+        training_plan(8, np.random.default_rng(0), shares=(1.0, 2.0), n_actions=3)
+
+
 class Half:
     """A generator stand-in: every uniform draw is 0.5, every integer 0."""
 
@@ -474,6 +482,7 @@ def test_evaluate_runs_greedy_episodes_and_switches_the_command_half_way():
     assert env.allow_termination is True
     assert res[0]["new_action"] == 2 and res[0]["new_slot"] == 0
     assert res[0]["obs"][3][1] == 2.0  # the observation after the change is the env's new one
+    assert len(res[0]["obs"]) == 6  # a changed command keeps the episode's 6 steps (not 6 + 3)
     assert set(evaluate(Stage(), a, [(1, 2, 0)], ["s0"], np.random.default_rng(0))[0]) == \
         {"action", "slot", "scene", "success", "return", "final_distance"}  # no traces unless recorded
 

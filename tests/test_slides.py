@@ -73,7 +73,7 @@ def test_a_pull_failure_is_filed_under_pull():
 @pytest.mark.parametrize("action,sign", [("push", 1.0), ("pull", -1.0)])
 def test_with_push_lift_the_goal_rises_once_the_slide_is_done_and_stays_up(action, sign):
     g, cfg = goal(action, push_lift=0.06)
-    plain, _ = goal(action)
+    plain, _ = goal(action, push_lift=0.0)  # the default lifts too (push_lift 0.10)
     need = cfg.push_min_displacement
     for dx in (0.0, sign * (need - 0.002), -sign * (need + 0.01)):  # not yet, or the wrong way: the goal stays low
         s = snap(CENTRE, dx)
@@ -90,3 +90,15 @@ def test_push_lift_margin_waits_for_that_much_more_slide():
     need = cfg.push_min_displacement
     assert not g.lifted and g.position(snap(CENTRE, need + 0.01))[2] < TOP[2]  # past the judge's 5 cm, not the margin
     assert g.position(snap(CENTRE, need + 0.021))[2] == pytest.approx(TOP[2] + 0.06) and g.lifted
+
+
+def test_a_lifting_goal_asks_whether_to_lift_once_a_snapshot():
+    g, cfg = goal("push")
+    asked = []
+    when = g.lift_when
+    g.lift_when = lambda s, goal: asked.append(s) or when(s, goal)
+    s = snap(CENTRE, 0.01)
+    first = g.position(s)
+    assert g.position(s) is first and len(asked) == 1  # read back, not asked again
+    g.position(snap(CENTRE, 0.02))
+    assert len(asked) == 2  # another snapshot asks again

@@ -92,6 +92,16 @@ def test_a_rise_with_a_withdrawal_climbs_back_towards_the_shoulder(action):
     np.testing.assert_allclose(points[0], [0.27, 0.36, top + cfg.stage_height])
     near = np.array([0.03, 0.04, 0.18])  # 5 cm from it: the point stops over the shoulder, not beyond
     np.testing.assert_allclose(get_task(action).stages(g, near, top, centre, cfg)[1][0], [0.0, 0.0, top + 0.06])
+    aside = Goal.make(action, 0, np.array([*centre[:2], top]), centre, cfg, np.array([0.1, -0.2]))
+    towards = np.array([0.1 - 0.3, -0.2 - 0.4]) / math.hypot(0.2, 0.6)
+    np.testing.assert_allclose(get_task(action).stages(aside, hand, top, centre, cfg)[1][0],
+                               [*(hand[:2] + 0.05 * towards), top + cfg.stage_height])
+    over = np.array([0.1, -0.2, 0.18])  # straight over the shoulder: nowhere to withdraw to
+    np.testing.assert_allclose(get_task(action).stages(aside, over, top, centre, cfg)[1][0],
+                               [0.1, -0.2, top + cfg.stage_height])
+    unplaced = Goal.make(action, 0, np.array([*centre[:2], top]), centre, cfg)  # no shoulder: straight up
+    np.testing.assert_allclose(get_task(action).stages(unplaced, hand, top, centre, cfg)[1][0],
+                               [0.3, 0.4, top + cfg.stage_height])
 
 
 @pytest.mark.parametrize("action, sign", [("push", 1.0), ("pull", -1.0)])
@@ -108,6 +118,9 @@ def test_a_slide_comes_down_behind_the_target_on_the_side_it_moves_from(action, 
     np.testing.assert_allclose(points[1], [*behind, top + cfg.stage_behind_height])
     low = centre[2] + min(cfg.stage_low_lift, top - centre[2] - cfg.stage_low_under_top)
     np.testing.assert_allclose(points[2], [*behind, low])
+    flat = top - 0.01  # a low shape: the slide starts stage_low_under_top under its top, lower than stage_low_lift
+    _, points = get_task(action).stages(g, np.array([0.0, 0.0, 0.5]), flat, centre, cfg)
+    np.testing.assert_allclose(points[2], [*behind, flat - cfg.stage_low_under_top])
     assert low == pytest.approx(centre[2] + 0.025)
 
 
@@ -256,12 +269,25 @@ def test_a_slide_started_behind_its_target_may_go_straight_down_behind_it():
     near, beyond = np.array([0.15, 0.2, 0.5]), np.array([0.45, 0.6, 0.5])  # before and past it, seen from the shoulder
     kinds, _ = get_task("push").stages(g, near, top, centre, cfg)
     assert [STAGE_KINDS[k] for k in kinds] == ["behind", "low"]
+    kinds, _ = get_task("push").stages(g, np.array([*centre[:2], 0.5]), top, centre, cfg)
+    assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]  # level with the centre: not behind it yet
     kinds, _ = get_task("push").stages(g, beyond, top, centre, cfg)
     assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
     kinds, _ = get_task("pull").stages(g, beyond, top, centre, cfg)  # a pull comes from beyond: already there
     assert [STAGE_KINDS[k] for k in kinds] == ["behind", "low"]
     kinds, _ = get_task("push").stages(g, near, top, centre, RewardConfig())  # off, the default
     assert [STAGE_KINDS[k] for k in kinds] == ["over", "behind", "low"]
+
+
+def test_the_offset_from_where_the_fingertip_is_sent_is_plain_unless_shaped():
+    g = Goal.make("touch", 0, np.array([0.25, 0.0, 0.2]), np.array([0.25, 0.0, 0.17]), RewardConfig())  # a funnel
+    hand = np.array([0.1, 0.1, 0.3])
+    s = Snapshot(hand=hand, touch=0.0, arm_contacts=np.zeros(3, bool), hand_contacts=np.zeros(3, bool),
+                 displacement=np.zeros(3), positions=np.zeros((3, 3)), fallen=np.zeros(3, bool))
+    plain = hand - g.position(s)
+    np.testing.assert_array_equal(g.offset_from_sent(s), plain)
+    shaped = g.offset_from_sent(s, shaped=True)
+    assert shaped[:2] == pytest.approx(plain[:2]) and shaped[2] < plain[2]  # the funnel lowers the fingertip
 
 
 def test_a_rise_that_asks_only_for_its_height_ends_at_that_height_wherever_the_fingertip_is():
@@ -273,6 +299,11 @@ def test_a_rise_that_asks_only_for_its_height_ends_at_that_height_wherever_the_f
     assert s.k == 0
     s.advance(np.array([0.2, 0.0, 0.49]))  # at the height, 20 cm from the point above the start
     assert s.k == 1
+    higher = Stages([0, 1], [np.array([0.0, 0.0, 0.5]), np.array([0.3, 0.0, 0.6])], np.array([0.3, 0.0, 0.3]), 0.02,
+                    20, rise_height=True)  # the climb is to the rise's own height, then on to the next point
+    assert higher.distance(np.array([0.0, 0.0, 0.3])) == pytest.approx(0.2 + math.hypot(0.3, 0.1) + 0.3)
+    alone = Stages([0], [np.array([0.0, 0.0, 0.5])], np.array([0.3, 0.0, 0.5]), 0.02, 20, rise_height=True)
+    assert alone.distance(np.array([0.0, 0.0, 0.3])) == pytest.approx(0.2 + 0.3)  # a rise alone: then the goal
     point = stages()  # the default: the point straight above the start
     point.advance(np.array([0.2, 0.0, 0.49]))
     assert point.k == 0

@@ -148,6 +148,15 @@ def test_summarize_commands_tables_reasons_and_pulled_pushes():
     assert empty["mean_final_distance"] is None and empty["failures_by_reason"] == {} and empty["by_pair"] == {}
 
 
+def test_a_slide_that_moved_too_little_is_named_by_its_own_verb():
+    vocab = Vocabulary(actions=("point", "touch", "push", "pull"))
+    rs = [rec(3, 0, False, reason="the ball moved 2.0 of 5.0 cm", target_outward=-0.02),
+          rec(3, 1, False, reason="the red block moved 1.0 of 5.0 cm", target_outward=-0.01),
+          rec(2, 2, False, reason="the ball moved 3.0 of 5.0 cm", target_outward=0.03)]
+    assert summarize_commands(rs, vocab)["failures_by_reason"] == {"pull: target moved too little": 2,
+                                                                    "push: target moved too little": 1}
+
+
 @pytest.mark.parametrize("reason, kind", [
     ("fingertip 4.0 cm from the spot above the red block (at most 3.0 allowed)", "point: fingertip off the spot"),
     ("the arm touches the red block at the end", "point: arm touching an object at the end"),
