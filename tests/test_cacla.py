@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -302,6 +304,8 @@ def test_centred_cacla_steps_on_delta_less_the_error_expected_at_the_state_and_s
     assert late["plain"] == 100 and 20 < late["centred"] < 80
     path = tmp_path / "c.npz"
     centred.save(path)
+    with np.load(path) as z:  # the file's names, which run folders keep
+        assert {"residual_W1", "residual_b1", "residual_W2", "residual_b2"} <= set(z.files)
     back = CaclaAgent.load(path)
     np.testing.assert_array_equal(back.residual.forward(obs), centred.residual.forward(obs))
 
@@ -432,12 +436,18 @@ def test_critic_per_verb_learns_each_verbs_values_apart_and_one_shared_actor(tmp
         np.testing.assert_array_equal(back.act(x), learner.act(x))
 
 
-@pytest.mark.parametrize("bad", [{"per_verb": True, "critic_per_verb": True},
-                                 {"critic_per_verb": True, "centred": True},
-                                 {"verb_heads": True, "per_verb": True},
-                                 {"verb_heads": True, "critic_per_verb": True}])
-def test_per_verb_switches_that_do_not_go_together_are_refused(bad):
-    with pytest.raises(ValueError, match="per_verb"):
+SPLIT = "are different ways to split the learner by verb; choose one"
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"per_verb": True, "critic_per_verb": True}, f"cacla.per_verb and cacla.critic_per_verb {SPLIT}"),
+    ({"critic_per_verb": True, "centred": True}, "cacla.critic_per_verb does not go with cacla.centred"),
+    ({"verb_heads": True, "per_verb": True}, f"cacla.per_verb and cacla.verb_heads {SPLIT}"),
+    ({"verb_heads": True, "critic_per_verb": True}, f"cacla.critic_per_verb and cacla.verb_heads {SPLIT}"),
+    ({"heads_hide_verb": True}, "cacla.heads_hide_verb needs cacla.verb_heads"),
+])
+def test_per_verb_switches_that_do_not_go_together_are_refused(bad, message):
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
         CaclaConfig(**bad).validate()
 
 

@@ -102,3 +102,30 @@ def test_a_lifting_goal_asks_whether_to_lift_once_a_snapshot():
     assert g.position(s) is first and len(asked) == 1  # read back, not asked again
     g.position(snap(CENTRE, 0.02))
     assert len(asked) == 2  # another snapshot asks again
+
+
+@pytest.mark.parametrize("action,sign", [("push", 1.0), ("pull", -1.0)])
+def test_the_goal_lifts_when_the_slide_reaches_exactly_what_it_needs(action, sign):
+    g, cfg = goal(action, push_lift=0.06, push_min_displacement=0.0625)  # 0.3125 - 0.25: exact in binary
+    assert g.position(snap(CENTRE, sign * 0.0625))[2] == pytest.approx(TOP[2] + 0.06) and g.lifted
+
+
+@pytest.mark.parametrize("action", ["push", "pull"])
+def test_without_push_outward_the_slide_goal_stays_on_the_x_axis(action):
+    aside = np.array([0.1, -0.3, 0.8])  # a shoulder off the slide's x axis
+    cfg = dataclasses.replace(RewardConfig(), push_outward=False)
+    kept = Goal.make(action, TARGET, TOP, CENTRE, cfg, aside)
+    np.testing.assert_array_equal(kept.point, Goal.make(action, TARGET, TOP, CENTRE, cfg).point)
+    aimed = Goal.make(action, TARGET, TOP, CENTRE, RewardConfig(), aside)
+    assert not np.allclose(aimed.point, kept.point)
+
+
+def test_the_start_distance_is_computed_again_when_the_start_or_the_shoulder_is_replaced():
+    from actionwords.tasks.push import start_distance
+
+    g, _ = goal("push")
+    assert start_distance(g) == pytest.approx(0.25)
+    g.start = CENTRE + np.array([0.05, 0.0, 0.0])
+    assert start_distance(g) == pytest.approx(0.3)
+    g.shoulder = np.array([0.1, -0.09])
+    assert start_distance(g) == pytest.approx(0.2)

@@ -49,6 +49,19 @@ def test_a_stage_ends_after_its_patience_and_never_comes_back():
     assert s.steps_in == 1
 
 
+def test_a_stage_ends_inside_its_radius_not_on_it():
+    s = Stages([0, 1], [p.copy() for p in P], GOAL, 0.125, 20)
+    s.advance(P[0] + np.array([0.125, 0.0, 0.0]), step=False)  # exactly the radius away
+    assert s.k == 0
+    s.advance([0.0, 0.0, 0.5 - 0.125 + 2.0 ** -20], step=False)  # a list of numbers is read as well
+    assert s.k == 1
+    rise = Stages([0, 1], [p.copy() for p in P], GOAL, 0.125, 20, rise_height=True)
+    rise.advance(np.array([0.3, 0.2, 0.375]), step=False)  # exactly the radius under the rise's height
+    assert rise.k == 0
+    rise.advance(np.array([0.3, 0.2, 0.375 + 2.0 ** -20]), step=False)
+    assert rise.k == 1
+
+
 def test_planning_skips_the_stages_already_reached():
     s = stages()
     s.advance(P[0], step=False)
@@ -77,6 +90,11 @@ def test_point_and_touch_rise_from_below_then_go_over_the_goal(action):
     assert [STAGE_KINDS[k] for k in kinds] == ["rise", "over"]
     np.testing.assert_allclose(points[0], [0.1, -0.1, top + cfg.stage_height])
     np.testing.assert_allclose(points[1], [g.point[0], g.point[1], max(top + cfg.stage_height, g.point[2])])
+    flat = RewardConfig(stage_height=0.125, stage_radius=0.0625)  # (values exact in binary)
+    g = Goal.make(action, 0, np.array([0.25, 0.1, 0.25]), centre, flat, np.zeros(2))
+    edge = np.array([0.1, -0.1, 0.25 + 0.125 - 0.0625])  # exactly a radius under the travel height: no rise
+    assert [STAGE_KINDS[k] for k in get_task(action).stages(g, edge, 0.25, centre, flat)[0]] == ["over"]
+    g = Goal.make(action, 0, np.array([0.25, 0.1, top]), centre, cfg, np.zeros(2))
     high = np.array([0.1, -0.1, top + cfg.stage_height])
     assert [STAGE_KINDS[k] for k in get_task(action).stages(g, high, top, centre, cfg)[0]] == ["over"]
 
@@ -254,6 +272,23 @@ def test_with_a_stillness_test_a_stage_ends_once_the_arm_has_stopped_short():
     for hand in moving:  # a fingertip that keeps moving stays in its stage
         s.advance(hand)
     assert s.k == 1
+    counted = Stages([0, 1], [p.copy() for p in P], GOAL, 0.0625, 50, still=0.0625, still_steps=3, still_after=1)
+    for _ in range(3):  # one still step less than still_steps: the first step has nothing to compare with
+        counted.advance(far)
+    assert counted.k == 0 and counted.still_run == 2
+    counted.advance(far)
+    assert counted.k == 1
+    edge = far + np.array([0.0625, 0.0, 0.0])  # exactly ``still`` from the last position: a move, not a still step
+    counted.advance(edge)
+    assert counted.still_run == 0
+    for _ in range(2):
+        counted.advance(edge)
+    assert counted.k == 1 and counted.still_run == 2
+    counted.advance(edge)
+    assert counted.k == 2
+    defaults = stages()
+    assert (defaults.still, defaults.still_steps, defaults.still_after) == \
+        (RewardConfig().stage_still, RewardConfig().stage_still_steps, RewardConfig().stage_still_after)
     plain = stages(patience=50)  # still = 0, the default: only the radius and the patience end a stage
     for _ in range(10):
         plain.advance(far)

@@ -233,6 +233,10 @@ def test_touch_roll_penalty_charges_each_step_the_target_moves_on(before, now, r
     terms = {}
     task.terms(terms, snap(g.point, disp=(0.0, now, 0.0)), g, cfg, np.array([0.0, before, 0.0]))
     assert terms["rolling"] == pytest.approx(rolling)
+    terms = {}
+    gentle = SimpleNamespace(**{**vars(CFG), "touch_roll_penalty": 0.5})  # any penalty above 0
+    task.terms(terms, snap(g.point, disp=(0.0, now, 0.0)), g, gentle, np.array([0.0, before, 0.0]))
+    assert terms["rolling"] == pytest.approx(rolling / 4)
     terms = {}  # off (the default): no such term
     task.terms(terms, snap(g.point, disp=(0.0, now, 0.0)), g, CFG, np.array([0.0, before, 0.0]))
     assert "rolling" not in terms

@@ -34,13 +34,13 @@ class Point(Task):
     @staticmethod
     def miss(snap: Snapshot, goal: Goal) -> float:
         """The fingertip's distance to the spot; asked for by the success test and the judgement of a step, so
-        computed once per snapshot and hand (``Goal.memo``)."""
+        computed once per snapshot (``Goal.memo``)."""
         memo = goal.memo(snap)
-        kept = memo.get("miss")
-        if kept is None or kept[0] is not snap.hand:
+        miss = memo.get("miss")
+        if miss is None:
             diff = snap.hand - goal.position(snap)
-            kept = memo["miss"] = (snap.hand, math.sqrt(diff.dot(diff)))
-        return kept[1]
+            miss = memo["miss"] = math.sqrt(diff.dot(diff))
+        return miss
 
     def success(self, snap, memory: EpisodeMemory, goal, config):
         return self.miss(snap, goal) <= config.point_tolerance and not np.count_nonzero(memory.ever_touched)
