@@ -91,10 +91,9 @@ def test_point_and_touch_rise_from_below_then_go_over_the_goal(action):
     np.testing.assert_allclose(points[0], [0.1, -0.1, top + cfg.stage_height])
     np.testing.assert_allclose(points[1], [g.point[0], g.point[1], max(top + cfg.stage_height, g.point[2])])
     flat = RewardConfig(stage_height=0.125, stage_radius=0.0625)  # (values exact in binary)
-    g = Goal.make(action, 0, np.array([0.25, 0.1, 0.25]), centre, flat, np.zeros(2))
+    low_top = Goal.make(action, 0, np.array([0.25, 0.1, 0.25]), centre, flat, np.zeros(2))
     edge = np.array([0.1, -0.1, 0.25 + 0.125 - 0.0625])  # exactly a radius under the travel height: no rise
-    assert [STAGE_KINDS[k] for k in get_task(action).stages(g, edge, 0.25, centre, flat)[0]] == ["over"]
-    g = Goal.make(action, 0, np.array([0.25, 0.1, top]), centre, cfg, np.zeros(2))
+    assert [STAGE_KINDS[k] for k in get_task(action).stages(low_top, edge, 0.25, centre, flat)[0]] == ["over"]
     high = np.array([0.1, -0.1, top + cfg.stage_height])
     assert [STAGE_KINDS[k] for k in get_task(action).stages(g, high, top, centre, cfg)[0]] == ["over"]
 
