@@ -1,9 +1,9 @@
 """The mutation score of the core rules, per file, from a finished ``mutmut run`` (docs/testing.md).
 
-    nice -n 15 mutmut run --max-children 1
+    rm -rf mutants && nice -n 15 mutmut run --max-children 2 $(python benchmarks/mutation_score.py --patterns)
     python benchmarks/mutation_score.py              # the table
     python benchmarks/mutation_score.py --survivors  # and each surviving mutant with its changed lines
-    mutmut run --max-children 2 $(python benchmarks/mutation_score.py --unchecked)   # only the counted mutants
+    mutmut run --max-children 2 $(python benchmarks/mutation_score.py --unchecked)   # what a stopped run left
 
 Reads ``mutmut results --all true``. The score is killed / (killed + survived), a timeout counting as
 killed and a mutant that no selected test reaches ("no tests") as survived. In ``stream.py`` only the
@@ -49,13 +49,32 @@ def changed_lines(name: str) -> list[str]:
     return [ln for ln in diff.splitlines() if ln[:1] in "+-" and ln[:3] not in ("+++", "---")]
 
 
+def patterns(pyproject: str = "pyproject.toml") -> list[str]:
+    """The counted mutants as ``mutmut run``'s name patterns: every mutated module but ``stream``, whose
+    summary functions only are named."""
+    import tomllib
+
+    with open(pyproject, "rb") as f:
+        files = tomllib.load(f)["tool"]["mutmut"]["only_mutate"]
+    modules = [f.removeprefix("src/").removesuffix(".py").replace("/", ".") for f in files]
+    out = [f"{m}.*" for m in modules if m != "actionwords.stream"]
+    if "actionwords.stream" in modules:
+        out += [f"actionwords.stream.x_{func}__mutmut_*" for func in sorted(STREAM_SUMMARIES)]
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--survivors", action="store_true", help="list the surviving mutants and their changes")
     ap.add_argument("--unchecked", action="store_true",
                     help="print the names of the counted mutants not checked yet, one a line (for `mutmut run`)")
     ap.add_argument("--results", help="a saved `mutmut results --all true` output instead of running it")
+    ap.add_argument("--patterns", action="store_true",
+                    help="print the counted mutants as name patterns for `mutmut run` (from pyproject.toml)")
     args = ap.parse_args(argv)
+    if args.patterns:
+        print(" ".join(patterns()))
+        return 0
     if args.results:
         with open(args.results, encoding="utf-8") as f:
             text = f.read()

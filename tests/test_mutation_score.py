@@ -42,3 +42,21 @@ def test_unchecked_lists_the_counted_mutants_not_run_yet(tmp_path):
     proc = run(tmp_path, "--unchecked")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["actionwords.cacla.xǁMLPǁstep__mutmut_2"]
+
+
+def test_patterns_name_every_counted_mutant_and_no_driver_of_the_stream():
+    import fnmatch
+
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--patterns"], capture_output=True, text=True,
+                          cwd=SCRIPT.parents[1])
+    assert proc.returncode == 0, proc.stderr
+    pats = proc.stdout.split()
+    assert "actionwords.cacla.*" in pats and "actionwords.tasks.push.*" in pats
+
+    def matched(name):
+        return any(fnmatch.fnmatch(name, p) for p in pats)
+
+    names = [line.split(":")[0].strip() for line in RESULTS.splitlines()]
+    assert [n for n in names if matched(n)] == [n for n in names if "train_stream" not in n]
+    assert matched("actionwords.stream.x__reason_kind__mutmut_3")
+    assert not matched("actionwords.stream.x_chain_sequences__mutmut_1")
