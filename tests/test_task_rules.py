@@ -545,3 +545,34 @@ def test_a_slide_names_its_wrong_way():
         "the red block was pushed 1.3 cm away from the robot, not pulled towards it"
     assert get_task("push").sign == 1.0 and get_task("pull").sign == -1.0
     assert not get_task("push").manhattan and get_task("push").moves_target and get_task("pull").moves_target
+
+
+# ------------------------------------------------------------------ the terms every verb shares
+SHARED = SimpleNamespace(**vars(CFG), w_distance=2.0, distance_scale=0.5, w_near=0.75, near_scale=0.5,
+                         w_approach=0.75, approach_gamma=0.5, fall_penalty=8.0, disturb_penalty=0.75, hold_bonus=0.75)
+
+
+def test_the_shared_reward_terms_by_hand():
+    from actionwords.rewards import reward_terms
+
+    g = goal("point")
+    s = snap(g.point + np.array([0.0, 0.0, 0.25]), disp=(0.0, 0.5, 0.002))
+    s.fallen = np.array([False, True, False])
+    m = memory(max_disp=(0.004, 0.0, 0.0))
+    terms = reward_terms(s, g, SHARED, last_distance=0.375, distance=0.25, memory=m)
+    assert terms["distance"] == -2.0 * 0.25 / 0.5
+    assert terms["near"] == pytest.approx(0.75 * np.exp(-0.25))  # (0.25 / 0.5) ** 2
+    assert terms["approach"] == pytest.approx(0.75 * (0.375 - 0.5 * 0.25) / 0.5)
+    assert terms["fallen"] == -8.0  # any object on the floor
+    assert terms["disturbed"] == -0.75 * 2.0  # point may not move even its target: 0.5 / 0.0078125, capped at 2
+    assert terms["hold"] == 0.0  # not met: 25 cm above the spot
+    s.fallen[:] = False
+    terms = reward_terms(s, goal("touch"), SHARED, distance=0.25, memory=m)
+    assert terms["fallen"] == 0.0 and "approach" not in terms  # no distance before: no approach
+    assert terms["disturbed"] == pytest.approx(-0.75 * 0.004 / 0.0078125)  # touch may move its target
+    off = SimpleNamespace(**{**vars(SHARED), "w_near": 0.0, "w_approach": 0.0, "disturb_penalty": 0.0,
+                             "hold_bonus": 0.0})
+    terms = reward_terms(s, g, off, last_distance=0.375, distance=0.25, memory=m)
+    assert not {"near", "approach", "disturbed", "hold"} & set(terms)
+    assert {"near", "approach"} <= set(reward_terms(s, g, SHARED, last_distance=0.375, distance=0.25))
+    assert not {"disturbed", "hold"} & set(reward_terms(s, g, SHARED, distance=0.25))  # without the memory
