@@ -20,6 +20,7 @@ import collections
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 STREAM_SUMMARIES = {"summarize_commands", "_reason_kind", "chain_summary", "switch_summary",
                     "stream_naming_metrics", "heldout_rotation"}
@@ -49,9 +50,9 @@ def changed_lines(name: str) -> list[str]:
     return [ln for ln in diff.splitlines() if ln[:1] in "+-" and ln[:3] not in ("+++", "---")]
 
 
-def patterns(pyproject: str = "pyproject.toml") -> list[str]:
+def patterns(pyproject: Path = Path(__file__).resolve().parents[1] / "pyproject.toml") -> list[str]:
     """The counted mutants as ``mutmut run``'s name patterns: every mutated module but ``stream``, whose
-    summary functions only are named."""
+    summary functions only are named (the rule of ``counted``)."""
     import tomllib
 
     with open(pyproject, "rb") as f:

@@ -44,11 +44,11 @@ def test_unchecked_lists_the_counted_mutants_not_run_yet(tmp_path):
     assert proc.stdout.split() == ["actionwords.cacla.xǁMLPǁstep__mutmut_2"]
 
 
-def test_patterns_name_every_counted_mutant_and_no_driver_of_the_stream():
+def test_patterns_name_every_counted_mutant_and_no_driver_of_the_stream(tmp_path):
     import fnmatch
 
     proc = subprocess.run([sys.executable, str(SCRIPT), "--patterns"], capture_output=True, text=True,
-                          cwd=SCRIPT.parents[1])
+                          cwd=tmp_path)  # the project's pyproject.toml wherever it is run from
     assert proc.returncode == 0, proc.stderr
     pats = proc.stdout.split()
     assert "actionwords.cacla.*" in pats and "actionwords.tasks.push.*" in pats
