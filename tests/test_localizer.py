@@ -124,7 +124,7 @@ def textbook_fit(model: TargetLocalizer, X, Y, rng, epochs: int):
 
 @pytest.mark.parametrize(
     "batch_size, momentum, block",
-    [(1, 0.0, 256), (1, 0.9, 256), (5, 0.0, 256), (7, 0.5, 256), (1, 0.5, 16), (6, 0.3, 20)],
+    [(1, 0.0, 256), (1, 0.9, 256), (2, 0.0, 256), (5, 0.0, 256), (7, 0.5, 256), (1, 0.5, 16), (6, 0.3, 20)],
 )
 def test_fit_is_exactly_textbook_backprop(synthetic, monkeypatch, batch_size, momentum, block):
     monkeypatch.setattr(tl, "BLOCK_PATTERNS", block)  # small blocks exercise the fold between blocks
@@ -383,3 +383,151 @@ def test_error_breakdown_counts_by_kind_word_slot():
     assert eb["failed"] == [1, 3, 4]
     with pytest.raises(ValueError, match="disagrees"):
         error_breakdown(model, X, Y, words, np.zeros(5, int))
+
+
+
+# ----------------------------------------------------------------------------- the rules at their edges
+
+
+def test_from_dict_names_every_unknown_key_and_the_known_ones():
+    with pytest.raises(ValueError) as err:
+        LocalizerConfig.from_dict({"zeta": 1, "alpha": 2, "hidden": 3})
+    assert str(err.value) == ("unknown localizer config key(s): alpha, zeta; expected batch_size, epochs, hidden, "
+                              "init_scale, learning_rate, momentum")
+
+
+def test_a_localizer_of_one_input_and_one_output():
+    model = TargetLocalizer(1, 1, LocalizerConfig(hidden=2), np.random.default_rng(0))
+    assert model.forward(np.ones((3, 1))).shape == (3, 1)
+    for n_in, n_out in ((0, 3), (3, 0), (0, 0)):
+        with pytest.raises(ValueError) as err:
+            TargetLocalizer(n_in, n_out, LocalizerConfig(), np.random.default_rng(0))
+        assert str(err.value) == f"a localizer needs n_in >= 1 and n_out >= 1, got {n_in} and {n_out}"
+
+
+def test_initial_weights_are_uniform_within_the_scale():
+    model = TargetLocalizer(300, 200, LocalizerConfig(hidden=400, init_scale=0.5), np.random.default_rng(0))
+    for name in ("W1", "b1", "W2", "b2"):
+        w = getattr(model, name)
+        assert np.all(np.abs(w) <= 0.5), name
+        assert w.min() < -0.45 and w.max() > 0.45, name  # both signs, the whole range
+
+
+def test_predict_of_one_pattern_is_its_largest_output():
+    model = TargetLocalizer(4, 3, LocalizerConfig(hidden=2), np.random.default_rng(0))
+    model.W2[:] = 0.0
+    model.b2[:] = [0.0, 0.0, 1.0]
+    assert model.predict(np.zeros(4)) == 2 and isinstance(model.predict(np.zeros(4)), int)
+    assert model.predict(np.zeros((2, 4))).tolist() == [2, 2]
+
+
+def test_fit_needs_both_test_arrays_word_for_word(synthetic):
+    model = TargetLocalizer(N_IN, 3, LocalizerConfig(epochs=1), np.random.default_rng(0))
+    with pytest.raises(ValueError) as err:
+        model.fit(synthetic[0][:4], synthetic[1][:4], np.random.default_rng(1), X_test=synthetic[0][:2])
+    assert str(err.value) == "give both X_test and Y_test, or neither"
+
+
+def _saved(tmp_path, hidden: int = 4, n_in: int = 6, n_out: int = 3) -> dict:
+    TargetLocalizer(n_in, n_out, LocalizerConfig(hidden=hidden), np.random.default_rng(0)).save(tmp_path / "good.npz")
+    with np.load(tmp_path / "good.npz") as z:
+        return dict(z)
+
+
+def _load_error(tmp_path, name: str, arrays: dict, **load) -> str:
+    path = tmp_path / f"{name}.npz"
+    np.savez(path, **arrays)
+    with pytest.raises(ValueError) as err:
+        TargetLocalizer.load(path, **load)
+    message = str(err.value)
+    assert message.startswith(f"{path}: ") and "\n" not in message
+    return message[len(f"{path}: "):]
+
+
+def test_load_messages_word_for_word(tmp_path):
+    arrays = _saved(tmp_path)
+    corrupt = tmp_path / "corrupt.npz"
+    corrupt.write_bytes(b"this is not a zip file")
+    with pytest.raises(ValueError) as err:
+        TargetLocalizer.load(corrupt)
+    assert str(err.value) == f"{corrupt}: not a readable localizer file (ValueError)"  # nor .npy: numpy refuses to unpickle it
+    with pytest.raises(ValueError) as err:
+        TargetLocalizer.load(tmp_path / "absent.npz")
+    assert str(err.value) == f"localizer weights not found: {tmp_path / 'absent.npz'}"
+    lacking = {k: v for k, v in arrays.items() if k not in ("W2", "b2")}
+    assert _load_error(tmp_path, "lacking", lacking) == "localizer file lacks W2, b2"
+    assert _load_error(tmp_path, "future", {**arrays, "format": np.array("actionwords.localizer/2")}) == (
+        "format 'actionwords.localizer/2' is not 'actionwords.localizer/1'")
+    message = _load_error(tmp_path, "bad_config", {**arrays, "config": np.array('{"hidden": 0}')})
+    assert message == "bad localizer config (localizer.hidden must be an integer >= 1, got 0)"
+    for name in ("W1", "b1", "W2", "b2"):
+        as_ints = {**arrays, name: np.zeros(arrays[name].shape, dtype=int)}
+        assert _load_error(tmp_path, f"int_{name}", as_ints) == f"{name} is not an array of finite floats"
+        with_nan = arrays[name].copy()
+        with_nan.flat[0] = np.nan
+        assert _load_error(tmp_path, f"nan_{name}", {**arrays, name: with_nan}) == (
+            f"{name} is not an array of finite floats")
+    assert _load_error(tmp_path, "flat_W1", {**arrays, "W1": arrays["W1"].ravel()}) == (
+        "W1 and W2 must be matrices, got shapes (24,) and (4, 3)")
+    assert _load_error(tmp_path, "flat_W2", {**arrays, "W2": arrays["W2"].ravel()}) == (
+        "W1 and W2 must be matrices, got shapes (6, 4) and (12,)")
+    assert _load_error(tmp_path, "n_out", arrays, n_out=5) == "localizer has 3 outputs, expected 5"
+    assert TargetLocalizer.load(tmp_path / "n_out.npz", n_in=6, n_out=3).n_out == 3
+
+
+def test_load_checks_each_shape_against_the_others_and_the_config(tmp_path):
+    arrays = _saved(tmp_path)
+    wider = _saved(tmp_path, hidden=5)  # consistent arrays of 5 hidden units, under a config of 4
+    cases = {
+        "hidden": {**wider, "config": arrays["config"]},
+        "W2_rows": {**arrays, "W2": np.zeros((5, 3))},
+        "b1": {**arrays, "b1": np.zeros(5)},
+        "b2": {**arrays, "b2": np.zeros(2)},
+    }
+    for name, case in cases.items():
+        message = _load_error(tmp_path, name, case)
+        assert message.startswith("inconsistent shapes W1 ") and message.endswith("(config hidden=4)"), name
+
+
+def test_a_file_of_single_precision_loads_as_double(tmp_path):
+    arrays = _saved(tmp_path)
+    np.savez(tmp_path / "single.npz", **{k: (v.astype(np.float32) if v.dtype == np.float64 else v)
+                                         for k, v in arrays.items()})
+    model = TargetLocalizer.load(tmp_path / "single.npz")
+    for name in ("W1", "b1", "W2", "b2"):
+        assert getattr(model, name).dtype == np.float64, name
+        np.testing.assert_array_equal(getattr(model, name), arrays[name].astype(np.float32).astype(np.float64))
+
+
+def test_a_file_that_needs_pickle_is_refused(tmp_path):
+    arrays = _saved(tmp_path)
+    message = _load_error(tmp_path, "pickled", {**arrays, "W1": arrays["W1"].astype(object)})
+    assert message == "not a readable localizer file (ValueError)"
+
+
+def test_error_breakdown_names_other_outputs_and_unknown_words():
+    # two outputs (not the table's three slots) and a word index past the paper's six words
+    model = TargetLocalizer(4, 2, LocalizerConfig(hidden=2), np.random.default_rng(0))
+    model.W1[:] = 0.0
+    model.W2[:] = 0.0
+    model.b2[:] = [0.0, 1.0]
+    eb = error_breakdown(model, np.zeros((3, 4)), np.eye(2)[[0, 1, 0]], [[0], [6], [3]], [[0], [1], [0]])
+    assert eb["by_slot"] == {"0": {"n": 2, "accuracy": 0.0}, "1": {"n": 1, "accuracy": 1.0}}
+    assert eb["confusions"] == [{"true": "0", "predicted": "1", "count": 2}]
+    assert eb["by_word"][OBJECT_WORDS[0]] == {"n": 1, "accuracy": 0.0}
+    assert eb["by_kind"] == {"color": {"n": 1, "accuracy": 0.0}, "shape": {"n": 1, "accuracy": 0.0}}  # "6": neither
+    assert all(type(v) is int for row in eb["confusion_matrix"] for v in row)
+    assert eb["confusion_matrix"] == [[0, 2], [0, 1]]
+
+
+def test_error_breakdown_of_no_rows_and_its_messages():
+    model = TargetLocalizer(4, 3, LocalizerConfig(hidden=2), np.random.default_rng(0))
+    eb = error_breakdown(model, np.zeros((0, 4)), np.zeros((0, 3)), [])
+    assert eb["n"] == 0 and eb["accuracy"] is None and eb["failed"] == []
+    X, Y = np.zeros((2, 4)), np.eye(3)[[0, 1]]
+    with pytest.raises(ValueError) as err:
+        error_breakdown(model, X, Y, [0, 1], [0, 2])
+    assert str(err.value) == "slot_index disagrees with the one-hot targets Y"
+    with pytest.raises(ValueError) as err:
+        error_breakdown(model, X, Y, [0, 1, 2])
+    assert str(err.value) == "word_index has 3 entries for 2 rows"

@@ -216,3 +216,50 @@ def test_a_brush_within_the_step_is_penalised_like_the_success_test_counts_it():
     m = memory()
     m.update(brushed)
     assert m.ever_touched[0]
+
+
+# -- the config's ranges at their edges, and its messages word for word ------------------------------------------
+
+
+def test_reward_config_offsets_may_be_negative_and_nothing_else():
+    for key in ("touch_clearance", "push_reach", "push_height", "pull_stage_low_lift"):
+        dataclasses.replace(RewardConfig(), **{key: -0.01}).validate()
+    # the keys after the optional pull offsets (left at None) are checked too
+    for key in ("point_tolerance", "stage_rise_back", "window_other_max_displacement", "point_clearance"):
+        with pytest.raises(ValueError) as err:
+            dataclasses.replace(RewardConfig(), **{key: -0.01}).validate()
+        assert str(err.value) == f"reward.{key} must be a finite number >= 0, got -0.01"
+    with pytest.raises(ValueError) as err:
+        dataclasses.replace(RewardConfig(), stage_still=float("nan")).validate()
+    assert str(err.value) == "reward.stage_still must be a finite number >= 0, got nan"
+
+
+@pytest.mark.parametrize("key", ["distance_scale", "near_scale", "touch_roll_step"])
+def test_reward_config_scales_must_be_positive(key):
+    with pytest.raises(ValueError) as err:
+        dataclasses.replace(RewardConfig(), **{key: 0.0}).validate()
+    assert str(err.value) == ("reward.distance_scale, reward.near_scale and reward.touch_roll_step must be > 0")
+    dataclasses.replace(RewardConfig(), **{key: 1e-6}).validate()
+
+
+def test_reward_config_stage_counts_start_at_one():
+    base = RewardConfig()
+    dataclasses.replace(base, stage_patience=1, stage_still_steps=1, stage_still_after=1).validate()
+    for bad in ({"stage_patience": 0}, {"stage_patience": 2.5}, {"stage_radius": 0.0}):
+        with pytest.raises(ValueError) as err:
+            dataclasses.replace(base, **bad).validate()
+        assert str(err.value) == "reward.stage_radius must be > 0 and reward.stage_patience a whole number >= 1"
+    for key in ("stage_still_steps", "stage_still_after"):
+        for value in (0, 1.5):
+            with pytest.raises(ValueError) as err:
+                dataclasses.replace(base, **{key: value}).validate()
+            assert str(err.value) == f"reward.{key} must be a whole number >= 1"
+
+
+def test_judge_without_names_names_the_papers_shapes():
+    from actionwords.rewards import SHAPES, judge
+
+    g = goal("touch")
+    far = snap([0.5, 0.5, 0.5], moved=(0.0, 0.03, 0.0))  # the hand far from its target; the cylinder moved
+    assert judge(far, memory(), g, CFG) == judge(far, memory(), g, CFG, SHAPES)
+    assert not judge(far, memory(), g, CFG).success
