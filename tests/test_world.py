@@ -602,3 +602,79 @@ def test_the_env_s_physics_settings_reach_the_world_and_bad_ones_are_refused():
                        ({"sleep": "yes"}, "env.sleep")):
         with pytest.raises(ValueError, match=named):
             EnvConfig(**bad).validate()
+
+
+# -- the kinematic reference and the observation's goal blocks, rule by rule ----------------------------------
+
+
+def test_a_dh_link_is_rz_tz_tx_rx():
+    from actionwords.world.kinematics import dh_transform
+
+    def rot(axis: int, angle: float) -> np.ndarray:
+        c, s = np.cos(angle), np.sin(angle)
+        i, j = [(1, 2), (0, 2), (0, 1)][axis]
+        R = np.eye(4)
+        R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+        if axis == 1:
+            R[i, j], R[j, i] = s, -s
+        return R
+
+    def shift(axis: int, length: float) -> np.ndarray:
+        T = np.eye(4)
+        T[axis, 3] = length
+        return T
+
+    a, d, alpha, theta = 0.05, -0.1, 0.3, 0.7
+    want = rot(2, theta) @ shift(2, d) @ shift(0, a) @ rot(0, alpha)
+    np.testing.assert_allclose(dh_transform(a, d, alpha, theta), want, atol=1e-15)
+
+
+def _views(**blocks):
+    from actionwords.world.observation import GoalViews
+
+    return GoalViews(**{k: blocks.get(k) for k in GoalViews._fields})
+
+
+def test_the_offset_block_is_clipped_to_one_either_way():
+    from types import SimpleNamespace
+
+    from actionwords.world.observation import write_goal_blocks
+
+    offset = np.zeros(3)
+    positions = np.array([[0.3, 0.0, 0.6], [0.3, -0.1, 0.6]])
+    snap = SimpleNamespace(hand=np.array([0.9, -0.5, 0.65]), positions=positions)  # 60 cm on, 40 back, 5 up
+    write_goal_blocks(_views(offset=offset), None, 1, snap, None, positions)
+    np.testing.assert_allclose(offset, [1.0, -1.0, 0.2])
+
+
+def test_the_stage_offset_block_has_one_triple_per_scale():
+    from types import SimpleNamespace
+
+    from actionwords.world.observation import write_goal_blocks
+
+    diff = np.array([0.02, -0.05, 0.1])
+    goal = SimpleNamespace(offset_from_sent=lambda snap, shaped: diff)
+    config = SimpleNamespace(stage_offset_scales=(0.1, 0.5, 0.02), stage_offset_shaped=False)
+    block = np.full(9, 7.0)
+    write_goal_blocks(_views(stage_offset=block), goal, 0, None, config, None)
+    np.testing.assert_allclose(block, np.concatenate([np.tanh(diff / s) for s in (0.1, 0.5, 0.02)]))
+
+
+def test_the_stage_time_stops_at_one():
+    from types import SimpleNamespace
+
+    from actionwords.world.observation import stage_time
+
+    assert stage_time(SimpleNamespace(steps_in=10, patience=20)) == 0.5
+    assert stage_time(SimpleNamespace(steps_in=50, patience=20)) == 1.0  # the last stage lasts past its patience
+
+
+def test_the_nearest_other_object():
+    from actionwords.world.observation import nearest_other
+
+    hand = np.array([0.0, 0.0, 0.0])
+    positions = np.array([[0.01, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.2]])
+    np.testing.assert_array_equal(nearest_other(hand, positions, 0), [0.0, -0.1, 0.0])  # not the first other
+    np.testing.assert_array_equal(nearest_other(hand, positions, 2), [-0.01, 0.0, 0.0])
+    alone = nearest_other(hand, positions[:1], 0)
+    assert alone.shape == (3,) and not alone.any()
