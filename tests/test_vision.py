@@ -107,7 +107,10 @@ def test_a_textured_image_shows_the_blur_and_the_low_threshold():
 
 
 def test_shrink_averages_in_single_precision():
-    edge_map = np.zeros((60, 180), dtype=np.uint8)  # 3 x 3 pixels a cell
-    edge_map[0, 0] = 255
-    ninth = shrink(edge_map, "none")[0, 0]
-    assert ninth == float(np.float32(1.0) / np.float32(9.0)) and ninth != 1.0 / 9.0
+    # OpenCV's area resize of a float32 map (the localizer's inputs, bit for bit), not of a float64 one; they part
+    # by about 1e-8 where the scale is not a whole number
+    edge_map = (np.random.default_rng(0).random((47, 133)) < 0.1).astype(np.uint8) * 255
+    single = cv2.resize(edge_map.astype(np.float32) / 255.0, (60, 20), interpolation=cv2.INTER_AREA)
+    double = cv2.resize(edge_map / 255.0, (60, 20), interpolation=cv2.INTER_AREA)
+    got = shrink(edge_map, "none")
+    assert np.array_equal(got, single.astype(np.float64)) and not np.array_equal(got, double)
