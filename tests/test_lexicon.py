@@ -196,3 +196,24 @@ def _scene_number(v: Vocabulary, scene: Scene) -> int:
         return r
 
     return rank(v.shapes, scene.shapes) * math.factorial(len(v.colors)) + rank(v.colors, scene.colors)
+
+
+def test_every_scene_listed_one_by_one_is_the_list_of_permutations(monkeypatch):
+    import actionwords.lexicon as lexicon
+
+    v = _wide(4)
+    whole = lexicon.scene_set(v, 0, 0)
+    monkeypatch.setattr(lexicon, "LISTED_SCENES", 500)  # 576 scenes: listed one by one
+    assert lexicon.scene_set(v, 0, 0) == whole == all_scenes(v)
+    assert lexicon.scene_set(v, 576, 0) == whole
+
+
+def test_a_sample_drawn_one_scene_at_a_time_is_seeded_and_distinct(monkeypatch):
+    import actionwords.lexicon as lexicon
+
+    v = _wide(4)
+    monkeypatch.setattr(lexicon, "PERMUTED_SCENES", 500)  # 576 scenes: drawn one at a time
+    a = lexicon.scene_set(v, 50, 3)
+    assert len(a) == len(set(a)) == 50 and a == lexicon.scene_set(v, 50, 3) and a != lexicon.scene_set(v, 50, 4)
+    numbers = [_scene_number(v, s) for s in a]
+    assert numbers == sorted(numbers)

@@ -160,16 +160,22 @@ def all_scenes(vocab: "Vocabulary | None" = None) -> list[Scene]:
     ]
 
 
+#: ``scene_set`` lists every scene of a table with more than this many one by one (``Vocabulary.scene_at``), not
+#: through ``itertools.permutations``; and draws a sample from more than ``PERMUTED_SCENES`` one scene at a time
+LISTED_SCENES = 100_000
+PERMUTED_SCENES = 10_000_000
+
+
 def scene_set(vocab: "Vocabulary", max_scenes: int, seed: int) -> list[Scene]:
     """A run's scenes: every scene of ``vocab``'s table (``all_scenes`` order), or, when there are more than
     ``max_scenes`` (> 0), that many of them drawn by the root seed's stream ``"world.scenes"``, in index order."""
     n = vocab.n_scenes
     if max_scenes <= 0 or n <= max_scenes:
-        return all_scenes(vocab) if n <= 100_000 else [vocab.scene_at(i) for i in range(n)]
+        return all_scenes(vocab) if n <= LISTED_SCENES else [vocab.scene_at(i) for i in range(n)]
     from actionwords.seeding import component_rng
 
     rng = component_rng(seed, "world.scenes")
-    if n <= 10_000_000:
+    if n <= PERMUTED_SCENES:
         chosen = rng.choice(n, size=max_scenes, replace=False)
     else:  # too many to permute: draw until there are enough distinct ones
         found: set[int] = set()
