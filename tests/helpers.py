@@ -15,6 +15,10 @@ from actionwords.world.physics import TableWorld
 _STARTS_DEG = ([-40, 40, 20, 60], [-60, 20, 0, 90], [-20, 60, 40, 40], [-70, 50, 60, 30], [-50, 80, 70, 50])
 
 
+#: one state under the first and under the second verb, for the learners split by verb (inputs [x, verb one-hot, y])
+AS_FIRST, AS_SECOND = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
+
+
 def saved_arrays(agent, path) -> dict[str, np.ndarray]:
     """``agent`` saved to ``path`` and read back as its arrays (to write altered copies of the file)."""
     agent.save(path)

@@ -10,7 +10,7 @@ import pytest
 import actionwords.cacla as cacla_module
 import actionwords.verb_split as verb_split
 from actionwords.cacla import CaclaAgent, CaclaConfig, run_episode, train, training_plan
-from helpers import saved_arrays
+from helpers import AS_FIRST, AS_SECOND, saved_arrays
 
 
 class PointMass1D:
@@ -313,8 +313,6 @@ def test_centred_cacla_steps_on_delta_less_the_error_expected_at_the_state_and_s
 # ----------------------------------------------------------------- one learner per verb
 
 
-#: one state under the first and under the second verb, for the learners split by verb (inputs [x, verb one-hot, y])
-AS_FIRST, AS_SECOND = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
 
 
 def _per_verb(seed: int = 1):

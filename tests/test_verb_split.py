@@ -10,9 +10,8 @@ import pytest
 from actionwords import verb_split
 from actionwords.cacla import CaclaConfig
 from actionwords.fileio import write_npz
+from helpers import AS_FIRST, AS_SECOND
 
-#: one state under the first and under the second verb (inputs [x, verb one-hot (2), y])
-AS_FIRST, AS_SECOND = np.array([0.2, 1.0, 0.0, -0.3]), np.array([0.2, 0.0, 1.0, -0.3])
 BLOCK = (1, 3)
 
 
@@ -44,7 +43,8 @@ def test_each_learner_loads_from_its_own_class(tmp_path, kind):
     for obs in (AS_FIRST, AS_SECOND):
         np.testing.assert_array_equal(back.act(obs), a.act(obs))
         assert back.value(obs) == a.value(obs)
-    data = {k: v for k, v in np.load(tmp_path / "a.npz").items() if k != "action_block"}
+    with np.load(tmp_path / "a.npz") as z:
+        data = {k: z[k] for k in z.files if k != "action_block"}
     write_npz(tmp_path / "old.npz", **data)
     with pytest.raises(ValueError) as err:
         cls.load(tmp_path / "old.npz")

@@ -20,7 +20,8 @@ def test_grey_weighs_the_channels_as_opencv_does():
     rgb = np.zeros((1, 3, 3), dtype=np.uint8)
     rgb[0, 0, 0] = rgb[0, 1, 1] = rgb[0, 2, 2] = 255  # pure red, green, blue
     assert grey(rgb).tolist() == [[76, 150, 29]]  # 0.299, 0.587, 0.114 of 255
-    as_floats = rgb.astype(float)[:, ::-1][:, ::-1]  # floats, and not contiguous: the same grey
+    as_floats = np.repeat(rgb.astype(float), 2, axis=1)[:, ::2]  # floats, and not contiguous: the same grey
+    assert not as_floats.flags.c_contiguous
     assert grey(as_floats).dtype == np.uint8 and grey(as_floats).tolist() == [[76, 150, 29]]
 
 
